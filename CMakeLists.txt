@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.25)
+project(granlift VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(GRANLIFT_NATIVE "Compile with -march=native (binaries not portable)" OFF)
+option(GRANLIFT_BUILD_TESTS "Build the test suite" ON)
+option(GRANLIFT_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+
+find_package(OpenMP REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(tomlplusplus REQUIRED)
+
+file(GLOB_RECURSE GRANLIFT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/granlift/*.cpp)
+add_library(granlift_engine STATIC ${GRANLIFT_SOURCES})
+target_include_directories(granlift_engine PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(granlift_engine PUBLIC OpenMP::OpenMP_CXX fmt::fmt nlohmann_json::nlohmann_json
+                                             tomlplusplus::tomlplusplus)
+target_compile_options(granlift_engine PRIVATE -Wall -Wextra)
+if(GRANLIFT_NATIVE)
+  target_compile_options(granlift_engine PUBLIC -march=native)
+endif()
+
+add_executable(granlift apps/granlift/main.cpp)
+target_link_libraries(granlift PRIVATE granlift_engine CLI11::CLI11)
+target_compile_definitions(granlift PRIVATE
+  GRANLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+if(GRANLIFT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(GRANLIFT_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

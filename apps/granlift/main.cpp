@@ -1,0 +1,292 @@
+// granlift: command-line entry point (SPEC §6). Subcommands: run, check, bench.
+#include <omp.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "granlift/core/material.hpp"
+#include "granlift/io/config.hpp"
+#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/series.hpp"
+#include "granlift/simulation.hpp"
+
+namespace fs = std::filesystem;
+using namespace granlift;
+
+namespace {
+
+constexpr int kExitInput = 2;
+
+void set_threads(int threads) {
+  if (threads > 0) omp_set_num_threads(threads);
+}
+
+std::string fmt_duration(double s) {
+  if (s < 120) return fmt::format("{:.0f} s", s);
+  if (s < 7200) return fmt::format("{:.1f} min", s / 60);
+  return fmt::format("{:.1f} h", s / 3600);
+}
+
+// Progress line with an estimate of the time left, at most every few seconds.
+class Progress {
+public:
+  Progress(std::int64_t total) : total_(total), t0_(clock::now()), last_(t0_) {}
+  void update(std::int64_t done) {
+    const auto now = clock::now();
+    if (std::chrono::duration<double>(now - last_).count() < 5.0 && done < total_) return;
+    last_ = now;
+    const double el = std::chrono::duration<double>(now - t0_).count();
+    const double left = done > 0 ? el * double(total_ - done) / double(done) : 0.0;
+    std::fprintf(stderr, "  step %lld / %lld (%.1f %%), elapsed %s, about %s left\n",
+                 (long long)done, (long long)total_, 100.0 * double(done) / double(total_),
+                 fmt_duration(el).c_str(), fmt_duration(left).c_str());
+  }
+
+private:
+  using clock = std::chrono::steady_clock;
+  std::int64_t total_;
+  clock::time_point t0_, last_;
+};
+
+Box box_of(const DomainConfig &d) {
+  Box b;
+  b.lo[0] = d.x[0], b.hi[0] = d.x[1];
+  b.lo[1] = d.y[0], b.hi[1] = d.y[1];
+  b.lo[2] = d.z[0], b.hi[2] = d.z[1];
+  return b;
+}
+
+SimulationSetup setup_of(const RunConfig &cfg) {
+  SimulationSetup s;
+  s.box = box_of(cfg.domain);
+  s.material = cfg.material;
+  s.dt = cfg.time.dt;
+  s.gravity = cfg.gravity;
+  s.skin = cfg.neighbor.skin;
+  if (cfg.bottom_wall)
+    s.walls.push_back(
+        {cfg.bottom_wall->z, true, cfg.bottom_wall->velocity[0], cfg.bottom_wall->velocity[1]});
+  if (cfg.cylinder)
+    s.cylinder = Cylinder{cfg.cylinder->center[0], cfg.cylinder->center[1],
+                          0.5 * cfg.cylinder->diameter};
+  return s;
+}
+
+int cmd_run(const std::string &config_path, const std::string &out_dir,
+            const std::vector<std::string> &overrides) {
+  const RunConfig cfg = load_run_config(config_path, overrides);
+  Particles particles = read_particle_csv(cfg.particles_file);
+  SimulationSetup setup = setup_of(cfg);
+  check_particles_in_box(particles, setup.box);
+
+  const fs::path out = out_dir.empty() ? fs::path("out") : fs::path(out_dir);
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec) throw InputError(fmt::format("cannot create output folder '{}': {}", out.string(),
+                                       ec.message()));
+  write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
+
+  Simulation sim(std::move(setup), std::move(particles));
+  std::fprintf(stderr, "granlift run: %zu particles, %lld steps of %g s, %d threads\n",
+               sim.particles().size(), (long long)cfg.time.steps, cfg.time.dt,
+               omp_get_max_threads());
+  std::string series = std::string(kSeriesHeader) + "\n" + series_row(sim);
+  Progress progress(cfg.time.steps);
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::int64_t s = 1; s <= cfg.time.steps; ++s) {
+    sim.step();
+    if (s % cfg.output.every == 0 || s == cfg.time.steps) {
+      series += series_row(sim);
+      progress.update(s);
+    }
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  write_file_atomic(out / "series.csv", series);
+  write_particle_csv(out / "final_state.csv", sim.particles());
+  std::fprintf(stderr, "done in %s: %.3g particle-steps/s; wrote %s\n", fmt_duration(wall).c_str(),
+               wall > 0 ? double(sim.particles().size()) * double(cfg.time.steps) / wall : 0.0,
+               out.string().c_str());
+  return 0;
+}
+
+void print_coefficients(const char *name, const ContactCoefficients &c) {
+  fmt::print("  {}\n", name);
+  fmt::print("    k*n  = {:.6g} N m^-3/2\n", c.kn_star);
+  fmt::print("    k*t  = {:.6g} N m^-3/2\n", c.kt_star);
+  fmt::print("    g*n  = {:.6g} kg s^-1 m^-1/4\n", c.gn_star);
+  fmt::print("    g*t  = {:.6g} kg s^-1 m^-1/4\n", c.gt_star);
+}
+
+int cmd_check(const std::string &config_path, const std::vector<std::string> &overrides) {
+  Material mat;
+  double dt = 1e-5;
+  if (!config_path.empty()) {
+    const RunConfig cfg = load_run_config(config_path, overrides);
+    mat = cfg.material;
+    dt = cfg.time.dt;
+  }
+  const TableI t = table_one(mat);
+  fmt::print("material: d = {:g} m, rho_g = {:g} kg/m^3, E = {:g} Pa, nu = {:g}, e = {:g}, "
+             "mu_g = {:g}\n",
+             mat.diameter, mat.density, mat.young, mat.poisson, mat.restitution, mat.friction);
+  fmt::print("Table I (paper Appendix A), derived:\n");
+  print_coefficients("grain-grain", t.grain_grain);
+  print_coefficients("grain-wall (sphere-plane, also the cylinder)", t.grain_wall);
+  fmt::print("beta             = {:.6g}\n", t.beta);
+  fmt::print("grain mass m     = {:.6g} kg\n", t.grain_mass);
+  fmt::print("Rayleigh time    = {:.6g} s\n", t.rayleigh_time);
+  fmt::print("dt               = {:g} s\n", dt);
+  fmt::print("dt / T_Rayleigh  = {:.4g}\n", dt / t.rayleigh_time);
+  return 0;
+}
+
+fs::path default_bench_state() {
+  for (fs::path p : {fs::path(GRANLIFT_SOURCE_DIR) / ".." / "shared" / "bench" / "bed-16128.csv",
+                     fs::path("..") / "shared" / "bench" / "bed-16128.csv",
+                     fs::path("shared") / "bench" / "bed-16128.csv"})
+    if (fs::exists(p)) return fs::weakly_canonical(p);
+  throw InputError("cannot find the benchmark state ../shared/bench/bed-16128.csv; "
+                   "give it with --state");
+}
+
+std::string machine_description() {
+  std::ifstream cpu("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpu, line))
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find(':') + 2);
+  return "unknown CPU";
+}
+
+double peak_rss_bytes() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return double(u.ru_maxrss) * 1024.0;
+}
+
+int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile) {
+  if (state.empty()) state = default_bench_state();
+  Particles particles = read_particle_csv(state);
+  SimulationSetup s;
+  s.box.lo[0] = 0, s.box.hi[0] = 0.06;
+  s.box.lo[1] = 0, s.box.hi[1] = 0.015;
+  s.box.lo[2] = 0, s.box.hi[2] = 0.08;
+  s.dt = 1e-5;
+  s.skin = 0.1 * s.material.diameter;
+  s.walls.push_back({0.0, true, 0.01, 0.0});
+  check_particles_in_box(particles, s.box);
+  const std::size_t n = particles.size();
+  Simulation sim(std::move(s), std::move(particles));
+  const std::int64_t rebuilds0 = sim.rebuilds();
+  const auto t0 = std::chrono::steady_clock::now();
+  double contacts_sum = 0;
+  for (std::int64_t k = 0; k < steps; ++k) {
+    sim.step();
+    contacts_sum += double(sim.pair_contacts());
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double pps = double(n) * double(steps) / wall;
+  // Each pair contact touches two grains; wall contacts one.
+  const double per_particle = 2.0 * contacts_sum / double(std::max<std::int64_t>(steps, 1)) /
+                              double(n);
+  nlohmann::json j = {{"benchmark", "bed-16128"},
+                      {"particles", n},
+                      {"steps", steps},
+                      {"threads", omp_get_max_threads()},
+                      {"wall_s", wall},
+                      {"particle_steps_per_s", pps},
+                      {"contacts_per_particle", per_particle},
+                      {"rebuilds", sim.rebuilds() - rebuilds0},
+                      {"peak_rss_bytes", peak_rss_bytes()},
+                      {"machine", machine_description()}};
+  fmt::print("particles              {}\n", n);
+  fmt::print("steps                  {}\n", steps);
+  fmt::print("threads                {}\n", omp_get_max_threads());
+  fmt::print("wall seconds           {:.3f}\n", wall);
+  fmt::print("particle-steps per s   {:.4g}\n", pps);
+  fmt::print("contacts per particle  {:.3f}\n", per_particle);
+  fmt::print("neighbour rebuilds     {}\n", sim.rebuilds() - rebuilds0);
+  if (profile) {
+    const StageTimes &t = sim.stage_times();
+    const double total = t.pair_forces + t.reduce + t.integrate + t.rebuild;
+    fmt::print("time breakdown (s, share of stepping):\n");
+    for (auto [name, v] : {std::pair{"pair forces", t.pair_forces}, {"reduction+walls", t.reduce},
+                           {"integration", t.integrate}, {"list build+sort", t.rebuild}})
+      fmt::print("  {:<18} {:8.3f}  {:5.1f} %\n", name, v, 100.0 * v / total);
+    j["profile_s"] = {{"pair_forces", t.pair_forces},
+                      {"reduce", t.reduce},
+                      {"integrate", t.integrate},
+                      {"rebuild", t.rebuild}};
+  }
+  if (record) {
+    const fs::path dir = fs::path(GRANLIFT_SOURCE_DIR) / "bench";
+    std::ofstream f(dir / "results.jsonl", std::ios::app);
+    f << j.dump() << "\n";
+    if (!f) throw std::runtime_error("cannot append to " + (dir / "results.jsonl").string());
+    fmt::print("recorded in {}\n", (dir / "results.jsonl").string());
+  }
+  return 0;
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  CLI::App app{"granlift: DEM engine and study workflow for forces on objects in granular media"};
+  app.require_subcommand(1);
+  int threads = 0;
+  app.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
+
+  auto *run = app.add_subcommand("run", "run a simulation from a TOML config");
+  std::string run_config, out_dir;
+  std::vector<std::string> overrides;
+  run->add_option("config", run_config, "config file (TOML)")->required();
+  run->add_option("--out", out_dir, "output folder (default: out)");
+  run->add_option("--set", overrides, "override a key: section.key=value (repeatable)");
+  run->add_option("--threads", threads, "OpenMP threads");
+
+  auto *check = app.add_subcommand("check", "print the derived contact coefficients (Table I)");
+  std::string check_config;
+  check->add_option("config", check_config, "config file (default: SPEC material)");
+  check->add_option("--set", overrides, "override a key: section.key=value (repeatable)");
+
+  auto *bench = app.add_subcommand("bench", "the standard sheared-bed benchmark (16,128 grains)");
+  std::int64_t bench_steps = 20000;
+  bool record = false, profile = false;
+  std::string state;
+  bench->add_option("--steps", bench_steps, "steps to run")->check(CLI::PositiveNumber);
+  bench->add_option("--threads", threads, "OpenMP threads");
+  bench->add_option("--state", state, "state CSV (default: ../shared/bench/bed-16128.csv)");
+  bench->add_flag("--record", record, "append the result as JSON to bench/results.jsonl");
+  bench->add_flag("--profile", profile, "print the time spent in each stage");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError &e) {
+    return app.exit(e) == 0 ? 0 : kExitInput;
+  }
+  set_threads(threads);
+  try {
+    if (*run) return cmd_run(run_config, out_dir, overrides);
+    if (*check) return cmd_check(check_config, overrides);
+    if (*bench) return cmd_bench(state, bench_steps, record, profile);
+  } catch (const InputError &e) {
+    std::fprintf(stderr, "granlift: error: %s\n", e.what());
+    return kExitInput;
+  } catch (const std::invalid_argument &e) {
+    std::fprintf(stderr, "granlift: error: %s\n", e.what());
+    return kExitInput;
+  } catch (const std::exception &e) {
+    std::fprintf(stderr, "granlift: failed: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,5 @@
+file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+if(bench_sources)
+  add_executable(granlift_microbench ${bench_sources})
+  target_link_libraries(granlift_microbench PRIVATE granlift_engine benchmark::benchmark)
+endif()

@@ -1,0 +1,60 @@
+#include "granlift/core/particles.hpp"
+
+#include "granlift/core/material.hpp"
+
+namespace granlift {
+
+namespace {
+template <class T> void permute_array(std::vector<T> &a, const std::vector<std::uint32_t> &order,
+                                      std::vector<T> &scratch) {
+  scratch.resize(a.size());
+  for (std::size_t k = 0; k < order.size(); ++k) scratch[k] = a[order[k]];
+  a.swap(scratch);
+}
+} // namespace
+
+void Particles::resize(std::size_t n) {
+  id.resize(n);
+  for (auto *a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
+                  &density, &inv_mass, &inv_inertia})
+    a->resize(n, 0.0);
+  group.resize(n, 0);
+  species.resize(n, 0);
+}
+
+void Particles::push_back(std::int64_t pid, const double pos[3], const double vel[3],
+                          const double omega[3], double diameter, double rho,
+                          std::uint8_t grp) {
+  id.push_back(pid);
+  x.push_back(pos[0]);
+  y.push_back(pos[1]);
+  z.push_back(pos[2]);
+  vx.push_back(vel[0]);
+  vy.push_back(vel[1]);
+  vz.push_back(vel[2]);
+  wx.push_back(omega[0]);
+  wy.push_back(omega[1]);
+  wz.push_back(omega[2]);
+  for (auto *a : {&fx, &fy, &fz, &tx, &ty, &tz}) a->push_back(0.0);
+  radius.push_back(0.5 * diameter);
+  density.push_back(rho);
+  const double m = sphere_mass(diameter, rho);
+  inv_mass.push_back(1.0 / m);
+  inv_inertia.push_back(1.0 / (0.1 * m * diameter * diameter));
+  group.push_back(grp);
+  species.push_back(0);
+}
+
+void Particles::permute(const std::vector<std::uint32_t> &order) {
+  std::vector<double> sd;
+  for (auto *a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
+                  &density, &inv_mass, &inv_inertia})
+    permute_array(*a, order, sd);
+  std::vector<std::int64_t> si;
+  permute_array(id, order, si);
+  std::vector<std::uint8_t> su;
+  permute_array(group, order, su);
+  permute_array(species, order, su);
+}
+
+} // namespace granlift

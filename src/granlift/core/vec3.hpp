@@ -1,0 +1,24 @@
+#pragma once
+// Small 3-vector for geometry outside the hot loops (the loops work on SoA arrays directly).
+#include <cmath>
+
+namespace granlift {
+
+struct Vec3 {
+  double x = 0, y = 0, z = 0;
+};
+
+inline constexpr Vec3 operator+(Vec3 a, Vec3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline constexpr Vec3 operator-(Vec3 a, Vec3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline constexpr Vec3 operator-(Vec3 a) { return {-a.x, -a.y, -a.z}; }
+inline constexpr Vec3 operator*(double s, Vec3 a) { return {s * a.x, s * a.y, s * a.z}; }
+inline constexpr Vec3 operator*(Vec3 a, double s) { return s * a; }
+inline constexpr Vec3 &operator+=(Vec3 &a, Vec3 b) { return a = a + b; }
+inline constexpr Vec3 &operator-=(Vec3 &a, Vec3 b) { return a = a - b; }
+inline constexpr double dot(Vec3 a, Vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline constexpr Vec3 cross(Vec3 a, Vec3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline double norm(Vec3 a) { return std::sqrt(dot(a, a)); }
+
+} // namespace granlift

@@ -1,0 +1,56 @@
+#pragma once
+// Where the force loops get their contact coefficients. Chosen once per step by the caller and
+// passed as a template parameter, so the pair loop has no run-time dispatch (STYLE habit 2).
+#include <cstdint>
+#include <vector>
+
+#include "granlift/core/material.hpp"
+#include "granlift/core/particles.hpp"
+
+namespace granlift {
+
+// One grain kind (all diameters and densities equal): the two columns of Table I.
+struct UniformCoefficients {
+  ContactCoefficients grain, wall;
+  const ContactCoefficients &pair(std::uint32_t, std::uint32_t) const { return grain; }
+  const ContactCoefficients &body(std::uint32_t) const { return wall; }
+};
+
+// A few kinds (e.g. bulk grains and the heavy lid): a table indexed by species.
+struct SpeciesCoefficients {
+  const ContactCoefficients *grain;  // ns x ns
+  const ContactCoefficients *wall;   // ns
+  const std::uint8_t *species;
+  int ns;
+  const ContactCoefficients &pair(std::uint32_t i, std::uint32_t j) const {
+    return grain[species[i] * ns + species[j]];
+  }
+  const ContactCoefficients &body(std::uint32_t i) const { return wall[species[i]]; }
+};
+
+// Continuous polydispersity: effective radius and mass per pair.
+struct PairwiseCoefficients {
+  Material material;
+  const double *radius, *inv_mass;
+  ContactCoefficients pair(std::uint32_t i, std::uint32_t j) const {
+    const double r_eff = radius[i] * radius[j] / (radius[i] + radius[j]);
+    const double m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
+    return hertz_mindlin_coefficients(material, r_eff, m_eff);
+  }
+  ContactCoefficients body(std::uint32_t i) const {
+    return hertz_mindlin_coefficients(material, radius[i], 1.0 / inv_mass[i]);
+  }
+};
+
+// Species table for a particle set: one species per distinct (diameter, density).
+struct SpeciesTable {
+  std::vector<double> radius, density;  // per species
+  std::vector<ContactCoefficients> grain, wall;
+  int count() const { return int(radius.size()); }
+};
+
+// Assigns p.species; returns the table. More than `max_species` kinds give an empty table
+// (the caller then uses PairwiseCoefficients).
+SpeciesTable assign_species(Particles &p, const Material &mat, int max_species = 16);
+
+} // namespace granlift

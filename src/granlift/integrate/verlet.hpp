@@ -1,0 +1,18 @@
+#pragma once
+// Velocity Verlet for translation and rotation (SPEC §2), with the kinematic groups of SPEC §3.
+// A step is kick(dt/2), drift(dt), forces, kick(dt/2); the damping forces see the half-step
+// velocities, as in LAMMPS and LIGGGHTS.
+#include <vector>
+
+#include "granlift/core/particles.hpp"
+
+namespace granlift {
+
+// v += h F/m, w += h T/I for the free degrees of freedom; imposed ones are set to their group's
+// values (prescribed: v = group velocity, w = 0; lid: vx, vy imposed, vz free, w = 0).
+void kick(Particles &p, const std::vector<Group> &groups, double h);
+
+// x += dt v for every particle.
+void drift(Particles &p, double dt);
+
+} // namespace granlift

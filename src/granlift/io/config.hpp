@@ -1,0 +1,73 @@
+#pragma once
+// The `granlift run` configuration: TOML parsed once into typed, validated structs (SPEC §6).
+// Strings stop here: nothing past this header sees a TOML node.
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "granlift/core/material.hpp"
+
+namespace granlift {
+
+// Bad user input (config, override, CSV). The message names the key, value or file:line.
+// The CLI prints it on one line and exits with status 2.
+struct InputError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct DomainConfig {
+  std::array<double, 2> x{0, 0}, y{0, 0}, z{0, 0};  // [lo, hi] in m; x, y periodic
+};
+
+struct TimeConfig {
+  double dt = 1e-5;        // [s]
+  std::int64_t steps = 0;  // number of steps to run
+};
+
+struct BottomWallConfig {
+  double z = 0;                             // plane height [m], normal +z
+  std::array<double, 3> velocity{0, 0, 0};  // in-plane velocity [m/s]; z component must be 0
+};
+
+struct CylinderConfig {
+  std::array<double, 2> center{0, 0};  // (x, z) of the axis [m]; the axis runs along y
+  double diameter = 0;                 // D [m]
+};
+
+struct NeighborConfig {
+  double skin = 0;  // Verlet skin [m]; 0 in the file means the default 0.1 d
+};
+
+struct OutputConfig {
+  std::int64_t every = 1000;  // steps between rows of series.csv
+};
+
+struct RunConfig {
+  DomainConfig domain;
+  Material material;
+  TimeConfig time;
+  std::array<double, 3> gravity{0, 0, -9.81};
+  std::filesystem::path particles_file;  // absolute, resolved against the config's folder
+  std::optional<BottomWallConfig> bottom_wall;
+  std::optional<CylinderConfig> cylinder;
+  NeighborConfig neighbor;
+  OutputConfig output;
+};
+
+// Parse and validate a run config. `overrides` are "section.key=value" strings applied before
+// validation (value parsed as a TOML value, e.g. 1e-5, [0,1], "file.csv"). Throws InputError
+// naming the offending key (with the nearest valid key for a misspelling).
+RunConfig load_run_config(const std::filesystem::path &file,
+                          const std::vector<std::string> &overrides = {});
+// Same, from TOML text; relative paths resolve against `base_dir`.
+RunConfig parse_run_config(const std::string &toml_text, const std::filesystem::path &base_dir,
+                           const std::vector<std::string> &overrides = {});
+
+// Every key with its resolved value, as TOML (written into the run folder).
+std::string to_toml(const RunConfig &cfg);
+
+} // namespace granlift

@@ -1,0 +1,312 @@
+#include "granlift/io/particle_csv.hpp"
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <fstream>
+#include <iterator>
+#include <numeric>
+#include <span>
+#include <stdexcept>
+#include <string_view>
+#include <system_error>
+#include <utility>
+#include <vector>
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include "granlift/io/config.hpp"
+#include "granlift/io/suggest.hpp"
+
+namespace granlift {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+namespace col {
+enum : int { id, x, y, z, vx, vy, vz, wx, wy, wz, diameter, density, count };
+}
+constexpr int n_columns = col::count;
+
+constexpr std::array<std::string_view, n_columns> column_names = {
+    "id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "diameter", "density"};
+
+std::string_view trim(std::string_view s) {
+  const auto first = s.find_first_not_of(" \t");
+  if (first == std::string_view::npos) return {};
+  const auto last = s.find_last_not_of(" \t");
+  return s.substr(first, last - first + 1);
+}
+
+std::string read_whole_file(const fs::path &file) {
+  std::error_code ec;
+  const fs::file_status st = fs::status(file, ec);
+  if (!fs::exists(st)) throw InputError(fmt::format("particle file '{}' not found", file.string()));
+  if (fs::is_directory(st))
+    throw InputError(fmt::format("particle file '{}' is a directory", file.string()));
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(fmt::format("cannot open particle file '{}'", file.string()));
+  std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  if (in.bad()) throw InputError(fmt::format("cannot read particle file '{}'", file.string()));
+  return text;
+}
+
+// Walks the text one line at a time, without the newline or a trailing CR.
+class Lines {
+public:
+  explicit Lines(std::string_view text) : text_(text) {}
+  bool next(std::string_view &line) {
+    if (pos_ >= text_.size()) return false;
+    auto end = text_.find('\n', pos_);
+    if (end == std::string_view::npos) end = text_.size();
+    line = text_.substr(pos_, end - pos_);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos_ = end + 1;
+    ++number_;
+    return true;
+  }
+  std::size_t number() const { return number_; }
+
+private:
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  std::size_t number_ = 0;
+};
+
+bool is_blank(std::string_view line) { return trim(line).empty(); }
+
+// Maps each field position of the header to its column.
+std::vector<int> parse_header(std::string_view header, const std::string &where) {
+  std::vector<int> field_column;
+  std::array<bool, n_columns> seen{};
+  std::size_t start = 0;
+  while (true) {
+    const auto comma = header.find(',', start);
+    const std::string_view name =
+        trim(header.substr(start, comma == std::string_view::npos ? header.npos : comma - start));
+    const auto it = std::find(column_names.begin(), column_names.end(), name);
+    if (it == column_names.end()) {
+      const std::string_view near = detail::nearest_name(name, column_names);
+      throw InputError(fmt::format("{}: unknown column '{}'{}", where, name,
+                                   near.empty() ? fmt::format(" (expected the columns {})",
+                                                              fmt::join(column_names, ","))
+                                                : fmt::format(" (did you mean '{}'?)", near)));
+    }
+    const int c = static_cast<int>(it - column_names.begin());
+    if (seen[c]) throw InputError(fmt::format("{}: column '{}' appears twice", where, name));
+    seen[c] = true;
+    field_column.push_back(c);
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  std::vector<std::string_view> missing;
+  for (int c = 0; c < n_columns; ++c)
+    if (!seen[c]) missing.push_back(column_names[c]);
+  if (!missing.empty())
+    throw InputError(fmt::format("{}: missing column{} '{}'", where, missing.size() > 1 ? "s" : "",
+                                 fmt::join(missing, "', '")));
+  return field_column;
+}
+
+// Where a row came from, formatted only when there is an error to report.
+struct RowPlace {
+  const std::string &file;
+  std::size_t line;
+};
+
+std::int64_t parse_id(std::string_view field, const RowPlace &at) {
+  std::int64_t v = 0;
+  const char *last = field.data() + field.size();
+  const auto [ptr, ec] = std::from_chars(field.data(), last, v);
+  if (ec == std::errc::result_out_of_range)
+    throw InputError(
+        fmt::format("{}:{}: column 'id': integer '{}' out of range", at.file, at.line, field));
+  if (ec != std::errc() || ptr != last)
+    throw InputError(fmt::format("{}:{}: column 'id': expected an integer, got '{}'", at.file,
+                                 at.line, field));
+  return v;
+}
+
+double parse_double(std::string_view field, int c, const RowPlace &at) {
+  std::string_view digits = field;
+  // from_chars rejects a leading '+', which other writers emit for exponents and signs alike.
+  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-') digits.remove_prefix(1);
+  double v = 0;
+  const char *last = digits.data() + digits.size();
+  const auto [ptr, ec] = std::from_chars(digits.data(), last, v);
+  if (ec == std::errc::result_out_of_range)
+    throw InputError(fmt::format("{}:{}: column '{}': number '{}' out of range", at.file, at.line,
+                                 column_names[c], field));
+  if (ec != std::errc() || ptr != last)
+    throw InputError(fmt::format("{}:{}: column '{}': expected a number, got '{}'", at.file,
+                                 at.line, column_names[c], field));
+  if (!std::isfinite(v))
+    throw InputError(fmt::format("{}:{}: column '{}': non-finite value '{}'", at.file, at.line,
+                                 column_names[c], field));
+  return v;
+}
+
+void reserve(Particles &p, std::size_t n) {
+  p.id.reserve(n);
+  for (auto *a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz, &p.fx, &p.fy,
+                  &p.fz, &p.tx, &p.ty, &p.tz, &p.radius, &p.density, &p.inv_mass,
+                  &p.inv_inertia})
+    a->reserve(n);
+  p.group.reserve(n);
+  p.species.reserve(n);
+}
+
+std::string io_error_message(const fs::path &file, std::string_view what, int err) {
+  return fmt::format("cannot write '{}': {}: {}", file.string(), what,
+                     std::error_code(err, std::generic_category()).message());
+}
+
+// Readers of `file` see either the old content or the new, never a partial write: the bytes go
+// to a temporary file in the same folder (rename is only atomic within one file system).
+void write_bytes_atomic(const fs::path &file, std::string_view bytes) {
+  static std::atomic<unsigned> counter{0};
+  const fs::path dir = file.parent_path();
+  fs::path tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    tmp = dir / fmt::format(".{}.tmp.{}.{}", file.filename().string(), ::getpid(), counter++);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST) break;
+  }
+  if (fd < 0) throw std::runtime_error(io_error_message(file, "cannot create a temporary file", errno));
+
+  const auto fail = [&](std::string_view what, int err) {
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(io_error_message(file, what, err));
+  };
+  const char *data = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("write failed", errno);
+    }
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  // Without fsync a crash soon after the rename can leave an empty file under the final name.
+  if (::fsync(fd) != 0) fail("fsync failed", errno);
+  const int closed = ::close(fd);
+  fd = -1;
+  if (closed != 0) fail("close failed", errno);
+  if (::rename(tmp.c_str(), file.c_str()) != 0) fail("rename failed", errno);
+}
+
+} // namespace
+
+Particles read_particle_csv(const std::filesystem::path &file) {
+  const std::string text = read_whole_file(file);
+  const std::string name = file.string();
+  Lines lines(text);
+  std::string_view line;
+
+  bool have_header = false;
+  while (lines.next(line))
+    if (!is_blank(line)) {
+      have_header = true;
+      break;
+    }
+  if (!have_header)
+    throw InputError(fmt::format("{}: empty file, expected the header '{}'", name,
+                                 fmt::join(column_names, ",")));
+  if (lines.number() == 1 && line.starts_with("\xEF\xBB\xBF")) line.remove_prefix(3);
+  const std::vector<int> field_column =
+      parse_header(line, fmt::format("{}:{}", name, lines.number()));
+
+  Particles p;
+  reserve(p, static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')));
+  std::vector<std::pair<std::int64_t, std::size_t>> id_lines;
+  std::array<std::string_view, n_columns> fields;
+  while (lines.next(line)) {
+    if (is_blank(line)) continue;
+    const RowPlace at{name, lines.number()};
+    std::size_t n_fields = 0;
+    std::size_t start = 0;
+    while (true) {
+      const auto comma = line.find(',', start);
+      const std::size_t end = comma == std::string_view::npos ? line.size() : comma;
+      if (n_fields < field_column.size())
+        fields[field_column[n_fields]] = trim(line.substr(start, end - start));
+      ++n_fields;
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+    if (n_fields != field_column.size())
+      throw InputError(fmt::format("{}:{}: expected {} fields, got {}", name, at.line,
+                                   field_column.size(), n_fields));
+    for (int c = 0; c < n_columns; ++c)
+      if (fields[c].empty())
+        throw InputError(
+            fmt::format("{}:{}: column '{}': empty field", name, at.line, column_names[c]));
+
+    const std::int64_t pid = parse_id(fields[col::id], at);
+    std::array<double, n_columns> v{};
+    for (int c = col::x; c < n_columns; ++c) v[c] = parse_double(fields[c], c, at);
+    for (const int c : {col::diameter, col::density})
+      if (v[c] <= 0)
+        throw InputError(fmt::format("{}:{}: column '{}' must be > 0, got {}", name, at.line,
+                                     column_names[c], fields[c]));
+    const double pos[3] = {v[col::x], v[col::y], v[col::z]};
+    const double vel[3] = {v[col::vx], v[col::vy], v[col::vz]};
+    const double omega[3] = {v[col::wx], v[col::wy], v[col::wz]};
+    p.push_back(pid, pos, vel, omega, v[col::diameter], v[col::density]);
+    id_lines.emplace_back(pid, lines.number());
+  }
+
+  std::sort(id_lines.begin(), id_lines.end());
+  const auto dup = std::adjacent_find(id_lines.begin(), id_lines.end(),
+                                      [](const auto &a, const auto &b) { return a.first == b.first; });
+  if (dup != id_lines.end())
+    throw InputError(fmt::format("{}:{}: duplicate id {} (first on line {})", name,
+                                 std::next(dup)->second, dup->first, dup->second));
+  return p;
+}
+
+void check_particles_in_box(const Particles &p, const Box &box) {
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]))
+      throw InputError(fmt::format("particle id {}: non-finite position ({}, {}, {})", p.id[i],
+                                   p.x[i], p.y[i], p.z[i]));
+    if (p.z[i] < box.lo[2] || p.z[i] > box.hi[2])
+      throw InputError(fmt::format("particle id {}: z = {} lies outside the box [{}, {}] along z",
+                                   p.id[i], p.z[i], box.lo[2], box.hi[2]));
+  }
+}
+
+void write_particle_csv(const std::filesystem::path &file, const Particles &p) {
+  std::vector<std::size_t> order(p.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  fmt::memory_buffer buf;
+  fmt::format_to(std::back_inserter(buf), "{}\n", fmt::join(column_names, ","));
+  for (const std::size_t i : order)
+    fmt::format_to(std::back_inserter(buf),
+                   "{},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},"
+                   "{:.17g},{:.17g}\n",
+                   p.id[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i],
+                   p.wz[i], 2.0 * p.radius[i], p.density[i]);
+  write_bytes_atomic(file, std::string_view(buf.data(), buf.size()));
+}
+
+void write_file_atomic(const std::filesystem::path &file, const std::string &text) {
+  write_bytes_atomic(file, text);
+}
+
+} // namespace granlift

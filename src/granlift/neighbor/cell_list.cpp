@@ -1,0 +1,47 @@
+#include "granlift/neighbor/cell_list.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace granlift {
+
+CellGrid CellGrid::make(const Box &box, double range) {
+  CellGrid g;
+  for (int a = 0; a < 3; ++a) {
+    const double L = box.length(a);
+    g.n[a] = std::max(1, int(std::floor(L / range)));
+    g.size[a] = L / g.n[a];
+    g.lo[a] = box.lo[a];
+  }
+  if (g.n[0] < 3 || g.n[1] < 3)
+    throw std::invalid_argument("the periodic box must be at least 3 interaction ranges (" +
+                                std::to_string(range) + " m) wide in x and y");
+  return g;
+}
+
+int CellGrid::cell_of(double x, double y, double z) const {
+  const double p[3] = {x, y, z};
+  int c[3];
+  for (int a = 0; a < 3; ++a)
+    c[a] = std::clamp(int(std::floor((p[a] - lo[a]) / size[a])), 0, n[a] - 1);
+  return (c[2] * n[1] + c[1]) * n[0] + c[0];
+}
+
+void CellList::build(const CellGrid &grid, const double *x, const double *y, const double *z,
+                     std::size_t n) {
+  const std::size_t nc = grid.count();
+  cell.resize(n);
+  start.assign(nc + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = std::uint32_t(grid.cell_of(x[i], y[i], z[i]));
+    ++start[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+  order.resize(n);
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) order[fill[cell[i]]++] = std::uint32_t(i);
+}
+
+} // namespace granlift

@@ -1,0 +1,123 @@
+#include "granlift/neighbor/pair_list.hpp"
+
+#include <algorithm>
+
+namespace granlift {
+
+namespace {
+// Own cell plus the 13 "forward" neighbours: each unordered pair of cells is visited once.
+constexpr int kStencil[14][3] = {{0, 0, 0},   {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
+                                 {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
+                                 {1, 0, 1},   {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+
+template <class Visit>
+void visit_neighbours(std::uint32_t i, const Box &box, const CellGrid &g, const CellList &cells,
+                      const double *x, const double *y, const double *z, const double *radius,
+                      double skin, Visit &&visit) {
+  const std::uint32_t c = cells.cell[i];
+  const int cx = int(c % g.n[0]), cy = int((c / g.n[0]) % g.n[1]), cz = int(c / (g.n[0] * g.n[1]));
+  const double lx = box.length(0), ly = box.length(1);
+  for (const auto &o : kStencil) {
+    const int nz = cz + o[2];
+    if (nz < 0 || nz >= g.n[2]) continue;
+    int nx = cx + o[0], ny = cy + o[1];
+    int kx = 0, ky = 0;  // image of the neighbour cell: -1, 0, +1 box lengths
+    if (nx < 0) nx += g.n[0], kx = -1;
+    else if (nx >= g.n[0]) nx -= g.n[0], kx = 1;
+    if (ny < 0) ny += g.n[1], ky = -1;
+    else if (ny >= g.n[1]) ny -= g.n[1], ky = 1;
+    const std::uint8_t code = std::uint8_t((kx + 1) + 3 * (ky + 1));
+    const double sx = -kx * lx, sy = -ky * ly;
+    const std::uint32_t nc = std::uint32_t((nz * g.n[1] + ny) * g.n[0] + nx);
+    const bool same = (nc == c);
+    for (std::uint32_t q = cells.start[nc]; q < cells.start[nc + 1]; ++q) {
+      const std::uint32_t jj = cells.order[q];
+      if (same && jj <= i) continue;
+      const double dx = x[i] - x[jj] + sx, dy = y[i] - y[jj] + sy, dz = z[i] - z[jj];
+      const double cut = radius[i] + radius[jj] + skin;
+      if (dx * dx + dy * dy + dz * dz < cut * cut) visit(jj, code);
+    }
+  }
+}
+} // namespace
+
+void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
+                     const double *y, const double *z, const double *radius, std::size_t n,
+                     double skin) {
+  for (int kx = -1; kx <= 1; ++kx)
+    for (int ky = -1; ky <= 1; ++ky) {
+      shift_x[(kx + 1) + 3 * (ky + 1)] = -kx * box.length(0);
+      shift_y[(kx + 1) + 3 * (ky + 1)] = -ky * box.length(1);
+    }
+  offset.assign(n + 1, 0);
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t count = 0;
+    visit_neighbours(std::uint32_t(i), box, grid, cells, x, y, z, radius, skin,
+                     [&](std::uint32_t, std::uint8_t) { ++count; });
+    offset[i + 1] = count;
+  }
+  for (std::size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
+  const std::size_t np = offset[n];
+  j.resize(np);
+  image.resize(np);
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t p = offset[i];
+    visit_neighbours(std::uint32_t(i), box, grid, cells, x, y, z, radius, skin,
+                     [&](std::uint32_t jj, std::uint8_t code) {
+                       j[p] = jj;
+                       image[p] = code;
+                       ++p;
+                     });
+  }
+  rev_offset.assign(n + 1, 0);
+  for (std::size_t p = 0; p < np; ++p) ++rev_offset[j[p] + 1];
+  for (std::size_t k = 0; k < n; ++k) rev_offset[k + 1] += rev_offset[k];
+  rev_pair.resize(np);
+  std::vector<std::uint32_t> fill(rev_offset.begin(), rev_offset.end() - 1);
+  for (std::size_t p = 0; p < np; ++p) rev_pair[fill[j[p]]++] = std::uint32_t(p);
+  for (auto *a : {&hx, &hy, &hz}) a->assign(np, 0.0);
+  for (auto *a : {&fx, &fy, &fz, &cx, &cy, &cz}) a->assign(np, 0.0);
+}
+
+std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
+  const auto lo = std::uint64_t(std::min(a, b)), hi = std::uint64_t(std::max(a, b));
+  return (lo << 32) | (hi & 0xffffffffu);
+}
+
+std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t *id) {
+  std::vector<HistoryEntry> out;
+  const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
+      if (list.hx[p] == 0.0 && list.hy[p] == 0.0 && list.hz[p] == 0.0) continue;
+      const std::int64_t a = id[i], b = id[list.j[p]];
+      const double sign = a < b ? 1.0 : -1.0;
+      out.push_back({pair_key(a, b), sign * list.hx[p], sign * list.hy[p], sign * list.hz[p]});
+    }
+  std::sort(out.begin(), out.end(),
+            [](const HistoryEntry &l, const HistoryEntry &r) { return l.key < r.key; });
+  return out;
+}
+
+void restore_history(PairList &list, const std::int64_t *id,
+                     const std::vector<HistoryEntry> &saved) {
+  if (saved.empty()) return;
+  const std::size_t n = list.offset.size() - 1;
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
+      const std::int64_t a = id[i], b = id[list.j[p]];
+      const std::uint64_t key = pair_key(a, b);
+      auto it = std::lower_bound(saved.begin(), saved.end(), key,
+                                 [](const HistoryEntry &e, std::uint64_t k) { return e.key < k; });
+      if (it == saved.end() || it->key != key) continue;
+      const double sign = a < b ? 1.0 : -1.0;
+      list.hx[p] = sign * it->sx;
+      list.hy[p] = sign * it->sy;
+      list.hz[p] = sign * it->sz;
+    }
+}
+
+} // namespace granlift

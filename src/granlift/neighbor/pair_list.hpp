@@ -1,0 +1,53 @@
+#pragma once
+// Half Verlet pair list in CSR form with a skin, and the per-pair state that lives with it:
+// the tangential history (keyed by the id pair across rebuilds) and the per-pair force
+// written by the force pass and reduced per particle in a fixed order.
+#include <cstdint>
+#include <vector>
+
+#include "granlift/core/box.hpp"
+#include "granlift/neighbor/cell_list.hpp"
+
+namespace granlift {
+
+struct PairList {
+  // Pairs of particle i are offset[i] .. offset[i+1]-1; each pair appears once (i first).
+  std::vector<std::uint32_t> offset;
+  std::vector<std::uint32_t> j;
+  // Periodic image of j as seen from i: separation = x_i - x_j + shift_x[code] (and y).
+  std::vector<std::uint8_t> image;
+  double shift_x[9] = {}, shift_y[9] = {};
+
+  // Reverse CSR: the pairs in which particle k is the second member, ascending.
+  std::vector<std::uint32_t> rev_offset, rev_pair;
+
+  // Tangential spring of each pair: displacement of i relative to j [m].
+  std::vector<double> hx, hy, hz;
+  // Force pass output: force on i, and n x Ft (each grain's torque is -r times it).
+  std::vector<double> fx, fy, fz, cx, cy, cz;
+
+  std::size_t size() const { return j.size(); }
+
+  // Build the list of all pairs closer than r_i + r_j + skin. Positions must lie in the box
+  // in x and y. Every pair's history starts at zero.
+  void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
+             const double *y, const double *z, const double *radius, std::size_t n,
+             double skin);
+};
+
+// Contact history keyed by global ids, independent of array order: (min id, max id) -> the
+// spring of the min-id grain relative to the max-id grain. Used to carry history across a
+// rebuild, a spatial re-sort or a restart.
+struct HistoryEntry {
+  std::uint64_t key;
+  double sx, sy, sz;
+};
+
+std::uint64_t pair_key(std::int64_t a, std::int64_t b);
+// Non-zero springs of `list`, sorted by key.
+std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t *id);
+// Set each pair's spring from `saved` (sorted by key); pairs not found keep zero.
+void restore_history(PairList &list, const std::int64_t *id,
+                     const std::vector<HistoryEntry> &saved);
+
+} // namespace granlift

@@ -1,0 +1,205 @@
+#include "granlift/simulation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+
+#include "granlift/integrate/verlet.hpp"
+
+namespace granlift {
+
+namespace {
+struct Timer {
+  double &acc;
+  double t0 = omp_get_wtime();
+  ~Timer() { acc += omp_get_wtime() - t0; }
+};
+} // namespace
+
+Simulation::Simulation(SimulationSetup setup, Particles particles)
+    : setup_(std::move(setup)), p_(std::move(particles)) {
+  if (setup_.skin <= 0) setup_.skin = 0.1 * setup_.material.diameter;
+  if (setup_.groups.empty()) setup_.groups.push_back(Group{});
+  for (std::size_t i = 0; i < p_.size(); ++i) {
+    if (p_.id[i] < 0 || p_.id[i] > std::int64_t(0xffffffff))
+      throw std::invalid_argument("particle id " + std::to_string(p_.id[i]) +
+                                  " outside [0, 2^32)");
+    if (p_.group[i] >= setup_.groups.size())
+      throw std::invalid_argument("particle " + std::to_string(p_.id[i]) + " has unknown group " +
+                                  std::to_string(p_.group[i]));
+  }
+  bodies_.walls = setup_.walls;
+  bodies_.has_cylinder = setup_.cylinder.has_value();
+  if (bodies_.has_cylinder) bodies_.cylinder = *setup_.cylinder;
+  if (bodies_.count() > kMaxBodies)
+    throw std::invalid_argument("at most " + std::to_string(kMaxBodies) + " rigid bodies");
+  body_hist_.resize(bodies_.count());
+  for (auto &h : body_hist_) h.resize(p_.size());
+  species_ = assign_species(p_, setup_.material);
+  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  if (max_radius_ == 0) max_radius_ = 0.5 * setup_.material.diameter;
+  grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
+  rebuild();
+  compute_forces();
+}
+
+template <class F> void Simulation::with_coefficients(F &&f) {
+  if (species_.count() == 1) {
+    f(UniformCoefficients{species_.grain[0], species_.wall[0]});
+  } else if (species_.count() > 1) {
+    f(SpeciesCoefficients{species_.grain.data(), species_.wall.data(), p_.species.data(),
+                          species_.count()});
+  } else {
+    f(PairwiseCoefficients{setup_.material, p_.radius.data(), p_.inv_mass.data()});
+  }
+}
+
+void Simulation::compute_forces() {
+  // Walls may have been given new velocities between steps.
+  for (std::size_t k = 0; k < bodies_.walls.size(); ++k) bodies_.walls[k] = setup_.walls[k];
+  with_coefficients([&](const auto &coef) {
+    {
+      Timer t{times_.pair_forces};
+      pair_contacts_ = compute_pair_forces(p_, list_, coef, setup_.dt);
+    }
+    Timer t{times_.reduce};
+    body_forces_ = reduce_forces(p_, list_, setup_.box, bodies_, body_hist_, setup_.groups,
+                                 setup_.gravity.data(), coef, setup_.dt);
+  });
+}
+
+void Simulation::step() {
+  {
+    Timer t{times_.integrate};
+    kick(p_, setup_.groups, 0.5 * setup_.dt);
+    drift(p_, setup_.dt);
+  }
+  if (needs_rebuild()) rebuild();
+  compute_forces();
+  {
+    Timer t{times_.integrate};
+    kick(p_, setup_.groups, 0.5 * setup_.dt);
+  }
+  ++step_;
+}
+
+void Simulation::run(std::int64_t steps) {
+  for (std::int64_t s = 0; s < steps; ++s) step();
+}
+
+bool Simulation::needs_rebuild() const {
+  Timer t{const_cast<StageTimes &>(times_).rebuild};
+  const double limit = 0.25 * setup_.skin * setup_.skin;
+  const std::size_t n = p_.size();
+  double worst = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : worst)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = p_.x[i] - ref_x_[i], dy = p_.y[i] - ref_y_[i], dz = p_.z[i] - ref_z_[i];
+    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+  }
+  return worst > limit;
+}
+
+void Simulation::rebuild() {
+  Timer t{times_.rebuild};
+  const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
+  const std::size_t n = p_.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    p_.x[i] = setup_.box.wrap(0, p_.x[i]);
+    p_.y[i] = setup_.box.wrap(1, p_.y[i]);
+  }
+  cells_.build(grid_, p_.x.data(), p_.y.data(), p_.z.data(), n);
+  if (setup_.spatial_sort) {
+    p_.permute(cells_.order);
+    std::vector<double> scratch(n);
+    for (auto &h : body_hist_)
+      for (auto *a : {&h.sx, &h.sy, &h.sz}) {
+        for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[cells_.order[k]];
+        a->swap(scratch);
+      }
+    std::vector<std::uint32_t> cell(n);
+    for (std::size_t k = 0; k < n; ++k) cell[k] = cells_.cell[cells_.order[k]];
+    cells_.cell.swap(cell);
+    for (std::size_t k = 0; k < n; ++k) cells_.order[k] = std::uint32_t(k);
+    index_valid_ = false;
+  }
+  list_.build(setup_.box, grid_, cells_, p_.x.data(), p_.y.data(), p_.z.data(),
+              p_.radius.data(), n, setup_.skin);
+  restore_history(list_, p_.id.data(), saved);
+  ref_x_ = p_.x;
+  ref_y_ = p_.y;
+  ref_z_ = p_.z;
+  ++rebuilds_;
+}
+
+std::array<double, 3> Simulation::cylinder_force() const {
+  if (!bodies_.has_cylinder) return {0, 0, 0};
+  return body_forces_.force[bodies_.walls.size()];
+}
+
+std::int64_t Simulation::cylinder_contacts() const {
+  return bodies_.has_cylinder ? body_forces_.contacts[bodies_.walls.size()] : 0;
+}
+
+namespace {
+// Sum over fixed blocks in block order: the same bits whatever the thread count.
+template <class F> double block_sum(std::size_t n, F &&term) {
+  const std::size_t nb = (n + kReductionBlock - 1) / kReductionBlock;
+  std::vector<double> part(nb, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < nb; ++b) {
+    double s = 0.0;
+    for (std::size_t i = b * kReductionBlock; i < std::min(n, (b + 1) * kReductionBlock); ++i)
+      s += term(i);
+    part[b] = s;
+  }
+  double total = 0.0;
+  for (double s : part) total += s;
+  return total;
+}
+} // namespace
+
+double Simulation::kinetic_energy() const {
+  return block_sum(p_.size(), [&](std::size_t i) {
+    return 0.5 * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) /
+           p_.inv_mass[i];
+  });
+}
+
+double Simulation::rotational_energy() const {
+  return block_sum(p_.size(), [&](std::size_t i) {
+    return 0.5 * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]) /
+           p_.inv_inertia[i];
+  });
+}
+
+std::size_t Simulation::index_of(std::int64_t id) const {
+  if (!index_valid_) {
+    index_.clear();
+    for (std::size_t i = 0; i < p_.size(); ++i) index_[p_.id[i]] = i;
+    index_valid_ = true;
+  }
+  auto it = index_.find(id);
+  if (it == index_.end()) throw std::out_of_range("no particle with id " + std::to_string(id));
+  return it->second;
+}
+
+std::optional<std::array<double, 3>> Simulation::pair_history(std::int64_t a,
+                                                              std::int64_t b) const {
+  const std::size_t ia = index_of(a), ib = index_of(b);
+  for (auto [first, second, sign] : {std::tuple{ia, ib, 1.0}, std::tuple{ib, ia, -1.0}})
+    for (std::uint32_t q = list_.offset[first]; q < list_.offset[first + 1]; ++q)
+      if (list_.j[q] == second)
+        return std::array<double, 3>{sign * list_.hx[q], sign * list_.hy[q], sign * list_.hz[q]};
+  return std::nullopt;
+}
+
+std::array<double, 3> Simulation::body_history(std::size_t k, std::int64_t a) const {
+  const std::size_t i = index_of(a);
+  return {body_hist_.at(k).sx[i], body_hist_.at(k).sy[i], body_hist_.at(k).sz[i]};
+}
+
+} // namespace granlift

@@ -1,0 +1,103 @@
+#pragma once
+// The Simulation owns the particle data, the pair list with its history and the rigid bodies,
+// and fixes the order of the stages of a step (ARCHITECTURE.md). The stages themselves are
+// free functions (neighbor/, forces/, integrate/).
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <unordered_map>
+#include <vector>
+
+#include "granlift/core/box.hpp"
+#include "granlift/core/material.hpp"
+#include "granlift/core/particles.hpp"
+#include "granlift/forces/coefficients.hpp"
+#include "granlift/forces/contact_forces.hpp"
+#include "granlift/geometry/obstacles.hpp"
+#include "granlift/neighbor/cell_list.hpp"
+#include "granlift/neighbor/pair_list.hpp"
+
+namespace granlift {
+
+struct SimulationSetup {
+  Box box;
+  Material material;
+  double dt = 1e-5;                           // [s]
+  std::array<double, 3> gravity{0, 0, -9.81}; // [m/s^2], applied to groups with gravity on
+  double skin = 0;                            // Verlet skin [m]; 0 means 0.1 d
+  std::vector<Group> groups{Group{}};         // group 0: free grains with gravity
+  std::vector<PlaneWall> walls;
+  std::optional<Cylinder> cylinder;
+  bool spatial_sort = true;  // reorder particles by cell at every rebuild
+};
+
+// Wall-clock seconds spent in each stage since construction.
+struct StageTimes {
+  double pair_forces = 0, reduce = 0, integrate = 0, rebuild = 0;
+};
+
+class Simulation {
+public:
+  // Throws std::invalid_argument for ids outside [0, 2^32), an unknown group index, more
+  // rigid bodies than kMaxBodies, or a box too small for the cell list.
+  Simulation(SimulationSetup setup, Particles particles);
+
+  void step();
+  void run(std::int64_t steps);
+
+  const Particles &particles() const { return p_; }
+  const SimulationSetup &setup() const { return setup_; }
+  // Groups may be changed between steps (switch gravity off, set the drive velocity).
+  std::vector<Group> &groups() { return setup_.groups; }
+  // Wall velocities may be changed between steps (start the drive).
+  std::vector<PlaneWall> &walls() { return setup_.walls; }
+
+  std::int64_t step_count() const { return step_; }
+  double time() const { return step_ * setup_.dt; }
+  std::int64_t rebuilds() const { return rebuilds_; }
+  std::size_t pair_count() const { return list_.size(); }
+  std::int64_t pair_contacts() const { return pair_contacts_; }
+  const StageTimes &stage_times() const { return times_; }
+
+  // Force the grains exert on wall k / on the cylinder, and their contact counts, this step.
+  std::array<double, 3> wall_force(std::size_t k) const { return body_forces_.force[k]; }
+  std::array<double, 3> cylinder_force() const;
+  std::int64_t wall_contacts(std::size_t k) const { return body_forces_.contacts[k]; }
+  std::int64_t cylinder_contacts() const;
+
+  double kinetic_energy() const;     // sum of m v^2 / 2 [J]
+  double rotational_energy() const;  // sum of I w^2 / 2 [J]
+
+  // Current array index of a global id (the store is re-sorted; do not keep indices).
+  std::size_t index_of(std::int64_t id) const;
+  // Tangential spring of grain a relative to grain b, if the pair is in the list.
+  std::optional<std::array<double, 3>> pair_history(std::int64_t a, std::int64_t b) const;
+  // Tangential spring of grain a against body k (walls first, then the cylinder).
+  std::array<double, 3> body_history(std::size_t k, std::int64_t a) const;
+
+  // Rebuild the pair list (and re-sort, if enabled) now, carrying the history over.
+  void rebuild();
+
+private:
+  bool needs_rebuild() const;
+  void compute_forces();
+  template <class F> void with_coefficients(F &&f);
+
+  SimulationSetup setup_;
+  Particles p_;
+  Bodies bodies_;
+  std::vector<BodyHistory> body_hist_;
+  SpeciesTable species_;
+  CellGrid grid_;
+  CellList cells_;
+  PairList list_;
+  std::vector<double> ref_x_, ref_y_, ref_z_;
+  mutable std::unordered_map<std::int64_t, std::size_t> index_;
+  mutable bool index_valid_ = false;
+  BodyForces body_forces_;
+  std::int64_t step_ = 0, rebuilds_ = 0, pair_contacts_ = 0;
+  double max_radius_ = 0;
+  StageTimes times_;
+};
+
+} // namespace granlift

@@ -1,0 +1,18 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable per tier; every test of a tier carries the tier's CTest label.
+foreach(tier unit physics invariance)
+  file(GLOB tier_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${tier}/*.cpp)
+  if(tier_sources)
+    add_executable(${tier}_tests ${tier_sources})
+    target_link_libraries(${tier}_tests PRIVATE granlift_engine GTest::gtest_main)
+    target_include_directories(${tier}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_definitions(${tier}_tests PRIVATE
+      GRANLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      GRANLIFT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+      GRANLIFT_BINARY="$<TARGET_FILE:granlift>")
+    add_dependencies(${tier}_tests granlift)
+    gtest_discover_tests(${tier}_tests PROPERTIES LABELS ${tier} DISCOVERY_TIMEOUT 60)
+  endif()
+endforeach()

@@ -1,0 +1,502 @@
+// The run config: TOML -> validated RunConfig, overrides, errors naming the key, to_toml.
+#include "granlift/io/config.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+namespace granlift {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Substring check with both strings in the failure message (gtest alone, no gmock).
+::testing::AssertionResult contains(const std::string &text, const std::string &part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part
+                                       << "\"";
+}
+
+const std::string minimal = R"([domain]
+x = [0.0, 0.1]
+y = [0.0, 0.02]
+z = [0.0, 0.2]
+
+[time]
+steps = 100
+
+[particles]
+file = "state.csv"
+)";
+
+const std::string full = R"([domain]
+x = [-0.05, 0.05]
+y = [0.0, 0.015]
+z = [0.0, 0.18]
+
+[material]
+diameter = 2e-3
+density = 2600.0
+young = 6e6
+poisson = 0.4
+restitution = 0.7
+friction = 0.3
+
+[time]
+dt = 8e-6
+steps = 250000
+
+[gravity]
+g = [0.5, 0.0, -9.81]
+
+[particles]
+file = "in/state.csv"
+
+[bottom_wall]
+z = 0.001
+velocity = [0.05, 0.01, 0.0]
+
+[cylinder]
+center = [0.01, 0.09]
+diameter = 0.005
+
+[neighbor]
+skin = 3e-4
+
+[output]
+every = 250
+)";
+
+// Every failure message of one parse; empty when it succeeded.
+std::string error_of(const std::string &text, const std::vector<std::string> &overrides = {}) {
+  try {
+    parse_run_config(text, "/base", overrides);
+  } catch (const InputError &e) {
+    return e.what();
+  }
+  return {};
+}
+
+void expect_same(const RunConfig &a, const RunConfig &b) {
+  EXPECT_EQ(a.domain.x, b.domain.x);
+  EXPECT_EQ(a.domain.y, b.domain.y);
+  EXPECT_EQ(a.domain.z, b.domain.z);
+  EXPECT_EQ(a.material.diameter, b.material.diameter);
+  EXPECT_EQ(a.material.density, b.material.density);
+  EXPECT_EQ(a.material.young, b.material.young);
+  EXPECT_EQ(a.material.poisson, b.material.poisson);
+  EXPECT_EQ(a.material.restitution, b.material.restitution);
+  EXPECT_EQ(a.material.friction, b.material.friction);
+  EXPECT_EQ(a.time.dt, b.time.dt);
+  EXPECT_EQ(a.time.steps, b.time.steps);
+  EXPECT_EQ(a.gravity, b.gravity);
+  EXPECT_EQ(a.particles_file, b.particles_file);
+  ASSERT_EQ(a.bottom_wall.has_value(), b.bottom_wall.has_value());
+  if (a.bottom_wall) {
+    EXPECT_EQ(a.bottom_wall->z, b.bottom_wall->z);
+    EXPECT_EQ(a.bottom_wall->velocity, b.bottom_wall->velocity);
+  }
+  ASSERT_EQ(a.cylinder.has_value(), b.cylinder.has_value());
+  if (a.cylinder) {
+    EXPECT_EQ(a.cylinder->center, b.cylinder->center);
+    EXPECT_EQ(a.cylinder->diameter, b.cylinder->diameter);
+  }
+  EXPECT_EQ(a.neighbor.skin, b.neighbor.skin);
+  EXPECT_EQ(a.output.every, b.output.every);
+}
+
+class TempDir {
+public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    path_ = fs::temp_directory_path() /
+            fmt::format("granlift_test_config_{}_{}", ::getpid(), counter++);
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path &path() const { return path_; }
+
+private:
+  fs::path path_;
+};
+
+void write_text(const fs::path &file, const std::string &text) {
+  fs::create_directories(file.parent_path());
+  std::ofstream(file, std::ios::binary) << text;
+}
+
+TEST(RunConfig, MinimalConfigTakesSpecDefaults) {
+  const RunConfig c = parse_run_config(minimal, "/base");
+  EXPECT_EQ(c.domain.x, (std::array<double, 2>{0.0, 0.1}));
+  EXPECT_EQ(c.domain.z, (std::array<double, 2>{0.0, 0.2}));
+  const Material spec;
+  EXPECT_EQ(c.material.diameter, spec.diameter);
+  EXPECT_EQ(c.material.density, spec.density);
+  EXPECT_EQ(c.material.young, spec.young);
+  EXPECT_EQ(c.material.poisson, spec.poisson);
+  EXPECT_EQ(c.material.restitution, spec.restitution);
+  EXPECT_EQ(c.material.friction, spec.friction);
+  EXPECT_EQ(c.time.dt, 1e-5);
+  EXPECT_EQ(c.time.steps, 100);
+  EXPECT_EQ(c.gravity, (std::array<double, 3>{0, 0, -9.81}));
+  EXPECT_EQ(c.particles_file, fs::path("/base/state.csv"));
+  EXPECT_FALSE(c.bottom_wall.has_value());
+  EXPECT_FALSE(c.cylinder.has_value());
+  EXPECT_EQ(c.neighbor.skin, 0.1 * spec.diameter);
+  EXPECT_EQ(c.output.every, 1000);
+}
+
+TEST(RunConfig, FullConfigReadsEveryKey) {
+  const RunConfig c = parse_run_config(full, "/base");
+  EXPECT_EQ(c.domain.x, (std::array<double, 2>{-0.05, 0.05}));
+  EXPECT_EQ(c.domain.y, (std::array<double, 2>{0.0, 0.015}));
+  EXPECT_EQ(c.domain.z, (std::array<double, 2>{0.0, 0.18}));
+  EXPECT_EQ(c.material.diameter, 2e-3);
+  EXPECT_EQ(c.material.density, 2600.0);
+  EXPECT_EQ(c.material.young, 6e6);
+  EXPECT_EQ(c.material.poisson, 0.4);
+  EXPECT_EQ(c.material.restitution, 0.7);
+  EXPECT_EQ(c.material.friction, 0.3);
+  EXPECT_EQ(c.time.dt, 8e-6);
+  EXPECT_EQ(c.time.steps, 250000);
+  EXPECT_EQ(c.gravity, (std::array<double, 3>{0.5, 0.0, -9.81}));
+  EXPECT_EQ(c.particles_file, fs::path("/base/in/state.csv"));
+  ASSERT_TRUE(c.bottom_wall.has_value());
+  EXPECT_EQ(c.bottom_wall->z, 0.001);
+  EXPECT_EQ(c.bottom_wall->velocity, (std::array<double, 3>{0.05, 0.01, 0.0}));
+  ASSERT_TRUE(c.cylinder.has_value());
+  EXPECT_EQ(c.cylinder->center, (std::array<double, 2>{0.01, 0.09}));
+  EXPECT_EQ(c.cylinder->diameter, 0.005);
+  EXPECT_EQ(c.neighbor.skin, 3e-4);
+  EXPECT_EQ(c.output.every, 250);
+}
+
+TEST(RunConfig, IntegersAreAcceptedWhereFloatsAreExpected) {
+  const RunConfig c =
+      parse_run_config(minimal, "/base", {"domain.x=[0, 1]", "material.density=2500"});
+  EXPECT_EQ(c.domain.x, (std::array<double, 2>{0.0, 1.0}));
+  EXPECT_EQ(c.material.density, 2500.0);
+}
+
+TEST(RunConfigErrors, UnknownKeySuggestsTheNearestKey) {
+  EXPECT_EQ(error_of(minimal + "[material]\nyoungs = 5e6\n"),
+            "unknown key 'material.youngs' (did you mean 'material.young'?)");
+  EXPECT_EQ(error_of(minimal + "[output]\nevry = 5\n"),
+            "unknown key 'output.evry' (did you mean 'output.every'?)");
+}
+
+TEST(RunConfigErrors, UnknownKeyFarFromAnyListsTheValidKeys) {
+  EXPECT_EQ(error_of(minimal + "[time]\nzzzzzz = 5\n"),
+            "unknown key 'time.zzzzzz' (valid keys in [time]: dt, steps)");
+}
+
+TEST(RunConfigErrors, KeyInTheWrongSectionPointsToItsSection) {
+  const std::string text = R"([domain]
+x = [0.0, 0.1]
+y = [0.0, 0.02]
+z = [0.0, 0.2]
+[time]
+steps = 1
+density = 2500
+[particles]
+file = "s.csv"
+)";
+  EXPECT_EQ(error_of(text), "unknown key 'time.density' (did you mean 'material.density'?)");
+  EXPECT_EQ(error_of("dt = 1e-5\n" + minimal), "unknown key 'dt' (did you mean 'time.dt'?)");
+}
+
+TEST(RunConfigErrors, UnknownSectionSuggestsTheNearestSection) {
+  EXPECT_EQ(error_of(minimal + "[materail]\ndiameter = 1e-3\n"),
+            "unknown section [materail] (did you mean 'material'?)");
+  EXPECT_EQ(error_of(minimal + "[material.extra]\nfoo = 1\n"),
+            "unknown key 'material.extra' (valid keys in [material]: diameter, density, young, "
+            "poisson, restitution, friction)");
+}
+
+TEST(RunConfigErrors, SectionThatIsNotATableIsRefused) {
+  EXPECT_EQ(error_of("gravity = [0, 0, -9.81]\n" + minimal),
+            "'gravity' must be a table (a [gravity] section)");
+}
+
+struct Case {
+  std::vector<std::string> overrides;
+  std::vector<std::string> expected;  // substrings of the message
+};
+
+void expect_errors(const std::vector<Case> &cases) {
+  for (const Case &c : cases) {
+    const std::string message = error_of(minimal, c.overrides);
+    SCOPED_TRACE(c.overrides.front());
+    EXPECT_FALSE(message.empty());
+    for (const std::string &s : c.expected) EXPECT_TRUE(contains(message, s));
+  }
+}
+
+TEST(RunConfigErrors, WrongTypesNameTheKeyAndTheExpectedType) {
+  expect_errors({
+      {{"material.young=\"abc\""}, {"'material.young' must be a number", "string \"abc\""}},
+      {{"material.friction=true"}, {"'material.friction' must be a number", "boolean"}},
+      {{"domain.x=[0, 1, 2]"}, {"'domain.x' must be an array of 2 numbers [lo, hi]", "3 elem"}},
+      {{"domain.y=0.5"}, {"'domain.y' must be an array of 2 numbers", "floating-point 0.5"}},
+      {{"domain.z=[0, \"a\"]"}, {"'domain.z' element 1 must be a number"}},
+      {{"gravity.g=[0, -9.81]"}, {"'gravity.g' must be an array of 3 numbers [gx, gy, gz]"}},
+      {{"time.steps=1.5"}, {"'time.steps' must be an integer", "floating-point 1.5"}},
+      {{"time.steps=\"10\""}, {"'time.steps' must be an integer", "string"}},
+      {{"output.every=2.0"}, {"'output.every' must be an integer"}},
+      {{"particles.file=3"}, {"'particles.file' must be a string", "integer 3"}},
+  });
+}
+
+TEST(RunConfigErrors, MissingRequiredKeysAreNamed) {
+  EXPECT_EQ(error_of("[time]\nsteps = 1\n[particles]\nfile = \"s.csv\"\n"),
+            "missing required key 'domain.x' (an array of 2 numbers [lo, hi])");
+  const std::string no_z = "[domain]\nx = [0, 1]\ny = [0, 1]\n[time]\nsteps = 1\n"
+                           "[particles]\nfile = \"s.csv\"\n";
+  EXPECT_TRUE(contains(error_of(no_z), "missing required key 'domain.z'"));
+  const std::string no_steps =
+      "[domain]\nx = [0, 1]\ny = [0, 1]\nz = [0, 1]\n[particles]\nfile = \"s.csv\"\n";
+  EXPECT_EQ(error_of(no_steps), "missing required key 'time.steps' (an integer)");
+  const std::string no_file = "[domain]\nx = [0, 1]\ny = [0, 1]\nz = [0, 1]\n[time]\nsteps = 1\n";
+  EXPECT_EQ(error_of(no_file), "missing required key 'particles.file' (a string)");
+  EXPECT_TRUE(contains(error_of(minimal, {"particles.file=\"\""}), "'particles.file'"));
+}
+
+TEST(RunConfigErrors, OutOfRangeValuesNameTheKeyAndTheValue) {
+  expect_errors({
+      {{"domain.x=[0.1, 0]"}, {"'domain.x'", "lo < hi", "[0.1, 0]"}},
+      {{"domain.y=[0.02, 0.02]"}, {"'domain.y'", "[0.02, 0.02]"}},
+      {{"domain.z=[1, -1]"}, {"'domain.z'", "[1, -1]"}},
+      {{"time.dt=0"}, {"'time.dt' must be > 0, got 0"}},
+      {{"time.dt=-1e-6"}, {"'time.dt' must be > 0, got -1e-06"}},
+      {{"time.steps=-1"}, {"'time.steps' must be >= 0, got -1"}},
+      {{"material.diameter=0"}, {"'material.diameter' must be > 0, got 0"}},
+      {{"material.density=-2500"}, {"'material.density' must be > 0, got -2500"}},
+      {{"material.young=0"}, {"'material.young' must be > 0, got 0"}},
+      {{"material.poisson=0.5"}, {"'material.poisson'", "(-1, 0.5)", "got 0.5"}},
+      {{"material.poisson=-1"}, {"'material.poisson'", "got -1"}},
+      {{"material.restitution=0"}, {"'material.restitution'", "(0, 1]", "got 0"}},
+      {{"material.restitution=1.01"}, {"'material.restitution'", "got 1.01"}},
+      {{"material.friction=-0.1"}, {"'material.friction' must be >= 0, got -0.1"}},
+      {{"neighbor.skin=-1e-4"}, {"'neighbor.skin' must be >= 0, got -0.0001"}},
+      {{"output.every=0"}, {"'output.every' must be > 0, got 0"}},
+  });
+}
+
+TEST(RunConfigErrors, NonFiniteNumbersAreRefused) {
+  expect_errors({
+      {{"material.young=inf"}, {"'material.young' must be a finite number, got inf"}},
+      {{"time.dt=nan"}, {"'time.dt' must be a finite number, got nan"}},
+      {{"gravity.g=[0, 0, -inf]"}, {"'gravity.g' element 2 must be a finite number, got -inf"}},
+  });
+}
+
+TEST(RunConfig, BoundaryValuesInsideTheRangesAreAccepted) {
+  const RunConfig c = parse_run_config(
+      minimal, "/base",
+      {"material.restitution=1", "material.friction=0", "time.steps=0", "material.poisson=-0.9"});
+  EXPECT_EQ(c.material.restitution, 1.0);
+  EXPECT_EQ(c.material.friction, 0.0);
+  EXPECT_EQ(c.time.steps, 0);
+  EXPECT_NO_THROW(parse_run_config(minimal, "/base", {"material.poisson=0.499"}));
+}
+
+TEST(RunConfigErrors, TimeStepAboveAFifthOfTheRayleighTimeIsRefused) {
+  const double t_r = rayleigh_time(Material{});
+  const std::string message = error_of(minimal, {"time.dt=5e-5"});
+  EXPECT_TRUE(contains(message, "'time.dt' = 5e-05 s"));
+  EXPECT_TRUE(contains(message, fmt::format("{:.4g}", t_r)));
+  EXPECT_TRUE(contains(message, fmt::format("{:.4g}", 0.2 * t_r)));
+  EXPECT_NO_THROW(parse_run_config(minimal, "/base", {fmt::format("time.dt={}", 0.19 * t_r)}));
+  // The bound follows the configured material: a 100x stiffer grain needs a 10x shorter step.
+  EXPECT_TRUE(contains(error_of(minimal, {"material.young=5e8"}), "'time.dt' = 1e-05 s"));
+}
+
+TEST(RunConfig, SkinOfZeroOrAbsentResolvesToATenthOfTheDiameter) {
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"material.diameter=2e-3"}).neighbor.skin,
+            0.1 * 2e-3);
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"neighbor.skin=0"}).neighbor.skin,
+            0.1 * Material{}.diameter);
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"neighbor.skin=4e-4"}).neighbor.skin, 4e-4);
+}
+
+TEST(RunConfig, BottomWallVelocityDefaultsToRest) {
+  const RunConfig c = parse_run_config(minimal + "[bottom_wall]\nz = 0.0\n", "/base");
+  ASSERT_TRUE(c.bottom_wall.has_value());
+  EXPECT_EQ(c.bottom_wall->z, 0.0);
+  EXPECT_EQ(c.bottom_wall->velocity, (std::array<double, 3>{0, 0, 0}));
+}
+
+TEST(RunConfigErrors, BottomWallIsCheckedAgainstTheDomain) {
+  EXPECT_EQ(error_of(minimal + "[bottom_wall]\nvelocity = [0.1, 0, 0]\n"),
+            "missing required key 'bottom_wall.z' (a number)");
+  EXPECT_TRUE(contains(error_of(minimal + "[bottom_wall]\nz = 0.0\nvelocity = [0.1, 0, 0.01]\n"),
+              "'bottom_wall.velocity'"));
+  EXPECT_TRUE(contains(error_of(minimal + "[bottom_wall]\nz = -0.01\n"),
+              "'bottom_wall.z' = -0.01 lies outside the domain z range [0, 0.2)"));
+  EXPECT_TRUE(contains(error_of(minimal + "[bottom_wall]\nz = 0.2\n"), "'bottom_wall.z'"));
+}
+
+TEST(RunConfigErrors, CylinderNeedsBothKeysAPositiveDiameterAndItsAxisInTheDomain) {
+  EXPECT_EQ(error_of(minimal + "[cylinder]\ncenter = [0.05, 0.1]\n"),
+            "missing required key 'cylinder.diameter' (a number)");
+  EXPECT_TRUE(contains(error_of(minimal + "[cylinder]\ndiameter = 0.005\n"),
+              "missing required key 'cylinder.center'"));
+  EXPECT_EQ(error_of(minimal + "[cylinder]\ncenter = [0.05, 0.1]\ndiameter = 0\n"),
+            "'cylinder.diameter' must be > 0, got 0");
+  EXPECT_TRUE(contains(error_of(minimal + "[cylinder]\ncenter = [0.15, 0.1]\ndiameter = 0.005\n"),
+              "'cylinder.center' x = 0.15 lies outside the domain x range [0, 0.1]"));
+  EXPECT_TRUE(contains(error_of(minimal + "[cylinder]\ncenter = [0.05, 0.25]\ndiameter = 0.005\n"),
+              "'cylinder.center' z = 0.25 lies outside the domain z range (0, 0.2)"));
+}
+
+TEST(RunConfigOverrides, ValuesAreParsedAsToml) {
+  const RunConfig c = parse_run_config(
+      minimal, "/base",
+      {"time.dt=2e-6", "time.steps=7", "gravity.g=[0, 0, -1.5]", "particles.file=\"q d.csv\"",
+       " output.every = 3 "});
+  EXPECT_EQ(c.time.dt, 2e-6);
+  EXPECT_EQ(c.time.steps, 7);
+  EXPECT_EQ(c.gravity, (std::array<double, 3>{0, 0, -1.5}));
+  EXPECT_EQ(c.particles_file, fs::path("/base/q d.csv"));
+  EXPECT_EQ(c.output.every, 3);
+}
+
+TEST(RunConfigOverrides, AValueThatIsNotTomlIsTakenAsAString) {
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=other/s=1.csv"}).particles_file,
+            fs::path("/base/other/s=1.csv"));
+}
+
+TEST(RunConfigOverrides, LaterOverridesWinAndCanCreateOptionalSections) {
+  const RunConfig c = parse_run_config(
+      minimal, "/base",
+      {"time.steps=1", "time.steps=2", "bottom_wall.z=0.001", "cylinder.center=[0.05, 0.1]",
+       "cylinder.diameter=0.004"});
+  EXPECT_EQ(c.time.steps, 2);
+  ASSERT_TRUE(c.bottom_wall.has_value());
+  EXPECT_EQ(c.bottom_wall->z, 0.001);
+  ASSERT_TRUE(c.cylinder.has_value());
+  EXPECT_EQ(c.cylinder->diameter, 0.004);
+}
+
+TEST(RunConfigOverrides, OverridesAreValidated) {
+  EXPECT_EQ(error_of(minimal, {"time.dt=0"}), "'time.dt' must be > 0, got 0");
+  EXPECT_TRUE(contains(error_of(minimal, {"cylinder.diameter=0.004"}),
+              "missing required key 'cylinder.center'"));
+}
+
+TEST(RunConfigOverrides, UnknownKeysAreRefusedWithASuggestion) {
+  EXPECT_EQ(error_of(minimal, {"material.youngs=1e6"}),
+            "unknown key 'material.youngs' in override 'material.youngs=1e6' (did you mean "
+            "'material.young'?)");
+  EXPECT_EQ(error_of(minimal, {"materal.young=1e6"}),
+            "unknown section [materal] in override 'materal.young=1e6' (did you mean "
+            "'material'?)");
+}
+
+TEST(RunConfigOverrides, MalformedOverridesAreNamed) {
+  for (const std::string ov : {"time.dt", "dt=1e-5", ".dt=1e-5", "time.=1", "=3"}) {
+    SCOPED_TRACE(ov);
+    EXPECT_EQ(error_of(minimal, {ov}),
+              fmt::format("malformed override '{}': expected section.key=value", ov));
+  }
+}
+
+TEST(RunConfigPaths, ParticlesFileResolvesAgainstTheBaseFolder) {
+  EXPECT_EQ(parse_run_config(minimal, "/base/run", {"particles.file=\"./a/../b/./s.csv\""})
+                .particles_file,
+            fs::path("/base/run/b/s.csv"));
+  EXPECT_EQ(parse_run_config(minimal, "/base/run", {"particles.file=\"../s.csv\""}).particles_file,
+            fs::path("/base/s.csv"));
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\"/data/s.csv\""}).particles_file,
+            fs::path("/data/s.csv"));
+}
+
+TEST(RunConfigPaths, ARelativeBaseFolderGivesAnAbsolutePath) {
+  const fs::path p = parse_run_config(minimal, "runs/a").particles_file;
+  EXPECT_TRUE(p.is_absolute());
+  EXPECT_EQ(p, (fs::current_path() / "runs/a/state.csv").lexically_normal());
+}
+
+TEST(RunConfigPaths, LoadResolvesAgainstTheConfigFilesFolder) {
+  const TempDir dir;
+  const fs::path file = dir.path() / "cases" / "run.toml";
+  write_text(file, minimal);
+  EXPECT_EQ(load_run_config(file).particles_file, dir.path() / "cases" / "state.csv");
+  EXPECT_EQ(load_run_config(file, {"particles.file=\"../data/s.csv\""}).particles_file,
+            dir.path() / "data" / "s.csv");
+}
+
+TEST(RunConfigErrors, MissingConfigFileIsNamed) {
+  const TempDir dir;
+  const fs::path file = dir.path() / "absent.toml";
+  try {
+    load_run_config(file);
+    FAIL() << "no error for a missing file";
+  } catch (const InputError &e) {
+    EXPECT_EQ(std::string(e.what()), fmt::format("config file '{}' not found", file.string()));
+  }
+}
+
+TEST(RunConfigErrors, SyntaxErrorsGiveFileLineAndColumn) {
+  const TempDir dir;
+  const fs::path file = dir.path() / "bad.toml";
+  write_text(file, "[domain]\nx = [0, 0.1]\ny = [0, 0.1\n");
+  try {
+    load_run_config(file);
+    FAIL() << "no error for a syntax error";
+  } catch (const InputError &e) {
+    EXPECT_TRUE(contains(std::string(e.what()), file.string() + ":3:"));
+    EXPECT_TRUE(contains(std::string(e.what()), "TOML syntax error"));
+  }
+  EXPECT_TRUE(contains(error_of("[time]\nsteps = = 3\n"), "<config>:2:"));
+}
+
+TEST(RunConfigToml, FullConfigRoundTrips) {
+  const RunConfig c = parse_run_config(full, "/base");
+  const std::string text = to_toml(c);
+  const RunConfig back = parse_run_config(text, "/");
+  expect_same(c, back);
+  EXPECT_EQ(to_toml(back), text);
+}
+
+TEST(RunConfigToml, AbsentOptionalSectionsStayAbsent) {
+  const RunConfig c = parse_run_config(minimal, "/base");
+  const std::string text = to_toml(c);
+  EXPECT_FALSE(contains(text, "[bottom_wall]"));
+  EXPECT_FALSE(contains(text, "[cylinder]"));
+  // Resolved values are written, not the defaults' markers.
+  EXPECT_TRUE(contains(text, fmt::format("skin = {}", 0.1 * Material{}.diameter)));
+  EXPECT_TRUE(contains(text, "density = 2500.0\n"));
+  EXPECT_TRUE(contains(text, "every = 1000\n"));
+  expect_same(c, parse_run_config(text, "/"));
+}
+
+TEST(RunConfigToml, EveryBitOfEveryDoubleSurvives) {
+  RunConfig c = parse_run_config(minimal, "/base");
+  c.domain.x = {1.0 / 3.0, 0.7000000000000001};
+  c.domain.z = {-1e-300, 123456.78901234567};
+  c.material.diameter = 1.2345678901234567e-3;
+  c.material.poisson = 0.30000000000000004;
+  c.time.dt = 3.3333333333333333e-6;
+  c.gravity = {5e-324, -0.0, -9.8100000000000005};
+  c.neighbor.skin = 1.0 / 7.0 * 1e-3;
+  c.particles_file = "/data/we\"ird\\name\tx.csv";
+  const RunConfig back = parse_run_config(to_toml(c), "/");
+  expect_same(c, back);
+  EXPECT_TRUE(std::signbit(back.gravity[1]));
+}
+
+} // namespace
+} // namespace granlift

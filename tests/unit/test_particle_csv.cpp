@@ -1,0 +1,392 @@
+// Particle state CSV: reading (any column order, every error class with file:line), the box
+// check, and writing (sorted, full precision, atomic).
+#include "granlift/io/particle_csv.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include "granlift/core/material.hpp"
+#include "granlift/io/config.hpp"
+
+namespace granlift {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Substring check with both strings in the failure message (gtest alone, no gmock).
+::testing::AssertionResult contains(const std::string &text, const std::string &part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part
+                                       << "\"";
+}
+
+const std::string header = "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n";
+
+class TempDir {
+public:
+  TempDir() {
+    static std::atomic<int> counter{0};
+    path_ = fs::temp_directory_path() /
+            fmt::format("granlift_test_csv_{}_{}", ::getpid(), counter++);
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path &path() const { return path_; }
+  // Every entry of the folder, to catch leftover temporary files.
+  std::vector<std::string> entries() const {
+    std::vector<std::string> names;
+    for (const auto &e : fs::directory_iterator(path_)) names.push_back(e.path().filename());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+private:
+  fs::path path_;
+};
+
+void write_text(const fs::path &file, const std::string &text) {
+  std::ofstream(file, std::ios::binary) << text;
+}
+
+std::string read_text(const fs::path &file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class ParticleCsv : public ::testing::Test {
+protected:
+  fs::path file(const std::string &text) {
+    const fs::path f = dir.path() / "state.csv";
+    write_text(f, text);
+    return f;
+  }
+  // The message of the InputError that reading `text` raises; empty if it reads fine.
+  std::string error_of(const std::string &text) {
+    const fs::path f = file(text);
+    try {
+      read_particle_csv(f);
+    } catch (const InputError &e) {
+      return e.what();
+    }
+    return {};
+  }
+  std::string where(int line) const { return fmt::format("{}:{}:", (dir.path() / "state.csv").string(), line); }
+
+  TempDir dir;
+};
+
+void expect_same(const Particles &a, const Particles &b) {
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_EQ(a.vx, b.vx);
+  EXPECT_EQ(a.vy, b.vy);
+  EXPECT_EQ(a.vz, b.vz);
+  EXPECT_EQ(a.wx, b.wx);
+  EXPECT_EQ(a.wy, b.wy);
+  EXPECT_EQ(a.wz, b.wz);
+  EXPECT_EQ(a.radius, b.radius);
+  EXPECT_EQ(a.density, b.density);
+  EXPECT_EQ(a.inv_mass, b.inv_mass);
+  EXPECT_EQ(a.inv_inertia, b.inv_inertia);
+  EXPECT_EQ(a.group, b.group);
+}
+
+TEST_F(ParticleCsv, ReadsEveryColumnAndDerivesTheMass) {
+  const Particles p = read_particle_csv(
+      file(header + "7,0.1,0.2,0.3,1,2,3,4,5,6,0.0015,2500\n-2,1e-3,2e-3,3e-3,0,0,-1,0,0,0,2e-3,"
+                    "2600\n"));
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p.id, (std::vector<std::int64_t>{7, -2}));
+  EXPECT_EQ(p.x[0], 0.1);
+  EXPECT_EQ(p.y[0], 0.2);
+  EXPECT_EQ(p.z[0], 0.3);
+  EXPECT_EQ(p.vx[0], 1.0);
+  EXPECT_EQ(p.vy[0], 2.0);
+  EXPECT_EQ(p.vz[0], 3.0);
+  EXPECT_EQ(p.wx[0], 4.0);
+  EXPECT_EQ(p.wy[0], 5.0);
+  EXPECT_EQ(p.wz[0], 6.0);
+  EXPECT_EQ(p.radius[0], 0.00075);
+  EXPECT_EQ(p.density[1], 2600.0);
+  EXPECT_EQ(p.vz[1], -1.0);
+  EXPECT_DOUBLE_EQ(p.inv_mass[0], 1.0 / sphere_mass(0.0015, 2500));
+  EXPECT_EQ(p.group, (std::vector<std::uint8_t>{0, 0}));
+}
+
+TEST_F(ParticleCsv, ColumnOrderDoesNotMatter) {
+  const Particles in_order =
+      read_particle_csv(file(header + "1,0.1,0.2,0.3,1,2,3,4,5,6,0.0015,2500\n"
+                                      "2,0.4,0.5,0.6,7,8,9,10,11,12,0.002,2600\n"));
+  const Particles shuffled =
+      read_particle_csv(file("density,wz,x,diameter,vy,id,z,wx,vz,y,vx,wy\n"
+                             "2500,6,0.1,0.0015,2,1,0.3,4,3,0.2,1,5\n"
+                             "2600,12,0.4,0.002,8,2,0.6,10,9,0.5,7,11\n"));
+  expect_same(in_order, shuffled);
+}
+
+TEST_F(ParticleCsv, SkipsBlankLinesCarriageReturnsAndSpaces) {
+  const Particles p = read_particle_csv(
+      file("\r\nid, x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\r\n\r\n"
+           "1, 0.1 ,0.2,0.3,0,0,0,0,0,0,0.0015,2500\r\n   \n"
+           "2,0.4,0.5,0.6,0,0,0,0,0,0,0.0015,+2500"));
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p.x[0], 0.1);
+  EXPECT_EQ(p.x[1], 0.4);
+  EXPECT_EQ(p.density[1], 2500.0);
+}
+
+TEST_F(ParticleCsv, HeaderOnlyGivesAnEmptyStore) {
+  EXPECT_EQ(read_particle_csv(file(header)).size(), 0u);
+}
+
+TEST_F(ParticleCsv, MissingColumnIsNamed) {
+  EXPECT_EQ(error_of("id,x,y,z,vx,vy,vz,wx,wy,diameter,density\n"),
+            where(1) + " missing column 'wz'");
+  EXPECT_EQ(error_of("id,x,y,z,vx,vy,vz,diameter,density\n"),
+            where(1) + " missing columns 'wx', 'wy', 'wz'");
+}
+
+TEST_F(ParticleCsv, UnknownAndRepeatedColumnsAreErrors) {
+  EXPECT_EQ(error_of("id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,densty\n"),
+            where(1) + " unknown column 'densty' (did you mean 'density'?)");
+  EXPECT_TRUE(contains(error_of("id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density,colour\n"),
+              where(1) + " unknown column 'colour'"));
+  EXPECT_EQ(error_of("id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density,x\n"),
+            where(1) + " column 'x' appears twice");
+}
+
+TEST_F(ParticleCsv, WrongFieldCountNamesTheLine) {
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,0,0,0,0,0,0.001,2500\n\n2,0,0,0,0,0,0,0,0,0,0.001\n"),
+            where(4) + " expected 12 fields, got 11");
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,0,0,0,0,0,0.001,2500,9\n"),
+            where(2) + " expected 12 fields, got 13");
+}
+
+TEST_F(ParticleCsv, UnparsableNumbersNameTheColumn) {
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,abc,0,0,0,0,0.001,2500\n"),
+            where(2) + " column 'vy': expected a number, got 'abc'");
+  EXPECT_EQ(error_of(header + "1,0,0,1.5x,0,0,0,0,0,0,0.001,2500\n"),
+            where(2) + " column 'z': expected a number, got '1.5x'");
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,0,0,0,,0,0.001,2500\n"),
+            where(2) + " column 'wy': empty field");
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,0,0,0,0,0,1e999,2500\n"),
+            where(2) + " column 'diameter': number '1e999' out of range");
+}
+
+TEST_F(ParticleCsv, IdsMustBeIntegers) {
+  EXPECT_EQ(error_of(header + "1.5,0,0,0,0,0,0,0,0,0,0.001,2500\n"),
+            where(2) + " column 'id': expected an integer, got '1.5'");
+  EXPECT_EQ(error_of(header + "99999999999999999999,0,0,0,0,0,0,0,0,0,0.001,2500\n"),
+            where(2) + " column 'id': integer '99999999999999999999' out of range");
+}
+
+TEST_F(ParticleCsv, NonFiniteValuesAreErrors) {
+  EXPECT_EQ(error_of(header + "1,nan,0,0,0,0,0,0,0,0,0.001,2500\n"),
+            where(2) + " column 'x': non-finite value 'nan'");
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,0,-inf,0,0,0,0.001,2500\n"),
+            where(2) + " column 'vz': non-finite value '-inf'");
+}
+
+TEST_F(ParticleCsv, DiameterAndDensityMustBePositive) {
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,0,0,0,0,0,0,2500\n"),
+            where(2) + " column 'diameter' must be > 0, got 0");
+  EXPECT_EQ(error_of(header + "1,0,0,0,0,0,0,0,0,0,0.001,-1\n"),
+            where(2) + " column 'density' must be > 0, got -1");
+}
+
+TEST_F(ParticleCsv, DuplicateIdNamesBothLines) {
+  EXPECT_EQ(error_of(header + "7,0,0,0,0,0,0,0,0,0,0.001,2500\n"
+                              "8,0,0,0,0,0,0,0,0,0,0.001,2500\n"
+                              "7,0,0,0,0,0,0,0,0,0,0.001,2500\n"),
+            where(4) + " duplicate id 7 (first on line 2)");
+}
+
+TEST_F(ParticleCsv, EmptyAndMissingFilesAreErrors) {
+  EXPECT_TRUE(contains(error_of("\n\n"), "empty file"));
+  const fs::path absent = dir.path() / "absent.csv";
+  try {
+    read_particle_csv(absent);
+    FAIL() << "no error for a missing file";
+  } catch (const InputError &e) {
+    EXPECT_EQ(std::string(e.what()), fmt::format("particle file '{}' not found", absent.string()));
+  }
+}
+
+Particles two_particles() {
+  Particles p;
+  const double pos[3] = {0.01, 0.02, 0.03};
+  const double vel[3] = {0, 0, 0};
+  const double omega[3] = {0, 0, 0};
+  p.push_back(42, pos, vel, omega, 0.0015, 2500);
+  p.push_back(43, pos, vel, omega, 0.0015, 2500);
+  return p;
+}
+
+TEST(CheckParticlesInBox, AcceptsCentresInsideAlongZAnyWhereAlongXY) {
+  Particles p = two_particles();
+  Box box;
+  box.hi[0] = box.hi[1] = 0.005;  // x, y are periodic: the caller wraps them
+  EXPECT_NO_THROW(check_particles_in_box(p, box));
+  p.z[0] = box.hi[2];
+  EXPECT_NO_THROW(check_particles_in_box(p, box));
+}
+
+TEST(CheckParticlesInBox, RefusesCentresOutsideAlongZNamingTheId) {
+  Particles p = two_particles();
+  Box box;
+  p.z[1] = -0.001;
+  try {
+    check_particles_in_box(p, box);
+    FAIL() << "no error for a grain below the box";
+  } catch (const InputError &e) {
+    EXPECT_TRUE(contains(std::string(e.what()), "particle id 43: z = -0.001"));
+  }
+  p.z[1] = 1.5;
+  EXPECT_THROW(check_particles_in_box(p, box), InputError);
+}
+
+TEST(CheckParticlesInBox, RefusesNonFiniteCoordinatesNamingTheId) {
+  Particles p = two_particles();
+  p.y[0] = std::nan("");
+  try {
+    check_particles_in_box(p, Box{});
+    FAIL() << "no error for a NaN coordinate";
+  } catch (const InputError &e) {
+    EXPECT_TRUE(contains(std::string(e.what()), "particle id 42: non-finite position"));
+  }
+}
+
+Particles random_particles(std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<std::int64_t> ids(n);
+  std::iota(ids.begin(), ids.end(), std::int64_t{0});
+  std::shuffle(ids.begin(), ids.end(), rng);
+  Particles p;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double pos[3] = {u(rng), u(rng), u(rng)};
+    const double vel[3] = {u(rng), u(rng) * 1e-300, u(rng) * 1e300};
+    const double omega[3] = {u(rng), 1.0 / 3.0, -0.0};
+    p.push_back(ids[i], pos, vel, omega, 1e-3 * (1.5 + u(rng)), 2500 * (1.1 + u(rng)));
+  }
+  return p;
+}
+
+// The store as write_particle_csv lays it out: rows in id order.
+Particles sorted_by_id(const Particles &p) {
+  std::vector<std::uint32_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](auto a, auto b) { return p.id[a] < p.id[b]; });
+  Particles s = p;
+  s.permute(order);
+  return s;
+}
+
+TEST_F(ParticleCsv, WriteThenReadRoundTripsEveryBit) {
+  const Particles p = random_particles(500, 1);
+  const fs::path f = dir.path() / "out.csv";
+  write_particle_csv(f, p);
+  const Particles back = read_particle_csv(f);
+  expect_same(back, sorted_by_id(p));
+  EXPECT_TRUE(std::signbit(back.wz[0]));
+}
+
+TEST_F(ParticleCsv, WriteSortsRowsByIdWithFullPrecision) {
+  Particles p;
+  const double pos[3] = {0.1, 0.2, 0.3};
+  const double zero[3] = {0, 0, 0};
+  p.push_back(5, pos, zero, zero, 0.0015, 2500);
+  p.push_back(-1, zero, zero, zero, 0.002, 2600);
+  p.push_back(3, zero, zero, zero, 0.0015, 2500);
+  const fs::path f = dir.path() / "out.csv";
+  write_particle_csv(f, p);
+  EXPECT_EQ(read_text(f), header + "-1,0,0,0,0,0,0,0,0,0,0.002,2600\n"
+                                   "3,0,0,0,0,0,0,0,0,0,0.0015,2500\n"
+                                   "5,0.10000000000000001,0.20000000000000001,0.29999999999999999,"
+                                   "0,0,0,0,0,0,0.0015,2500\n");
+}
+
+TEST_F(ParticleCsv, AtomicWritesLeaveNoTemporaryFileBehind) {
+  const fs::path f = dir.path() / "out.csv";
+  write_particle_csv(f, random_particles(10, 2));
+  write_particle_csv(f, random_particles(20, 3));
+  EXPECT_EQ(read_particle_csv(f).size(), 20u);
+  write_file_atomic(dir.path() / "notes.txt", "first\n");
+  write_file_atomic(dir.path() / "notes.txt", "second\n");
+  EXPECT_EQ(read_text(dir.path() / "notes.txt"), "second\n");
+  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"notes.txt", "out.csv"}));
+}
+
+TEST_F(ParticleCsv, WriteIntoAMissingFolderThrowsNamingTheFile) {
+  const fs::path f = dir.path() / "no" / "such" / "out.csv";
+  try {
+    write_file_atomic(f, "text");
+    FAIL() << "no error for a missing folder";
+  } catch (const std::runtime_error &e) {
+    EXPECT_TRUE(contains(std::string(e.what()), f.string()));
+  }
+  EXPECT_TRUE(dir.entries().empty());
+}
+
+TEST_F(ParticleCsv, WriteOntoAFolderFailsAndRemovesItsTemporaryFile) {
+  fs::create_directory(dir.path() / "taken");
+  EXPECT_THROW(write_file_atomic(dir.path() / "taken", "text"), std::runtime_error);
+  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"taken"}));
+}
+
+// A file-size limit fails write() with EFBIG the way a full disk fails it with ENOSPC.
+TEST_F(ParticleCsv, FailedWriteThrowsAndKeepsThePreviousFile) {
+  const fs::path f = dir.path() / "notes.txt";
+  write_file_atomic(f, "old\n");
+  rlimit saved{};
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
+  rlimit small = saved;
+  small.rlim_cur = 4096;
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  bool threw = false;
+  try {
+    write_file_atomic(f, std::string(64 * 1024, 'x'));
+  } catch (const std::runtime_error &e) {
+    threw = true;
+    EXPECT_TRUE(contains(std::string(e.what()), f.string()));
+  }
+  ::setrlimit(RLIMIT_FSIZE, &saved);
+  std::signal(SIGXFSZ, old_handler);
+  EXPECT_TRUE(threw);
+  EXPECT_EQ(read_text(f), "old\n");
+  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"notes.txt"}));
+}
+
+TEST_F(ParticleCsv, LargeFileRoundTrips) {
+  const Particles p = random_particles(20000, 4);
+  const fs::path f = dir.path() / "big.csv";
+  write_particle_csv(f, p);
+  expect_same(read_particle_csv(f), sorted_by_id(p));
+}
+
+} // namespace
+} // namespace granlift
