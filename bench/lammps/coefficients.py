@@ -34,7 +34,7 @@ E_REST = 0.6  # restitution coefficient
 MU = 0.5  # sliding friction
 
 
-def restitution(alpha, p, dx=2e-5):
+def restitution(alpha, p, dx=5e-4):
     """Head-on rebound speed / approach speed for x'' = -x^1.5 - alpha x^p x', x(0)=0, x'(0)=1.
 
     RK4 in the dimensionless time; no clamp on the force (the contact ends when x returns to 0).
@@ -45,7 +45,7 @@ def restitution(alpha, p, dx=2e-5):
         return -(xp**1.5) - alpha * (xp**p) * v
 
     x, v, h = 0.0, 1.0, dx
-    while True:
+    for _ in range(int(50.0 / dx)):  # an elastic contact lasts ~3.2; longer: overdamped
         k1x, k1v = v, acc(x, v)
         k2x, k2v = v + 0.5 * h * k1v, acc(x + 0.5 * h * k1x, v + 0.5 * h * k1v)
         k3x, k3v = v + 0.5 * h * k2v, acc(x + 0.5 * h * k2x, v + 0.5 * h * k2v)
@@ -57,11 +57,12 @@ def restitution(alpha, p, dx=2e-5):
             f = x / (x - xn)
             return -(v + f * (vn - v))
         x, v = xn, vn
+    return 0.0
 
 
 def solve_alpha(e_target, p):
-    lo, hi = 0.0, 5.0
-    for _ in range(60):
+    lo, hi = 0.0, 2.0
+    for _ in range(40):
         mid = 0.5 * (lo + hi)
         if restitution(mid, p) > e_target:
             lo = mid

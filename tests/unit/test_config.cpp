@@ -21,8 +21,7 @@ namespace fs = std::filesystem;
 // Substring check with both strings in the failure message (gtest alone, no gmock).
 ::testing::AssertionResult contains(const std::string &text, const std::string &part) {
   if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part
-                                       << "\"";
+  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part << "\"";
 }
 
 const std::string minimal = R"([domain]
@@ -198,8 +197,8 @@ TEST(RunConfigErrors, UnknownKeySuggestsTheNearestKey) {
 }
 
 TEST(RunConfigErrors, UnknownKeyFarFromAnyListsTheValidKeys) {
-  EXPECT_EQ(error_of(minimal + "[time]\nzzzzzz = 5\n"),
-            "unknown key 'time.zzzzzz' (valid keys in [time]: dt, steps)");
+  EXPECT_EQ(error_of(minimal + "[output]\nzzzzzz = 5\n"),
+            "unknown key 'output.zzzzzz' (valid keys in [output]: every)");
 }
 
 TEST(RunConfigErrors, KeyInTheWrongSectionPointsToItsSection) {
@@ -305,11 +304,13 @@ TEST(RunConfigErrors, NonFiniteNumbersAreRefused) {
 TEST(RunConfig, BoundaryValuesInsideTheRangesAreAccepted) {
   const RunConfig c = parse_run_config(
       minimal, "/base",
-      {"material.restitution=1", "material.friction=0", "time.steps=0", "material.poisson=-0.9"});
+      {"material.restitution=1", "material.friction=0", "time.steps=0", "material.poisson=-0.5"});
   EXPECT_EQ(c.material.restitution, 1.0);
   EXPECT_EQ(c.material.friction, 0.0);
   EXPECT_EQ(c.time.steps, 0);
   EXPECT_NO_THROW(parse_run_config(minimal, "/base", {"material.poisson=0.499"}));
+  // An auxetic grain is stiffer in shear, so it needs a shorter step.
+  EXPECT_NO_THROW(parse_run_config(minimal, "/base", {"material.poisson=-0.99", "time.dt=1e-6"}));
 }
 
 TEST(RunConfigErrors, TimeStepAboveAFifthOfTheRayleighTimeIsRefused) {
@@ -342,9 +343,9 @@ TEST(RunConfigErrors, BottomWallIsCheckedAgainstTheDomain) {
   EXPECT_EQ(error_of(minimal + "[bottom_wall]\nvelocity = [0.1, 0, 0]\n"),
             "missing required key 'bottom_wall.z' (a number)");
   EXPECT_TRUE(contains(error_of(minimal + "[bottom_wall]\nz = 0.0\nvelocity = [0.1, 0, 0.01]\n"),
-              "'bottom_wall.velocity'"));
+                       "'bottom_wall.velocity'"));
   EXPECT_TRUE(contains(error_of(minimal + "[bottom_wall]\nz = -0.01\n"),
-              "'bottom_wall.z' = -0.01 lies outside the domain z range [0, 0.2)"));
+                       "'bottom_wall.z' = -0.01 lies outside the domain z range [0, 0.2)"));
   EXPECT_TRUE(contains(error_of(minimal + "[bottom_wall]\nz = 0.2\n"), "'bottom_wall.z'"));
 }
 
@@ -352,20 +353,19 @@ TEST(RunConfigErrors, CylinderNeedsBothKeysAPositiveDiameterAndItsAxisInTheDomai
   EXPECT_EQ(error_of(minimal + "[cylinder]\ncenter = [0.05, 0.1]\n"),
             "missing required key 'cylinder.diameter' (a number)");
   EXPECT_TRUE(contains(error_of(minimal + "[cylinder]\ndiameter = 0.005\n"),
-              "missing required key 'cylinder.center'"));
+                       "missing required key 'cylinder.center'"));
   EXPECT_EQ(error_of(minimal + "[cylinder]\ncenter = [0.05, 0.1]\ndiameter = 0\n"),
             "'cylinder.diameter' must be > 0, got 0");
   EXPECT_TRUE(contains(error_of(minimal + "[cylinder]\ncenter = [0.15, 0.1]\ndiameter = 0.005\n"),
-              "'cylinder.center' x = 0.15 lies outside the domain x range [0, 0.1]"));
+                       "'cylinder.center' x = 0.15 lies outside the domain x range [0, 0.1]"));
   EXPECT_TRUE(contains(error_of(minimal + "[cylinder]\ncenter = [0.05, 0.25]\ndiameter = 0.005\n"),
-              "'cylinder.center' z = 0.25 lies outside the domain z range (0, 0.2)"));
+                       "'cylinder.center' z = 0.25 lies outside the domain z range (0, 0.2)"));
 }
 
 TEST(RunConfigOverrides, ValuesAreParsedAsToml) {
-  const RunConfig c = parse_run_config(
-      minimal, "/base",
-      {"time.dt=2e-6", "time.steps=7", "gravity.g=[0, 0, -1.5]", "particles.file=\"q d.csv\"",
-       " output.every = 3 "});
+  const RunConfig c = parse_run_config(minimal, "/base",
+                                       {"time.dt=2e-6", "time.steps=7", "gravity.g=[0, 0, -1.5]",
+                                        "particles.file=\"q d.csv\"", " output.every = 3 "});
   EXPECT_EQ(c.time.dt, 2e-6);
   EXPECT_EQ(c.time.steps, 7);
   EXPECT_EQ(c.gravity, (std::array<double, 3>{0, 0, -1.5}));
@@ -379,10 +379,9 @@ TEST(RunConfigOverrides, AValueThatIsNotTomlIsTakenAsAString) {
 }
 
 TEST(RunConfigOverrides, LaterOverridesWinAndCanCreateOptionalSections) {
-  const RunConfig c = parse_run_config(
-      minimal, "/base",
-      {"time.steps=1", "time.steps=2", "bottom_wall.z=0.001", "cylinder.center=[0.05, 0.1]",
-       "cylinder.diameter=0.004"});
+  const RunConfig c = parse_run_config(minimal, "/base",
+                                       {"time.steps=1", "time.steps=2", "bottom_wall.z=0.001",
+                                        "cylinder.center=[0.05, 0.1]", "cylinder.diameter=0.004"});
   EXPECT_EQ(c.time.steps, 2);
   ASSERT_TRUE(c.bottom_wall.has_value());
   EXPECT_EQ(c.bottom_wall->z, 0.001);
@@ -393,7 +392,7 @@ TEST(RunConfigOverrides, LaterOverridesWinAndCanCreateOptionalSections) {
 TEST(RunConfigOverrides, OverridesAreValidated) {
   EXPECT_EQ(error_of(minimal, {"time.dt=0"}), "'time.dt' must be > 0, got 0");
   EXPECT_TRUE(contains(error_of(minimal, {"cylinder.diameter=0.004"}),
-              "missing required key 'cylinder.center'"));
+                       "missing required key 'cylinder.center'"));
 }
 
 TEST(RunConfigOverrides, UnknownKeysAreRefusedWithASuggestion) {

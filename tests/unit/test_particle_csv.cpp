@@ -31,8 +31,7 @@ namespace fs = std::filesystem;
 // Substring check with both strings in the failure message (gtest alone, no gmock).
 ::testing::AssertionResult contains(const std::string &text, const std::string &part) {
   if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part
-                                       << "\"";
+  return ::testing::AssertionFailure() << "\"" << text << "\" does not contain \"" << part << "\"";
 }
 
 const std::string header = "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n";
@@ -41,8 +40,8 @@ class TempDir {
 public:
   TempDir() {
     static std::atomic<int> counter{0};
-    path_ = fs::temp_directory_path() /
-            fmt::format("granlift_test_csv_{}_{}", ::getpid(), counter++);
+    path_ =
+        fs::temp_directory_path() / fmt::format("granlift_test_csv_{}_{}", ::getpid(), counter++);
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -91,7 +90,9 @@ protected:
     }
     return {};
   }
-  std::string where(int line) const { return fmt::format("{}:{}:", (dir.path() / "state.csv").string(), line); }
+  std::string where(int line) const {
+    return fmt::format("{}:{}:", (dir.path() / "state.csv").string(), line);
+  }
 
   TempDir dir;
 };
@@ -140,18 +141,17 @@ TEST_F(ParticleCsv, ColumnOrderDoesNotMatter) {
   const Particles in_order =
       read_particle_csv(file(header + "1,0.1,0.2,0.3,1,2,3,4,5,6,0.0015,2500\n"
                                       "2,0.4,0.5,0.6,7,8,9,10,11,12,0.002,2600\n"));
-  const Particles shuffled =
-      read_particle_csv(file("density,wz,x,diameter,vy,id,z,wx,vz,y,vx,wy\n"
-                             "2500,6,0.1,0.0015,2,1,0.3,4,3,0.2,1,5\n"
-                             "2600,12,0.4,0.002,8,2,0.6,10,9,0.5,7,11\n"));
+  const Particles shuffled = read_particle_csv(file("density,wz,x,diameter,vy,id,z,wx,vz,y,vx,wy\n"
+                                                    "2500,6,0.1,0.0015,2,1,0.3,4,3,0.2,1,5\n"
+                                                    "2600,12,0.4,0.002,8,2,0.6,10,9,0.5,7,11\n"));
   expect_same(in_order, shuffled);
 }
 
 TEST_F(ParticleCsv, SkipsBlankLinesCarriageReturnsAndSpaces) {
-  const Particles p = read_particle_csv(
-      file("\r\nid, x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\r\n\r\n"
-           "1, 0.1 ,0.2,0.3,0,0,0,0,0,0,0.0015,2500\r\n   \n"
-           "2,0.4,0.5,0.6,0,0,0,0,0,0,0.0015,+2500"));
+  const Particles p =
+      read_particle_csv(file("\r\nid, x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\r\n\r\n"
+                             "1, 0.1 ,0.2,0.3,0,0,0,0,0,0,0.0015,2500\r\n   \n"
+                             "2,0.4,0.5,0.6,0,0,0,0,0,0,0.0015,+2500"));
   ASSERT_EQ(p.size(), 2u);
   EXPECT_EQ(p.x[0], 0.1);
   EXPECT_EQ(p.x[1], 0.4);
@@ -173,7 +173,7 @@ TEST_F(ParticleCsv, UnknownAndRepeatedColumnsAreErrors) {
   EXPECT_EQ(error_of("id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,densty\n"),
             where(1) + " unknown column 'densty' (did you mean 'density'?)");
   EXPECT_TRUE(contains(error_of("id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density,colour\n"),
-              where(1) + " unknown column 'colour'"));
+                       where(1) + " unknown column 'colour'"));
   EXPECT_EQ(error_of("id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density,x\n"),
             where(1) + " column 'x' appears twice");
 }

@@ -73,7 +73,8 @@ std::string suggest_key(std::string_view section, std::string_view key) {
   const std::string_view near = detail::nearest_name(key, s->keys);
   if (!near.empty()) return fmt::format(" (did you mean '{}.{}'?)", section, near);
   std::string valid;
-  for (const std::string_view k : s->keys) valid += fmt::format("{}{}", valid.empty() ? "" : ", ", k);
+  for (const std::string_view k : s->keys)
+    valid += fmt::format("{}{}", valid.empty() ? "" : ", ", k);
   return fmt::format(" (valid keys in [{}]: {})", section, valid);
 }
 
@@ -89,8 +90,8 @@ std::string suggest_section(std::string_view name) {
 
 [[noreturn]] void throw_unknown_key(std::string_view section, std::string_view key,
                                     std::string_view context = {}) {
-  throw InputError(fmt::format("unknown key '{}.{}'{}{}", section, key, context,
-                               suggest_key(section, key)));
+  throw InputError(
+      fmt::format("unknown key '{}.{}'{}{}", section, key, context, suggest_key(section, key)));
 }
 
 // Root-level keys must all be known sections holding tables, and every key in them known.
@@ -104,8 +105,9 @@ void check_known_keys(const toml::table &root) {
       std::vector<std::string> owners;
       for (const SectionSchema &c : schema())
         if (section_has_key(c, name)) owners.push_back(fmt::format("{}.{}", c.name, name));
-      const std::string hint = owners.empty() ? suggest_section(name)
-                                              : fmt::format(" (did you mean {}?)", join_quoted(owners));
+      const std::string hint = owners.empty()
+                                   ? suggest_section(name)
+                                   : fmt::format(" (did you mean {}?)", join_quoted(owners));
       throw InputError(fmt::format("unknown key '{}'{}", name, hint));
     }
     if (!node.is_table())
@@ -257,8 +259,8 @@ void apply_override(toml::table &root, const std::string &ov) {
   const std::string context = fmt::format(" in override '{}'", ov);
   const SectionSchema *s = find_section(section);
   if (s == nullptr)
-    throw InputError(fmt::format("unknown section [{}]{}{}", section, context,
-                                 suggest_section(section)));
+    throw InputError(
+        fmt::format("unknown section [{}]{}{}", section, context, suggest_section(section)));
   if (!section_has_key(*s, key)) throw_unknown_key(section, key, context);
 
   // A bare word such as a file name is not valid TOML; taking it as a string spares the user
@@ -290,9 +292,8 @@ void validate(const RunConfig &c) {
   const std::pair<const char *, const std::array<double, 2> *> axes[] = {
       {"x", &c.domain.x}, {"y", &c.domain.y}, {"z", &c.domain.z}};
   for (const auto &[name, range] : axes)
-    require((*range)[0] < (*range)[1],
-            fmt::format("'domain.{}' must have lo < hi, got [{}, {}]", name, (*range)[0],
-                        (*range)[1]));
+    require((*range)[0] < (*range)[1], fmt::format("'domain.{}' must have lo < hi, got [{}, {}]",
+                                                   name, (*range)[0], (*range)[1]));
 
   const Material &m = c.material;
   require(m.diameter > 0, fmt::format("'material.diameter' must be > 0, got {}", m.diameter));
@@ -314,7 +315,8 @@ void validate(const RunConfig &c) {
                       "{:.4g} s for this material",
                       c.time.dt, t_rayleigh, 0.2 * t_rayleigh));
 
-  require(c.neighbor.skin >= 0, fmt::format("'neighbor.skin' must be >= 0, got {}", c.neighbor.skin));
+  require(c.neighbor.skin >= 0,
+          fmt::format("'neighbor.skin' must be >= 0, got {}", c.neighbor.skin));
   require(c.output.every > 0, fmt::format("'output.every' must be > 0, got {}", c.output.every));
 
   if (c.bottom_wall) {
@@ -470,14 +472,13 @@ std::string to_toml(const RunConfig &c) {
                  "\n[material]\ndiameter = {}\ndensity = {}\nyoung = {}\npoisson = {}\n"
                  "restitution = {}\nfriction = {}\n",
                  format_double(m.diameter), format_double(m.density), format_double(m.young),
-                 format_double(m.poisson), format_double(m.restitution),
-                 format_double(m.friction));
+                 format_double(m.poisson), format_double(m.restitution), format_double(m.friction));
   fmt::format_to(out, "\n[time]\ndt = {}\nsteps = {}\n", format_double(c.time.dt), c.time.steps);
   fmt::format_to(out, "\n[gravity]\ng = {}\n", format_array(c.gravity));
   fmt::format_to(out, "\n[particles]\nfile = {}\n", format_string(c.particles_file.string()));
   if (c.bottom_wall)
-    fmt::format_to(out, "\n[bottom_wall]\nz = {}\nvelocity = {}\n",
-                   format_double(c.bottom_wall->z), format_array(c.bottom_wall->velocity));
+    fmt::format_to(out, "\n[bottom_wall]\nz = {}\nvelocity = {}\n", format_double(c.bottom_wall->z),
+                   format_array(c.bottom_wall->velocity));
   if (c.cylinder)
     fmt::format_to(out, "\n[cylinder]\ncenter = {}\ndiameter = {}\n",
                    format_array(c.cylinder->center), format_double(c.cylinder->diameter));
