@@ -13,6 +13,9 @@ foreach(tier unit physics invariance)
       GRANLIFT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
       GRANLIFT_BINARY="$<TARGET_FILE:granlift>")
     add_dependencies(${tier}_tests granlift)
-    gtest_discover_tests(${tier}_tests PROPERTIES LABELS ${tier} DISCOVERY_TIMEOUT 60)
+    # One thread per test by default: ctest runs tests in parallel, and oversubscribed OpenMP
+    # threads spin. Tests of thread invariance set their own counts.
+    gtest_discover_tests(${tier}_tests PROPERTIES LABELS ${tier} ENVIRONMENT OMP_NUM_THREADS=1
+                         DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()

@@ -23,14 +23,7 @@ Simulation::Simulation(SimulationSetup setup, Particles particles)
     : setup_(std::move(setup)), p_(std::move(particles)) {
   if (setup_.skin <= 0) setup_.skin = 0.1 * setup_.material.diameter;
   if (setup_.groups.empty()) setup_.groups.push_back(Group{});
-  for (std::size_t i = 0; i < p_.size(); ++i) {
-    if (p_.id[i] < 0 || p_.id[i] > std::int64_t(0xffffffff))
-      throw std::invalid_argument("particle id " + std::to_string(p_.id[i]) +
-                                  " outside [0, 2^32)");
-    if (p_.group[i] >= setup_.groups.size())
-      throw std::invalid_argument("particle " + std::to_string(p_.id[i]) + " has unknown group " +
-                                  std::to_string(p_.group[i]));
-  }
+  check_particles(p_, 0);
   bodies_.walls = setup_.walls;
   bodies_.has_cylinder = setup_.cylinder.has_value();
   if (bodies_.has_cylinder) bodies_.cylinder = *setup_.cylinder;
@@ -38,10 +31,79 @@ Simulation::Simulation(SimulationSetup setup, Particles particles)
     throw std::invalid_argument("at most " + std::to_string(kMaxBodies) + " rigid bodies");
   body_hist_.resize(bodies_.count());
   for (auto &h : body_hist_) h.resize(p_.size());
+  refresh_particle_kinds();
+  rebuild();
+  compute_forces();
+}
+
+void Simulation::check_particles(const Particles &p, std::size_t from) const {
+  for (std::size_t i = from; i < p.size(); ++i) {
+    if (p.id[i] < 0 || p.id[i] > std::int64_t(0xffffffff))
+      throw std::invalid_argument("particle id " + std::to_string(p.id[i]) +
+                                  " outside [0, 2^32)");
+    if (p.group[i] >= setup_.groups.size())
+      throw std::invalid_argument("particle " + std::to_string(p.id[i]) + " has unknown group " +
+                                  std::to_string(p.group[i]));
+  }
+}
+
+void Simulation::refresh_particle_kinds() {
   species_ = assign_species(p_, setup_.material);
+  max_radius_ = 0.5 * setup_.material.diameter;
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
-  if (max_radius_ == 0) max_radius_ = 0.5 * setup_.material.diameter;
   grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
+  index_valid_ = false;
+}
+
+void Simulation::add_particles(const Particles &more) {
+  check_particles(more, 0);
+  for (std::size_t k = 0; k < more.size(); ++k)
+    if (index_of_or_none(more.id[k]))
+      throw std::invalid_argument("particle id " + std::to_string(more.id[k]) + " already exists");
+  const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
+  p_.append(more);
+  for (auto &h : body_hist_) h.resize(p_.size());
+  refresh_particle_kinds();
+  rebuild_with(saved);
+  compute_forces();
+}
+
+void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
+  if (ids.empty()) return;
+  const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
+  std::vector<char> drop(p_.size(), 0);
+  for (std::int64_t id : ids) drop[index_of(id)] = 1;
+  std::vector<std::uint32_t> keep;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (!drop[i]) keep.push_back(std::uint32_t(i));
+  p_.permute(keep);
+  std::vector<double> scratch;
+  for (auto &h : body_hist_)
+    for (auto *a : h.arrays()) {
+      scratch.resize(keep.size());
+      for (std::size_t k = 0; k < keep.size(); ++k) scratch[k] = (*a)[keep[k]];
+      a->swap(scratch);
+    }
+  refresh_particle_kinds();
+  rebuild_with(saved);
+  compute_forces();
+}
+
+void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
+  setup_.cylinder = cylinder;
+  bodies_.has_cylinder = cylinder.has_value();
+  if (cylinder) bodies_.cylinder = *cylinder;
+  body_hist_.resize(bodies_.count());
+  if (bodies_.has_cylinder) {
+    body_hist_.back() = BodyHistory{};
+    body_hist_.back().resize(p_.size());
+  }
+  compute_forces();
+}
+
+void Simulation::particles_changed() {
+  check_particles(p_, 0);
+  refresh_particle_kinds();
   rebuild();
   compute_forces();
 }
@@ -103,9 +165,10 @@ bool Simulation::needs_rebuild() const {
   return worst > limit;
 }
 
-void Simulation::rebuild() {
+void Simulation::rebuild() { rebuild_with(save_history(list_, p_.id.data())); }
+
+void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
   Timer t{times_.rebuild};
-  const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     p_.x[i] = setup_.box.wrap(0, p_.x[i]);
@@ -116,7 +179,7 @@ void Simulation::rebuild() {
     p_.permute(cells_.order);
     std::vector<double> scratch(n);
     for (auto &h : body_hist_)
-      for (auto *a : {&h.sx, &h.sy, &h.sz}) {
+      for (auto *a : h.arrays()) {
         for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[cells_.order[k]];
         a->swap(scratch);
       }
@@ -176,15 +239,20 @@ double Simulation::rotational_energy() const {
   });
 }
 
-std::size_t Simulation::index_of(std::int64_t id) const {
+std::optional<std::size_t> Simulation::index_of_or_none(std::int64_t id) const {
   if (!index_valid_) {
     index_.clear();
     for (std::size_t i = 0; i < p_.size(); ++i) index_[p_.id[i]] = i;
     index_valid_ = true;
   }
   auto it = index_.find(id);
-  if (it == index_.end()) throw std::out_of_range("no particle with id " + std::to_string(id));
+  if (it == index_.end()) return std::nullopt;
   return it->second;
+}
+
+std::size_t Simulation::index_of(std::int64_t id) const {
+  if (auto i = index_of_or_none(id)) return *i;
+  throw std::out_of_range("no particle with id " + std::to_string(id));
 }
 
 std::optional<std::array<double, 3>> Simulation::pair_history(std::int64_t a,

@@ -78,7 +78,49 @@ public:
   // Rebuild the pair list (and re-sort, if enabled) now, carrying the history over.
   void rebuild();
 
+  // Changing the particle set between steps (the study's pouring, cylinder insertion, lid).
+  // Histories of the remaining contacts are kept; forces are recomputed for the new state.
+  void add_particles(const Particles &more);  // ids must be new
+  void remove_particles(const std::vector<std::int64_t> &ids);
+  void set_cylinder(std::optional<Cylinder> cylinder);
+  // Direct access for edits of velocities, groups, positions, sizes; call particles_changed()
+  // afterwards (it re-derives species and cells, rebuilds and recomputes forces).
+  Particles &edit_particles() { return p_; }
+  void particles_changed();
+
+  // Every grain-grain pair in contact this step: visit(i, j, branch, force) with the array
+  // indices, branch = x_i - x_j (periodic image applied) and the force on i [N].
+  template <class Visit> void for_each_pair_contact(Visit &&visit) const {
+    const std::size_t n = p_.size();
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t q = list_.offset[i]; q < list_.offset[i + 1]; ++q) {
+        if (list_.fx[q] == 0.0 && list_.fy[q] == 0.0 && list_.fz[q] == 0.0) continue;
+        const std::uint32_t j = list_.j[q];
+        const double branch[3] = {p_.x[i] - p_.x[j] + list_.shift_x[list_.image[q]],
+                                  p_.y[i] - p_.y[j] + list_.shift_y[list_.image[q]],
+                                  p_.z[i] - p_.z[j]};
+        const double force[3] = {list_.fx[q], list_.fy[q], list_.fz[q]};
+        visit(i, std::size_t(j), branch, force);
+      }
+  }
+  // Every grain in contact with body k (walls first, then the cylinder) this step:
+  // visit(i, force of the body on the grain [N]).
+  template <class Visit> void for_each_body_contact(std::size_t k, Visit &&visit) const {
+    const BodyHistory &h = body_hist_.at(k);
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      if (h.fx[i] != 0.0 || h.fy[i] != 0.0 || h.fz[i] != 0.0) {
+        const double force[3] = {h.fx[i], h.fy[i], h.fz[i]};
+        visit(i, force);
+      }
+  }
+  // Body index of the cylinder for for_each_body_contact (walls come first).
+  std::size_t cylinder_body() const { return setup_.walls.size(); }
+
 private:
+  void rebuild_with(const std::vector<HistoryEntry> &saved);
+  void check_particles(const Particles &p, std::size_t from) const;
+  void refresh_particle_kinds();
+  std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
   bool needs_rebuild() const;
   void compute_forces();
   template <class F> void with_coefficients(F &&f);

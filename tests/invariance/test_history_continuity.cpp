@@ -17,15 +17,17 @@ namespace {
 using test::bitwise_equal;
 using test::state_by_id;
 
-// Where the two grains sit. A is kinematic (prescribed, sliding along +x at kShear), B is held
-// tangentially (lid group: x, y velocity 0, spin 0) and free along z, squeezed between A and a
-// plane wall; the spring of the A-B contact then grows as kShear t, below the Coulomb limit for
-// the whole run. A starts 1.5 um before a cell boundary in x (cells are 10 mm / 6 wide) and
-// crosses it during the rebuild phase.
+// Where the two grains sit. A is kinematic (prescribed: sliding along +x at kShear, no spin).
+// B is a lid grain: its x, y velocity imposed at kShear / 2, its spin held at zero, free along
+// z, squeezed between A and a plane wall at rest. Both springs (A-B and B-wall) then grow as
+// kShear t / 2, below the Coulomb limit for the whole run. Both grains start 1.5 um before a
+// cell boundary in x (cells are 10 mm / 6 wide); A crosses it after 75 steps, B after 150,
+// both during the rebuild phase.
 enum class Layout {
   stacked,    // A below B, in different z cells: the lower cell owns the pair
-  same_cell,  // A below B in one z cell: the pair moves to another owner when A changes x cell
-  inverted,   // A above B, B on a bottom wall: a spatial sort puts B before A
+  same_cell,  // A below B in one z cell: when A moves into the next x cell, B's cell owns the
+              // pair and a spatial sort puts B first; when B follows, they share a cell again
+  inverted,   // A above B, B on a bottom wall: B is first once sorted (from construction on)
 };
 
 struct Case {
@@ -65,7 +67,7 @@ Pair make_pair(const Case &c) {
   s.gravity = {0, 0, 0};
   s.spatial_sort = c.spatial_sort;
   s.groups = {Group{}, test::kinematic_group(Motion::prescribed, kShear),
-              test::kinematic_group(Motion::lid, 0.0)};
+              test::kinematic_group(Motion::lid, 0.5 * kShear)};
   const double x = 3 * kCell - 1.5e-6, y = 5.5e-3;
   double za = 0, zb = 0;
   switch (c.layout) {
@@ -87,23 +89,33 @@ Pair make_pair(const Case &c) {
   }
   // Array order: A first, then B; with reversed ids A carries 7, B carries 3.
   test::add_grain(out.particles, out.a, {x, y, za}, {kShear, 0, 0}, {0, 0, 0}, 1);
-  test::add_grain(out.particles, out.b, {x, y, zb}, {0, 0, 0}, {0, 0, 0}, 2);
+  test::add_grain(out.particles, out.b, {x, y, zb}, {0.5 * kShear, 0, 0}, {0, 0, 0}, 2);
   return out;
 }
 
-// Overlap of the pair and its Coulomb limit for the spring, mu kn* sqrt(δ) δ / (kt* sqrt(δ)).
+// Overlap of a contact and the Coulomb limit of its spring, |s| = mu kn* δ / kt* (Fn = kn* δ^3/2,
+// Ft = kt* δ^1/2 |s|, damping left out).
 struct Limit {
   double overlap, spring_max;
 };
-Limit coulomb_limit(const Simulation &sim, std::int64_t a, std::int64_t b) {
+Limit limit(const ContactCoefficients &c, double overlap) {
+  return {overlap, c.mu * c.kn_star * overlap / c.kt_star};
+}
+Limit pair_limit(const Simulation &sim, std::int64_t a, std::int64_t b) {
   const Particles &p = sim.particles();
   const std::size_t i = sim.index_of(a), j = sim.index_of(b);
   const Box &box = sim.setup().box;
   const double dx = box.min_image(0, p.x[i] - p.x[j]), dy = box.min_image(1, p.y[i] - p.y[j]),
                dz = p.z[i] - p.z[j];
-  const double overlap = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
-  const TableI t = table_one(sim.setup().material);
-  return {overlap, t.grain_grain.mu * t.grain_grain.kn_star * overlap / t.grain_grain.kt_star};
+  return limit(table_one(sim.setup().material).grain_grain,
+               p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz));
+}
+Limit wall_limit(const Simulation &sim, std::int64_t b) {
+  const Particles &p = sim.particles();
+  const std::size_t i = sim.index_of(b);
+  const PlaneWall &w = sim.setup().walls.at(0);
+  return limit(table_one(sim.setup().material).grain_wall,
+               p.radius[i] - std::fabs(p.z[i] - w.height));
 }
 
 class ShearedPair : public ::testing::TestWithParam<Case> {};
@@ -120,18 +132,23 @@ TEST_P(ShearedPair, SpringAndForcesUnchangedByForcedRebuilds) {
   ref.run(kLoad);
   reb.run(kLoad);
   const auto spring = reb.pair_history(a, b);
+  const auto wall_spring = reb.body_history(0, b);
   ASSERT_TRUE(spring.has_value());
-  const Limit lim = coulomb_limit(reb, a, b);
+  const double loaded = 0.25 * kShear * reb.setup().dt * kLoad;  // half of the expected
+  const Limit lim = pair_limit(reb, a, b), wlim = wall_limit(reb, b);
   ASSERT_GT(lim.overlap, 0.0);
-  ASSERT_GT(test::norm(*spring), 0.5 * kShear * reb.setup().dt * kLoad) << "spring not loaded";
+  ASSERT_GT(wlim.overlap, 0.0);
+  ASSERT_GT(test::norm(*spring), loaded) << "spring not loaded";
+  ASSERT_GT(test::norm(wall_spring), loaded) << "wall spring not loaded";
   ASSERT_LT(test::norm(*spring), 0.5 * lim.spring_max) << "contact near sliding";
+  ASSERT_LT(test::norm(wall_spring), 0.5 * wlim.spring_max) << "wall contact near sliding";
 
   reb.rebuild();
   ASSERT_TRUE(reb.pair_history(a, b).has_value());
   EXPECT_TRUE(bitwise_equal(*reb.pair_history(a, b), *spring)) << "spring changed by rebuild";
   EXPECT_TRUE(bitwise_equal(*reb.pair_history(b, a), test::negated(*spring)))
       << "spring of b relative to a is not the opposite";
-  EXPECT_TRUE(bitwise_equal(reb.body_history(0, b), ref.body_history(0, b)))
+  EXPECT_TRUE(bitwise_equal(reb.body_history(0, b), wall_spring))
       << "wall spring changed by rebuild";
   if (c.layout == Layout::inverted && c.spatial_sort)
     EXPECT_EQ(reb.index_of(b), 0u) << "the spatial sort should have put B first";
@@ -142,12 +159,14 @@ TEST_P(ShearedPair, SpringAndForcesUnchangedByForcedRebuilds) {
   EXPECT_TRUE(bitwise_equal(state_by_id(ref), state_by_id(reb))) << "first step after rebuild";
   EXPECT_TRUE(bitwise_equal(*ref.pair_history(a, b), *reb.pair_history(a, b)));
 
-  bool a_crossed = false;
+  bool a_crossed = false, b_crossed = false, b_first = false;
   for (int s = 0; s < kRun; ++s) {
     if (s % kEvery == 0) reb.rebuild();
     ref.step();
     reb.step();
     a_crossed |= reb.particles().x[reb.index_of(a)] > 3 * kCell;
+    b_crossed |= reb.particles().x[reb.index_of(b)] > 3 * kCell;
+    b_first |= reb.index_of(b) == 0;
     const auto sr = ref.pair_history(a, b), sb = reb.pair_history(a, b);
     ASSERT_TRUE(sr && sb) << "pair lost at step " << s;
     ASSERT_TRUE(bitwise_equal(*sr, *sb)) << "spring at step " << s;
@@ -155,16 +174,16 @@ TEST_P(ShearedPair, SpringAndForcesUnchangedByForcedRebuilds) {
         << "wall spring at step " << s;
     ASSERT_TRUE(bitwise_equal(state_by_id(ref), state_by_id(reb))) << "state at step " << s;
   }
-  EXPECT_TRUE(a_crossed) << "A never crossed the cell boundary";
+  EXPECT_TRUE(a_crossed && b_crossed) << "A or B never crossed the cell boundary";
+  if (c.layout == Layout::same_cell && c.spatial_sort)
+    EXPECT_TRUE(b_first) << "the re-sort never swapped A and B";
   EXPECT_EQ(ref.rebuilds(), 1) << "the reference twin was meant never to rebuild";
   EXPECT_EQ(reb.rebuilds(), 1 + 1 + (kRun + kEvery - 1) / kEvery);
   // Still sticking at the end: the comparison covered the history, not a Coulomb-capped force.
-  const Limit end = coulomb_limit(reb, a, b);
-  EXPECT_LT(test::norm(*reb.pair_history(a, b)), 0.9 * end.spring_max);
-  // The tangential force is what the spring produces: along -x on A, about kt |s|.
-  const Particles &p = reb.particles();
-  EXPECT_LT(p.fx[reb.index_of(a)], 0.0);
-  EXPECT_GT(p.fx[reb.index_of(b)], 0.0);
+  EXPECT_LT(test::norm(*reb.pair_history(a, b)), 0.9 * pair_limit(reb, a, b).spring_max);
+  EXPECT_LT(test::norm(reb.body_history(0, b)), 0.9 * wall_limit(reb, b).spring_max);
+  // The spring resists A's sliding: the force on A points along -x.
+  EXPECT_LT(reb.particles().fx[reb.index_of(a)], 0.0);
 }
 
 std::vector<Case> all_cases() {
@@ -246,11 +265,12 @@ TEST_P(DenseBed, ForcedRebuildsLeaveTrajectoriesBitwiseIdentical) {
 // History, not round-off, is what a rebuild must carry: a lost or mis-signed spring changes the
 // forces at once by O(1) of the tangential force. Over a short run the twins must agree far
 // better than that even where the summation order changed: 1e-9 of the largest velocity
-// (spin) on every velocity (spin) component after 60 steps and 15 forced rebuilds.
+// (spin) on every velocity (spin) component after 300 steps and 75 forced rebuilds (measured:
+// about 2e-13).
 TEST_P(DenseBed, ForcedRebuildsKeepTrajectoriesWithinRoundOff) {
   Simulation ref = settled_bed(GetParam());
   Simulation reb = ref;
-  constexpr int kSteps = 60, kEvery = 4;
+  constexpr int kSteps = 300, kEvery = 4;
   for (int s = 0; s < kSteps; ++s) {
     if (s % kEvery == 0) reb.rebuild();
     ref.step();

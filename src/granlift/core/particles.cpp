@@ -7,7 +7,7 @@ namespace granlift {
 namespace {
 template <class T> void permute_array(std::vector<T> &a, const std::vector<std::uint32_t> &order,
                                       std::vector<T> &scratch) {
-  scratch.resize(a.size());
+  scratch.resize(order.size());
   for (std::size_t k = 0; k < order.size(); ++k) scratch[k] = a[order[k]];
   a.swap(scratch);
 }
@@ -43,6 +43,19 @@ void Particles::push_back(std::int64_t pid, const double pos[3], const double ve
   inv_inertia.push_back(1.0 / (0.1 * m * diameter * diameter));
   group.push_back(grp);
   species.push_back(0);
+}
+
+void Particles::append(const Particles &o) {
+  auto cat = [](auto &a, const auto &b) { a.insert(a.end(), b.begin(), b.end()); };
+  cat(id, o.id);
+  cat(x, o.x), cat(y, o.y), cat(z, o.z);
+  cat(vx, o.vx), cat(vy, o.vy), cat(vz, o.vz);
+  cat(wx, o.wx), cat(wy, o.wy), cat(wz, o.wz);
+  cat(fx, o.fx), cat(fy, o.fy), cat(fz, o.fz);
+  cat(tx, o.tx), cat(ty, o.ty), cat(tz, o.tz);
+  cat(radius, o.radius), cat(density, o.density);
+  cat(inv_mass, o.inv_mass), cat(inv_inertia, o.inv_inertia);
+  cat(group, o.group), cat(species, o.species);
 }
 
 void Particles::permute(const std::vector<std::uint32_t> &order) {

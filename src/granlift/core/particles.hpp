@@ -36,7 +36,10 @@ struct Particles {
   // Append one grain; derived quantities (inverse mass and inertia) are filled in.
   void push_back(std::int64_t id, const double pos[3], const double vel[3], const double omega[3],
                  double diameter, double density, std::uint8_t group = 0);
-  // Reorder every per-particle array so that new index k holds old index order[k].
+  // Append all grains of `other`.
+  void append(const Particles &other);
+  // Reorder every per-particle array so that new index k holds old index order[k]
+  // (`order` may be shorter than size(): the rest is dropped).
   void permute(const std::vector<std::uint32_t> &order);
 };
 

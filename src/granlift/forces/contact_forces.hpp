@@ -17,14 +17,14 @@
 
 namespace granlift {
 
-// Tangential springs of the grains against one rigid body, one entry per particle, permuted
-// with the particles.
+// Per grain and rigid body: the tangential spring, and the force the body exerted on the grain
+// this step (zero out of contact, for the measurements). Permuted with the particles.
 struct BodyHistory {
   std::vector<double> sx, sy, sz;
+  std::vector<double> fx, fy, fz;
+  auto arrays() { return std::array{&sx, &sy, &sz, &fx, &fy, &fz}; }
   void resize(std::size_t n) {
-    sx.resize(n, 0.0);
-    sy.resize(n, 0.0);
-    sz.resize(n, 0.0);
+    for (auto *a : arrays()) a->resize(n, 0.0);
   }
 };
 
@@ -100,9 +100,10 @@ template <class Coef>
 [[gnu::always_inline]] inline bool
 body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double ny, double nz,
              double bvx, double bvy, const double *v, const double *w, double r, double *h,
-             double dt, double *f, double *t, double *body_total) {
+             double dt, double *f, double *t, double *body_total, double *on_grain) {
   if (delta <= 0.0) {
     h[0] = h[1] = h[2] = 0.0;
+    on_grain[0] = on_grain[1] = on_grain[2] = 0.0;
     return false;
   }
   const double vrx = v[0] - bvx - r * (w[1] * nz - w[2] * ny);
@@ -120,7 +121,19 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
   body_total[0] -= c.fx;
   body_total[1] -= c.fy;
   body_total[2] -= c.fz;
+  on_grain[0] = c.fx;
+  on_grain[1] = c.fy;
+  on_grain[2] = c.fz;
   return true;
+}
+
+inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const double on[3]) {
+  bh.sx[i] = h[0];
+  bh.sy[i] = h[1];
+  bh.sz[i] = h[2];
+  bh.fx[i] = on[0];
+  bh.fy[i] = on[1];
+  bh.fz[i] = on[2];
 }
 
 // Sum the pair forces onto the particles, add rigid-body contacts and gravity (per group).
@@ -163,30 +176,28 @@ BodyForces reduce_forces(Particles &p, const PairList &list, const Box &box, con
       for (std::size_t k = 0; k < nw; ++k) {
         const PlaneWall &wall = bodies.walls[k];
         const double gap = wall.up ? p.z[i] - wall.height : wall.height - p.z[i];
-        double h[3] = {body_hist[k].sx[i], body_hist[k].sy[i], body_hist[k].sz[i]};
+        BodyHistory &bh = body_hist[k];
+        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]}, on[3];
         if (body_contact(coef, std::uint32_t(i), ri - gap, 0.0, 0.0, wall.up ? 1.0 : -1.0,
-                         wall.vx, wall.vy, v, w, ri, h, dt, f, t, acc.force[k].data()))
+                         wall.vx, wall.vy, v, w, ri, h, dt, f, t, acc.force[k].data(), on))
           ++acc.contacts[k];
-        body_hist[k].sx[i] = h[0];
-        body_hist[k].sy[i] = h[1];
-        body_hist[k].sz[i] = h[2];
+        store_body(bh, i, h, on);
       }
       if (bodies.has_cylinder) {
         const Cylinder &cyl = bodies.cylinder;
         const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = p.z[i] - cyl.cz;
         const double rho2 = dx * dx + dz * dz, reach = cyl.radius + ri;
-        double h[3] = {body_hist[nw].sx[i], body_hist[nw].sy[i], body_hist[nw].sz[i]};
+        BodyHistory &bh = body_hist[nw];
+        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]}, on[3] = {0, 0, 0};
         if (rho2 < reach * reach) {
           const double rho = std::sqrt(rho2);
           if (body_contact(coef, std::uint32_t(i), reach - rho, dx / rho, 0.0, dz / rho, 0.0, 0.0,
-                           v, w, ri, h, dt, f, t, acc.force[nw].data()))
+                           v, w, ri, h, dt, f, t, acc.force[nw].data(), on))
             ++acc.contacts[nw];
         } else {
           h[0] = h[1] = h[2] = 0.0;
         }
-        body_hist[nw].sx[i] = h[0];
-        body_hist[nw].sy[i] = h[1];
-        body_hist[nw].sz[i] = h[2];
+        store_body(bh, i, h, on);
       }
       const Group &g = groups[p.group[i]];
       if (g.gravity) {

@@ -1,0 +1,121 @@
+// Thread-count invariance (STYLE habit 5): per-contact forces, reduced per particle in a fixed
+// order, and body totals summed over fixed blocks in block order, give the same bits for 1, 2
+// and 3 threads. A few layers of the benchmark bed, dragged by the bottom wall into a cylinder.
+#include <omp.h>
+
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include "invariance/invariance_util.hpp"
+
+namespace granlift {
+namespace {
+
+using test::bitwise_equal;
+
+// The benchmark bed below z = 4.5 mm (3 layers, about 1300 grains), without the grains that
+// overlap the cylinder (axis along y at x = 30 mm, z = 2.4 mm, radius 1.5 mm) by more than
+// 10 um; the ones left overlapping less start in contact with it. The cut bed springs up at
+// first (its bottom was compressed by the overburden), which makes for many rebuilds and
+// re-sorts in the run.
+struct Record {
+  std::vector<test::GrainState> state;
+  std::vector<std::int64_t> order;  // id by array index
+  std::vector<std::array<double, 3>> cylinder, wall;  // force of each step
+  std::vector<std::int64_t> cylinder_contacts, wall_contacts;
+  std::vector<std::array<double, 3>> wall_spring, cylinder_spring;  // by id, at the end
+  double kinetic = 0, rotational = 0;
+  std::int64_t rebuilds = 0;
+};
+
+constexpr int kSteps = 300;
+
+SimulationSetup setup() {
+  SimulationSetup s;
+  s.box = test::bench_box();
+  s.walls = {PlaneWall{0.0, true, 0.01, 0.0}};  // bottom, dragging the bed at 0.01 m/s in x
+  s.cylinder = Cylinder{0.03, 2.4e-3, 1.5e-3};
+  return s;
+}
+
+Particles slab() {
+  const Particles all = test::bench_bed();
+  const Cylinder c = *setup().cylinder;
+  return test::select(all, [&](std::size_t i) {
+    const double reach = c.radius + all.radius[i];
+    return all.z[i] < 4.5e-3 && std::hypot(all.x[i] - c.cx, all.z[i] - c.cz) > reach - 1e-5;
+  });
+}
+
+Record run_with(int threads, const Particles &grains) {
+  const int before = omp_get_max_threads();
+  omp_set_num_threads(threads);
+  EXPECT_EQ(omp_get_max_threads(), threads);
+  Record r;
+  {
+    Simulation sim(setup(), grains);
+    for (int s = 0; s < kSteps; ++s) {
+      sim.step();
+      r.cylinder.push_back(sim.cylinder_force());
+      r.wall.push_back(sim.wall_force(0));
+      r.cylinder_contacts.push_back(sim.cylinder_contacts());
+      r.wall_contacts.push_back(sim.wall_contacts(0));
+    }
+    r.state = test::state_by_id(sim);
+    r.order = sim.particles().id;
+    for (const test::GrainState &g : r.state) {
+      r.wall_spring.push_back(sim.body_history(0, g.id));
+      r.cylinder_spring.push_back(sim.body_history(1, g.id));
+    }
+    r.kinetic = sim.kinetic_energy();
+    r.rotational = sim.rotational_energy();
+    r.rebuilds = sim.rebuilds();
+  }
+  omp_set_num_threads(before);
+  return r;
+}
+
+TEST(ThreadCount, BedDraggedPastCylinderIsBitwiseIdenticalFor1To3Threads) {
+  const Particles grains = slab();
+  ASSERT_GT(grains.size(), 1000u);
+  ASSERT_LT(grains.size(), 2000u);
+  const Record one = run_with(1, grains);
+
+  // The run exercises what it should: the cylinder and the bottom are touched, the list is
+  // rebuilt (and re-sorted) several times.
+  std::int64_t cyl_touch = 0;
+  for (std::int64_t c : one.cylinder_contacts) cyl_touch += c;
+  ASSERT_GT(cyl_touch, 0) << "no grain touched the cylinder";
+  ASSERT_GT(one.wall_contacts.back(), 100);
+  ASSERT_GT(one.rebuilds, 3);
+  ASSERT_GT(test::norm(one.cylinder.back()), 0.0);
+
+  for (int threads : {2, 3}) {
+    SCOPED_TRACE(fmt::format("{} threads against 1", threads));
+    const Record r = run_with(threads, grains);
+    EXPECT_EQ(r.rebuilds, one.rebuilds);
+    EXPECT_EQ(r.order, one.order) << "array order after the re-sorts";
+    EXPECT_TRUE(bitwise_equal(r.state, one.state)) << "positions, velocities, spins, forces";
+    for (int s = 0; s < kSteps; ++s) {
+      ASSERT_TRUE(bitwise_equal(r.cylinder[s], one.cylinder[s])) << "cylinder force, step " << s;
+      ASSERT_TRUE(bitwise_equal(r.wall[s], one.wall[s])) << "wall force, step " << s;
+      ASSERT_EQ(r.cylinder_contacts[s], one.cylinder_contacts[s]) << "step " << s;
+      ASSERT_EQ(r.wall_contacts[s], one.wall_contacts[s]) << "step " << s;
+    }
+    for (std::size_t k = 0; k < one.state.size(); ++k) {
+      ASSERT_TRUE(bitwise_equal(r.wall_spring[k], one.wall_spring[k]))
+          << "wall spring of id " << one.state[k].id;
+      ASSERT_TRUE(bitwise_equal(r.cylinder_spring[k], one.cylinder_spring[k]))
+          << "cylinder spring of id " << one.state[k].id;
+    }
+    EXPECT_TRUE(test::same_bits(r.kinetic, one.kinetic));
+    EXPECT_TRUE(test::same_bits(r.rotational, one.rotational));
+  }
+}
+
+} // namespace
+} // namespace granlift
