@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(granlift VERSION 0.1.0 LANGUAGES CXX)
+project(granlift VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,13 +17,29 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(tomlplusplus REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
 
 file(GLOB_RECURSE GRANLIFT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/granlift/*.cpp)
+# The pair pass also gets an AVX-512 build, chosen at run time (the binary stays portable).
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag("-march=x86-64-v4 -mprefer-vector-width=512" GRANLIFT_HAS_AVX512_FLAGS)
+if(GRANLIFT_HAS_AVX512_FLAGS AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/granlift/forces/pair_forces_avx512.cpp
+    PROPERTIES COMPILE_OPTIONS "-march=x86-64-v4;-mprefer-vector-width=512")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/granlift/forces/pair_forces.cpp
+    PROPERTIES COMPILE_DEFINITIONS GRANLIFT_AVX512_KERNEL)
+else()
+  list(REMOVE_ITEM GRANLIFT_SOURCES ${PROJECT_SOURCE_DIR}/src/granlift/forces/pair_forces_avx512.cpp)
+endif()
 add_library(granlift_engine STATIC ${GRANLIFT_SOURCES})
 target_include_directories(granlift_engine PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(granlift_engine SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(granlift_engine PUBLIC OpenMP::OpenMP_CXX fmt::fmt nlohmann_json::nlohmann_json
-                                             tomlplusplus::tomlplusplus)
+                                             tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
 target_compile_options(granlift_engine PRIVATE -Wall -Wextra)
+# Same floating-point results on every code path (baseline and AVX-512 clones, any thread
+# count): no contraction into FMA; sqrt without errno so the force loop vectorises.
+target_compile_options(granlift_engine PUBLIC -ffp-contract=off -fno-math-errno)
 if(GRANLIFT_NATIVE)
   target_compile_options(granlift_engine PUBLIC -march=native)
 endif()

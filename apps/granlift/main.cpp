@@ -1,4 +1,5 @@
-// granlift: command-line entry point (SPEC §6). Subcommands: run, check, bench.
+// granlift: command-line entry point (SPEC §6). Subcommands: run (generic, or the lift study
+// for a config with a [study] section), check, bench.
 #include <omp.h>
 #include <sys/resource.h>
 #include <unistd.h>
@@ -19,6 +20,7 @@
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/simulation.hpp"
+#include "granlift/study/runner.hpp"
 
 namespace fs = std::filesystem;
 using namespace granlift;
@@ -84,6 +86,12 @@ SimulationSetup setup_of(const RunConfig &cfg) {
 
 int cmd_run(const std::string &config_path, const std::string &out_dir,
             const std::vector<std::string> &overrides) {
+  // A [study] section makes it the lift study of SPEC §3-4 (study/runner.hpp).
+  if (is_study_config(config_path, overrides)) {
+    study::StudyRunOptions opt;
+    opt.plot_script = fs::path(GRANLIFT_SOURCE_DIR) / "analysis" / "plot_run.py";
+    return study::run_study_command(config_path, out_dir, overrides, opt);
+  }
   const RunConfig cfg = load_run_config(config_path, overrides);
   Particles particles = read_particle_csv(cfg.particles_file);
   SimulationSetup setup = setup_of(cfg);
@@ -130,7 +138,11 @@ void print_coefficients(const char *name, const ContactCoefficients &c) {
 int cmd_check(const std::string &config_path, const std::vector<std::string> &overrides) {
   Material mat;
   double dt = 1e-5;
-  if (!config_path.empty()) {
+  if (!config_path.empty() && is_study_config(config_path, overrides)) {
+    const StudyConfig cfg = load_study_config(config_path, overrides);
+    mat = cfg.material;
+    dt = cfg.dt;
+  } else if (!config_path.empty()) {
     const RunConfig cfg = load_run_config(config_path, overrides);
     mat = cfg.material;
     dt = cfg.time.dt;

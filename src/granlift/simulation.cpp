@@ -125,7 +125,7 @@ void Simulation::compute_forces() {
   with_coefficients([&](const auto &coef) {
     {
       Timer t{times_.pair_forces};
-      pair_contacts_ = compute_pair_forces(p_, list_, coef, setup_.dt);
+      pair_contacts_ = pair_forces(p_, list_, coef, setup_.dt);
     }
     Timer t{times_.reduce};
     body_forces_ = reduce_forces(p_, list_, setup_.box, bodies_, body_hist_, setup_.groups,

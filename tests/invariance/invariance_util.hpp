@@ -50,9 +50,8 @@ inline void add_grain(Particles &p, std::int64_t id, std::array<double, 3> x,
 
 // Per-grain state, one row per grain, rows sorted by id (array indices are temporary).
 constexpr int kStateFields = 15;
-inline const char *const kStateNames[kStateFields] = {"x",  "y",  "z",  "vx", "vy",
-                                                      "vz", "wx", "wy", "wz", "fx",
-                                                      "fy", "fz", "tx", "ty", "tz"};
+inline const char *const kStateNames[kStateFields] = {
+    "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "fx", "fy", "fz", "tx", "ty", "tz"};
 struct GrainState {
   std::int64_t id;
   std::array<double, kStateFields> v;
@@ -62,8 +61,8 @@ inline std::vector<GrainState> state_by_id(const Particles &p) {
   std::vector<GrainState> s(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
     s[i] = {p.id[i],
-            {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i],
-             p.fx[i], p.fy[i], p.fz[i], p.tx[i], p.ty[i], p.tz[i]}};
+            {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i], p.wz[i], p.fx[i],
+             p.fy[i], p.fz[i], p.tx[i], p.ty[i], p.tz[i]}};
   std::sort(s.begin(), s.end(),
             [](const GrainState &a, const GrainState &b) { return a.id < b.id; });
   return s;
@@ -77,7 +76,8 @@ inline std::vector<GrainState> state_by_id(const Simulation &sim) {
 // hold -0 where its twin holds +0. They are the same number, and no operation in the engine
 // (+, -, *, /, sqrt, fabs, comparisons) turns them into different non-zero results.
 inline bool same_bits(double a, double b) {
-  if (a == 0.0 && b == 0.0) return true;
+  if (a == 0.0 && b == 0.0)
+    return true;
   return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
 }
 
@@ -89,24 +89,25 @@ inline ::testing::AssertionResult bitwise_equal(const std::vector<GrainState> &a
                                                 const std::vector<GrainState> &b,
                                                 int fields = kStateFields) {
   if (a.size() != b.size())
-    return ::testing::AssertionFailure() << "grain counts differ: " << a.size() << " vs "
-                                         << b.size();
+    return ::testing::AssertionFailure()
+           << "grain counts differ: " << a.size() << " vs " << b.size();
   std::size_t differing = 0;
   std::string first;
   double worst = 0;
   std::string worst_what;
   for (std::size_t k = 0; k < a.size(); ++k) {
     if (a[k].id != b[k].id)
-      return ::testing::AssertionFailure() << "ids differ at row " << k << ": " << a[k].id
-                                           << " vs " << b[k].id;
+      return ::testing::AssertionFailure()
+             << "ids differ at row " << k << ": " << a[k].id << " vs " << b[k].id;
     bool any = false;
     for (int f = 0; f < fields; ++f) {
       const double u = a[k].v[f], w = b[k].v[f];
-      if (same_bits(u, w)) continue;
+      if (same_bits(u, w))
+        continue;
       any = true;
       if (first.empty())
-        first = fmt::format("id {} {}: {} ({}) vs {} ({})", a[k].id, kStateNames[f], u, hex(u),
-                            w, hex(w));
+        first = fmt::format("id {} {}: {} ({}) vs {} ({})", a[k].id, kStateNames[f], u, hex(u), w,
+                            hex(w));
       const double rel = std::fabs(u - w) / std::max({std::fabs(u), std::fabs(w), 1e-300});
       if (rel > worst) {
         worst = rel;
@@ -115,7 +116,8 @@ inline ::testing::AssertionResult bitwise_equal(const std::vector<GrainState> &a
     }
     differing += any;
   }
-  if (differing == 0) return ::testing::AssertionSuccess();
+  if (differing == 0)
+    return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure()
          << differing << " of " << a.size() << " grains differ; first: " << first
          << "; largest relative difference " << worst << " (" << worst_what << ")";
@@ -125,9 +127,8 @@ inline ::testing::AssertionResult bitwise_equal(const std::array<double, 3> &a,
                                                 const std::array<double, 3> &b) {
   for (int k = 0; k < 3; ++k)
     if (!same_bits(a[k], b[k]))
-      return ::testing::AssertionFailure()
-             << fmt::format("component {}: {} ({}) vs {} ({})", k, a[k], hex(a[k]), b[k],
-                            hex(b[k]));
+      return ::testing::AssertionFailure() << fmt::format("component {}: {} ({}) vs {} ({})", k,
+                                                          a[k], hex(a[k]), b[k], hex(b[k]));
   return ::testing::AssertionSuccess();
 }
 
@@ -139,11 +140,12 @@ inline double norm(const std::array<double, 3> &a) {
 // |a - b| <= rel * max(|a|, |b|, floor) for two vectors; floor sets the scale of vectors that
 // are zero in exact arithmetic (so round-off on them is not divided by ~0).
 inline ::testing::AssertionResult near_rel(const std::array<double, 3> &a,
-                                           const std::array<double, 3> &b, double rel,
-                                           double floor, const std::string &what) {
+                                           const std::array<double, 3> &b, double rel, double floor,
+                                           const std::string &what) {
   const std::array<double, 3> d{a[0] - b[0], a[1] - b[1], a[2] - b[2]};
   const double scale = std::max({norm(a), norm(b), floor});
-  if (norm(d) <= rel * scale) return ::testing::AssertionSuccess();
+  if (norm(d) <= rel * scale)
+    return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure()
          << fmt::format("{}: ({}, {}, {}) vs ({}, {}, {}), |difference| / scale = {:.3e} > {:.1e}",
                         what, a[0], a[1], a[2], b[0], b[1], b[2], norm(d) / scale, rel);
@@ -200,7 +202,7 @@ inline void add_fence(Particles &p, const Box &fence, std::int64_t first_id, std
   const double sx = fence.length(0) / nx, sy = fence.length(1) / ny;
   std::int64_t id = first_id;
   for (double z = fence.lo[2] + 0.5 * d; z <= fence.hi[2]; z += 1.01 * d) {
-    for (int i = 0; i < nx; ++i) {  // each side from one corner, the next side takes the next
+    for (int i = 0; i < nx; ++i) { // each side from one corner, the next side takes the next
       add_grain(p, id++, {fence.lo[0] + i * sx, fence.lo[1], z}, {}, {}, group, d, mat.density);
       add_grain(p, id++, {fence.hi[0] - i * sx, fence.hi[1], z}, {}, {}, group, d, mat.density);
     }
@@ -217,7 +219,8 @@ inline bool clear_of_periodic_faces(const Particles &p, const Box &box) {
   for (std::size_t i = 0; i < p.size(); ++i)
     for (int a = 0; a < 2; ++a) {
       const double c = a == 0 ? p.x[i] : p.y[i];
-      if (c < box.lo[a] + p.radius[i] || c > box.hi[a] - p.radius[i]) return false;
+      if (c < box.lo[a] + p.radius[i] || c > box.hi[a] - p.radius[i])
+        return false;
     }
   return true;
 }
@@ -232,7 +235,8 @@ inline Particles bench_bed() {
 template <class Keep> Particles select(const Particles &p, Keep &&keep) {
   Particles out;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (!keep(i)) continue;
+    if (!keep(i))
+      continue;
     const double x[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]},
                  w[3] = {p.wx[i], p.wy[i], p.wz[i]};
     out.push_back(p.id[i], x, v, w, 2 * p.radius[i], p.density[i], p.group[i]);

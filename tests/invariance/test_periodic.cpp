@@ -2,8 +2,9 @@
 // the same contact as inside the box. Binary collisions, head-on and oblique (friction,
 // spin), across x, across y and across the x-y corner, equal their interior twin; a sheared
 // contact dragged across x = hi or y = hi keeps its tangential history. Agreement to 1e-12
-// relative, not to the bit: a position across a face is another floating-point number
-// (x + L, rounded), and the engine wraps positions at rebuilds.
+// relative (1e-11 on the forces of the squeezed contact, see there), not to the bit: a
+// position across a face is another floating-point number (x + L, rounded), and the engine
+// wraps positions at rebuilds.
 #include <array>
 #include <cmath>
 #include <string>
@@ -29,8 +30,11 @@ struct Views {
 Views grain(const Simulation &sim, std::int64_t id) {
   const Particles &p = sim.particles();
   const std::size_t i = sim.index_of(id);
-  return {{p.x[i], p.y[i], p.z[i]},    {p.vx[i], p.vy[i], p.vz[i]}, {p.wx[i], p.wy[i], p.wz[i]},
-          {p.fx[i], p.fy[i], p.fz[i]}, {p.tx[i], p.ty[i], p.tz[i]}};
+  return {{p.x[i], p.y[i], p.z[i]},
+          {p.vx[i], p.vy[i], p.vz[i]},
+          {p.wx[i], p.wy[i], p.wz[i]},
+          {p.fx[i], p.fy[i], p.fz[i]},
+          {p.tx[i], p.ty[i], p.tz[i]}};
 }
 
 // Positions equal modulo the box: the x and y separations, taken to their nearest image,
@@ -60,12 +64,10 @@ struct Collision {
   bool oblique;
 };
 
-std::string across_name(Across a) {
-  return a == Across::x ? "x" : a == Across::y ? "y" : "corner";
-}
+std::string across_name(Across a) { return a == Across::x ? "x" : a == Across::y ? "y" : "corner"; }
 
-constexpr double kApproach = 0.1;  // each grain's speed towards the other [m/s]
-constexpr double kDrift = 0.5;     // common speed along the line, carries the pair across [m/s]
+constexpr double kApproach = 0.1; // each grain's speed towards the other [m/s]
+constexpr double kDrift = 0.5;    // common speed along the line, carries the pair across [m/s]
 
 struct Pair2 {
   SimulationSetup setup;
@@ -85,9 +87,10 @@ Pair2 collision(const Collision &c, V3 mid) {
   out.setup.box = test::make_box(0.01, 0.01, 0.01);
   out.setup.gravity = {0, 0, 0};
   const double s = std::sqrt(0.5);
-  const V3 u = c.across == Across::x ? V3{1, 0, 0} : c.across == Across::y ? V3{0, 1, 0}
-                                                                           : V3{s, s, 0};
-  const V3 side{-u[1], u[0], 0};  // horizontal, normal to u
+  const V3 u = c.across == Across::x   ? V3{1, 0, 0}
+               : c.across == Across::y ? V3{0, 1, 0}
+                                       : V3{s, s, 0};
+  const V3 side{-u[1], u[0], 0}; // horizontal, normal to u
   V3 xa = add(mid, u, -0.80685e-3), xb = add(mid, u, 0.80685e-3);
   V3 va{(kDrift + kApproach) * u[0], (kDrift + kApproach) * u[1], 0};
   V3 vb{(kDrift - kApproach) * u[0], (kDrift - kApproach) * u[1], 0};
@@ -145,13 +148,16 @@ TEST_P(BinaryCollision, AcrossThePeriodicFaceEqualsInsideTheBox) {
   const V3 dx = add(grain(si, 2).x, grain(si, 1).x, -1.0);
   const double separating = (dv[0] * dx[0] + dv[1] * dx[1] + dv[2] * dx[2]) / test::norm(dx);
   EXPECT_GT(separating, 0.2 * 2 * kApproach);
-  if (c.oblique) EXPECT_GT(test::norm(add(grain(si, 1).w, V3{30, -20, 50}, -1.0)), 1.0);
+  if (c.oblique) {
+    EXPECT_GT(test::norm(add(grain(si, 1).w, V3{30, -20, 50}, -1.0)), 1.0) << "spin unchanged";
+  }
 }
 
 std::vector<Collision> collisions() {
   std::vector<Collision> out;
   for (Across a : {Across::x, Across::y, Across::corner})
-    for (bool oblique : {false, true}) out.push_back({a, oblique});
+    for (bool oblique : {false, true})
+      out.push_back({a, oblique});
   return out;
 }
 
@@ -169,8 +175,8 @@ INSTANTIATE_TEST_SUITE_P(Faces, BinaryCollision, ::testing::ValuesIn(collisions(
 // of them has been wrapped. The spring (about 4e-6 m at the end, below the Coulomb limit)
 // and the forces must follow the interior twin step by step.
 
-constexpr double kCarry = 0.1;   // [m/s]
-constexpr double kShear = 1e-3;  // [m/s]
+constexpr double kCarry = 0.1;  // [m/s]
+constexpr double kShear = 1e-3; // [m/s]
 
 Pair2 dragged(int axis, double lead) {
   const Material mat;
@@ -207,11 +213,11 @@ TEST_P(DraggedContact, KeepsItsHistoryAcrossTheFace) {
   Simulation sp(per.setup, per.particles), si(in.setup, in.particles);
   const Box &box = sp.setup().box;
   const TableI table = table_one(sp.setup().material);
-  const double contact_force = table.grain_grain.kn_star * std::pow(2e-5, 1.5);  // ~7e-3 N
+  const double contact_force = table.grain_grain.kn_star * std::pow(2e-5, 1.5); // ~7e-3 N
 
   bool straddled = false;
   for (int s = 0; s < 400; ++s) {
-    if (s % 5 == 0) {  // the same forced rebuilds in both twins: each one wraps what crossed
+    if (s % 5 == 0) { // the same forced rebuilds in both twins: each one wraps what crossed
       sp.rebuild();
       si.rebuild();
     }
@@ -244,8 +250,8 @@ TEST_P(DraggedContact, KeepsItsHistoryAcrossTheFace) {
   // The spring is loaded and still sticking: |s| well below mu kn* δ / kt*.
   const double s_end = test::norm(*sp.pair_history(1, 2));
   EXPECT_GT(s_end, 0.5 * kShear * sp.setup().dt * 400);
-  EXPECT_LT(s_end, table.grain_grain.mu * table.grain_grain.kn_star * 1.5e-5 /
-                       table.grain_grain.kt_star);
+  EXPECT_LT(s_end,
+            table.grain_grain.mu * table.grain_grain.kn_star * 1.5e-5 / table.grain_grain.kt_star);
 }
 
 INSTANTIATE_TEST_SUITE_P(Axes, DraggedContact, ::testing::Values(0, 1),

@@ -24,10 +24,10 @@ using test::bitwise_equal;
 // re-sorts in the run.
 struct Record {
   std::vector<test::GrainState> state;
-  std::vector<std::int64_t> order;  // id by array index
-  std::vector<std::array<double, 3>> cylinder, wall;  // force of each step
+  std::vector<std::int64_t> order;                   // id by array index
+  std::vector<std::array<double, 3>> cylinder, wall; // force of each step
   std::vector<std::int64_t> cylinder_contacts, wall_contacts;
-  std::vector<std::array<double, 3>> wall_spring, cylinder_spring;  // by id, at the end
+  std::vector<std::array<double, 3>> wall_spring, cylinder_spring; // by id, at the end
   double kinetic = 0, rotational = 0;
   std::int64_t rebuilds = 0;
 };
@@ -37,7 +37,7 @@ constexpr int kSteps = 300;
 SimulationSetup setup() {
   SimulationSetup s;
   s.box = test::bench_box();
-  s.walls = {PlaneWall{0.0, true, 0.01, 0.0}};  // bottom, dragging the bed at 0.01 m/s in x
+  s.walls = {PlaneWall{0.0, true, 0.01, 0.0}}; // bottom, dragging the bed at 0.01 m/s in x
   s.cylinder = Cylinder{0.03, 2.4e-3, 1.5e-3};
   return s;
 }
@@ -88,7 +88,8 @@ TEST(ThreadCount, BedDraggedPastCylinderIsBitwiseIdenticalFor1To3Threads) {
   // The run exercises what it should: the cylinder and the bottom are touched, the list is
   // rebuilt (and re-sorted) several times.
   std::int64_t cyl_touch = 0;
-  for (std::int64_t c : one.cylinder_contacts) cyl_touch += c;
+  for (std::int64_t c : one.cylinder_contacts)
+    cyl_touch += c;
   ASSERT_GT(cyl_touch, 0) << "no grain touched the cylinder";
   ASSERT_GT(one.wall_contacts.back(), 100);
   ASSERT_GT(one.rebuilds, 3);

@@ -27,7 +27,7 @@
 namespace granlift {
 namespace {
 
-constexpr double kCut = 10.5e-3;  // keep grains with centres below this height [m]
+constexpr double kCut = 10.5e-3; // keep grains with centres below this height [m]
 
 TEST(BedAtRest, BottomForceEqualsTheWeightOfTheSettledBed) {
   const Particles all = test::bench_bed();
@@ -36,12 +36,13 @@ TEST(BedAtRest, BottomForceEqualsTheWeightOfTheSettledBed) {
 
   SimulationSetup setup;
   setup.box = test::bench_box();
-  setup.walls = {PlaneWall{0.0, true}};  // at rest
+  setup.walls = {PlaneWall{0.0, true}}; // at rest
   setup.dt = 1e-5;
   setup.gravity = {0, 0, -9.81};
   const double g = -setup.gravity[2], d = setup.material.diameter;
   double weight = 0;
-  for (double inv_m : grains.inv_mass) weight += g / inv_m;
+  for (double inv_m : grains.inv_mass)
+    weight += g / inv_m;
   Simulation sim(setup, std::move(grains));
 
   // Settled: the kinetic energy, sampled every 100 steps, has stayed below 1e-6 of W d (the
@@ -55,11 +56,12 @@ TEST(BedAtRest, BottomForceEqualsTheWeightOfTheSettledBed) {
     sim.run(kSample);
     steps += kSample;
     recent.push_back(sim.kinetic_energy() / (weight * d));
-    if (recent.size() > kWindow) recent.pop_front();
+    if (recent.size() > kWindow)
+      recent.pop_front();
     if (recent.size() == kWindow && *std::max_element(recent.begin(), recent.end()) < kEnergy)
       break;
-    ASSERT_LT(steps, kMaxSteps) << "not settled: kinetic energy " << recent.back()
-                                << " W d after " << steps << " steps";
+    ASSERT_LT(steps, kMaxSteps) << "not settled: kinetic energy " << recent.back() << " W d after "
+                                << steps << " steps";
   }
 
   // The force of the grains on the bottom is negative (they push it down). Averaged over the

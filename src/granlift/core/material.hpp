@@ -26,7 +26,7 @@ struct ContactCoefficients {
 };
 
 // beta = ln e / sqrt(ln^2 e + pi^2) (Table I caption); 0 for e = 1.
-inline double damping_beta(double e) {
+[[gnu::always_inline]] inline double damping_beta(double e) {
   const double l = std::log(e);
   return l / std::sqrt(l * l + std::numbers::pi * std::numbers::pi);
 }
@@ -41,7 +41,7 @@ inline double sphere_mass(double diameter, double density) {
 // gt* = -2 sqrt(5/6) beta sqrt(m* kt*). For a wall take R* = r, m* = m (E* unchanged: the
 // wall has the grain's moduli). Reduces to Table I for R* = d/4, m* = m/2 (grain-grain) and
 // R* = d/2, m* = m (grain-cylinder).
-inline ContactCoefficients hertz_mindlin_coefficients(const Material &mat, double r_eff,
+[[gnu::always_inline]] inline ContactCoefficients hertz_mindlin_coefficients(const Material &mat, double r_eff,
                                                       double m_eff) {
   const double e_star = mat.young / (2.0 * (1.0 - mat.poisson * mat.poisson));
   const double g_star = mat.young / (4.0 * (2.0 - mat.poisson) * (1.0 + mat.poisson));

@@ -12,8 +12,8 @@ namespace granlift {
 // One grain kind (all diameters and densities equal): the two columns of Table I.
 struct UniformCoefficients {
   ContactCoefficients grain, wall;
-  const ContactCoefficients &pair(std::uint32_t, std::uint32_t) const { return grain; }
-  const ContactCoefficients &body(std::uint32_t) const { return wall; }
+  [[gnu::always_inline]] const ContactCoefficients &pair(std::uint32_t, std::uint32_t) const { return grain; }
+  [[gnu::always_inline]] const ContactCoefficients &body(std::uint32_t) const { return wall; }
 };
 
 // A few kinds (e.g. bulk grains and the heavy lid): a table indexed by species.
@@ -22,22 +22,22 @@ struct SpeciesCoefficients {
   const ContactCoefficients *wall;   // ns
   const std::uint8_t *species;
   int ns;
-  const ContactCoefficients &pair(std::uint32_t i, std::uint32_t j) const {
+  [[gnu::always_inline]] const ContactCoefficients &pair(std::uint32_t i, std::uint32_t j) const {
     return grain[species[i] * ns + species[j]];
   }
-  const ContactCoefficients &body(std::uint32_t i) const { return wall[species[i]]; }
+  [[gnu::always_inline]] const ContactCoefficients &body(std::uint32_t i) const { return wall[species[i]]; }
 };
 
 // Continuous polydispersity: effective radius and mass per pair.
 struct PairwiseCoefficients {
   Material material;
   const double *radius, *inv_mass;
-  ContactCoefficients pair(std::uint32_t i, std::uint32_t j) const {
+  [[gnu::always_inline]] ContactCoefficients pair(std::uint32_t i, std::uint32_t j) const {
     const double r_eff = radius[i] * radius[j] / (radius[i] + radius[j]);
     const double m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
     return hertz_mindlin_coefficients(material, r_eff, m_eff);
   }
-  ContactCoefficients body(std::uint32_t i) const {
+  [[gnu::always_inline]] ContactCoefficients body(std::uint32_t i) const {
     return hertz_mindlin_coefficients(material, radius[i], 1.0 / inv_mass[i]);
   }
 };

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "granlift/contact/hertz_mindlin.hpp"
+#include "granlift/forces/coefficients.hpp"
 #include "granlift/core/box.hpp"
 #include "granlift/core/particles.hpp"
 #include "granlift/geometry/obstacles.hpp"
@@ -44,55 +45,68 @@ struct BodyForces {
   std::int64_t contacts[kMaxBodies] = {};
 };
 
-// Force on i from every pair of the list; returns the number of pairs in contact.
+// Force on i from pairs [q0, q1) of the list; returns the number of them in contact. One flat
+// loop over pairs (not nested over i) so that it vectorises: no branch, the non-touching pairs
+// are masked out by selects. The callers (pair_forces) split the list over threads.
 template <class Coef>
-std::int64_t compute_pair_forces(const Particles &p, PairList &list, const Coef &coef, double dt) {
-  const std::size_t n = p.size();
+[[gnu::always_inline]] inline std::int64_t compute_pair_forces(const Particles &p, PairList &list,
+                                                               const Coef &coef, double dt,
+                                                               std::size_t q0, std::size_t q1) {
   const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const double *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
   const double *rad = p.radius.data();
-  const std::uint32_t *jl = list.j.data();
+  const std::uint32_t *il = list.i.data(), *jl = list.j.data();
   const std::uint8_t *img = list.image.data();
   double *hx = list.hx.data(), *hy = list.hy.data(), *hz = list.hz.data();
   double *fx = list.fx.data(), *fy = list.fy.data(), *fz = list.fz.data();
   double *cx = list.cx.data(), *cy = list.cy.data(), *cz = list.cz.data();
   const double *shx = list.shift_x, *shy = list.shift_y;
   std::int64_t contacts = 0;
-#pragma omp parallel for schedule(dynamic, 128) reduction(+ : contacts)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
-    for (std::uint32_t q = list.offset[i]; q < list.offset[i + 1]; ++q) {
-      const std::uint32_t j = jl[q];
-      const double dx = xi - x[j] + shx[img[q]], dy = yi - y[j] + shy[img[q]], dz = zi - z[j];
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      const double rsum = ri + rad[j];
-      if (r2 >= rsum * rsum) {
-        hx[q] = hy[q] = hz[q] = 0.0;
-        fx[q] = fy[q] = fz[q] = cx[q] = cy[q] = cz[q] = 0.0;
-        continue;
-      }
-      ++contacts;
-      const double r = std::sqrt(r2), inv_r = 1.0 / r;
-      const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-      // Relative velocity of i to j at the contact point: v_i - v_j - (r_i w_i + r_j w_j) x n.
-      const double ox = ri * wx[i] + rad[j] * wx[j], oy = ri * wy[i] + rad[j] * wy[j],
-                   oz = ri * wz[i] + rad[j] * wz[j];
-      const double vrx = vx[i] - vx[j] - (oy * nz - oz * ny);
-      const double vry = vy[i] - vy[j] - (oz * nx - ox * nz);
-      const double vrz = vz[i] - vz[j] - (ox * ny - oy * nx);
-      const ContactOutput f = hertz_mindlin(coef.pair(std::uint32_t(i), j), rsum - r, nx, ny, nz,
-                                            vrx, vry, vrz, hx[q], hy[q], hz[q], dt);
-      fx[q] = f.fx;
-      fy[q] = f.fy;
-      fz[q] = f.fz;
-      cx[q] = ny * f.tz - nz * f.ty;
-      cy[q] = nz * f.tx - nx * f.tz;
-      cz[q] = nx * f.ty - ny * f.tx;
-    }
+#pragma omp simd reduction(+ : contacts)
+  for (std::size_t q = q0; q < q1; ++q) {
+    const std::uint32_t i = il[q], j = jl[q];
+    const double ri = rad[i], rj = rad[j];
+    const double dx = x[i] - x[j] + shx[img[q]], dy = y[i] - y[j] + shy[img[q]], dz = z[i] - z[j];
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    const double rsum = ri + rj;
+    const bool touch = r2 < rsum * rsum;
+    contacts += touch ? 1 : 0;
+    const double r = std::sqrt(r2), inv_r = 1.0 / r;
+    const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
+    // Relative velocity of i to j at the contact point: v_i - v_j - (r_i w_i + r_j w_j) x n.
+    const double ox = ri * wx[i] + rj * wx[j], oy = ri * wy[i] + rj * wy[j],
+                 oz = ri * wz[i] + rj * wz[j];
+    const double vrx = vx[i] - vx[j] - (oy * nz - oz * ny);
+    const double vry = vy[i] - vy[j] - (oz * nx - ox * nz);
+    const double vrz = vz[i] - vz[j] - (ox * ny - oy * nx);
+    double sx = hx[q], sy = hy[q], sz = hz[q];
+    const ContactOutput f = hertz_mindlin(coef.pair(i, j), touch ? rsum - r : 0.0, nx, ny, nz,
+                                          vrx, vry, vrz, sx, sy, sz, dt);
+    hx[q] = touch ? sx : 0.0;
+    hy[q] = touch ? sy : 0.0;
+    hz[q] = touch ? sz : 0.0;
+    fx[q] = touch ? f.fx : 0.0;
+    fy[q] = touch ? f.fy : 0.0;
+    fz[q] = touch ? f.fz : 0.0;
+    cx[q] = touch ? ny * f.tz - nz * f.ty : 0.0;
+    cy[q] = touch ? nz * f.tx - nx * f.tz : 0.0;
+    cz[q] = touch ? nx * f.ty - ny * f.tx : 0.0;
   }
   return contacts;
 }
+
+// The pair pass for each coefficient source, compiled for the baseline x86-64 and, dispatched at
+// run time, for AVX-512 (x86-64-v4), where the flat loop above runs eight pairs at a time.
+// Without FMA contraction and fast-math both give the same bits (IEEE operations lane by lane).
+std::int64_t pair_forces(const Particles &p, PairList &list, const UniformCoefficients &c,
+                         double dt);
+std::int64_t pair_forces(const Particles &p, PairList &list, const SpeciesCoefficients &c,
+                         double dt);
+std::int64_t pair_forces(const Particles &p, PairList &list, const PairwiseCoefficients &c,
+                         double dt);
+// Whether pair_forces runs the AVX-512 build on this machine.
+bool pair_forces_use_avx512();
 
 // Contact of grain i with a body; adds to (f, t) and to the body's total. Returns true if in
 // contact. n points from the body into the grain, the body moves at (bvx, bvy, 0).

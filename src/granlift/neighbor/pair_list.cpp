@@ -59,6 +59,7 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
   }
   for (std::size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
   const std::size_t np = offset[n];
+  this->i.resize(np);
   j.resize(np);
   image.resize(np);
 #pragma omp parallel for schedule(dynamic, 256)
@@ -66,6 +67,7 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
     std::uint32_t p = offset[i];
     visit_neighbours(std::uint32_t(i), box, grid, cells, x, y, z, radius, skin,
                      [&](std::uint32_t jj, std::uint8_t code) {
+                       this->i[p] = std::uint32_t(i);
                        j[p] = jj;
                        image[p] = code;
                        ++p;

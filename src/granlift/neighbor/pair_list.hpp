@@ -13,7 +13,7 @@ namespace granlift {
 struct PairList {
   // Pairs of particle i are offset[i] .. offset[i+1]-1; each pair appears once (i first).
   std::vector<std::uint32_t> offset;
-  std::vector<std::uint32_t> j;
+  std::vector<std::uint32_t> i, j;  // members of each pair (i is also the CSR row)
   // Periodic image of j as seen from i: separation = x_i - x_j + shift_x[code] (and y).
   std::vector<std::uint8_t> image;
   double shift_x[9] = {}, shift_y[9] = {};

@@ -1,0 +1,39 @@
+#include "granlift/forces/pair_forces_kernel.hpp"
+
+namespace granlift {
+
+namespace {
+#if defined(GRANLIFT_AVX512_KERNEL)
+// Both paths give the same bits (-ffp-contract=off, IEEE sqrt and division in every lane).
+const bool kUseAvx512 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+                        __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
+                        __builtin_cpu_supports("avx512cd");
+#else
+constexpr bool kUseAvx512 = false;
+#endif
+
+template <class Coef>
+std::int64_t dispatch(const Particles &p, PairList &list, const Coef &c, double dt) {
+#if defined(GRANLIFT_AVX512_KERNEL)
+  if (kUseAvx512) return detail::pair_forces_avx512(p, list, c, dt);
+#endif
+  return detail::pair_forces_parallel(p, list, c, dt);
+}
+} // namespace
+
+bool pair_forces_use_avx512() { return kUseAvx512; }
+
+std::int64_t pair_forces(const Particles &p, PairList &list, const UniformCoefficients &c,
+                         double dt) {
+  return dispatch(p, list, c, dt);
+}
+std::int64_t pair_forces(const Particles &p, PairList &list, const SpeciesCoefficients &c,
+                         double dt) {
+  return dispatch(p, list, c, dt);
+}
+std::int64_t pair_forces(const Particles &p, PairList &list, const PairwiseCoefficients &c,
+                         double dt) {
+  return dispatch(p, list, c, dt);
+}
+
+} // namespace granlift

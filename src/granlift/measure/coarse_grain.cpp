@@ -1,0 +1,429 @@
+#include "granlift/measure/coarse_grain.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+#include <hdf5.h>
+
+#include "granlift/io/particle_csv.hpp"
+#include "granlift/simulation.hpp"
+
+namespace granlift {
+
+double sphere_intersection_volume(double d, double R, double r) {
+  if (d >= R + r)
+    return 0.0;
+  if (d <= std::fabs(R - r)) {
+    const double s = std::min(R, r);
+    return 4.0 / 3.0 * std::numbers::pi * s * s * s;
+  }
+  // Lens of two spherical caps (e.g. Weisstein, "Sphere-Sphere Intersection").
+  const double a = R + r - d;
+  return std::numbers::pi * a * a *
+         (d * d + 2.0 * d * r - 3.0 * r * r + 2.0 * d * R + 6.0 * r * R - 3.0 * R * R) / (12.0 * d);
+}
+
+namespace {
+
+// Fraction of the segment a + t e, t in [0, 1], inside the ball (c, R), with e = b - a and
+// ee = |e|² > 0.
+inline double segment_fraction(const double a[3], const double e[3], double ee, double px,
+                               double py, double pz, double R2) {
+  const double wx = a[0] - px, wy = a[1] - py, wz = a[2] - pz;
+  const double be = e[0] * wx + e[1] * wy + e[2] * wz; // e·(a - p)
+  const double cc = wx * wx + wy * wy + wz * wz - R2;
+  const double disc = be * be - ee * cc;
+  if (disc <= 0.0)
+    return 0.0;
+  const double sq = std::sqrt(disc);
+  const double t1 = std::max(0.0, (-be - sq) / ee), t2 = std::min(1.0, (-be + sq) / ee);
+  return t2 > t1 ? t2 - t1 : 0.0;
+}
+
+// Index range of the cell centres lo + (q + ½) h within [x0, x1].
+inline void index_range(double x0, double x1, double lo, double h, int &q0, int &q1) {
+  q0 = int(std::ceil((x0 - lo) / h - 0.5));
+  q1 = int(std::floor((x1 - lo) / h - 0.5));
+}
+
+inline int wrap_index(int q, int n) {
+  q %= n;
+  return q < 0 ? q + n : q;
+}
+
+} // namespace
+
+double segment_fraction_in_sphere(const double a[3], const double b[3], const double centre[3],
+                                  double R) {
+  const double e[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
+  const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+  if (!(ee > 0.0))
+    return 0.0;
+  return segment_fraction(a, e, ee, centre[0], centre[1], centre[2], R * R);
+}
+
+FieldGrid::FieldGrid(const Box &box, FieldGridOptions options) : box_(box), opt_(options) {
+  if (opt_.nx < 1 || opt_.ny < 1 || opt_.nz < 1)
+    throw std::invalid_argument(fmt::format("field grid: cell counts must be positive, got "
+                                            "{} x {} x {}",
+                                            opt_.nx, opt_.ny, opt_.nz));
+  if (!(opt_.window_radius > 0))
+    throw std::invalid_argument("field grid: the window radius must be positive");
+  h_[0] = box_.length(0) / opt_.nx;
+  h_[1] = box_.length(1) / opt_.ny;
+  h_[2] = box_.length(2) / opt_.nz;
+  const double R = opt_.window_radius;
+  window_volume_ = 4.0 / 3.0 * std::numbers::pi * R * R * R;
+  reset();
+}
+
+namespace {
+FieldGridOptions resolve(const Simulation &sim, FieldGridOptions o) {
+  if (o.window_radius == 0)
+    o.window_radius = sim.setup().material.diameter;
+  return o;
+}
+} // namespace
+
+FieldGrid::FieldGrid(const Simulation &sim, FieldGridOptions options)
+    : FieldGrid(sim.setup().box, resolve(sim, options)) {}
+
+void FieldGrid::reset() {
+  samples_ = 0;
+  acc_.assign(std::size_t(opt_.nx) * opt_.ny * opt_.nz * kAcc, 0.0);
+}
+
+void FieldGrid::add_grain(const double x[3], const double v[3], double radius, double mass) {
+  const double R = opt_.window_radius, reach = R + radius;
+  const double vol = 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
+  const double m_per_vol = mass / vol;
+  int q0[3], q1[3];
+  for (int k = 0; k < 3; ++k)
+    index_range(x[k] - reach, x[k] + reach, box_.lo[k], h_[k], q0[k], q1[k]);
+  q0[2] = std::max(q0[2], 0);
+  q1[2] = std::min(q1[2], opt_.nz - 1);
+  const double vv[6] = {v[0] * v[0], v[1] * v[1], v[2] * v[2],
+                        v[0] * v[1], v[0] * v[2], v[1] * v[2]};
+  const double reach2 = reach * reach;
+  for (int c = q0[2]; c <= q1[2]; ++c) {
+    const double dz = box_.lo[2] + (c + 0.5) * h_[2] - x[2];
+    for (int b = q0[1]; b <= q1[1]; ++b) {
+      const double dy = box_.lo[1] + (b + 0.5) * h_[1] - x[1];
+      const double dyz2 = dy * dy + dz * dz;
+      if (dyz2 >= reach2)
+        continue;
+      const std::size_t row = (std::size_t(c) * opt_.ny + wrap_index(b, opt_.ny)) * opt_.nx;
+      for (int a = q0[0]; a <= q1[0]; ++a) {
+        const double dx = box_.lo[0] + (a + 0.5) * h_[0] - x[0];
+        const double d2 = dx * dx + dyz2;
+        if (d2 >= reach2)
+          continue;
+        const double vin = sphere_intersection_volume(std::sqrt(d2), R, radius);
+        if (vin <= 0.0)
+          continue;
+        const double mw = m_per_vol * vin;
+        double *s = acc(row + wrap_index(a, opt_.nx));
+        s[0] += vin;
+        s[1] += mw;
+        s[2] += mw * v[0];
+        s[3] += mw * v[1];
+        s[4] += mw * v[2];
+        for (int k = 0; k < 6; ++k)
+          s[5 + k] += mw * vv[k];
+      }
+    }
+  }
+}
+
+void FieldGrid::add_contact(const double from[3], const double branch[3], const double force[3]) {
+  const double e[3] = {-branch[0], -branch[1], -branch[2]}; // from -> from - branch
+  const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+  if (!(ee > 0.0))
+    return;
+  const double R = opt_.window_radius, R2 = R * R;
+  int q0[3], q1[3];
+  for (int k = 0; k < 3; ++k) {
+    const double lo = std::min(from[k], from[k] + e[k]) - R;
+    const double hi = std::max(from[k], from[k] + e[k]) + R;
+    index_range(lo, hi, box_.lo[k], h_[k], q0[k], q1[k]);
+  }
+  q0[2] = std::max(q0[2], 0);
+  q1[2] = std::min(q1[2], opt_.nz - 1);
+  double fl[9];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      fl[3 * i + j] = force[i] * branch[j];
+  for (int c = q0[2]; c <= q1[2]; ++c) {
+    const double pz = box_.lo[2] + (c + 0.5) * h_[2];
+    for (int b = q0[1]; b <= q1[1]; ++b) {
+      const double py = box_.lo[1] + (b + 0.5) * h_[1];
+      const std::size_t row = (std::size_t(c) * opt_.ny + wrap_index(b, opt_.ny)) * opt_.nx;
+      for (int a = q0[0]; a <= q1[0]; ++a) {
+        const double px = box_.lo[0] + (a + 0.5) * h_[0];
+        const double s = segment_fraction(from, e, ee, px, py, pz, R2);
+        if (s <= 0.0)
+          continue;
+        double *t = acc(row + wrap_index(a, opt_.nx)) + 11;
+        for (int k = 0; k < 9; ++k)
+          t[k] += s * fl[k];
+      }
+    }
+  }
+}
+
+void FieldGrid::sample(const Simulation &sim) {
+  const Particles &p = sim.particles();
+  const Box &box = sim.setup().box;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double r = p.radius[i];
+    const double x[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
+    add_grain(x, v, r, p.density[i] * 4.0 / 3.0 * std::numbers::pi * r * r * r);
+  }
+  sim.for_each_pair_contact(
+      [&](std::size_t i, std::size_t, const double *branch, const double *force) {
+        const double x[3] = {p.x[i], p.y[i], p.z[i]};
+        add_contact(x, branch, force);
+      });
+  const auto &walls = sim.setup().walls;
+  for (std::size_t k = 0; k < walls.size(); ++k) {
+    const double height = walls[k].height;
+    sim.for_each_body_contact(k, [&](std::size_t i, const double *force) {
+      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {0.0, 0.0, p.z[i] - height};
+      add_contact(x, l, force);
+    });
+  }
+  if (const auto &cyl = sim.setup().cylinder) {
+    sim.for_each_body_contact(sim.cylinder_body(), [&](std::size_t i, const double *force) {
+      const double dx = box.min_image(0, p.x[i] - cyl->cx), dz = p.z[i] - cyl->cz;
+      const double rho = std::hypot(dx, dz);
+      if (!(rho > 0))
+        return;
+      const double s = 1.0 - cyl->radius / rho; // centre minus the nearest surface point
+      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {s * dx, 0.0, s * dz};
+      add_contact(x, l, force);
+    });
+  }
+  end_sample();
+}
+
+FieldResults FieldGrid::results() const {
+  FieldResults r;
+  r.nx = opt_.nx;
+  r.ny = opt_.ny;
+  r.nz = opt_.nz;
+  r.samples = samples_;
+  r.window_radius = opt_.window_radius;
+  r.far_field_vx = opt_.far_field_vx;
+  for (int a = 0; a < opt_.nx; ++a)
+    r.x.push_back(box_.lo[0] + (a + 0.5) * h_[0]);
+  for (int b = 0; b < opt_.ny; ++b)
+    r.y.push_back(box_.lo[1] + (b + 0.5) * h_[1]);
+  for (int c = 0; c < opt_.nz; ++c)
+    r.z.push_back(box_.lo[2] + (c + 0.5) * h_[2]);
+  const std::size_t n = std::size_t(opt_.nx) * opt_.ny * opt_.nz;
+  r.solid_fraction.assign(n, 0.0);
+  r.density.assign(n, 0.0);
+  r.velocity.assign(3 * n, 0.0);
+  r.velocity_grain_frame.assign(3 * n, 0.0);
+  r.stress.assign(6 * n, 0.0);
+  r.stress_tensor.assign(9 * n, 0.0);
+  r.pressure.assign(n, 0.0);
+  if (samples_ == 0)
+    return r;
+  const double norm = 1.0 / (double(samples_) * window_volume_);
+  // Symmetric index pairs in the order xx, yy, zz, xy, xz, yz.
+  constexpr int ia[6] = {0, 1, 2, 0, 0, 1}, ib[6] = {0, 1, 2, 1, 2, 2};
+  for (std::size_t q = 0; q < n; ++q) {
+    const double *s = &acc_[q * kAcc];
+    r.solid_fraction[q] = s[0] * norm;
+    r.density[q] = s[1] * norm;
+    double v[3] = {0, 0, 0};
+    if (s[1] > 0)
+      for (int k = 0; k < 3; ++k)
+        v[k] = s[2 + k] / s[1];
+    for (int k = 0; k < 3; ++k)
+      r.velocity[3 * q + k] = v[k];
+    if (s[1] > 0) {
+      r.velocity_grain_frame[3 * q + 0] = v[0] - opt_.far_field_vx;
+      r.velocity_grain_frame[3 * q + 1] = v[1];
+      r.velocity_grain_frame[3 * q + 2] = v[2];
+    }
+    double sig[9];
+    for (int k = 0; k < 9; ++k)
+      sig[k] = s[11 + k] * norm;
+    if (opt_.kinetic_stress && s[1] > 0)
+      for (int k = 0; k < 6; ++k) {
+        const double kin = (s[5 + k] - s[1] * v[ia[k]] * v[ib[k]]) * norm;
+        sig[3 * ia[k] + ib[k]] += kin;
+        if (ia[k] != ib[k])
+          sig[3 * ib[k] + ia[k]] += kin;
+      }
+    for (int k = 0; k < 9; ++k)
+      r.stress_tensor[9 * q + k] = sig[k];
+    for (int k = 0; k < 6; ++k)
+      r.stress[6 * q + k] = 0.5 * (sig[3 * ia[k] + ib[k]] + sig[3 * ib[k] + ia[k]]);
+    r.pressure[q] = (sig[0] + sig[4] + sig[8]) / 3.0;
+  }
+  return r;
+}
+
+namespace {
+
+struct H5File {
+  hid_t id = H5I_INVALID_HID;
+  ~H5File() {
+    if (id >= 0)
+      H5Fclose(id);
+  }
+};
+
+void write_dataset(hid_t file, const char *name, const std::vector<hsize_t> &dims,
+                   const std::vector<double> &data, const std::string &where) {
+  hsize_t count = 1;
+  for (hsize_t d : dims)
+    count *= d;
+  if (count != data.size())
+    throw std::logic_error(
+        fmt::format("{}: dataset {} has {} values for {} cells", where, name, data.size(), count));
+  const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
+  if (space < 0)
+    throw std::runtime_error(fmt::format("{}: cannot create dataspace", where));
+  const hid_t set =
+      H5Dcreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t status = -1;
+  if (set >= 0) {
+    status = H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
+    if (H5Dclose(set) < 0)
+      status = -1;
+  }
+  H5Sclose(space);
+  if (status < 0)
+    throw std::runtime_error(fmt::format("{}: cannot write dataset {}", where, name));
+}
+
+void write_attribute(hid_t file, const char *name, const std::vector<double> &values,
+                     const std::string &where) {
+  const hsize_t n = values.size();
+  const hid_t space = H5Screate_simple(1, &n, nullptr);
+  const hid_t attr = H5Acreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+  herr_t status = -1;
+  if (attr >= 0) {
+    status = H5Awrite(attr, H5T_NATIVE_DOUBLE, values.data());
+    if (H5Aclose(attr) < 0)
+      status = -1;
+  }
+  H5Sclose(space);
+  if (status < 0)
+    throw std::runtime_error(fmt::format("{}: cannot write attribute {}", where, name));
+}
+
+std::string xdmf_item(const std::string &dims, const std::string &h5, const char *set) {
+  return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
+                     "Format=\"HDF\">{}:/{}</DataItem>",
+                     dims, h5, set);
+}
+
+std::string xdmf_text(const FieldResults &r, const std::string &h5) {
+  const std::string s3 = fmt::format("{} {} {}", r.nz, r.ny, r.nx);
+  std::string t;
+  t += "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n";
+  t += "<Xdmf Version=\"2.0\">\n <Domain>\n";
+  t += fmt::format("  <Grid Name=\"fields\" GridType=\"Uniform\">\n"
+                   "   <Time Value=\"0\"/>\n"
+                   "   <Topology TopologyType=\"3DRectMesh\" Dimensions=\"{}\"/>\n"
+                   "   <Geometry GeometryType=\"VXVYVZ\">\n"
+                   "    {}\n    {}\n    {}\n   </Geometry>\n",
+                   s3, xdmf_item(std::to_string(r.nx), h5, "x"),
+                   xdmf_item(std::to_string(r.ny), h5, "y"),
+                   xdmf_item(std::to_string(r.nz), h5, "z"));
+  auto scalar = [&](const char *name) {
+    t += fmt::format("   <Attribute Name=\"{}\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+                     "    {}\n   </Attribute>\n",
+                     name, xdmf_item(s3, h5, name));
+  };
+  auto vector = [&](const char *name) {
+    t += fmt::format("   <Attribute Name=\"{}\" AttributeType=\"Vector\" Center=\"Node\">\n"
+                     "    {}\n   </Attribute>\n",
+                     name, xdmf_item(s3 + " 3", h5, name));
+  };
+  scalar("solid_fraction");
+  scalar("density");
+  scalar("pressure");
+  vector("velocity");
+  vector("velocity_grain_frame");
+  // The six stress components as scalars (a hyperslab of the last axis of `stress`), so that no
+  // reader has to guess an ordering of a symmetric tensor.
+  const char *comp[6] = {"xx", "yy", "zz", "xy", "xz", "yz"};
+  for (int k = 0; k < 6; ++k)
+    t +=
+        fmt::format("   <Attribute Name=\"stress_{}\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+                    "    <DataItem ItemType=\"HyperSlab\" Dimensions=\"{} 1\" Type=\"HyperSlab\">\n"
+                    "     <DataItem Dimensions=\"3 4\" Format=\"XML\">0 0 0 {} 1 1 1 1 {} 1"
+                    "</DataItem>\n"
+                    "     {}\n    </DataItem>\n   </Attribute>\n",
+                    comp[k], s3, k, s3, xdmf_item(s3 + " 6", h5, "stress"));
+  t += "  </Grid>\n </Domain>\n</Xdmf>\n";
+  return t;
+}
+
+} // namespace
+
+void FieldGrid::write(const std::filesystem::path &h5_file) const {
+  const FieldResults r = results();
+  const std::string where = h5_file.string();
+  std::filesystem::path tmp = h5_file;
+  tmp += ".tmp";
+  {
+    H5File f;
+    f.id = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (f.id < 0)
+      throw std::runtime_error(fmt::format("{}: cannot create", tmp.string()));
+    const hsize_t nx = r.nx, ny = r.ny, nz = r.nz;
+    try {
+      write_dataset(f.id, "x", {nx}, r.x, where);
+      write_dataset(f.id, "y", {ny}, r.y, where);
+      write_dataset(f.id, "z", {nz}, r.z, where);
+      write_dataset(f.id, "solid_fraction", {nz, ny, nx}, r.solid_fraction, where);
+      write_dataset(f.id, "density", {nz, ny, nx}, r.density, where);
+      write_dataset(f.id, "velocity", {nz, ny, nx, 3}, r.velocity, where);
+      write_dataset(f.id, "velocity_grain_frame", {nz, ny, nx, 3}, r.velocity_grain_frame, where);
+      write_dataset(f.id, "stress", {nz, ny, nx, 6}, r.stress, where);
+      write_dataset(f.id, "pressure", {nz, ny, nx}, r.pressure, where);
+      write_attribute(f.id, "samples", {double(r.samples)}, where);
+      write_attribute(f.id, "window_radius", {r.window_radius}, where);
+      write_attribute(f.id, "far_field_vx", {r.far_field_vx}, where);
+      write_attribute(f.id, "box_lo", {box_.lo[0], box_.lo[1], box_.lo[2]}, where);
+      write_attribute(f.id, "box_hi", {box_.hi[0], box_.hi[1], box_.hi[2]}, where);
+    } catch (...) {
+      H5Fclose(f.id);
+      f.id = H5I_INVALID_HID;
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw;
+    }
+    const herr_t closed = H5Fclose(f.id);
+    f.id = H5I_INVALID_HID;
+    if (closed < 0) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw std::runtime_error(fmt::format("{}: cannot close", tmp.string()));
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, h5_file, ec);
+  if (ec) {
+    std::error_code ignored;
+    std::filesystem::remove(tmp, ignored);
+    throw std::runtime_error(
+        fmt::format("{}: cannot rename the temporary file: {}", where, ec.message()));
+  }
+  std::filesystem::path xdmf = h5_file;
+  xdmf.replace_extension(".xdmf");
+  write_file_atomic(xdmf, xdmf_text(r, h5_file.filename().string()));
+}
+
+} // namespace granlift

@@ -1,0 +1,58 @@
+#pragma once
+// The study's log: every line goes to stderr (when echoing) and to log.txt in the run folder,
+// rewritten atomically at each flush so that a run cut short still leaves its log behind.
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <fmt/format.h>
+
+namespace granlift::study {
+
+class StudyLog {
+public:
+  // `file` empty: no log file. `echo`: also print every line on stderr.
+  explicit StudyLog(std::filesystem::path file = {}, bool echo = true)
+      : file_(std::move(file)), echo_(echo) {}
+  ~StudyLog();
+  StudyLog(const StudyLog &) = delete;
+  StudyLog &operator=(const StudyLog &) = delete;
+
+  void line(const std::string &text);
+  template <class... Args> void print(fmt::format_string<Args...> f, Args &&...args) {
+    line(fmt::format(f, std::forward<Args>(args)...));
+  }
+  void warn(const std::string &text) { line("warning: " + text); }
+  // Into the log file only (e.g. an error that the caller prints anyway).
+  void record(const std::string &text) { text_ += text + '\n'; }
+  void flush();
+  const std::string &text() const { return text_; }
+
+private:
+  std::filesystem::path file_;
+  bool echo_;
+  std::string text_;
+};
+
+std::string format_duration(double seconds);
+
+// Progress of a long phase with an estimate of the time left, at most every `interval` s.
+class Progress {
+public:
+  Progress(StudyLog &log, std::string label, std::int64_t total, double interval = 10.0);
+  // A line if `interval` has passed since the last one (or at the end): "label: done / total
+  // (x %), elapsed, about y left" plus `extra`.
+  void update(std::int64_t done, const std::string &extra = {});
+  double elapsed() const;
+
+private:
+  using clock = std::chrono::steady_clock;
+  StudyLog &log_;
+  std::string label_;
+  std::int64_t total_;
+  double interval_;
+  clock::time_point t0_, last_;
+};
+
+} // namespace granlift::study

@@ -1,0 +1,594 @@
+#include "granlift/study/protocol.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <fstream>
+#include <numbers>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/series.hpp"
+#include "granlift/study/bed.hpp"
+
+namespace granlift::study {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// Uniform in [0, 1) from the top 53 bits: the same numbers on every platform.
+double uniform01(std::mt19937_64 &rng) { return double(rng() >> 11) * 0x1.0p-53; }
+
+double grain_volume_mean(const StudyConfig &cfg) {
+  // d_i = d (1 + p u), u uniform in [-1, 1]: <(1 + p u)^3> = 1 + p^2.
+  const double d = cfg.material.diameter, p = cfg.study.polydispersity;
+  return std::numbers::pi / 6.0 * d * d * d * (1.0 + p * p);
+}
+
+double max_diameter(const StudyConfig &cfg) {
+  return cfg.material.diameter * (1.0 + cfg.study.polydispersity);
+}
+
+std::size_t count_group(const Particles &p, std::uint8_t g) {
+  return std::size_t(std::count(p.group.begin(), p.group.end(), g));
+}
+
+BedLevels levels_of(const Bed &bed, const StudyGeometry &geo) {
+  const Simulation &sim = bed.sim;
+  return measure_levels(sim.particles(), geo.box, sim.setup().cylinder, kBulk, geo.d, geo.floor,
+                        3.0 * geo.d);
+}
+
+// Highest top of any grain but the bottom layer (the bottom's top if there are none).
+double highest_top(const Particles &p, double floor) {
+  double top = floor;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.group[i] != kBottom) top = std::max(top, p.z[i] + p.radius[i]);
+  return top;
+}
+
+// Random sequential insertion of up to `wanted` grains in the slab [z_lo, z_hi], avoiding each
+// other, the grains already there and the cylinder. A hash grid of cells at least one largest
+// diameter wide finds the neighbours.
+Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double z_lo,
+                        double z_hi, std::size_t wanted) {
+  const Particles &p = bed.sim.particles();
+  const double d = geo.d, dmax = max_diameter(cfg), poly = cfg.study.polydispersity;
+  const double gap = 1e-3 * d;  // keep new grains strictly apart
+  const int nx = std::max(1, int(std::floor(geo.Lx / dmax)));
+  const int ny = std::max(1, int(std::floor(geo.Ly / dmax)));
+  const double zb = z_lo - dmax;
+  const int nz = std::max(1, int(std::floor((z_hi - zb + dmax) / dmax)));
+  const double hx = geo.Lx / nx, hy = geo.Ly / ny, hz = (z_hi - zb + dmax) / nz;
+  std::vector<std::vector<std::uint32_t>> cells(std::size_t(nx) * ny * nz);
+  std::vector<double> X, Y, Z, Rr;
+  const auto cell_index = [&](int a, int b, int c) {
+    return (std::size_t(c) * ny + std::size_t(b)) * nx + std::size_t(a);
+  };
+  const auto coords = [&](double x, double y, double z) {
+    return std::array<int, 3>{std::clamp(int(std::floor(x / hx)), 0, nx - 1),
+                              std::clamp(int(std::floor(y / hy)), 0, ny - 1),
+                              std::clamp(int(std::floor((z - zb) / hz)), 0, nz - 1)};
+  };
+  const auto add = [&](double x, double y, double z, double r) {
+    const auto c = coords(x, y, z);
+    cells[cell_index(c[0], c[1], c[2])].push_back(std::uint32_t(X.size()));
+    X.push_back(x), Y.push_back(y), Z.push_back(z), Rr.push_back(r);
+  };
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.z[i] + p.radius[i] > zb)
+      add(geo.box.wrap(0, p.x[i]), geo.box.wrap(1, p.y[i]), std::max(p.z[i], zb), p.radius[i]);
+
+  const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
+  Particles out;
+  std::vector<std::size_t> seen;
+  const std::size_t max_attempts = 50 * wanted + 1000;
+  for (std::size_t attempt = 0; attempt < max_attempts && out.size() < wanted; ++attempt) {
+    const double diam = d * (1.0 + poly * (2.0 * uniform01(bed.rng) - 1.0));
+    const double r = 0.5 * diam;
+    const double x = geo.Lx * uniform01(bed.rng), y = geo.Ly * uniform01(bed.rng);
+    const double z = z_lo + r + (z_hi - z_lo - 2 * r) * uniform01(bed.rng);
+    if (cyl) {
+      const double dx = geo.box.min_image(0, x - cyl->cx), dz = z - cyl->cz;
+      if (dx * dx + dz * dz < (cyl->radius + r + gap) * (cyl->radius + r + gap)) continue;
+    }
+    const auto c = coords(x, y, z);
+    bool free = true;
+    seen.clear();
+    for (int dc = -1; dc <= 1 && free; ++dc) {
+      const int cc = c[2] + dc;
+      if (cc < 0 || cc >= nz) continue;
+      for (int db = -1; db <= 1 && free; ++db)
+        for (int da = -1; da <= 1 && free; ++da) {
+          const std::size_t k = cell_index((c[0] + da + nx) % nx, (c[1] + db + ny) % ny, cc);
+          if (std::find(seen.begin(), seen.end(), k) != seen.end()) continue;  // narrow grids
+          seen.push_back(k);
+          for (const std::uint32_t j : cells[k]) {
+            const double ex = geo.box.min_image(0, x - X[j]), ey = geo.box.min_image(1, y - Y[j]),
+                         ez = z - Z[j];
+            const double s = r + Rr[j] + gap;
+            if (ex * ex + ey * ey + ez * ez < s * s) {
+              free = false;
+              break;
+            }
+          }
+        }
+    }
+    if (!free) continue;
+    add(x, y, z, r);
+    const double pos[3] = {x, y, z}, zero[3] = {0, 0, 0};
+    out.push_back(bed.info.next_id++, pos, zero, zero, diam, cfg.material.density, kBulk);
+  }
+  return out;
+}
+
+// Remove the fraction c of every mobile grain's velocity and spin: a preparation aid that
+// drains the weakly damped vertical mode of the bed (and of a heavy lid on it) in a few of its
+// periods instead of dozens. Never used during the drive.
+void damp_velocities(Bed &bed, double c) {
+  Particles &p = bed.sim.edit_particles();
+  const double keep = 1.0 - c;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.group[i] == kBottom) continue;
+    p.vx[i] *= keep, p.vy[i] *= keep, p.vz[i] *= keep;
+    p.wx[i] *= keep, p.wy[i] *= keep, p.wz[i] *= keep;
+  }
+  bed.sim.particles_changed();
+}
+
+} // namespace
+
+StudyGeometry study_geometry(const StudyConfig &cfg) {
+  StudyGeometry g;
+  const StudySection &s = cfg.study;
+  g.d = cfg.material.diameter;
+  g.D = s.cylinder_diameter;
+  g.R = 0.5 * g.D;
+  g.Lx = s.box_d[0] * g.d;
+  g.Ly = s.box_d[1] * g.d;
+  g.Lz = s.box_d[2] * g.d;
+  g.box.hi[0] = g.Lx, g.box.hi[1] = g.Ly, g.box.hi[2] = g.Lz;
+  g.cx = 0.5 * g.Lx;
+  g.cz = s.axis_height_over_D * g.D;
+  g.target_surface = g.cz + s.depth_over_D * g.D;
+  g.floor = g.d;
+  return g;
+}
+
+Bed::Bed(Simulation s, PackingInfo i, std::uint64_t seed)
+    : sim(std::move(s)), info(i), rng(seed) {}
+
+void Bed::step() {
+  sim.step();
+  particle_steps += double(sim.particles().size());
+  if (series_every > 0 && sim.step_count() % series_every == 0) series += series_row(sim);
+}
+
+void Bed::start_series(std::int64_t every) {
+  series_every = every;
+  series = std::string(kSeriesHeader) + "\n" + series_row(sim);
+}
+
+void Bed::run(std::int64_t steps) {
+  for (std::int64_t k = 0; k < steps; ++k) step();
+}
+
+Simulation make_study_simulation(const StudyConfig &cfg, const StudyGeometry &geo,
+                                 Particles particles) {
+  SimulationSetup s;
+  s.box = geo.box;
+  s.material = cfg.material;
+  s.dt = cfg.dt;
+  s.gravity = {0.0, 0.0, -kGravity};
+  s.skin = cfg.skin;
+  s.groups.assign(3, Group{});
+  s.groups[kBulk] = Group{Motion::free, {0, 0, 0}, true};
+  s.groups[kBottom] = Group{Motion::prescribed, {0, 0, 0}, true};
+  s.groups[kLid] = Group{Motion::lid, {0, 0, 0}, true};
+  s.walls.push_back(PlaneWall{0.0, true, 0.0, 0.0});
+  return Simulation(std::move(s), std::move(particles));
+}
+
+Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo) {
+  const double d = geo.d;
+  const int nx = std::max(1, int(std::floor(geo.Lx / d + 1e-9)));
+  const int ny = std::max(1, int(std::floor(geo.Ly / d + 1e-9)));
+  const double sx = geo.Lx / nx, sy = geo.Ly / ny;
+  std::mt19937_64 rng(cfg.study.seed);
+  Particles p;
+  std::int64_t id = 0;
+  const double zero[3] = {0, 0, 0};
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double pos[3] = {(i + 0.5) * sx, (j + 0.5) * sy,
+                             0.5 * d + cfg.study.bottom_jitter_d * d * uniform01(rng)};
+      p.push_back(id++, pos, zero, zero, d, cfg.material.density, kBottom);
+    }
+  PackingInfo info;
+  info.bottom_begin = 0;
+  info.bottom_end = id;
+  info.next_id = id;
+  Bed bed(make_study_simulation(cfg, geo, std::move(p)), info, cfg.study.seed);
+  // The pouring draws continue the bottom's stream from a distinct seed.
+  bed.rng.seed(cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
+  bed.start_series(cfg.output.series_every);
+  return bed;
+}
+
+double energy_per_grain(const Bed &bed, const StudyConfig &cfg) {
+  const Particles &p = bed.sim.particles();
+  const std::size_t mobile = p.size() - count_group(p, kBottom);
+  if (mobile == 0) return 0.0;
+  const double d = cfg.material.diameter;
+  const double mgd = sphere_mass(d, cfg.material.density) * kGravity * d;
+  // The bottom rests during the preparation, so the total is the mobile grains' energy.
+  return bed.sim.kinetic_energy() / (double(mobile) * mgd);
+}
+
+void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double target_z,
+             StudyLog &log, const std::string &label) {
+  const double d = geo.d, dmax = max_diameter(cfg), dt = cfg.dt;
+  const double vmean = grain_volume_mean(cfg);
+  const StudySection &s = cfg.study;
+  double phi_est = 0.6;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int pass = 1;; ++pass) {
+    const BedLevels lv = levels_of(bed, geo);
+    const bool have_bulk = lv.bulk_hi - lv.bulk_lo > 2 * d;
+    if (have_bulk) phi_est = std::clamp(lv.phi_bulk, 0.45, 0.66);
+    if (lv.surface >= target_z - 0.5 * d) {
+      log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}",
+                label, lv.surface / d, target_z / d, pass - 1, pass == 2 ? "" : "es",
+                bed.sim.particles().size(),
+                format_duration(
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
+      return;
+    }
+    if (pass > 200)
+      throw std::runtime_error(fmt::format("{}: the surface is still at {:.2f} d after 200 "
+                                           "passes (target {:.2f} d)",
+                                           label, lv.surface / d, target_z / d));
+    const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
+    const auto free_volume = [&](double a, double b) {
+      double v = geo.Lx * geo.Ly * (b - a);
+      if (cyl) v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
+      return std::max(v, 0.0);
+    };
+    const double z_lo = highest_top(bed.sim.particles(), geo.floor) + 0.25 * d;
+    const double z_hi = std::min(geo.Lz - 0.25 * d, z_lo + s.pour_slab_d * d);
+    if (z_hi - z_lo < 2 * dmax)
+      throw std::runtime_error(fmt::format(
+          "{}: no room left to pour: the grains reach {:.2f} d and the box ends at {:.2f} d "
+          "(raise study.box_d Lz)",
+          label, z_lo / d, geo.Lz / d));
+    const double need = phi_est * free_volume(lv.surface, target_z) / vmean;
+    const double cap = s.pour_fill * free_volume(z_lo, z_hi) / vmean;
+    const std::size_t wanted = std::size_t(std::max(1.0, std::ceil(std::min(need, cap))));
+    Particles more = random_grains(bed, cfg, geo, z_lo, z_hi, wanted);
+    const std::size_t inserted = more.size();
+    if (inserted == 0)
+      throw std::runtime_error(fmt::format("{}: could not insert any grain in the slab "
+                                           "[{:.2f}, {:.2f}] d",
+                                           label, z_lo / d, z_hi / d));
+    bed.sim.add_particles(more);
+
+    // Wait for the slab to land: at least the free-fall time from its top to the surface.
+    const std::int64_t fall_steps =
+        std::int64_t(std::ceil(std::sqrt(2.0 * (z_hi - lv.surface) / kGravity) / dt));
+    const std::int64_t check = s.settle_check_every;
+    Progress progress(log, fmt::format("{} pass {}", label, pass),
+                      fall_steps + check * s.settle_window);
+    std::int64_t steps = 0;
+    int below = 0;
+    double e = 0;
+    while (true) {
+      bed.run(check);
+      steps += check;
+      e = energy_per_grain(bed, cfg);
+      below = e < s.pour_energy ? below + 1 : 0;
+      if (steps >= fall_steps && below >= 2) break;
+      if (steps >= fall_steps + s.settle_max_steps) {
+        log.warn(fmt::format("{} pass {}: energy per grain still {:.3g} m g d after {} steps",
+                             label, pass, e, steps));
+        break;
+      }
+      progress.update(std::min(steps, fall_steps + check * s.settle_window - 1),
+                      fmt::format("energy {:.2e} m g d", e));
+    }
+    log.print("{} pass {}: {} grains inserted in [{:.1f}, {:.1f}] d (wanted {}), {} steps, "
+              "surface was {:.2f} d, now {} grains",
+              label, pass, inserted, z_lo / d, z_hi / d, wanted, steps, lv.surface / d,
+              bed.sim.particles().size());
+    log.flush();
+  }
+}
+
+std::size_t insert_cylinder(Bed &bed, const StudyGeometry &geo, StudyLog &log) {
+  const Particles &p = bed.sim.particles();
+  const Cylinder c = geo.cylinder();
+  std::vector<std::int64_t> drop;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (p.group[i] == kBottom) continue;
+    const double dx = geo.box.min_image(0, p.x[i] - c.cx), dz = p.z[i] - c.cz;
+    const double s = c.radius + p.radius[i];
+    if (dx * dx + dz * dz < s * s) drop.push_back(p.id[i]);
+  }
+  bed.sim.remove_particles(drop);
+  bed.sim.set_cylinder(c);
+  bed.info.has_cylinder = true;
+  log.print("cylinder: D = {:.4g} m ({:.3g} d) at x = {:.4g} m, z = {:.4g} m ({:.2f} d); "
+            "{} overlapping grains removed",
+            geo.D, geo.D / geo.d, c.cx, c.cz, c.cz / geo.d, drop.size());
+  return drop.size();
+}
+
+double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
+  const Particles &p = bed.sim.particles();
+  const double d = geo.d, r = 0.5 * d;
+  const int nx = std::max(1, int(std::floor(geo.Lx / d + 1e-9)));
+  const int ny = std::max(1, int(std::floor(geo.Ly / d + 1e-9)));
+  const double sx = geo.Lx / nx, sy = geo.Ly / ny;
+  const double rho_lid = cfg.study.lid_density_ratio * cfg.material.density;
+  // Only grains near the top can hold a lid sphere up.
+  const double top = highest_top(p, geo.floor);
+  std::vector<std::size_t> high;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.group[i] != kLid && p.z[i] + p.radius[i] > top - 4 * d) high.push_back(i);
+  const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
+  Particles lid;
+  const double zero[3] = {0, 0, 0};
+  bed.info.lid_begin = bed.info.next_id;
+  double mass = 0;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const double x = (i + 0.5) * sx, y = (j + 0.5) * sy;
+      double z = geo.floor + r;
+      for (const std::size_t k : high) {
+        const double ex = geo.box.min_image(0, x - p.x[k]), ey = geo.box.min_image(1, y - p.y[k]);
+        const double s = r + p.radius[k], rho2 = ex * ex + ey * ey;
+        if (rho2 < s * s) z = std::max(z, p.z[k] + std::sqrt(s * s - rho2));
+      }
+      if (cyl) {
+        const double ex = geo.box.min_image(0, x - cyl->cx), s = r + cyl->radius;
+        if (std::fabs(ex) < s) z = std::max(z, cyl->cz + std::sqrt(s * s - ex * ex));
+      }
+      const double pos[3] = {x, y, z + 0.01 * d};
+      lid.push_back(bed.info.next_id++, pos, zero, zero, d, rho_lid, kLid);
+      mass += sphere_mass(d, rho_lid);
+    }
+  bed.info.lid_end = bed.info.next_id;
+  if (std::any_of(lid.z.begin(), lid.z.end(), [&](double z) { return z + r > geo.Lz; }))
+    throw std::runtime_error(fmt::format("the lid does not fit in the box (Lz = {:.2f} d)",
+                                         geo.Lz / d));
+  bed.sim.add_particles(lid);
+  const double load = mass * kGravity / (geo.Lx * geo.Ly);
+  log.print("lid: {} x {} spheres (spacing {:.4g} d x {:.4g} d), density {:g} rho_g, load {:.4g} "
+            "Pa",
+            nx, ny, sx / d, sy / d, cfg.study.lid_density_ratio, load);
+  return load;
+}
+
+SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog &log,
+                    const std::string &label) {
+  const StudySection &s = cfg.study;
+  SettleResult res;
+  std::deque<double> recent;
+  Progress progress(log, label, s.settle_max_steps);
+  while (res.steps < s.settle_max_steps) {
+    bed.run(s.settle_check_every);
+    res.steps += s.settle_check_every;
+    res.energy = energy_per_grain(bed, cfg);
+    if (res.energy >= threshold && s.settle_damping > 0) damp_velocities(bed, s.settle_damping);
+    recent.push_back(res.energy);
+    if (std::int64_t(recent.size()) > s.settle_window) recent.pop_front();
+    if (std::int64_t(recent.size()) == s.settle_window &&
+        *std::max_element(recent.begin(), recent.end()) < threshold) {
+      res.settled = true;
+      break;
+    }
+    progress.update(res.steps, fmt::format("energy {:.2e} m g d (threshold {:.1e})", res.energy,
+                                           threshold));
+  }
+  if (res.settled)
+    log.print("{}: settled after {} steps ({:.3g} s): kinetic energy per grain {:.2e} m g d < "
+              "{:.1e} over the last {} checks",
+              label, res.steps, double(res.steps) * cfg.dt, res.energy, threshold,
+              s.settle_window);
+  else
+    log.warn(fmt::format("{}: not settled after {} steps: kinetic energy per grain {:.2e} m g d "
+                         "(threshold {:.1e}); going on",
+                         label, res.steps, res.energy, threshold));
+  log.flush();
+  return res;
+}
+
+void switch_off_bulk_gravity(Simulation &sim) {
+  sim.groups()[kBulk].gravity = false;
+  sim.groups()[kBottom].gravity = false;
+  sim.groups()[kLid].gravity = true;
+}
+
+void start_drive(Simulation &sim, double U0) {
+  for (const std::uint8_t g : {kBottom, kLid}) {
+    sim.groups()[g].velocity[0] = U0;
+    sim.groups()[g].velocity[1] = 0.0;
+    sim.groups()[g].velocity[2] = 0.0;
+  }
+}
+
+BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo) {
+  const Particles &p = bed.sim.particles();
+  BedMeasure m;
+  const BedLevels lv = levels_of(bed, geo);
+  m.surface = lv.surface;
+  m.phi_bulk = lv.phi_bulk;
+  m.rho_bulk = m.phi_bulk * cfg.material.density;
+  m.h = m.surface - geo.cz;
+  double lid_mass = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.group[i] == kLid) lid_mass += 1.0 / p.inv_mass[i];
+  m.lid_load = lid_mass * kGravity / (geo.Lx * geo.Ly);
+  // SPEC §3: h~ = h, h + (pi d / 6)(rho*_g / rho), (pi d / 6)(rho*_g / rho); the lid term is
+  // its load over rho g, which is exactly (pi d / 6)(rho*_g / rho) for a lattice of spacing d.
+  const double h_lid = m.rho_bulk > 0 ? m.lid_load / (m.rho_bulk * kGravity) : 0.0;
+  switch (cfg.study.mode) {
+  case StudyMode::free_surface:
+    m.h_tilde = m.h;
+    break;
+  case StudyMode::lid:
+    m.h_tilde = m.h + h_lid;
+    break;
+  case StudyMode::lid_no_gravity:
+    m.h_tilde = h_lid;
+    break;
+  }
+  m.P0 = m.rho_bulk * kGravity * m.h_tilde;
+  m.inertial_number = m.P0 > 0 ? (cfg.study.U0 / geo.D) * geo.d /
+                                     std::sqrt(m.P0 / cfg.material.density)
+                               : 0.0;
+  m.bulk = count_group(p, kBulk);
+  m.bottom = count_group(p, kBottom);
+  m.lid = count_group(p, kLid);
+  return m;
+}
+
+Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
+  const double d = geo.d;
+  if (!cfg.study.packing_file.empty()) {
+    Bed bed = load_packing(cfg, geo, log);
+    if (has_lid(cfg.study.mode) && !bed.info.has_lid()) place_lid(bed, cfg, geo, log);
+    settle(bed, cfg, cfg.study.settle_energy, log, "settle (loaded packing)");
+    return bed;
+  }
+  Bed bed = make_bottom(cfg, geo);
+  log.print("bottom: {} fixed spheres (square lattice, z jitter {:g} d)",
+            bed.sim.particles().size(), cfg.study.bottom_jitter_d);
+  pour_to(bed, cfg, geo, geo.cz, log, "pour to the axis");
+  insert_cylinder(bed, geo, log);
+  pour_to(bed, cfg, geo, geo.target_surface, log, "pour to h");
+  if (has_lid(cfg.study.mode)) place_lid(bed, cfg, geo, log);
+  settle(bed, cfg, cfg.study.settle_energy, log, "settle");
+  const BedMeasure m = measure_bed(bed, cfg, geo);
+  log.print("packing: surface {:.2f} d, h = {:.3f} D (target {:.3f}), phi_bulk = {:.4f}",
+            m.surface / d, m.h / geo.D, cfg.study.depth_over_D, m.phi_bulk);
+  return bed;
+}
+
+void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyConfig &cfg,
+                  const StudyGeometry &geo) {
+  write_particle_csv(csv, bed.sim.particles());
+  const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
+  nlohmann::json j = {
+      {"format", "granlift-packing-1"},
+      {"particles_csv", csv.filename().string()},
+      {"box_m", {geo.Lx, geo.Ly, geo.Lz}},
+      {"grain_diameter_m", cfg.material.diameter},
+      {"grain_density", cfg.material.density},
+      {"polydispersity", cfg.study.polydispersity},
+      {"seed", cfg.study.seed},
+      {"bottom_ids", {bed.info.bottom_begin, bed.info.bottom_end}},
+      {"lid_ids", {bed.info.lid_begin, bed.info.lid_end}},
+      {"lid_density_ratio", bed.info.has_lid() ? cfg.study.lid_density_ratio : 0.0},
+      {"next_id", bed.info.next_id},
+      {"cylinder", cyl ? nlohmann::json{{"cx_m", cyl->cx}, {"cz_m", cyl->cz},
+                                        {"diameter_m", 2 * cyl->radius}}
+                       : nlohmann::json(nullptr)},
+      {"step", bed.sim.step_count()},
+  };
+  fs::path meta = csv;
+  meta.replace_extension(".json");
+  write_file_atomic(meta, j.dump(2) + "\n");
+}
+
+Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
+  const fs::path csv = cfg.study.packing_file;
+  fs::path meta_path = csv;
+  meta_path.replace_extension(".json");
+  const auto bad = [&](const std::string &what) {
+    return InputError(fmt::format("'study.packing_file' {}: {}", csv.string(), what));
+  };
+  if (!fs::exists(csv)) throw bad("file not found");
+  if (!fs::exists(meta_path))
+    throw bad(fmt::format("its description {} is missing (written beside packing.csv)",
+                          meta_path.filename().string()));
+  nlohmann::json j;
+  try {
+    std::ifstream in(meta_path);
+    j = nlohmann::json::parse(in);
+  } catch (const std::exception &e) {
+    throw bad(fmt::format("cannot read {}: {}", meta_path.filename().string(), e.what()));
+  }
+  if (j.value("format", "") != "granlift-packing-1")
+    throw bad(fmt::format("{} is not a granlift packing description",
+                          meta_path.filename().string()));
+  const auto same = [](double a, double b) {
+    return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b));
+  };
+  try {
+    const auto box = j.at("box_m").get<std::vector<double>>();
+    if (box.size() != 3 || !same(box[0], geo.Lx) || !same(box[1], geo.Ly) || !same(box[2], geo.Lz))
+      throw bad(fmt::format("the packing's box [{:.6g}, {:.6g}, {:.6g}] m differs from "
+                            "study.box_d = [{:.6g}, {:.6g}, {:.6g}] m",
+                            box.at(0), box.at(1), box.at(2), geo.Lx, geo.Ly, geo.Lz));
+    if (!same(j.at("grain_diameter_m").get<double>(), cfg.material.diameter))
+      throw bad("its grain diameter differs from material.diameter");
+    if (!same(j.at("grain_density").get<double>(), cfg.material.density))
+      throw bad("its grain density differs from material.density");
+    if (j.at("cylinder").is_null()) throw bad("the packing has no cylinder");
+    const auto &c = j.at("cylinder");
+    if (!same(c.at("diameter_m").get<double>(), geo.D))
+      throw bad(fmt::format("its cylinder diameter {:.6g} m differs from the config's {:.6g} m",
+                            c.at("diameter_m").get<double>(), geo.D));
+    if (!same(c.at("cx_m").get<double>(), geo.cx))
+      throw bad(fmt::format("its cylinder axis at x = {:.6g} m is not at the box centre "
+                            "{:.6g} m",
+                            c.at("cx_m").get<double>(), geo.cx));
+    if (!same(c.at("cz_m").get<double>(), geo.cz))
+      throw bad(fmt::format("its cylinder axis height {:.6g} m differs from "
+                            "study.axis_height_over_D x D = {:.6g} m",
+                            c.at("cz_m").get<double>(), geo.cz));
+  } catch (const nlohmann::json::exception &e) {
+    throw bad(fmt::format("malformed {}: {}", meta_path.filename().string(), e.what()));
+  }
+  PackingInfo info;
+  const auto bottom = j.at("bottom_ids").get<std::vector<std::int64_t>>();
+  const auto lid = j.at("lid_ids").get<std::vector<std::int64_t>>();
+  info.bottom_begin = bottom.at(0), info.bottom_end = bottom.at(1);
+  info.lid_begin = lid.at(0), info.lid_end = lid.at(1);
+  info.next_id = j.at("next_id").get<std::int64_t>();
+  info.has_cylinder = true;
+  if (info.has_lid()) {
+    if (!has_lid(cfg.study.mode))
+      throw bad("the packing has a lid, and study.mode = \"free_surface\" has none");
+    if (!same(j.at("lid_density_ratio").get<double>(), cfg.study.lid_density_ratio))
+      throw bad(fmt::format("its lid density ratio {} differs from study.lid_density_ratio = {}",
+                            j.at("lid_density_ratio").get<double>(),
+                            cfg.study.lid_density_ratio));
+  }
+
+  Particles p = read_particle_csv(csv);
+  check_particles_in_box(p, geo.box);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::int64_t id = p.id[i];
+    if (id >= info.bottom_begin && id < info.bottom_end)
+      p.group[i] = kBottom;
+    else if (id >= info.lid_begin && id < info.lid_end)
+      p.group[i] = kLid;
+    else
+      p.group[i] = kBulk;
+  }
+  Simulation sim = make_study_simulation(cfg, geo, std::move(p));
+  sim.set_cylinder(geo.cylinder());
+  Bed bed(std::move(sim), info, cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
+  bed.start_series(cfg.output.series_every);
+  log.print("packing: {} grains read from {}", bed.sim.particles().size(), csv.string());
+  return bed;
+}
+
+} // namespace granlift::study

@@ -1,0 +1,351 @@
+#include "granlift/study/runner.hpp"
+
+#include <omp.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <numbers>
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/series.hpp"
+#include "granlift/measure/angular_stress.hpp"
+#include "granlift/measure/coarse_grain.hpp"
+#include "granlift/study/protocol.hpp"
+
+namespace granlift::study {
+
+namespace {
+
+namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
+
+double seconds_since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+// The paper's box (Sec. III A), in grain diameters.
+constexpr double kPaperBox[3] = {140, 10, 120};
+
+struct ForceRow {
+  std::int64_t step;
+  double time, displacement, drag, lift, force_y;
+  std::int64_t contacts;
+};
+
+struct MeanStd {
+  double mean = 0, std = 0;
+};
+template <class F> MeanStd mean_std(const std::vector<ForceRow> &rows, F &&value) {
+  MeanStd r;
+  if (rows.empty()) return r;
+  for (const ForceRow &row : rows) r.mean += value(row);
+  r.mean /= double(rows.size());
+  double ss = 0;
+  for (const ForceRow &row : rows) ss += (value(row) - r.mean) * (value(row) - r.mean);
+  r.std = rows.size() > 1 ? std::sqrt(ss / double(rows.size() - 1)) : 0.0;
+  return r;
+}
+
+std::string quote_shell(const std::string &s) {
+  std::string out = "'";
+  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo) {
+  const StudySection &s = cfg.study;
+  log.print("granlift study: mode {}, D/d = {:.4g} (D = {:.4g} m), target h/D = {:.4g}, axis "
+            "at {:.4g} D",
+            mode_name(s.mode), s.D_over_d, geo.D, s.depth_over_D, s.axis_height_over_D);
+  log.print("box {:g} x {:g} x {:g} d = {:.4g} x {:.4g} x {:.4g} m: {:.2f} x {:.2f} x {:.2f} of "
+            "the paper's 140 x 10 x 120 d; Lx = {:.3g} D",
+            s.box_d[0], s.box_d[1], s.box_d[2], geo.Lx, geo.Ly, geo.Lz, s.box_d[0] / kPaperBox[0],
+            s.box_d[1] / kPaperBox[1], s.box_d[2] / kPaperBox[2], geo.Lx / geo.D);
+  log.print("drive: U0 = {:g} m/s for {:g} D ({:.4g} s, {} steps of {:g} s), steady after {:g} D; "
+            "seed {}, polydispersity {:g}, {} threads",
+            s.U0, s.displacement_D, s.displacement_D * geo.D / s.U0,
+            std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)), cfg.dt, s.steady_after_D,
+            s.seed, s.polydispersity, omp_get_max_threads());
+  if (has_lid(s.mode))
+    log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
+  for (const std::string &w : cfg.warnings) log.warn(w);
+}
+
+void log_measure(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
+                 const BedMeasure &m) {
+  const double d = geo.d, D = geo.D;
+  log.print("bed: surface at {:.3f} d, h = {:.4g} m = {:.4g} D; phi_bulk = {:.4f}, rho = phi "
+            "rho_g = {:.5g} kg/m^3",
+            m.surface / d, m.h, m.h / D, m.phi_bulk, m.rho_bulk);
+  if (has_lid(cfg.study.mode))
+    log.print("lid load {:.5g} Pa = rho g x {:.4g} D", m.lid_load,
+              m.lid_load / (m.rho_bulk * kGravity) / D);
+  log.print("h~ = {:.4g} m = {:.4g} D ({}); P0 = rho g h~ = {:.5g} Pa; inertial number I = (U0/D) "
+            "d / sqrt(P0/rho_g) = {:.3g}",
+            m.h_tilde, m.h_tilde / D, mode_name(cfg.study.mode), m.P0, m.inertial_number);
+  log.print("particles: {} ({} bulk, {} bottom, {} lid)", m.bulk + m.bottom + m.lid, m.bulk,
+            m.bottom, m.lid);
+  if (m.inertial_number > 1e-2)
+    log.warn(fmt::format("I = {:.3g} > 1e-2: the drive may not be quasi-static (SPEC §3); "
+                         "lower study.U0",
+                         m.inertial_number));
+  if (m.phi_bulk < 0.55 || m.phi_bulk > 0.66)
+    log.warn(fmt::format("phi_bulk = {:.4f} is outside the usual 0.55-0.66 of a poured bed",
+                         m.phi_bulk));
+}
+
+void make_figures(StudyLog &log, const StudyConfig &cfg, const fs::path &out,
+                  const StudyRunOptions &opt) {
+  if (!cfg.output.plots) {
+    log.print("figures: not asked for (output.plots = false)");
+    return;
+  }
+  if (opt.plot_script.empty()) {
+    log.print("figures: skipped (no plotting script configured)");
+    return;
+  }
+  if (!fs::exists(opt.python)) {
+    log.print("figures: skipped ({} not found; install Debian's python3, python3-matplotlib, "
+              "python3-h5py)",
+              opt.python.string());
+    return;
+  }
+  if (!fs::exists(opt.plot_script)) {
+    log.print("figures: skipped ({} is missing)", opt.plot_script.string());
+    return;
+  }
+  const std::string cmd = fmt::format("{} {} {}", quote_shell(opt.python.string()),
+                                      quote_shell(opt.plot_script.string()),
+                                      quote_shell(out.string()));
+  log.print("figures: {}", cmd);
+  log.flush();
+  const int st = std::system(cmd.c_str());
+  const int rc = st != -1 && WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  if (rc == 0)
+    log.print("figures: written to {}", (out / "figures").string());
+  else if (rc == 3)
+    log.print("figures: skipped (numpy or matplotlib cannot be imported: install Debian's "
+              "python3-numpy, python3-matplotlib)");
+  else
+    log.warn(fmt::format("figures: {} exited with status {}", opt.plot_script.string(), rc));
+}
+
+} // namespace
+
+nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &out,
+                         const StudyRunOptions &opt) {
+  const auto t_start = clock_type::now();
+  std::error_code ec;
+  fs::create_directories(out, ec);
+  if (ec)
+    throw InputError(
+        fmt::format("cannot create output folder '{}': {}", out.string(), ec.message()));
+  write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
+  StudyLog log(out / "log.txt", opt.echo);
+  const StudyGeometry geo = study_geometry(cfg);
+  const StudySection &s = cfg.study;
+  log_header(log, cfg, geo);
+  log.flush();
+
+  try {
+    // Steps 1-4.
+    Bed bed = prepare_bed(cfg, geo, log);
+    save_packing(out / "packing.csv", bed, cfg, geo);
+    log.print("packing written to {} (+ packing.json)", (out / "packing.csv").string());
+    bool settled = true;
+    if (s.mode == StudyMode::lid_no_gravity) {
+      switch_off_bulk_gravity(bed.sim);
+      log.print("gravity off for the bulk and the bottom, on for the lid");
+      settled = settle(bed, cfg, s.settle_energy, log, "settle without bulk gravity").settled;
+    }
+    const BedMeasure m = measure_bed(bed, cfg, geo);
+    log_measure(log, cfg, geo, m);
+    log.flush();
+
+    // Step 5: the drive.
+    const std::int64_t n_drive = std::max<std::int64_t>(
+        1, std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)));
+    const std::int64_t step0 = bed.sim.step_count();
+    start_drive(bed.sim, s.U0);
+    std::optional<AngularStress> angular;
+    if (cfg.output.angular_stress) angular.emplace();
+    std::optional<FieldGrid> fields;
+    if (cfg.fields.enabled) {
+      FieldGridOptions fo;
+      fo.nx = int(cfg.fields.grid[0]);
+      fo.ny = int(cfg.fields.grid[1]);
+      fo.nz = int(cfg.fields.grid[2]);
+      fo.window_radius = cfg.fields.window_d * geo.d;
+      fo.far_field_vx = s.U0;
+      fields.emplace(geo.box, fo);
+    }
+    std::vector<ForceRow> rows;
+    const auto sample_row = [&](std::int64_t k) {
+      const auto f = bed.sim.cylinder_force();
+      const double t = double(k) * cfg.dt;
+      rows.push_back({k, t, s.U0 * t / geo.D, f[0], f[2], f[1], bed.sim.cylinder_contacts()});
+    };
+    sample_row(0);
+    log.print("drive: {} steps, bottom{} at U0 = {:g} m/s along +x", n_drive,
+              has_lid(s.mode) ? " and lid" : "", s.U0);
+    Progress progress(log, "drive", n_drive);
+    const auto t_drive = clock_type::now();
+    const double ps_drive0 = bed.particle_steps;
+    for (std::int64_t k = 1; k <= n_drive; ++k) {
+      bed.step();
+      const double disp = s.U0 * double(k) * cfg.dt / geo.D;
+      if (k % s.sample_every == 0 || k == n_drive) sample_row(k);
+      if (disp >= s.steady_after_D) {
+        if (angular && k % cfg.output.angular_every == 0) angular->sample(bed.sim);
+        if (fields && k % cfg.fields.every == 0) fields->sample(bed.sim);
+      }
+      if (k % 500 == 0 || k == n_drive)
+        progress.update(k, fmt::format("{:.2f} D, drag {:.4g} N, lift {:.4g} N", disp,
+                                       rows.back().drag, rows.back().lift));
+    }
+    const double drive_wall = seconds_since(t_drive);
+    const double drive_pps = (bed.particle_steps - ps_drive0) / std::max(drive_wall, 1e-9);
+
+    // Steady averages (SPEC §4) over the rows at or after steady_after_D.
+    std::vector<ForceRow> steady;
+    for (const ForceRow &r : rows)
+      if (r.displacement >= s.steady_after_D && r.step > 0) steady.push_back(r);
+    const MeanStd drag = mean_std(steady, [](const ForceRow &r) { return r.drag; });
+    const MeanStd lift = mean_std(steady, [](const ForceRow &r) { return r.lift; });
+    const MeanStd fy = mean_std(steady, [](const ForceRow &r) { return r.force_y; });
+    const MeanStd contacts =
+        mean_std(steady, [](const ForceRow &r) { return double(r.contacts); });
+    const double L = geo.Ly, D = geo.D;
+    const double drag_scale = m.rho_bulk * kGravity * m.h_tilde * D * L;
+    const double buoyancy = m.rho_bulk * kGravity * std::numbers::pi * D * D * L / 4.0;
+    const BedMeasure after = measure_bed(bed, cfg, geo);
+
+    const double wall = seconds_since(t_start);
+    nlohmann::json j = {
+        {"mode", std::string(mode_name(s.mode))},
+        {"D_over_d", s.D_over_d},
+        {"h_over_D", m.h / D},
+        {"h_tilde_over_D", m.h_tilde / D},
+        {"h_tilde_m", m.h_tilde},
+        {"surface_z_m", m.surface},
+        {"phi_bulk", m.phi_bulk},
+        {"phi_bulk_after_drive", after.phi_bulk},
+        {"rho_bulk", m.rho_bulk},
+        {"lid_load_Pa", m.lid_load},
+        {"P0_Pa", m.P0},
+        {"inertial_number", m.inertial_number},
+        {"drag_N", drag.mean},
+        {"drag_std_N", drag.std},
+        {"lift_N", lift.mean},
+        {"lift_std_N", lift.std},
+        {"force_y_N", fy.mean},
+        {"contacts_mean", contacts.mean},
+        {"Cd", drag.mean / drag_scale},
+        {"Cd_std", drag.std / drag_scale},
+        {"lift_over_buoyancy", lift.mean / buoyancy},
+        {"lift_over_buoyancy_std", lift.std / buoyancy},
+        {"steady_window_D", s.steady_after_D},
+        {"steady_window_end_D", rows.back().displacement},
+        {"steady_samples", steady.size()},
+        {"particles", bed.sim.particles().size()},
+        {"bulk_grains", m.bulk},
+        {"bottom_grains", m.bottom},
+        {"lid_grains", m.lid},
+        {"steps", bed.sim.step_count()},
+        {"drive_steps", bed.sim.step_count() - step0},
+        {"dt_s", cfg.dt},
+        {"wall_s", wall},
+        {"drive_wall_s", drive_wall},
+        {"particle_steps_per_s", bed.particle_steps / std::max(wall, 1e-9)},
+        {"drive_particle_steps_per_s", drive_pps},
+        {"threads", omp_get_max_threads()},
+        {"cylinder_center_x_m", geo.cx},
+        {"cylinder_center_z_m", geo.cz},
+        {"cylinder_diameter_m", geo.D},
+        {"cylinder_length_m", L},
+        {"U0", s.U0},
+        {"displacement_D", s.displacement_D},
+        {"box_d", s.box_d},
+        {"box_over_paper",
+         {s.box_d[0] / kPaperBox[0], s.box_d[1] / kPaperBox[1], s.box_d[2] / kPaperBox[2]}},
+        {"seed", s.seed},
+        {"polydispersity", s.polydispersity},
+        {"settled", settled},
+    };
+
+    // Forces.
+    std::string csv = "step,time_s,displacement_D,drag_N,lift_N,force_y_N,contacts\n";
+    for (const ForceRow &r : rows)
+      csv += fmt::format("{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{}\n", r.step, r.time,
+                         r.displacement, r.drag, r.lift, r.force_y, r.contacts);
+    write_file_atomic(out / "forces.csv", csv);
+
+    // Angular stress (Eq. A4) and the Eq. (4) model from it.
+    if (angular && angular->samples() > 0 && m.P0 > 0) {
+      angular->write_csv(out / "stress_angular.csv", m.P0);
+      const AngularStressResults a = angular->results();
+      std::vector<double> sn(a.sigma_n.size());
+      for (std::size_t k = 0; k < sn.size(); ++k) sn[k] = a.sigma_n[k] / m.P0;
+      const std::size_t M = sn.size();
+      // θ = 0 and π fall between two bins: the mean of the two around each.
+      j["sigma_n_front_over_P0"] = 0.5 * (sn[M - 1] + sn[0]);
+      j["sigma_n_rear_over_P0"] = 0.5 * (sn[M / 2 - 1] + sn[M / 2]);
+      j["eq4_lift_over_buoyancy"] = eq4_lift_over_buoyancy(a.theta, sn);
+      j["angular_samples"] = angular->samples();
+      log.print("angular stress: {} samples; sigma_n(0)/P0 = {:.3g}, sigma_n(pi)/P0 = {:.3g}, "
+                "Eq. (4) lift/buoyancy = {:.3g}",
+                angular->samples(), double(j["sigma_n_front_over_P0"]),
+                double(j["sigma_n_rear_over_P0"]), double(j["eq4_lift_over_buoyancy"]));
+    }
+    if (fields && fields->samples() > 0) {
+      fields->write(out / "fields.h5");
+      j["fields_samples"] = fields->samples();
+      log.print("fields: {} samples on {} x {} x {} points (R = {:g} d) -> fields.h5, "
+                "fields.xdmf",
+                fields->samples(), cfg.fields.grid[0], cfg.fields.grid[1], cfg.fields.grid[2],
+                cfg.fields.window_d);
+    }
+
+    log.print("steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} +- {:.3g} N, lift {:.5g} "
+              "+- {:.3g} N",
+              s.steady_after_D, rows.back().displacement, steady.size(), drag.mean, drag.std,
+              lift.mean, lift.std);
+    log.print("Cd = drag / (rho g h~ D L) = {:.4g} +- {:.3g}; lift / buoyancy = {:.4g} +- {:.3g}; "
+              "phi after the drive {:.4f}",
+              double(j["Cd"]), double(j["Cd_std"]), double(j["lift_over_buoyancy"]),
+              double(j["lift_over_buoyancy_std"]), after.phi_bulk);
+    log.print("done: {} particles, {} steps ({} in the drive), {}, {:.3g} particle-steps/s "
+              "({:.3g} in the drive) on {} threads",
+              bed.sim.particles().size(), bed.sim.step_count(), bed.sim.step_count() - step0,
+              format_duration(wall), double(j["particle_steps_per_s"]), drive_pps,
+              omp_get_max_threads());
+
+    write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+    write_particle_csv(out / "final_state.csv", bed.sim.particles());
+    if ((bed.sim.step_count()) % cfg.output.series_every != 0) bed.series += series_row(bed.sim);
+    write_file_atomic(out / "series.csv", bed.series);
+    log.print("wrote {}", out.string());
+    make_figures(log, cfg, out, opt);
+    log.flush();
+    return j;
+  } catch (const std::exception &e) {
+    log.record(fmt::format("granlift: study failed: {}", e.what()));
+    log.flush();
+    throw;
+  }
+}
+
+int run_study_command(const std::filesystem::path &config, const std::filesystem::path &out_dir,
+                      const std::vector<std::string> &overrides, const StudyRunOptions &options) {
+  const StudyConfig cfg = load_study_config(config, overrides);
+  run_study(cfg, out_dir.empty() ? fs::path("out") : out_dir, options);
+  return 0;
+}
+
+} // namespace granlift::study
