@@ -19,3 +19,8 @@ foreach(tier unit physics invariance)
                          DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+
+# The plotting script (Debian's python3 with numpy, matplotlib, h5py).
+add_test(NAME analysis_plot_run
+         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis)
+set_tests_properties(analysis_plot_run PROPERTIES LABELS unit TIMEOUT 300)

@@ -45,10 +45,10 @@ struct StudySection {
   // While the energy is above the threshold, the fraction settle_damping of every mobile grain's
   // velocity is removed at each check (a preparation aid against the weakly damped vertical
   // mode of the bed and lid; never during the drive; 0 turns it off).
-  double settle_energy = 1e-4;
+  double settle_energy = 1e-5;
   double settle_damping = 0.1;
   std::int64_t settle_check_every = 200;
-  std::int64_t settle_window = 5;
+  std::int64_t settle_window = 10;
   std::int64_t settle_max_steps = 400000;
   // Pouring: each pass inserts grains at random, non-overlapping positions in a slab of
   // pour_slab_d grain diameters above the bed, up to a solid fraction pour_fill, and runs until

@@ -40,6 +40,7 @@ struct ForceRow {
 
 struct MeanStd {
   double mean = 0, std = 0;
+  double sem = 0;  // standard error of the mean from 10 block means (correlated samples)
 };
 template <class F> MeanStd mean_std(const std::vector<ForceRow> &rows, F &&value) {
   MeanStd r;
@@ -49,6 +50,21 @@ template <class F> MeanStd mean_std(const std::vector<ForceRow> &rows, F &&value
   double ss = 0;
   for (const ForceRow &row : rows) ss += (value(row) - r.mean) * (value(row) - r.mean);
   r.std = rows.size() > 1 ? std::sqrt(ss / double(rows.size() - 1)) : 0.0;
+  constexpr std::size_t kBlocks = 10;
+  if (rows.size() >= 2 * kBlocks) {
+    std::vector<double> block(kBlocks, 0.0);
+    const std::size_t per = rows.size() / kBlocks;
+    for (std::size_t b = 0; b < kBlocks; ++b) {
+      for (std::size_t k = b * per; k < (b + 1) * per; ++k) block[b] += value(rows[k]);
+      block[b] /= double(per);
+    }
+    double bm = 0, bs = 0;
+    for (double v : block) bm += v / kBlocks;
+    for (double v : block) bs += (v - bm) * (v - bm);
+    r.sem = std::sqrt(bs / double(kBlocks - 1) / double(kBlocks));
+  } else {
+    r.sem = rows.size() > 1 ? r.std / std::sqrt(double(rows.size())) : 0.0;
+  }
   return r;
 }
 
@@ -242,14 +258,18 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
         {"inertial_number", m.inertial_number},
         {"drag_N", drag.mean},
         {"drag_std_N", drag.std},
+        {"drag_sem_N", drag.sem},
         {"lift_N", lift.mean},
         {"lift_std_N", lift.std},
+        {"lift_sem_N", lift.sem},
         {"force_y_N", fy.mean},
         {"contacts_mean", contacts.mean},
         {"Cd", drag.mean / drag_scale},
         {"Cd_std", drag.std / drag_scale},
         {"lift_over_buoyancy", lift.mean / buoyancy},
         {"lift_over_buoyancy_std", lift.std / buoyancy},
+        {"lift_over_buoyancy_sem", lift.sem / buoyancy},
+        {"Cd_sem", drag.sem / drag_scale},
         {"steady_window_D", s.steady_after_D},
         {"steady_window_end_D", rows.back().displacement},
         {"steady_samples", steady.size()},
@@ -312,14 +332,15 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
                 cfg.fields.window_d);
     }
 
-    log.print("steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} +- {:.3g} N, lift {:.5g} "
-              "+- {:.3g} N",
+    log.print("steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} N (std {:.3g}, s.e. {:.2g}), "
+              "lift {:.5g} N (std {:.3g}, s.e. {:.2g})",
               s.steady_after_D, rows.back().displacement, steady.size(), drag.mean, drag.std,
-              lift.mean, lift.std);
-    log.print("Cd = drag / (rho g h~ D L) = {:.4g} +- {:.3g}; lift / buoyancy = {:.4g} +- {:.3g}; "
-              "phi after the drive {:.4f}",
-              double(j["Cd"]), double(j["Cd_std"]), double(j["lift_over_buoyancy"]),
-              double(j["lift_over_buoyancy_std"]), after.phi_bulk);
+              drag.sem, lift.mean, lift.std, lift.sem);
+    log.print("Cd = drag / (rho g h~ D L) = {:.4g} (std {:.3g}, s.e. {:.2g}); lift / buoyancy = "
+              "{:.4g} (std {:.3g}, s.e. {:.2g}); phi after the drive {:.4f}",
+              double(j["Cd"]), double(j["Cd_std"]), double(j["Cd_sem"]),
+              double(j["lift_over_buoyancy"]), double(j["lift_over_buoyancy_std"]),
+              double(j["lift_over_buoyancy_sem"]), after.phi_bulk);
     log.print("done: {} particles, {} steps ({} in the drive), {}, {:.3g} particle-steps/s "
               "({:.3g} in the drive) on {} threads",
               bed.sim.particles().size(), bed.sim.step_count(), bed.sim.step_count() - step0,
