@@ -134,12 +134,15 @@ void Simulation::compute_forces() {
 }
 
 void Simulation::step() {
+  double moved2;
   {
     Timer t{times_.integrate};
-    kick(p_, setup_.groups, 0.5 * setup_.dt);
-    drift(p_, setup_.dt);
+    moved2 = kick_drift(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, ref_x_.data(),
+                        ref_y_.data(), ref_z_.data());
   }
-  if (needs_rebuild()) rebuild();
+  // The list holds every pair closer than r_i + r_j + skin at its build: valid while no grain
+  // has moved more than skin/2.
+  if (moved2 > 0.25 * setup_.skin * setup_.skin) rebuild();
   compute_forces();
   {
     Timer t{times_.integrate};
@@ -150,19 +153,6 @@ void Simulation::step() {
 
 void Simulation::run(std::int64_t steps) {
   for (std::int64_t s = 0; s < steps; ++s) step();
-}
-
-bool Simulation::needs_rebuild() const {
-  Timer t{const_cast<StageTimes &>(times_).rebuild};
-  const double limit = 0.25 * setup_.skin * setup_.skin;
-  const std::size_t n = p_.size();
-  double worst = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : worst)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = p_.x[i] - ref_x_[i], dy = p_.y[i] - ref_y_[i], dz = p_.z[i] - ref_z_[i];
-    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-  }
-  return worst > limit;
 }
 
 void Simulation::rebuild() { rebuild_with(save_history(list_, p_.id.data())); }

@@ -15,4 +15,9 @@ void kick(Particles &p, const std::vector<Group> &groups, double h);
 // x += dt v for every particle.
 void drift(Particles &p, double dt);
 
+// The first half of a step in one pass: kick(h) then drift(dt); returns the largest squared
+// displacement from the reference positions (the skin test of the pair list).
+double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                  const double *ref_x, const double *ref_y, const double *ref_z);
+
 } // namespace granlift
