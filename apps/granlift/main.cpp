@@ -19,6 +19,7 @@
 #include "granlift/io/config.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
+#include "granlift/perf/bed_benchmark.hpp"
 #include "granlift/simulation.hpp"
 #include "granlift/study/runner.hpp"
 
@@ -185,48 +186,54 @@ double peak_rss_bytes() {
   return double(u.ru_maxrss) * 1024.0;
 }
 
-int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile) {
-  if (state.empty()) state = default_bench_state();
-  Particles particles = read_particle_csv(state);
-  SimulationSetup s;
-  s.box.lo[0] = 0, s.box.hi[0] = 0.06;
-  s.box.lo[1] = 0, s.box.hi[1] = 0.015;
-  s.box.lo[2] = 0, s.box.hi[2] = 0.08;
-  s.dt = 1e-5;
-  s.skin = 0.1 * s.material.diameter;
-  s.walls.push_back({0.0, true, 0.01, 0.0});
-  check_particles_in_box(particles, s.box);
-  const std::size_t n = particles.size();
-  Simulation sim(std::move(s), std::move(particles));
-  const std::int64_t rebuilds0 = sim.rebuilds();
-  const auto t0 = std::chrono::steady_clock::now();
-  double contacts_sum = 0;
-  for (std::int64_t k = 0; k < steps; ++k) {
-    sim.step();
-    contacts_sum += double(sim.pair_contacts());
+// The scaling curve: the same bed cut in z and tiled in x, y, from about 2,000 to 200,000
+// grains; cost per particle-step should stay flat.
+int cmd_bench_scale(const Particles &bed, std::int64_t steps) {
+  struct Size {
+    int tx, ty;
+    double z_cut;
+  };
+  const Size sizes[] = {{1, 1, 0.0070}, {1, 1, 0.0140}, {1, 1, 0.0280}, {1, 1, kBenchBoxZ},
+                        {2, 1, kBenchBoxZ}, {2, 2, kBenchBoxZ}, {4, 2, kBenchBoxZ},
+                        {4, 3, kBenchBoxZ}};
+  fmt::print("{:>9} {:>7} {:>10} {:>16} {:>14} {:>14}\n", "particles", "steps", "wall_s",
+             "particle-steps/s", "ns/particle-step", "peak RSS B/part");
+  for (const Size &sz : sizes) {
+    Simulation sim = make_bed_benchmark(bed, sz.tx, sz.ty, sz.z_cut);
+    const BenchResult r = run_benchmark(sim, steps);
+    fmt::print("{:>9} {:>7} {:>10.3f} {:>16.4g} {:>14.1f} {:>14.0f}\n", r.particles, r.steps,
+               r.wall_s, r.particle_steps_per_s, 1e9 / r.particle_steps_per_s,
+               peak_rss_bytes() / double(r.particles));
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double pps = double(n) * double(steps) / wall;
-  // Each pair contact touches two grains; wall contacts one.
-  const double per_particle = 2.0 * contacts_sum / double(std::max<std::int64_t>(steps, 1)) /
-                              double(n);
+  return 0;
+}
+
+int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, bool scale) {
+  if (state.empty()) state = default_bench_state();
+  const Particles bed = read_particle_csv(state);
+  if (scale) return cmd_bench_scale(bed, steps);
+  Simulation sim = make_bed_benchmark(bed);
+  const BenchResult r = run_benchmark(sim, steps);
+  const std::size_t n = r.particles;
   nlohmann::json j = {{"benchmark", "bed-16128"},
                       {"particles", n},
                       {"steps", steps},
                       {"threads", omp_get_max_threads()},
-                      {"wall_s", wall},
-                      {"particle_steps_per_s", pps},
-                      {"contacts_per_particle", per_particle},
-                      {"rebuilds", sim.rebuilds() - rebuilds0},
+                      {"wall_s", r.wall_s},
+                      {"particle_steps_per_s", r.particle_steps_per_s},
+                      {"contacts_per_particle", r.contacts_per_particle},
+                      {"rebuilds", r.rebuilds},
+                      {"avx512_pair_kernel", pair_forces_use_avx512()},
                       {"peak_rss_bytes", peak_rss_bytes()},
                       {"machine", machine_description()}};
   fmt::print("particles              {}\n", n);
   fmt::print("steps                  {}\n", steps);
   fmt::print("threads                {}\n", omp_get_max_threads());
-  fmt::print("wall seconds           {:.3f}\n", wall);
-  fmt::print("particle-steps per s   {:.4g}\n", pps);
-  fmt::print("contacts per particle  {:.3f}\n", per_particle);
-  fmt::print("neighbour rebuilds     {}\n", sim.rebuilds() - rebuilds0);
+  fmt::print("wall seconds           {:.3f}\n", r.wall_s);
+  fmt::print("particle-steps per s   {:.4g}\n", r.particle_steps_per_s);
+  fmt::print("contacts per particle  {:.3f}\n", r.contacts_per_particle);
+  fmt::print("neighbour rebuilds     {}\n", r.rebuilds);
+  fmt::print("pair kernel            {}\n", pair_forces_use_avx512() ? "AVX-512" : "baseline");
   if (profile) {
     const StageTimes &t = sim.stage_times();
     const double total = t.pair_forces + t.reduce + t.integrate + t.rebuild;
@@ -279,6 +286,9 @@ int main(int argc, char **argv) {
   bench->add_option("--state", state, "state CSV (default: ../shared/bench/bed-16128.csv)");
   bench->add_flag("--record", record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", profile, "print the time spent in each stage");
+  bool scale = false;
+  bench->add_flag("--scale", scale,
+                  "run the bed tiled and cut from ~2,000 to ~200,000 grains (use with --steps)");
 
   try {
     app.parse(argc, argv);
@@ -289,7 +299,7 @@ int main(int argc, char **argv) {
   try {
     if (*run) return cmd_run(run_config, out_dir, overrides);
     if (*check) return cmd_check(check_config, overrides);
-    if (*bench) return cmd_bench(state, bench_steps, record, profile);
+    if (*bench) return cmd_bench(state, bench_steps, record, profile, scale);
   } catch (const InputError &e) {
     std::fprintf(stderr, "granlift: error: %s\n", e.what());
     return kExitInput;

@@ -1,0 +1,28 @@
+#pragma once
+// The standard sheared-bed benchmark (issue "engine", `granlift bench`): the settled bed of
+// ../shared/bench/bed-16128.csv in a 0.06 x 0.015 m box periodic in x, y, a flat bottom plane
+// at z = 0 moving at 0.01 m/s along x, gravity, dt = 1e-5 s, skin 0.1 d. Larger and smaller
+// systems for the scaling curve are made by tiling the periodic bed in x, y and cutting it in z.
+#include <cstdint>
+
+#include "granlift/core/particles.hpp"
+#include "granlift/simulation.hpp"
+
+namespace granlift {
+
+inline constexpr double kBenchBoxX = 0.06, kBenchBoxY = 0.015, kBenchBoxZ = 0.08;
+
+// The benchmark system from `bed`: `tiles_x` x `tiles_y` copies of the periodic bed, keeping
+// grains with z < z_cut (a cut bed stays a valid bed resting on the plane).
+Simulation make_bed_benchmark(const Particles &bed, int tiles_x = 1, int tiles_y = 1,
+                              double z_cut = kBenchBoxZ);
+
+struct BenchResult {
+  std::size_t particles = 0;
+  std::int64_t steps = 0, rebuilds = 0;
+  double wall_s = 0, particle_steps_per_s = 0, contacts_per_particle = 0;
+};
+
+BenchResult run_benchmark(Simulation &sim, std::int64_t steps);
+
+} // namespace granlift
