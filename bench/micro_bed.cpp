@@ -1,0 +1,33 @@
+// Google Benchmark: one step of the standard bed benchmark, cut and tiled to several sizes
+// (the cost per particle-step should not depend on N). `granlift bench` is the reference
+// number; this is for comparing variants of the engine back to back.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+#include "granlift/io/particle_csv.hpp"
+#include "granlift/perf/bed_benchmark.hpp"
+
+namespace {
+
+const granlift::Particles &bed() {
+  static const granlift::Particles p = granlift::read_particle_csv(
+      std::filesystem::path(GRANLIFT_SOURCE_DIR) / ".." / "shared" / "bench" / "bed-16128.csv");
+  return p;
+}
+
+void BM_BedStep(benchmark::State &state) {
+  const int tiles = int(state.range(0));
+  const double z_cut = state.range(1) > 0 ? 1e-3 * double(state.range(1)) : granlift::kBenchBoxZ;
+  granlift::Simulation sim = granlift::make_bed_benchmark(bed(), tiles, 1, z_cut);
+  for (auto _ : state) sim.step();
+  state.counters["particles"] = double(sim.particles().size());
+  state.counters["particle_steps_per_s"] = benchmark::Counter(
+      double(sim.particles().size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+// (tiles along x, z cut in mm; 0 = whole bed)
+BENCHMARK(BM_BedStep)->Args({1, 7})->Args({1, 0})->Args({4, 0})->Unit(benchmark::kMillisecond);
+
+} // namespace
+
+BENCHMARK_MAIN();
