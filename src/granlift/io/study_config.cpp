@@ -24,10 +24,29 @@ using detail::SectionReader;
 const ConfigSchema &schema() {
   static const ConfigSchema s = {
       {"study",
-       {"mode", "D_over_d", "cylinder_diameter", "box_d", "depth_over_D", "axis_height_over_D",
-        "lid_density_ratio", "U0", "displacement_D", "steady_after_D", "seed", "polydispersity",
-        "packing_file", "sample_every", "settle_energy", "settle_damping", "settle_check_every", "settle_window",
-        "settle_max_steps", "pour_slab_d", "pour_fill", "pour_energy", "bottom_jitter_d"}},
+       {"mode",
+        "D_over_d",
+        "cylinder_diameter",
+        "box_d",
+        "depth_over_D",
+        "axis_height_over_D",
+        "lid_density_ratio",
+        "U0",
+        "displacement_D",
+        "steady_after_D",
+        "seed",
+        "polydispersity",
+        "packing_file",
+        "sample_every",
+        "settle_energy",
+        "settle_damping",
+        "settle_check_every",
+        "settle_window",
+        "settle_max_steps",
+        "pour_slab_d",
+        "pour_fill",
+        "pour_energy",
+        "bottom_jitter_d"}},
       {"material", {"diameter", "density", "young", "poisson", "restitution", "friction"}},
       {"time", {"dt"}},
       {"neighbor", {"skin"}},
@@ -38,13 +57,17 @@ const ConfigSchema &schema() {
 }
 
 void require(bool ok, const std::string &message) {
-  if (!ok) throw InputError(message);
+  if (!ok)
+    throw InputError(message);
 }
 
 StudyMode parse_mode(const std::string &s) {
-  if (s == "free_surface") return StudyMode::free_surface;
-  if (s == "lid") return StudyMode::lid;
-  if (s == "lid_no_gravity") return StudyMode::lid_no_gravity;
+  if (s == "free_surface")
+    return StudyMode::free_surface;
+  if (s == "lid")
+    return StudyMode::lid;
+  if (s == "lid_no_gravity")
+    return StudyMode::lid_no_gravity;
   throw InputError(fmt::format(
       "'study.mode' must be \"free_surface\", \"lid\" or \"lid_no_gravity\", got \"{}\"", s));
 }
@@ -79,8 +102,8 @@ void validate(StudyConfig &c) {
   require(s.D_over_d > 0, fmt::format("'study.D_over_d' must be > 0, got {}", s.D_over_d));
   const double D = s.cylinder_diameter;
   for (int a = 0; a < 3; ++a)
-    require(s.box_d[a] > 0, fmt::format("'study.box_d' element {} must be > 0, got {}", a,
-                                        s.box_d[a]));
+    require(s.box_d[a] > 0,
+            fmt::format("'study.box_d' element {} must be > 0, got {}", a, s.box_d[a]));
   require(s.polydispersity >= 0 && s.polydispersity < 0.5,
           fmt::format("'study.polydispersity' must lie in [0, 0.5), got {}", s.polydispersity));
   // The cell list needs 3 cells of 2 r_max + skin across x and y (with the default skin).
@@ -134,11 +157,9 @@ void validate(StudyConfig &c) {
           fmt::format("'study.settle_energy' must be > 0, got {}", s.settle_energy));
   require(s.settle_damping >= 0 && s.settle_damping < 1,
           fmt::format("'study.settle_damping' must lie in [0, 1), got {}", s.settle_damping));
-  require(s.pour_energy > 0,
-          fmt::format("'study.pour_energy' must be > 0, got {}", s.pour_energy));
+  require(s.pour_energy > 0, fmt::format("'study.pour_energy' must be > 0, got {}", s.pour_energy));
   require(s.pour_slab_d >= 2,
-          fmt::format("'study.pour_slab_d' must be >= 2 (grain diameters), got {}",
-                      s.pour_slab_d));
+          fmt::format("'study.pour_slab_d' must be >= 2 (grain diameters), got {}", s.pour_slab_d));
   require(s.pour_fill > 0 && s.pour_fill <= 0.35,
           fmt::format("'study.pour_fill' must lie in (0, 0.35] (random insertion jams near "
                       "0.38), got {}",
@@ -184,8 +205,8 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
     s.cylinder_diameter = s.D_over_d * m.diameter;
   } else {
     s.cylinder_diameter = st.number("cylinder_diameter");
-    require(s.cylinder_diameter > 0, fmt::format("'study.cylinder_diameter' must be > 0, got {}",
-                                                 s.cylinder_diameter));
+    require(s.cylinder_diameter > 0,
+            fmt::format("'study.cylinder_diameter' must be > 0, got {}", s.cylinder_diameter));
     s.D_over_d = s.cylinder_diameter / m.diameter;
   }
   s.box_d = st.numbers<3>("box_d", "[Lx, Ly, Lz] in grain diameters");
@@ -203,7 +224,8 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   s.polydispersity = st.number("polydispersity", s.polydispersity);
   if (st.has("packing_file")) {
     const std::string file = st.string("packing_file");
-    if (!file.empty()) s.packing_file = fs::absolute(base_dir / fs::path(file)).lexically_normal();
+    if (!file.empty())
+      s.packing_file = fs::absolute(base_dir / fs::path(file)).lexically_normal();
   }
   s.sample_every = positive_integer(st, "sample_every", s.sample_every);
   s.settle_energy = st.number("settle_energy", s.settle_energy);
@@ -236,14 +258,16 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   c.output.angular_every = positive_integer(out, "angular_every", c.output.angular_every);
 
   validate(c);
-  if (c.skin == 0) c.skin = 0.1 * c.material.diameter;
+  if (c.skin == 0)
+    c.skin = 0.1 * c.material.diameter;
   return c;
 }
 
 toml::table parse_with_overrides(std::string_view text, std::string_view source,
                                  const std::vector<std::string> &overrides) {
   toml::table root = detail::parse_toml(text, source);
-  for (const std::string &ov : overrides) detail::apply_override(root, ov, schema());
+  for (const std::string &ov : overrides)
+    detail::apply_override(root, ov, schema());
   return root;
 }
 
@@ -265,7 +289,8 @@ bool is_study_config(const std::filesystem::path &file, const std::vector<std::s
   try {
     const std::string text = detail::read_config_text(file);
     const toml::table root = detail::parse_toml(text, file.string());
-    if (root.contains("study")) return true;
+    if (root.contains("study"))
+      return true;
     return std::any_of(overrides.begin(), overrides.end(),
                        [](const std::string &o) { return o.rfind("study.", 0) == 0; });
   } catch (const InputError &) {
@@ -289,7 +314,8 @@ StudyConfig parse_study_config(const std::string &toml_text, const std::filesyst
 
 std::string to_toml(const StudyConfig &c) {
   std::string s = "# Resolved study configuration: every key with the value in effect.\n";
-  if (!c.source.empty()) s += "# From " + c.source.string() + "\n";
+  if (!c.source.empty())
+    s += "# From " + c.source.string() + "\n";
   auto out = std::back_inserter(s);
   const StudySection &st = c.study;
   fmt::format_to(out, "\n[study]\nmode = \"{}\"\n", mode_name(st.mode));
@@ -303,14 +329,13 @@ std::string to_toml(const StudyConfig &c) {
                  format_double(st.lid_density_ratio), format_double(st.U0),
                  format_double(st.displacement_D), format_double(st.steady_after_D));
   fmt::format_to(out, "seed = {}\npolydispersity = {}\npacking_file = {}\nsample_every = {}\n",
-                 st.seed, format_double(st.polydispersity),
-                 format_string(st.packing_file.string()), st.sample_every);
+                 st.seed, format_double(st.polydispersity), format_string(st.packing_file.string()),
+                 st.sample_every);
   fmt::format_to(out,
                  "settle_energy = {}\nsettle_damping = {}\nsettle_check_every = {}\n"
                  "settle_window = {}\nsettle_max_steps = {}\n",
                  format_double(st.settle_energy), format_double(st.settle_damping),
-                 st.settle_check_every, st.settle_window,
-                 st.settle_max_steps);
+                 st.settle_check_every, st.settle_window, st.settle_max_steps);
   fmt::format_to(out, "pour_slab_d = {}\npour_fill = {}\npour_energy = {}\nbottom_jitter_d = {}\n",
                  format_double(st.pour_slab_d), format_double(st.pour_fill),
                  format_double(st.pour_energy), format_double(st.bottom_jitter_d));

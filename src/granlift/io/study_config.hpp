@@ -17,9 +17,9 @@ namespace granlift {
 
 // SPEC §3 modes (paper Sec. III A).
 enum class StudyMode {
-  free_surface,    // no lid; h~ = h
-  lid,             // heavy lid, gravity on all grains; h~ = h + (pi d / 6)(rho*_g / rho)
-  lid_no_gravity,  // heavy lid, bulk gravity off after settling; h~ = (pi d / 6)(rho*_g / rho)
+  free_surface,   // no lid; h~ = h
+  lid,            // heavy lid, gravity on all grains; h~ = h + (pi d / 6)(rho*_g / rho)
+  lid_no_gravity, // heavy lid, bulk gravity off after settling; h~ = (pi d / 6)(rho*_g / rho)
 };
 std::string_view mode_name(StudyMode m);
 inline bool has_lid(StudyMode m) { return m != StudyMode::free_surface; }
@@ -56,32 +56,32 @@ struct StudySection {
   double pour_slab_d = 30;
   double pour_fill = 0.3;
   double pour_energy = 1e-3;
-  double bottom_jitter_d = 0.1;  // bottom spheres' random z offsets, uniform in [0, j d]
+  double bottom_jitter_d = 0.1; // bottom spheres' random z offsets, uniform in [0, j d]
 };
 
 // Coarse-grained fields (SPEC §4, measure/coarse_grain.hpp).
 struct FieldsSection {
   bool enabled = true;
-  std::array<std::int64_t, 3> grid{120, 3, 120};  // points along x, y, z
-  double window_d = 1.0;                          // R in grain diameters (SPEC: R = d)
-  std::int64_t every = 100;                       // steps between samples in the steady window
+  std::array<std::int64_t, 3> grid{120, 3, 120}; // points along x, y, z
+  double window_d = 1.0;                         // R in grain diameters (SPEC: R = d)
+  std::int64_t every = 100;                      // steps between samples in the steady window
 };
 
 struct StudyOutputSection {
-  std::int64_t series_every = 1000;  // steps between rows of series.csv (all phases)
-  bool plots = true;                 // call analysis/plot_run.py at the end when available
-  bool angular_stress = true;        // stress_angular.csv (M = 64, 8 degrees)
-  std::int64_t angular_every = 10;   // steps between angular-stress samples (steady window)
+  std::int64_t series_every = 1000; // steps between rows of series.csv (all phases)
+  bool plots = true;                // call analysis/plot_run.py at the end when available
+  bool angular_stress = true;       // stress_angular.csv (M = 64, 8 degrees)
+  std::int64_t angular_every = 10;  // steps between angular-stress samples (steady window)
 };
 
 struct StudyConfig {
   StudySection study;
   Material material;
-  double dt = 1e-5;   // [s]
-  double skin = 0;    // Verlet skin [m]; resolved to 0.1 d when 0
+  double dt = 1e-5; // [s]
+  double skin = 0;  // Verlet skin [m]; resolved to 0.1 d when 0
   FieldsSection fields;
   StudyOutputSection output;
-  std::filesystem::path source;  // the config file (empty for text)
+  std::filesystem::path source; // the config file (empty for text)
   // Not errors, but worth telling (e.g. a drive longer than the box, SPEC §3 step 5).
   std::vector<std::string> warnings;
 };
@@ -94,8 +94,7 @@ bool is_study_config(const std::filesystem::path &file,
 StudyConfig load_study_config(const std::filesystem::path &file,
                               const std::vector<std::string> &overrides = {});
 // Same, from TOML text; relative paths resolve against `base_dir`.
-StudyConfig parse_study_config(const std::string &toml_text,
-                               const std::filesystem::path &base_dir,
+StudyConfig parse_study_config(const std::string &toml_text, const std::filesystem::path &base_dir,
                                const std::vector<std::string> &overrides = {});
 
 // Every key with its resolved value, as TOML (config.resolved.toml); reads back to the same

@@ -16,7 +16,8 @@ namespace fs = std::filesystem;
 
 const SectionSchema *find_section(const ConfigSchema &schema, std::string_view name) {
   for (const SectionSchema &s : schema)
-    if (s.name == name) return &s;
+    if (s.name == name)
+      return &s;
   return nullptr;
 }
 
@@ -27,7 +28,8 @@ bool section_has_key(const SectionSchema &s, std::string_view key) {
 std::string join_quoted(const std::vector<std::string> &names) {
   std::string out;
   for (std::size_t i = 0; i < names.size(); ++i) {
-    if (i > 0) out += i + 1 == names.size() ? " or " : ", ";
+    if (i > 0)
+      out += i + 1 == names.size() ? " or " : ", ";
     out += "'" + names[i] + "'";
   }
   return out;
@@ -41,11 +43,14 @@ std::string suggest_key(const ConfigSchema &schema, std::string_view section,
   for (const SectionSchema &s : schema)
     if (s.name != section && section_has_key(s, key))
       elsewhere.push_back(fmt::format("{}.{}", s.name, key));
-  if (!elsewhere.empty()) return fmt::format(" (did you mean {}?)", join_quoted(elsewhere));
+  if (!elsewhere.empty())
+    return fmt::format(" (did you mean {}?)", join_quoted(elsewhere));
   const SectionSchema *s = find_section(schema, section);
-  if (s == nullptr) return {};
+  if (s == nullptr)
+    return {};
   const std::string_view near = nearest_name(key, s->keys);
-  if (!near.empty()) return fmt::format(" (did you mean '{}.{}'?)", section, near);
+  if (!near.empty())
+    return fmt::format(" (did you mean '{}.{}'?)", section, near);
   std::string valid;
   for (const std::string_view k : s->keys)
     valid += fmt::format("{}{}", valid.empty() ? "" : ", ", k);
@@ -54,11 +59,14 @@ std::string suggest_key(const ConfigSchema &schema, std::string_view section,
 
 std::string suggest_section(const ConfigSchema &schema, std::string_view name) {
   std::vector<std::string_view> names;
-  for (const SectionSchema &s : schema) names.push_back(s.name);
+  for (const SectionSchema &s : schema)
+    names.push_back(s.name);
   const std::string_view near = nearest_name(name, names);
-  if (!near.empty()) return fmt::format(" (did you mean '{}'?)", near);
+  if (!near.empty())
+    return fmt::format(" (did you mean '{}'?)", near);
   std::string valid;
-  for (const std::string_view n : names) valid += fmt::format("{}{}", valid.empty() ? "" : ", ", n);
+  for (const std::string_view n : names)
+    valid += fmt::format("{}{}", valid.empty() ? "" : ", ", n);
   return fmt::format(" (valid sections: {})", valid);
 }
 
@@ -70,7 +78,8 @@ std::string suggest_section(const ConfigSchema &schema, std::string_view name) {
 
 std::string_view trim(std::string_view s) {
   const auto first = s.find_first_not_of(" \t");
-  if (first == std::string_view::npos) return {};
+  if (first == std::string_view::npos)
+    return {};
   const auto last = s.find_last_not_of(" \t");
   return s.substr(first, last - first + 1);
 }
@@ -87,7 +96,8 @@ void check_known_keys(const toml::table &root, const ConfigSchema &schema) {
             fmt::format("unknown section [{}]{}", name, suggest_section(schema, name)));
       std::vector<std::string> owners;
       for (const SectionSchema &c : schema)
-        if (section_has_key(c, name)) owners.push_back(fmt::format("{}.{}", c.name, name));
+        if (section_has_key(c, name))
+          owners.push_back(fmt::format("{}.{}", c.name, name));
       const std::string hint = owners.empty()
                                    ? suggest_section(schema, name)
                                    : fmt::format(" (did you mean {}?)", join_quoted(owners));
@@ -96,7 +106,8 @@ void check_known_keys(const toml::table &root, const ConfigSchema &schema) {
     if (!node.is_table())
       throw InputError(fmt::format("'{}' must be a table (a [{}] section)", name, name));
     for (const auto &[key, value] : *node.as_table())
-      if (!section_has_key(*s, key.str())) throw_unknown_key(schema, name, key.str());
+      if (!section_has_key(*s, key.str()))
+        throw_unknown_key(schema, name, key.str());
   }
 }
 
@@ -148,7 +159,8 @@ double SectionReader::to_number(const toml::node &n, std::string_view k,
 }
 
 std::int64_t SectionReader::to_integer(const toml::node &n, std::string_view k) const {
-  if (const auto *i = n.as_integer()) return i->get();
+  if (const auto *i = n.as_integer())
+    return i->get();
   throw InputError(fmt::format("'{}' must be an integer, got {}", key(k), describe(n)));
 }
 
@@ -170,13 +182,16 @@ toml::table parse_toml(std::string_view text, std::string_view source) {
 std::string read_config_text(const std::filesystem::path &file) {
   std::error_code ec;
   const fs::file_status st = fs::status(file, ec);
-  if (!fs::exists(st)) throw InputError(fmt::format("config file '{}' not found", file.string()));
+  if (!fs::exists(st))
+    throw InputError(fmt::format("config file '{}' not found", file.string()));
   if (fs::is_directory(st))
     throw InputError(fmt::format("config file '{}' is a directory", file.string()));
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(fmt::format("cannot open config file '{}'", file.string()));
+  if (!in)
+    throw InputError(fmt::format("cannot open config file '{}'", file.string()));
   std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-  if (in.bad()) throw InputError(fmt::format("cannot read config file '{}'", file.string()));
+  if (in.bad())
+    throw InputError(fmt::format("cannot read config file '{}'", file.string()));
   return text;
 }
 
@@ -197,7 +212,8 @@ void apply_override(toml::table &root, const std::string &ov, const ConfigSchema
   if (s == nullptr)
     throw InputError(fmt::format("unknown section [{}]{}{}", section, context,
                                  suggest_section(schema, section)));
-  if (!section_has_key(*s, key)) throw_unknown_key(schema, section, key, context);
+  if (!section_has_key(*s, key))
+    throw_unknown_key(schema, section, key, context);
 
   // A bare word such as a file name is not valid TOML; taking it as a string spares the user
   // shell-quoting a TOML string.
@@ -210,7 +226,8 @@ void apply_override(toml::table &root, const std::string &ov, const ConfigSchema
   }
 
   toml::node *existing = root.get(section);
-  if (existing == nullptr) existing = &root.insert(section, toml::table{}).first->second;
+  if (existing == nullptr)
+    existing = &root.insert(section, toml::table{}).first->second;
   toml::table *table = existing->as_table();
   if (table == nullptr)
     throw InputError(fmt::format("'{}' must be a table (a [{}] section)", section, section));
@@ -222,7 +239,8 @@ void apply_override(toml::table &root, const std::string &ov, const ConfigSchema
 
 std::string format_double(double v) {
   std::string s = fmt::format("{}", v);
-  if (s.find_first_of(".eEni") == std::string::npos) s += ".0";
+  if (s.find_first_of(".eEni") == std::string::npos)
+    s += ".0";
   return s;
 }
 

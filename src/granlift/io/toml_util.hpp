@@ -76,8 +76,10 @@ public:
 
   bool boolean(std::string_view k, bool fallback) const {
     const toml::node *n = find(k);
-    if (n == nullptr) return fallback;
-    if (const auto *b = n->as_boolean()) return b->get();
+    if (n == nullptr)
+      return fallback;
+    if (const auto *b = n->as_boolean())
+      return b->get();
     throw InputError(fmt::format("'{}' must be true or false, got {}", key(k), describe(*n)));
   }
 
@@ -110,7 +112,8 @@ std::string format_double(double v);
 std::string format_string(std::string_view s);
 template <std::size_t N> std::string format_array(const std::array<double, N> &a) {
   std::string s = "[";
-  for (std::size_t i = 0; i < N; ++i) s += (i ? ", " : "") + format_double(a[i]);
+  for (std::size_t i = 0; i < N; ++i)
+    s += (i ? ", " : "") + format_double(a[i]);
   return s + "]";
 }
 

@@ -10,7 +10,8 @@ namespace granlift::study {
 
 double sphere_slab_volume(double zc, double r, double a, double b) {
   const double lo = std::max(a, zc - r) - zc, hi = std::min(b, zc + r) - zc;
-  if (hi <= lo) return 0.0;
+  if (hi <= lo)
+    return 0.0;
   // ∫ π (r² - s²) ds from lo to hi
   return std::numbers::pi * (r * r * (hi - lo) - (hi * hi * hi - lo * lo * lo) / 3.0);
 }
@@ -21,7 +22,8 @@ double disc_area_between(double R, double cz, double a, double b) {
     const double u = std::clamp(t / R, -1.0, 1.0);
     return R * R * (std::asin(u) + u * std::sqrt(1.0 - u * u)) + 0.5 * std::numbers::pi * R * R;
   };
-  if (b <= a) return 0.0;
+  if (b <= a)
+    return 0.0;
   return F(b - cz) - F(a - cz);
 }
 
@@ -34,7 +36,8 @@ SolidFractionProfile solid_fraction_profile(const Particles &p, const Box &box,
   const std::size_t nb = std::size_t(std::ceil(box.length(2) / dz));
   std::vector<double> vol(nb, 0.0);
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.group[i] != group) continue;
+    if (p.group[i] != group)
+      continue;
     const double r = p.radius[i], zc = p.z[i];
     const long k0 = std::max(0L, long(std::floor((zc - r - prof.z0) / dz)));
     const long k1 = std::min(long(nb) - 1, long(std::floor((zc + r - prof.z0) / dz)));
@@ -48,7 +51,8 @@ SolidFractionProfile solid_fraction_profile(const Particles &p, const Box &box,
   for (std::size_t k = 0; k < nb; ++k) {
     const double a = prof.z0 + double(k) * dz;
     double free = area * dz;
-    if (cylinder) free -= box.length(1) * disc_area_between(cylinder->radius, cylinder->cz, a, a + dz);
+    if (cylinder)
+      free -= box.length(1) * disc_area_between(cylinder->radius, cylinder->cz, a, a + dz);
     prof.phi[k] = free > 1e-3 * area * dz ? vol[k] / free : 0.0;
   }
   return prof;
@@ -61,10 +65,21 @@ BedLevels measure_levels(const Particles &p, const Box &box,
   const SolidFractionProfile prof = solid_fraction_profile(p, box, cylinder, group, dz);
   BedLevels lv;
   const std::size_t nb = prof.phi.size();
-  // Top of the grains: a first guess of the surface that needs no bulk value.
+  // Top of the grains: a first guess of the surface that needs no bulk value. And the lowest
+  // top of the columns 2 d wide along x: where the surface is deformed (a heap and a trough
+  // after a drive), the bulk region must stay below the trough.
   double top = floor;
+  const int columns = std::max(1, int(std::floor(box.length(0) / (2 * d))));
+  std::vector<double> column_top(columns, floor);
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.group[i] == group) top = std::max(top, p.z[i] + p.radius[i]);
+    if (p.group[i] == group) {
+      top = std::max(top, p.z[i] + p.radius[i]);
+      const int c =
+          std::clamp(int(std::floor((box.wrap(0, p.x[i]) - box.lo[0]) / box.length(0) * columns)),
+                     0, columns - 1);
+      column_top[c] = std::max(column_top[c], p.z[i] + p.radius[i]);
+    }
+  const double lowest_top = *std::min_element(column_top.begin(), column_top.end());
 
   const auto in_cylinder_band = [&](double z) {
     return cylinder && z > cylinder->cz - cylinder->radius - margin &&
@@ -75,7 +90,8 @@ BedLevels measure_levels(const Particles &p, const Box &box,
     int n = 0;
     for (std::size_t k = 0; k < nb; ++k) {
       const double z = prof.z_mid(k);
-      if (z < lo || z > hi || (skip_cylinder && in_cylinder_band(z))) continue;
+      if (z < lo || z > hi || (skip_cylinder && in_cylinder_band(z)))
+        continue;
       sum += prof.phi[k];
       ++n;
     }
@@ -86,17 +102,19 @@ BedLevels measure_levels(const Particles &p, const Box &box,
   double surface = top;
   double phi = 0;
   for (int it = 0; it < 4; ++it) {
-    const double lo = floor + margin, hi = surface - margin;
+    const double lo = floor + margin, hi = std::min(surface, lowest_top - 0.5 * d) - margin;
     auto [m, n] = bulk_mean(lo, hi, true);
-    if (n * dz < 2 * d) std::tie(m, n) = bulk_mean(lo, hi, false);
-    if (n == 0) {  // a bed thinner than two margins: use its densest slab
+    if (n * dz < 2 * d)
+      std::tie(m, n) = bulk_mean(lo, hi, false);
+    if (n == 0) { // a bed thinner than two margins: use its densest slab
       m = 0;
       for (std::size_t k = 0; k < nb; ++k)
-        if (prof.z_mid(k) > floor) m = std::max(m, prof.phi[k]);
+        if (prof.z_mid(k) > floor)
+          m = std::max(m, prof.phi[k]);
     }
     phi = m;
     lv.bulk_lo = lo;
-    if (phi <= 0) {  // no grains of the group: the bed is the floor
+    if (phi <= 0) { // no grains of the group: the bed is the floor
       surface = floor;
       break;
     }

@@ -33,13 +33,14 @@ double disc_area_between(double R, double cz, double a, double b);
 double sphere_slab_volume(double zc, double r, double a, double b);
 
 struct BedLevels {
-  double surface = 0;    // [m] highest height where φ(z) falls through φ_bulk / 2
-  double phi_bulk = 0;   // mean φ(z) of the bulk region
-  double bulk_lo = 0, bulk_hi = 0;  // the z range that φ_bulk averages (less the cylinder band)
+  double surface = 0;              // [m] highest height where φ(z) falls through φ_bulk / 2
+  double phi_bulk = 0;             // mean φ(z) of the bulk region
+  double bulk_lo = 0, bulk_hi = 0; // the z range that φ_bulk averages (less the cylinder band)
 };
 
 // Surface and bulk solid fraction of the grains of `group`. The bulk region starts `margin`
-// above `floor` and ends `margin` below the surface; slabs within `margin` of the cylinder's
+// above `floor` and ends `margin` below the surface (or below the lowest column of a deformed
+// surface, columns 2 d wide along x, less d/2); slabs within `margin` of the cylinder's
 // top or bottom (if any) are left out unless nothing would be left. `d` sets the slab width
 // (d / 8) and the default margins.
 BedLevels measure_levels(const Particles &p, const Box &box,

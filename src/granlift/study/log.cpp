@@ -16,18 +16,22 @@ StudyLog::~StudyLog() {
 }
 
 void StudyLog::line(const std::string &text) {
-  if (echo_) std::fprintf(stderr, "%s\n", text.c_str());
+  if (echo_)
+    std::fprintf(stderr, "%s\n", text.c_str());
   text_ += text;
   text_ += '\n';
 }
 
 void StudyLog::flush() {
-  if (!file_.empty()) write_file_atomic(file_, text_);
+  if (!file_.empty())
+    write_file_atomic(file_, text_);
 }
 
 std::string format_duration(double s) {
-  if (s < 120) return fmt::format("{:.0f} s", s);
-  if (s < 7200) return fmt::format("{:.1f} min", s / 60);
+  if (s < 120)
+    return fmt::format("{:.0f} s", s);
+  if (s < 7200)
+    return fmt::format("{:.1f} min", s / 60);
   return fmt::format("{:.1f} h", s / 3600);
 }
 
@@ -41,7 +45,8 @@ double Progress::elapsed() const {
 
 void Progress::update(std::int64_t done, const std::string &extra) {
   const auto now = clock::now();
-  if (std::chrono::duration<double>(now - last_).count() < interval_ && done < total_) return;
+  if (std::chrono::duration<double>(now - last_).count() < interval_ && done < total_)
+    return;
   last_ = now;
   const double el = elapsed();
   const double left = done > 0 ? el * double(total_ - done) / double(done) : 0.0;

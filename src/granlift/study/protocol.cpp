@@ -1,7 +1,5 @@
 #include "granlift/study/protocol.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -49,7 +47,8 @@ BedLevels levels_of(const Bed &bed, const StudyGeometry &geo) {
 double highest_top(const Particles &p, double floor) {
   double top = floor;
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.group[i] != kBottom) top = std::max(top, p.z[i] + p.radius[i]);
+    if (p.group[i] != kBottom)
+      top = std::max(top, p.z[i] + p.radius[i]);
   return top;
 }
 
@@ -60,7 +59,7 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
                         double z_hi, std::size_t wanted) {
   const Particles &p = bed.sim.particles();
   const double d = geo.d, dmax = max_diameter(cfg), poly = cfg.study.polydispersity;
-  const double gap = 1e-3 * d;  // keep new grains strictly apart
+  const double gap = 1e-3 * d; // keep new grains strictly apart
   const int nx = std::max(1, int(std::floor(geo.Lx / dmax)));
   const int ny = std::max(1, int(std::floor(geo.Ly / dmax)));
   const double zb = z_lo - dmax;
@@ -83,7 +82,7 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
   };
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.z[i] + p.radius[i] > zb)
-      add(geo.box.wrap(0, p.x[i]), geo.box.wrap(1, p.y[i]), std::max(p.z[i], zb), p.radius[i]);
+      add(geo.box.wrap(0, p.x[i]), geo.box.wrap(1, p.y[i]), p.z[i], p.radius[i]);
 
   const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
   Particles out;
@@ -96,18 +95,21 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
     const double z = z_lo + r + (z_hi - z_lo - 2 * r) * uniform01(bed.rng);
     if (cyl) {
       const double dx = geo.box.min_image(0, x - cyl->cx), dz = z - cyl->cz;
-      if (dx * dx + dz * dz < (cyl->radius + r + gap) * (cyl->radius + r + gap)) continue;
+      if (dx * dx + dz * dz < (cyl->radius + r + gap) * (cyl->radius + r + gap))
+        continue;
     }
     const auto c = coords(x, y, z);
     bool free = true;
     seen.clear();
     for (int dc = -1; dc <= 1 && free; ++dc) {
       const int cc = c[2] + dc;
-      if (cc < 0 || cc >= nz) continue;
+      if (cc < 0 || cc >= nz)
+        continue;
       for (int db = -1; db <= 1 && free; ++db)
         for (int da = -1; da <= 1 && free; ++da) {
           const std::size_t k = cell_index((c[0] + da + nx) % nx, (c[1] + db + ny) % ny, cc);
-          if (std::find(seen.begin(), seen.end(), k) != seen.end()) continue;  // narrow grids
+          if (std::find(seen.begin(), seen.end(), k) != seen.end())
+            continue; // narrow grids
           seen.push_back(k);
           for (const std::uint32_t j : cells[k]) {
             const double ex = geo.box.min_image(0, x - X[j]), ey = geo.box.min_image(1, y - Y[j]),
@@ -120,7 +122,8 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
           }
         }
     }
-    if (!free) continue;
+    if (!free)
+      continue;
     add(x, y, z, r);
     const double pos[3] = {x, y, z}, zero[3] = {0, 0, 0};
     out.push_back(bed.info.next_id++, pos, zero, zero, diam, cfg.material.density, kBulk);
@@ -135,7 +138,8 @@ void damp_velocities(Bed &bed, double c) {
   Particles &p = bed.sim.edit_particles();
   const double keep = 1.0 - c;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.group[i] == kBottom) continue;
+    if (p.group[i] == kBottom)
+      continue;
     p.vx[i] *= keep, p.vy[i] *= keep, p.vz[i] *= keep;
     p.wx[i] *= keep, p.wy[i] *= keep, p.wz[i] *= keep;
   }
@@ -161,13 +165,13 @@ StudyGeometry study_geometry(const StudyConfig &cfg) {
   return g;
 }
 
-Bed::Bed(Simulation s, PackingInfo i, std::uint64_t seed)
-    : sim(std::move(s)), info(i), rng(seed) {}
+Bed::Bed(Simulation s, PackingInfo i, std::uint64_t seed) : sim(std::move(s)), info(i), rng(seed) {}
 
 void Bed::step() {
   sim.step();
   particle_steps += double(sim.particles().size());
-  if (series_every > 0 && sim.step_count() % series_every == 0) series += series_row(sim);
+  if (series_every > 0 && sim.step_count() % series_every == 0)
+    series += series_row(sim);
 }
 
 void Bed::start_series(std::int64_t every) {
@@ -176,7 +180,8 @@ void Bed::start_series(std::int64_t every) {
 }
 
 void Bed::run(std::int64_t steps) {
-  for (std::int64_t k = 0; k < steps; ++k) step();
+  for (std::int64_t k = 0; k < steps; ++k)
+    step();
 }
 
 Simulation make_study_simulation(const StudyConfig &cfg, const StudyGeometry &geo,
@@ -224,7 +229,8 @@ Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo) {
 double energy_per_grain(const Bed &bed, const StudyConfig &cfg) {
   const Particles &p = bed.sim.particles();
   const std::size_t mobile = p.size() - count_group(p, kBottom);
-  if (mobile == 0) return 0.0;
+  if (mobile == 0)
+    return 0.0;
   const double d = cfg.material.diameter;
   const double mgd = sphere_mass(d, cfg.material.density) * kGravity * d;
   // The bottom rests during the preparation, so the total is the mobile grains' energy.
@@ -241,10 +247,11 @@ void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double 
   for (int pass = 1;; ++pass) {
     const BedLevels lv = levels_of(bed, geo);
     const bool have_bulk = lv.bulk_hi - lv.bulk_lo > 2 * d;
-    if (have_bulk) phi_est = std::clamp(lv.phi_bulk, 0.45, 0.66);
+    if (have_bulk)
+      phi_est = std::clamp(lv.phi_bulk, 0.45, 0.66);
     if (lv.surface >= target_z - 0.5 * d) {
-      log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}",
-                label, lv.surface / d, target_z / d, pass - 1, pass == 2 ? "" : "es",
+      log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}", label,
+                lv.surface / d, target_z / d, pass - 1, pass == 2 ? "" : "es",
                 bed.sim.particles().size(),
                 format_duration(
                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
@@ -257,7 +264,8 @@ void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double 
     const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
     const auto free_volume = [&](double a, double b) {
       double v = geo.Lx * geo.Ly * (b - a);
-      if (cyl) v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
+      if (cyl)
+        v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
       return std::max(v, 0.0);
     };
     const double z_lo = highest_top(bed.sim.particles(), geo.floor) + 0.25 * d;
@@ -267,7 +275,9 @@ void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double 
           "{}: no room left to pour: the grains reach {:.2f} d and the box ends at {:.2f} d "
           "(raise study.box_d Lz)",
           label, z_lo / d, geo.Lz / d));
-    const double need = phi_est * free_volume(lv.surface, target_z) / vmean;
+    // Aim a little above the target: the fresh top layer is looser than the bulk, and the bed
+    // compacts as it settles.
+    const double need = phi_est * free_volume(lv.surface, target_z + 0.3 * d) / vmean;
     const double cap = s.pour_fill * free_volume(z_lo, z_hi) / vmean;
     const std::size_t wanted = std::size_t(std::max(1.0, std::ceil(std::min(need, cap))));
     Particles more = random_grains(bed, cfg, geo, z_lo, z_hi, wanted);
@@ -292,7 +302,8 @@ void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double 
       steps += check;
       e = energy_per_grain(bed, cfg);
       below = e < s.pour_energy ? below + 1 : 0;
-      if (steps >= fall_steps && below >= 2) break;
+      if (steps >= fall_steps && below >= 2)
+        break;
       if (steps >= fall_steps + s.settle_max_steps) {
         log.warn(fmt::format("{} pass {}: energy per grain still {:.3g} m g d after {} steps",
                              label, pass, e, steps));
@@ -314,10 +325,12 @@ std::size_t insert_cylinder(Bed &bed, const StudyGeometry &geo, StudyLog &log) {
   const Cylinder c = geo.cylinder();
   std::vector<std::int64_t> drop;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.group[i] == kBottom) continue;
+    if (p.group[i] == kBottom)
+      continue;
     const double dx = geo.box.min_image(0, p.x[i] - c.cx), dz = p.z[i] - c.cz;
     const double s = c.radius + p.radius[i];
-    if (dx * dx + dz * dz < s * s) drop.push_back(p.id[i]);
+    if (dx * dx + dz * dz < s * s)
+      drop.push_back(p.id[i]);
   }
   bed.sim.remove_particles(drop);
   bed.sim.set_cylinder(c);
@@ -339,7 +352,8 @@ double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stu
   const double top = highest_top(p, geo.floor);
   std::vector<std::size_t> high;
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.group[i] != kLid && p.z[i] + p.radius[i] > top - 4 * d) high.push_back(i);
+    if (p.group[i] != kLid && p.z[i] + p.radius[i] > top - 4 * d)
+      high.push_back(i);
   const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
   Particles lid;
   const double zero[3] = {0, 0, 0};
@@ -352,11 +366,13 @@ double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stu
       for (const std::size_t k : high) {
         const double ex = geo.box.min_image(0, x - p.x[k]), ey = geo.box.min_image(1, y - p.y[k]);
         const double s = r + p.radius[k], rho2 = ex * ex + ey * ey;
-        if (rho2 < s * s) z = std::max(z, p.z[k] + std::sqrt(s * s - rho2));
+        if (rho2 < s * s)
+          z = std::max(z, p.z[k] + std::sqrt(s * s - rho2));
       }
       if (cyl) {
         const double ex = geo.box.min_image(0, x - cyl->cx), s = r + cyl->radius;
-        if (std::fabs(ex) < s) z = std::max(z, cyl->cz + std::sqrt(s * s - ex * ex));
+        if (std::fabs(ex) < s)
+          z = std::max(z, cyl->cz + std::sqrt(s * s - ex * ex));
       }
       const double pos[3] = {x, y, z + 0.01 * d};
       lid.push_back(bed.info.next_id++, pos, zero, zero, d, rho_lid, kLid);
@@ -364,8 +380,8 @@ double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stu
     }
   bed.info.lid_end = bed.info.next_id;
   if (std::any_of(lid.z.begin(), lid.z.end(), [&](double z) { return z + r > geo.Lz; }))
-    throw std::runtime_error(fmt::format("the lid does not fit in the box (Lz = {:.2f} d)",
-                                         geo.Lz / d));
+    throw std::runtime_error(
+        fmt::format("the lid does not fit in the box (Lz = {:.2f} d)", geo.Lz / d));
   bed.sim.add_particles(lid);
   const double load = mass * kGravity / (geo.Lx * geo.Ly);
   log.print("lid: {} x {} spheres (spacing {:.4g} d x {:.4g} d), density {:g} rho_g, load {:.4g} "
@@ -384,22 +400,23 @@ SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog
     bed.run(s.settle_check_every);
     res.steps += s.settle_check_every;
     res.energy = energy_per_grain(bed, cfg);
-    if (res.energy >= threshold && s.settle_damping > 0) damp_velocities(bed, s.settle_damping);
+    if (res.energy >= threshold && s.settle_damping > 0)
+      damp_velocities(bed, s.settle_damping);
     recent.push_back(res.energy);
-    if (std::int64_t(recent.size()) > s.settle_window) recent.pop_front();
+    if (std::int64_t(recent.size()) > s.settle_window)
+      recent.pop_front();
     if (std::int64_t(recent.size()) == s.settle_window &&
         *std::max_element(recent.begin(), recent.end()) < threshold) {
       res.settled = true;
       break;
     }
-    progress.update(res.steps, fmt::format("energy {:.2e} m g d (threshold {:.1e})", res.energy,
-                                           threshold));
+    progress.update(res.steps,
+                    fmt::format("energy {:.2e} m g d (threshold {:.1e})", res.energy, threshold));
   }
   if (res.settled)
     log.print("{}: settled after {} steps ({:.3g} s): kinetic energy per grain {:.2e} m g d < "
               "{:.1e} over the last {} checks",
-              label, res.steps, double(res.steps) * cfg.dt, res.energy, threshold,
-              s.settle_window);
+              label, res.steps, double(res.steps) * cfg.dt, res.energy, threshold, s.settle_window);
   else
     log.warn(fmt::format("{}: not settled after {} steps: kinetic energy per grain {:.2e} m g d "
                          "(threshold {:.1e}); going on",
@@ -432,7 +449,8 @@ BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeomet
   m.h = m.surface - geo.cz;
   double lid_mass = 0;
   for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.group[i] == kLid) lid_mass += 1.0 / p.inv_mass[i];
+    if (p.group[i] == kLid)
+      lid_mass += 1.0 / p.inv_mass[i];
   m.lid_load = lid_mass * kGravity / (geo.Lx * geo.Ly);
   // SPEC §3: h~ = h, h + (pi d / 6)(rho*_g / rho), (pi d / 6)(rho*_g / rho); the lid term is
   // its load over rho g, which is exactly (pi d / 6)(rho*_g / rho) for a lattice of spacing d.
@@ -449,9 +467,8 @@ BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeomet
     break;
   }
   m.P0 = m.rho_bulk * kGravity * m.h_tilde;
-  m.inertial_number = m.P0 > 0 ? (cfg.study.U0 / geo.D) * geo.d /
-                                     std::sqrt(m.P0 / cfg.material.density)
-                               : 0.0;
+  m.inertial_number =
+      m.P0 > 0 ? (cfg.study.U0 / geo.D) * geo.d / std::sqrt(m.P0 / cfg.material.density) : 0.0;
   m.bulk = count_group(p, kBulk);
   m.bottom = count_group(p, kBottom);
   m.lid = count_group(p, kLid);
@@ -462,8 +479,9 @@ Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log)
   const double d = geo.d;
   if (!cfg.study.packing_file.empty()) {
     Bed bed = load_packing(cfg, geo, log);
-    if (has_lid(cfg.study.mode) && !bed.info.has_lid()) place_lid(bed, cfg, geo, log);
-    settle(bed, cfg, cfg.study.settle_energy, log, "settle (loaded packing)");
+    if (has_lid(cfg.study.mode) && !bed.info.has_lid())
+      place_lid(bed, cfg, geo, log);
+    bed.settled = settle(bed, cfg, cfg.study.settle_energy, log, "settle (loaded packing)").settled;
     return bed;
   }
   Bed bed = make_bottom(cfg, geo);
@@ -472,8 +490,9 @@ Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log)
   pour_to(bed, cfg, geo, geo.cz, log, "pour to the axis");
   insert_cylinder(bed, geo, log);
   pour_to(bed, cfg, geo, geo.target_surface, log, "pour to h");
-  if (has_lid(cfg.study.mode)) place_lid(bed, cfg, geo, log);
-  settle(bed, cfg, cfg.study.settle_energy, log, "settle");
+  if (has_lid(cfg.study.mode))
+    place_lid(bed, cfg, geo, log);
+  bed.settled = settle(bed, cfg, cfg.study.settle_energy, log, "settle").settled;
   const BedMeasure m = measure_bed(bed, cfg, geo);
   log.print("packing: surface {:.2f} d, h = {:.3f} D (target {:.3f}), phi_bulk = {:.4f}",
             m.surface / d, m.h / geo.D, cfg.study.depth_over_D, m.phi_bulk);
@@ -496,9 +515,9 @@ void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyC
       {"lid_ids", {bed.info.lid_begin, bed.info.lid_end}},
       {"lid_density_ratio", bed.info.has_lid() ? cfg.study.lid_density_ratio : 0.0},
       {"next_id", bed.info.next_id},
-      {"cylinder", cyl ? nlohmann::json{{"cx_m", cyl->cx}, {"cz_m", cyl->cz},
-                                        {"diameter_m", 2 * cyl->radius}}
-                       : nlohmann::json(nullptr)},
+      {"cylinder",
+       cyl ? nlohmann::json{{"cx_m", cyl->cx}, {"cz_m", cyl->cz}, {"diameter_m", 2 * cyl->radius}}
+           : nlohmann::json(nullptr)},
       {"step", bed.sim.step_count()},
   };
   fs::path meta = csv;
@@ -513,7 +532,8 @@ Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log
   const auto bad = [&](const std::string &what) {
     return InputError(fmt::format("'study.packing_file' {}: {}", csv.string(), what));
   };
-  if (!fs::exists(csv)) throw bad("file not found");
+  if (!fs::exists(csv))
+    throw bad("file not found");
   if (!fs::exists(meta_path))
     throw bad(fmt::format("its description {} is missing (written beside packing.csv)",
                           meta_path.filename().string()));
@@ -525,8 +545,8 @@ Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log
     throw bad(fmt::format("cannot read {}: {}", meta_path.filename().string(), e.what()));
   }
   if (j.value("format", "") != "granlift-packing-1")
-    throw bad(fmt::format("{} is not a granlift packing description",
-                          meta_path.filename().string()));
+    throw bad(
+        fmt::format("{} is not a granlift packing description", meta_path.filename().string()));
   const auto same = [](double a, double b) {
     return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b));
   };
@@ -540,7 +560,8 @@ Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log
       throw bad("its grain diameter differs from material.diameter");
     if (!same(j.at("grain_density").get<double>(), cfg.material.density))
       throw bad("its grain density differs from material.density");
-    if (j.at("cylinder").is_null()) throw bad("the packing has no cylinder");
+    if (j.at("cylinder").is_null())
+      throw bad("the packing has no cylinder");
     const auto &c = j.at("cylinder");
     if (!same(c.at("diameter_m").get<double>(), geo.D))
       throw bad(fmt::format("its cylinder diameter {:.6g} m differs from the config's {:.6g} m",
@@ -568,8 +589,7 @@ Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log
       throw bad("the packing has a lid, and study.mode = \"free_surface\" has none");
     if (!same(j.at("lid_density_ratio").get<double>(), cfg.study.lid_density_ratio))
       throw bad(fmt::format("its lid density ratio {} differs from study.lid_density_ratio = {}",
-                            j.at("lid_density_ratio").get<double>(),
-                            cfg.study.lid_density_ratio));
+                            j.at("lid_density_ratio").get<double>(), cfg.study.lid_density_ratio));
   }
 
   Particles p = read_particle_csv(csv);

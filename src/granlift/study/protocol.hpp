@@ -21,25 +21,25 @@
 namespace granlift::study {
 
 inline constexpr std::uint8_t kBulk = 0, kBottom = 1, kLid = 2;
-inline constexpr double kGravity = 9.81;  // SPEC §1 [m/s^2]
+inline constexpr double kGravity = 9.81; // SPEC §1 [m/s^2]
 
 // Lengths of the study in metres, from the config.
 struct StudyGeometry {
   Box box;
-  double d = 0, D = 0, R = 0;   // grain and cylinder diameters, cylinder radius
+  double d = 0, D = 0, R = 0; // grain and cylinder diameters, cylinder radius
   double Lx = 0, Ly = 0, Lz = 0;
-  double cx = 0, cz = 0;        // axis position (x, z); the axis runs along y
-  double target_surface = 0;    // cz + h
-  double floor = 0;             // top of the bottom monolayer (nominal: d)
+  double cx = 0, cz = 0;     // axis position (x, z); the axis runs along y
+  double target_surface = 0; // cz + h
+  double floor = 0;          // top of the bottom monolayer (nominal: d)
   Cylinder cylinder() const { return Cylinder{cx, cz, R}; }
 };
 StudyGeometry study_geometry(const StudyConfig &cfg);
 
 // Which ids are which: what a saved packing needs besides the particle CSV.
 struct PackingInfo {
-  std::int64_t bottom_begin = 0, bottom_end = 0;  // ids [begin, end) of the bottom layer
-  std::int64_t lid_begin = 0, lid_end = 0;        // ids of the lid (empty range: none)
-  std::int64_t next_id = 0;                       // first unused id
+  std::int64_t bottom_begin = 0, bottom_end = 0; // ids [begin, end) of the bottom layer
+  std::int64_t lid_begin = 0, lid_end = 0;       // ids of the lid (empty range: none)
+  std::int64_t next_id = 0;                      // first unused id
   bool has_cylinder = false;
   bool has_lid() const { return lid_end > lid_begin; }
 };
@@ -50,9 +50,10 @@ struct Bed {
   Simulation sim;
   PackingInfo info;
   std::mt19937_64 rng;
-  std::int64_t series_every = 0;  // 0: no series rows
-  std::string series;             // rows of io/series.hpp, header included
+  std::int64_t series_every = 0; // 0: no series rows
+  std::string series;            // rows of io/series.hpp, header included
   double particle_steps = 0;
+  bool settled = false; // whether the last settle() of prepare_bed met its criterion
 
   Bed(Simulation s, PackingInfo i, std::uint64_t seed);
   void step();
@@ -110,14 +111,14 @@ void start_drive(Simulation &sim, double U0);
 
 // The derived quantities of SPEC §3-4 for the current bed.
 struct BedMeasure {
-  double surface = 0;       // free surface of the bulk grains [m]
-  double phi_bulk = 0;      // bulk solid fraction (away from bottom, surface and cylinder)
-  double rho_bulk = 0;      // phi rho_g [kg/m^3]
-  double h = 0;             // surface - cz [m]
-  double lid_load = 0;      // lid weight per area [Pa]
-  double h_tilde = 0;       // effective depth (SPEC §3 per mode) [m]
-  double P0 = 0;            // rho g h~ [Pa]
-  double inertial_number = 0;  // (U0 / D) d / sqrt(P0 / rho_g)
+  double surface = 0;         // free surface of the bulk grains [m]
+  double phi_bulk = 0;        // bulk solid fraction (away from bottom, surface and cylinder)
+  double rho_bulk = 0;        // phi rho_g [kg/m^3]
+  double h = 0;               // surface - cz [m]
+  double lid_load = 0;        // lid weight per area [Pa]
+  double h_tilde = 0;         // effective depth (SPEC §3 per mode) [m]
+  double P0 = 0;              // rho g h~ [Pa]
+  double inertial_number = 0; // (U0 / D) d / sqrt(P0 / rho_g)
   std::size_t bulk = 0, bottom = 0, lid = 0;
 };
 BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo);

@@ -40,27 +40,33 @@ struct ForceRow {
 
 struct MeanStd {
   double mean = 0, std = 0;
-  double sem = 0;  // standard error of the mean from 10 block means (correlated samples)
+  double sem = 0; // standard error of the mean from 10 block means (correlated samples)
 };
 template <class F> MeanStd mean_std(const std::vector<ForceRow> &rows, F &&value) {
   MeanStd r;
-  if (rows.empty()) return r;
-  for (const ForceRow &row : rows) r.mean += value(row);
+  if (rows.empty())
+    return r;
+  for (const ForceRow &row : rows)
+    r.mean += value(row);
   r.mean /= double(rows.size());
   double ss = 0;
-  for (const ForceRow &row : rows) ss += (value(row) - r.mean) * (value(row) - r.mean);
+  for (const ForceRow &row : rows)
+    ss += (value(row) - r.mean) * (value(row) - r.mean);
   r.std = rows.size() > 1 ? std::sqrt(ss / double(rows.size() - 1)) : 0.0;
   constexpr std::size_t kBlocks = 10;
   if (rows.size() >= 2 * kBlocks) {
     std::vector<double> block(kBlocks, 0.0);
     const std::size_t per = rows.size() / kBlocks;
     for (std::size_t b = 0; b < kBlocks; ++b) {
-      for (std::size_t k = b * per; k < (b + 1) * per; ++k) block[b] += value(rows[k]);
+      for (std::size_t k = b * per; k < (b + 1) * per; ++k)
+        block[b] += value(rows[k]);
       block[b] /= double(per);
     }
     double bm = 0, bs = 0;
-    for (double v : block) bm += v / kBlocks;
-    for (double v : block) bs += (v - bm) * (v - bm);
+    for (double v : block)
+      bm += v / kBlocks;
+    for (double v : block)
+      bs += (v - bm) * (v - bm);
     r.sem = std::sqrt(bs / double(kBlocks - 1) / double(kBlocks));
   } else {
     r.sem = rows.size() > 1 ? r.std / std::sqrt(double(rows.size())) : 0.0;
@@ -70,7 +76,8 @@ template <class F> MeanStd mean_std(const std::vector<ForceRow> &rows, F &&value
 
 std::string quote_shell(const std::string &s) {
   std::string out = "'";
-  for (const char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  for (const char c : s)
+    out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
 }
 
@@ -90,7 +97,8 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo)
             s.seed, s.polydispersity, omp_get_max_threads());
   if (has_lid(s.mode))
     log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
-  for (const std::string &w : cfg.warnings) log.warn(w);
+  for (const std::string &w : cfg.warnings)
+    log.warn(w);
 }
 
 void log_measure(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
@@ -136,9 +144,9 @@ void make_figures(StudyLog &log, const StudyConfig &cfg, const fs::path &out,
     log.print("figures: skipped ({} is missing)", opt.plot_script.string());
     return;
   }
-  const std::string cmd = fmt::format("{} {} {}", quote_shell(opt.python.string()),
-                                      quote_shell(opt.plot_script.string()),
-                                      quote_shell(out.string()));
+  const std::string cmd =
+      fmt::format("{} {} {}", quote_shell(opt.python.string()),
+                  quote_shell(opt.plot_script.string()), quote_shell(out.string()));
   log.print("figures: {}", cmd);
   log.flush();
   const int st = std::system(cmd.c_str());
@@ -174,23 +182,25 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
     Bed bed = prepare_bed(cfg, geo, log);
     save_packing(out / "packing.csv", bed, cfg, geo);
     log.print("packing written to {} (+ packing.json)", (out / "packing.csv").string());
-    bool settled = true;
+    bool settled = bed.settled;
     if (s.mode == StudyMode::lid_no_gravity) {
       switch_off_bulk_gravity(bed.sim);
       log.print("gravity off for the bulk and the bottom, on for the lid");
-      settled = settle(bed, cfg, s.settle_energy, log, "settle without bulk gravity").settled;
+      settled =
+          settle(bed, cfg, s.settle_energy, log, "settle without bulk gravity").settled && settled;
     }
     const BedMeasure m = measure_bed(bed, cfg, geo);
     log_measure(log, cfg, geo, m);
     log.flush();
 
     // Step 5: the drive.
-    const std::int64_t n_drive = std::max<std::int64_t>(
-        1, std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)));
+    const std::int64_t n_drive =
+        std::max<std::int64_t>(1, std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)));
     const std::int64_t step0 = bed.sim.step_count();
     start_drive(bed.sim, s.U0);
     std::optional<AngularStress> angular;
-    if (cfg.output.angular_stress) angular.emplace();
+    if (cfg.output.angular_stress)
+      angular.emplace();
     std::optional<FieldGrid> fields;
     if (cfg.fields.enabled) {
       FieldGridOptions fo;
@@ -216,10 +226,13 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
     for (std::int64_t k = 1; k <= n_drive; ++k) {
       bed.step();
       const double disp = s.U0 * double(k) * cfg.dt / geo.D;
-      if (k % s.sample_every == 0 || k == n_drive) sample_row(k);
+      if (k % s.sample_every == 0 || k == n_drive)
+        sample_row(k);
       if (disp >= s.steady_after_D) {
-        if (angular && k % cfg.output.angular_every == 0) angular->sample(bed.sim);
-        if (fields && k % cfg.fields.every == 0) fields->sample(bed.sim);
+        if (angular && k % cfg.output.angular_every == 0)
+          angular->sample(bed.sim);
+        if (fields && k % cfg.fields.every == 0)
+          fields->sample(bed.sim);
       }
       if (k % 500 == 0 || k == n_drive)
         progress.update(k, fmt::format("{:.2f} D, drag {:.4g} N, lift {:.4g} N", disp,
@@ -231,12 +244,12 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
     // Steady averages (SPEC §4) over the rows at or after steady_after_D.
     std::vector<ForceRow> steady;
     for (const ForceRow &r : rows)
-      if (r.displacement >= s.steady_after_D && r.step > 0) steady.push_back(r);
+      if (r.displacement >= s.steady_after_D && r.step > 0)
+        steady.push_back(r);
     const MeanStd drag = mean_std(steady, [](const ForceRow &r) { return r.drag; });
     const MeanStd lift = mean_std(steady, [](const ForceRow &r) { return r.lift; });
     const MeanStd fy = mean_std(steady, [](const ForceRow &r) { return r.force_y; });
-    const MeanStd contacts =
-        mean_std(steady, [](const ForceRow &r) { return double(r.contacts); });
+    const MeanStd contacts = mean_std(steady, [](const ForceRow &r) { return double(r.contacts); });
     const double L = geo.Ly, D = geo.D;
     const double drag_scale = m.rho_bulk * kGravity * m.h_tilde * D * L;
     const double buoyancy = m.rho_bulk * kGravity * std::numbers::pi * D * D * L / 4.0;
@@ -311,7 +324,8 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       angular->write_csv(out / "stress_angular.csv", m.P0);
       const AngularStressResults a = angular->results();
       std::vector<double> sn(a.sigma_n.size());
-      for (std::size_t k = 0; k < sn.size(); ++k) sn[k] = a.sigma_n[k] / m.P0;
+      for (std::size_t k = 0; k < sn.size(); ++k)
+        sn[k] = a.sigma_n[k] / m.P0;
       const std::size_t M = sn.size();
       // θ = 0 and π fall between two bins: the mean of the two around each.
       j["sigma_n_front_over_P0"] = 0.5 * (sn[M - 1] + sn[0]);
@@ -332,10 +346,11 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
                 cfg.fields.window_d);
     }
 
-    log.print("steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} N (std {:.3g}, s.e. {:.2g}), "
-              "lift {:.5g} N (std {:.3g}, s.e. {:.2g})",
-              s.steady_after_D, rows.back().displacement, steady.size(), drag.mean, drag.std,
-              drag.sem, lift.mean, lift.std, lift.sem);
+    log.print(
+        "steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} N (std {:.3g}, s.e. {:.2g}), "
+        "lift {:.5g} N (std {:.3g}, s.e. {:.2g})",
+        s.steady_after_D, rows.back().displacement, steady.size(), drag.mean, drag.std, drag.sem,
+        lift.mean, lift.std, lift.sem);
     log.print("Cd = drag / (rho g h~ D L) = {:.4g} (std {:.3g}, s.e. {:.2g}); lift / buoyancy = "
               "{:.4g} (std {:.3g}, s.e. {:.2g}); phi after the drive {:.4f}",
               double(j["Cd"]), double(j["Cd_std"]), double(j["Cd_sem"]),
@@ -349,7 +364,8 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
 
     write_file_atomic(out / "summary.json", j.dump(2) + "\n");
     write_particle_csv(out / "final_state.csv", bed.sim.particles());
-    if ((bed.sim.step_count()) % cfg.output.series_every != 0) bed.series += series_row(bed.sim);
+    if ((bed.sim.step_count()) % cfg.output.series_every != 0)
+      bed.series += series_row(bed.sim);
     write_file_atomic(out / "series.csv", bed.series);
     log.print("wrote {}", out.string());
     make_figures(log, cfg, out, opt);

@@ -24,9 +24,9 @@
 namespace granlift::study {
 
 struct StudyRunOptions {
-  std::filesystem::path plot_script;                   // empty: no figures
+  std::filesystem::path plot_script; // empty: no figures
   std::filesystem::path python = "/usr/bin/python3";
-  bool echo = true;  // print the log on stderr as well
+  bool echo = true; // print the log on stderr as well
 };
 
 // Runs the study of `cfg` into `out_dir` (created if needed) and returns summary.json's
