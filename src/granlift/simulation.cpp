@@ -33,7 +33,7 @@ Simulation::Simulation(SimulationSetup setup, Particles particles)
   for (auto &h : body_hist_) h.resize(p_.size());
   refresh_particle_kinds();
   rebuild();
-  compute_forces();
+  compute_forces(false);
 }
 
 void Simulation::check_particles(const Particles &p, std::size_t from) const {
@@ -65,7 +65,7 @@ void Simulation::add_particles(const Particles &more) {
   for (auto &h : body_hist_) h.resize(p_.size());
   refresh_particle_kinds();
   rebuild_with(saved);
-  compute_forces();
+  compute_forces(false);
 }
 
 void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
@@ -86,7 +86,7 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
     }
   refresh_particle_kinds();
   rebuild_with(saved);
-  compute_forces();
+  compute_forces(false);
 }
 
 void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
@@ -98,14 +98,14 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
     body_hist_.back() = BodyHistory{};
     body_hist_.back().resize(p_.size());
   }
-  compute_forces();
+  compute_forces(false);
 }
 
 void Simulation::particles_changed() {
   check_particles(p_, 0);
   refresh_particle_kinds();
   rebuild();
-  compute_forces();
+  compute_forces(false);
 }
 
 template <class F> void Simulation::with_coefficients(F &&f) {
@@ -119,17 +119,20 @@ template <class F> void Simulation::with_coefficients(F &&f) {
   }
 }
 
-void Simulation::compute_forces() {
+void Simulation::compute_forces(bool advance_history) {
+  // Between steps (a new particle set, edited velocities) the forces are refreshed for the new
+  // state without advancing the springs a second time for the same step: history dt = 0.
+  const double history_dt = advance_history ? setup_.dt : 0.0;
   // Walls may have been given new velocities between steps.
   for (std::size_t k = 0; k < bodies_.walls.size(); ++k) bodies_.walls[k] = setup_.walls[k];
   with_coefficients([&](const auto &coef) {
     {
       Timer t{times_.pair_forces};
-      pair_contacts_ = pair_forces(p_, list_, coef, setup_.dt);
+      pair_contacts_ = pair_forces(p_, list_, coef, history_dt);
     }
     Timer t{times_.reduce};
     body_forces_ = reduce_forces(p_, list_, setup_.box, bodies_, body_hist_, setup_.groups,
-                                 setup_.gravity.data(), coef, setup_.dt);
+                                 setup_.gravity.data(), coef, history_dt);
   });
 }
 
@@ -143,7 +146,7 @@ void Simulation::step() {
   // The list holds every pair closer than r_i + r_j + skin at its build: valid while no grain
   // has moved more than skin/2.
   if (moved2 > 0.25 * setup_.skin * setup_.skin) rebuild();
-  compute_forces();
+  compute_forces(true);
   {
     Timer t{times_.integrate};
     kick(p_, setup_.groups, 0.5 * setup_.dt);

@@ -121,7 +121,7 @@ private:
   void check_particles(const Particles &p, std::size_t from) const;
   void refresh_particle_kinds();
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
-  void compute_forces();
+  void compute_forces(bool advance_history);
   template <class F> void with_coefficients(F &&f);
 
   SimulationSetup setup_;
