@@ -19,7 +19,9 @@ using detail::ConfigSchema;
 using detail::format_array;
 using detail::format_double;
 using detail::format_string;
+using detail::require;
 using detail::SectionReader;
+using detail::validate_material_and_dt;
 
 // The one list of valid sections and keys; unknown-key checks and suggestions read it, so a key
 // added to the parser below must be added here too.
@@ -38,10 +40,6 @@ const ConfigSchema &schema() {
   return s;
 }
 
-void require(bool ok, const std::string &message) {
-  if (!ok) throw InputError(message);
-}
-
 void validate(const RunConfig &c) {
   const std::pair<const char *, const std::array<double, 2> *> axes[] = {
       {"x", &c.domain.x}, {"y", &c.domain.y}, {"z", &c.domain.z}};
@@ -49,25 +47,10 @@ void validate(const RunConfig &c) {
     require((*range)[0] < (*range)[1], fmt::format("'domain.{}' must have lo < hi, got [{}, {}]",
                                                    name, (*range)[0], (*range)[1]));
 
-  const Material &m = c.material;
-  require(m.diameter > 0, fmt::format("'material.diameter' must be > 0, got {}", m.diameter));
-  require(m.density > 0, fmt::format("'material.density' must be > 0, got {}", m.density));
-  require(m.young > 0, fmt::format("'material.young' must be > 0, got {}", m.young));
-  require(m.poisson > -1 && m.poisson < 0.5,
-          fmt::format("'material.poisson' must lie in (-1, 0.5), got {}", m.poisson));
-  require(m.restitution > 0 && m.restitution <= 1,
-          fmt::format("'material.restitution' must lie in (0, 1], got {}", m.restitution));
-  require(m.friction >= 0, fmt::format("'material.friction' must be >= 0, got {}", m.friction));
+  validate_material_and_dt(c.material, c.time.dt);
 
-  require(c.time.dt > 0, fmt::format("'time.dt' must be > 0, got {}", c.time.dt));
   require(c.time.steps >= 0, fmt::format("'time.steps' must be >= 0, got {}", c.time.steps));
   // A stable explicit DEM step resolves the Rayleigh wave crossing a grain; 0.2 T_R is the
-  // customary safe fraction (Li et al. 2005).
-  const double t_rayleigh = rayleigh_time(m);
-  require(c.time.dt <= 0.2 * t_rayleigh,
-          fmt::format("'time.dt' = {} s exceeds 0.2 of the Rayleigh time: 0.2 * {:.4g} s = "
-                      "{:.4g} s for this material",
-                      c.time.dt, t_rayleigh, 0.2 * t_rayleigh));
 
   require(c.neighbor.skin >= 0,
           fmt::format("'neighbor.skin' must be >= 0, got {}", c.neighbor.skin));
@@ -104,14 +87,7 @@ RunConfig convert(const toml::table &root, const fs::path &base_dir) {
   c.domain.y = domain.numbers<2>("y", "[lo, hi]");
   c.domain.z = domain.numbers<2>("z", "[lo, hi]");
 
-  const SectionReader mat(root, "material");
-  Material &m = c.material;
-  m.diameter = mat.number("diameter", m.diameter);
-  m.density = mat.number("density", m.density);
-  m.young = mat.number("young", m.young);
-  m.poisson = mat.number("poisson", m.poisson);
-  m.restitution = mat.number("restitution", m.restitution);
-  m.friction = mat.number("friction", m.friction);
+  c.material = detail::read_material(root);
 
   const SectionReader time(root, "time");
   c.time.dt = time.number("dt", c.time.dt);
@@ -170,12 +146,7 @@ std::string to_toml(const RunConfig &c) {
   auto out = std::back_inserter(s);
   fmt::format_to(out, "\n[domain]\nx = {}\ny = {}\nz = {}\n", format_array(c.domain.x),
                  format_array(c.domain.y), format_array(c.domain.z));
-  const Material &m = c.material;
-  fmt::format_to(out,
-                 "\n[material]\ndiameter = {}\ndensity = {}\nyoung = {}\npoisson = {}\n"
-                 "restitution = {}\nfriction = {}\n",
-                 format_double(m.diameter), format_double(m.density), format_double(m.young),
-                 format_double(m.poisson), format_double(m.restitution), format_double(m.friction));
+  s += detail::material_toml(c.material);
   fmt::format_to(out, "\n[time]\ndt = {}\nsteps = {}\n", format_double(c.time.dt), c.time.steps);
   fmt::format_to(out, "\n[gravity]\ng = {}\n", format_array(c.gravity));
   fmt::format_to(out, "\n[particles]\nfile = {}\n", format_string(c.particles_file.string()));

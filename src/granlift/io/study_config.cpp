@@ -18,7 +18,9 @@ using detail::ConfigSchema;
 using detail::format_array;
 using detail::format_double;
 using detail::format_string;
+using detail::require;
 using detail::SectionReader;
+using detail::validate_material_and_dt;
 
 // The one list of valid sections and keys of a study config.
 const ConfigSchema &schema() {
@@ -56,11 +58,6 @@ const ConfigSchema &schema() {
   return s;
 }
 
-void require(bool ok, const std::string &message) {
-  if (!ok)
-    throw InputError(message);
-}
-
 StudyMode parse_mode(const std::string &s) {
   if (s == "free_surface")
     return StudyMode::free_surface;
@@ -79,26 +76,11 @@ std::int64_t positive_integer(const SectionReader &r, std::string_view key, std:
 }
 
 void validate(StudyConfig &c) {
-  const Material &m = c.material;
-  require(m.diameter > 0, fmt::format("'material.diameter' must be > 0, got {}", m.diameter));
-  require(m.density > 0, fmt::format("'material.density' must be > 0, got {}", m.density));
-  require(m.young > 0, fmt::format("'material.young' must be > 0, got {}", m.young));
-  require(m.poisson > -1 && m.poisson < 0.5,
-          fmt::format("'material.poisson' must lie in (-1, 0.5), got {}", m.poisson));
-  require(m.restitution > 0 && m.restitution <= 1,
-          fmt::format("'material.restitution' must lie in (0, 1], got {}", m.restitution));
-  require(m.friction >= 0, fmt::format("'material.friction' must be >= 0, got {}", m.friction));
-  require(c.dt > 0, fmt::format("'time.dt' must be > 0, got {}", c.dt));
-  // Same bound as the generic run (io/config.cpp): 0.2 of the Rayleigh time.
-  const double t_rayleigh = rayleigh_time(m);
-  require(c.dt <= 0.2 * t_rayleigh,
-          fmt::format("'time.dt' = {} s exceeds 0.2 of the Rayleigh time: 0.2 * {:.4g} s = "
-                      "{:.4g} s for this material",
-                      c.dt, t_rayleigh, 0.2 * t_rayleigh));
+  validate_material_and_dt(c.material, c.dt);
   require(c.skin >= 0, fmt::format("'neighbor.skin' must be >= 0, got {}", c.skin));
 
   StudySection &s = c.study;
-  const double d = m.diameter;
+  const double d = c.material.diameter;
   require(s.D_over_d > 0, fmt::format("'study.D_over_d' must be > 0, got {}", s.D_over_d));
   const double D = s.cylinder_diameter;
   for (int a = 0; a < 3; ++a)
@@ -181,14 +163,7 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   detail::check_known_keys(root, schema());
   StudyConfig c;
 
-  const SectionReader mat(root, "material");
-  Material &m = c.material;
-  m.diameter = mat.number("diameter", m.diameter);
-  m.density = mat.number("density", m.density);
-  m.young = mat.number("young", m.young);
-  m.poisson = mat.number("poisson", m.poisson);
-  m.restitution = mat.number("restitution", m.restitution);
-  m.friction = mat.number("friction", m.friction);
+  c.material = detail::read_material(root);
   c.dt = SectionReader(root, "time").number("dt", c.dt);
   c.skin = SectionReader(root, "neighbor").number("skin", 0.0);
 
@@ -202,12 +177,12 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
                                           "or 'study.cylinder_diameter' in m)");
   if (by_ratio) {
     s.D_over_d = st.number("D_over_d");
-    s.cylinder_diameter = s.D_over_d * m.diameter;
+    s.cylinder_diameter = s.D_over_d * c.material.diameter;
   } else {
     s.cylinder_diameter = st.number("cylinder_diameter");
     require(s.cylinder_diameter > 0,
             fmt::format("'study.cylinder_diameter' must be > 0, got {}", s.cylinder_diameter));
-    s.D_over_d = s.cylinder_diameter / m.diameter;
+    s.D_over_d = s.cylinder_diameter / c.material.diameter;
   }
   s.box_d = st.numbers<3>("box_d", "[Lx, Ly, Lz] in grain diameters");
   s.depth_over_D = st.number("depth_over_D");
@@ -339,12 +314,7 @@ std::string to_toml(const StudyConfig &c) {
   fmt::format_to(out, "pour_slab_d = {}\npour_fill = {}\npour_energy = {}\nbottom_jitter_d = {}\n",
                  format_double(st.pour_slab_d), format_double(st.pour_fill),
                  format_double(st.pour_energy), format_double(st.bottom_jitter_d));
-  const Material &m = c.material;
-  fmt::format_to(out,
-                 "\n[material]\ndiameter = {}\ndensity = {}\nyoung = {}\npoisson = {}\n"
-                 "restitution = {}\nfriction = {}\n",
-                 format_double(m.diameter), format_double(m.density), format_double(m.young),
-                 format_double(m.poisson), format_double(m.restitution), format_double(m.friction));
+  s += detail::material_toml(c.material);
   fmt::format_to(out, "\n[time]\ndt = {}\n", format_double(c.dt));
   fmt::format_to(out, "\n[neighbor]\nskin = {}\n", format_double(c.skin));
   fmt::format_to(out, "\n[fields]\nenabled = {}\ngrid = [{}, {}, {}]\nwindow_d = {}\nevery = {}\n",

@@ -274,4 +274,48 @@ std::string format_string(std::string_view s) {
   return out + "\"";
 }
 
+void require(bool ok, const std::string &message) {
+  if (!ok)
+    throw InputError(message);
+}
+
+Material read_material(const toml::table &root) {
+  const SectionReader mat(root, "material");
+  Material m;
+  m.diameter = mat.number("diameter", m.diameter);
+  m.density = mat.number("density", m.density);
+  m.young = mat.number("young", m.young);
+  m.poisson = mat.number("poisson", m.poisson);
+  m.restitution = mat.number("restitution", m.restitution);
+  m.friction = mat.number("friction", m.friction);
+  return m;
+}
+
+void validate_material_and_dt(const Material &m, double dt) {
+  require(m.diameter > 0, fmt::format("'material.diameter' must be > 0, got {}", m.diameter));
+  require(m.density > 0, fmt::format("'material.density' must be > 0, got {}", m.density));
+  require(m.young > 0, fmt::format("'material.young' must be > 0, got {}", m.young));
+  require(m.poisson > -1 && m.poisson < 0.5,
+          fmt::format("'material.poisson' must lie in (-1, 0.5), got {}", m.poisson));
+  require(m.restitution > 0 && m.restitution <= 1,
+          fmt::format("'material.restitution' must lie in (0, 1], got {}", m.restitution));
+  require(m.friction >= 0, fmt::format("'material.friction' must be >= 0, got {}", m.friction));
+  require(dt > 0, fmt::format("'time.dt' must be > 0, got {}", dt));
+  // A stable explicit DEM step resolves the Rayleigh wave crossing a grain; 0.2 T_R is the
+  // customary safe fraction (Li et al. 2005).
+  const double t_rayleigh = rayleigh_time(m);
+  require(dt <= 0.2 * t_rayleigh,
+          fmt::format("'time.dt' = {} s exceeds 0.2 of the Rayleigh time: 0.2 * {:.4g} s = "
+                      "{:.4g} s for this material",
+                      dt, t_rayleigh, 0.2 * t_rayleigh));
+}
+
+std::string material_toml(const Material &m) {
+  return fmt::format("\n[material]\ndiameter = {}\ndensity = {}\nyoung = {}\npoisson = {}\n"
+                     "restitution = {}\nfriction = {}\n",
+                     format_double(m.diameter), format_double(m.density), format_double(m.young),
+                     format_double(m.poisson), format_double(m.restitution),
+                     format_double(m.friction));
+}
+
 } // namespace granlift::detail

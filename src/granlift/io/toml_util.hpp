@@ -1,4 +1,5 @@
 #pragma once
+#include "granlift/core/material.hpp"
 // Shared machinery of the TOML configs (`granlift run` and the lift study): a schema of valid
 // sections and keys, unknown-key errors with suggestions, `section.key=value` overrides, typed
 // access whose every error names the full dotted key, and the writers of the resolved config.
@@ -116,5 +117,12 @@ template <std::size_t N> std::string format_array(const std::array<double, N> &a
     s += (i ? ", " : "") + format_double(a[i]);
   return s + "]";
 }
+
+// Shared by every config with a [material] section and a time step (run and study).
+void require(bool ok, const std::string &message); // throws InputError(message) if !ok
+Material read_material(const toml::table &root);   // [material], SPEC defaults
+// Positive, physical material values; dt > 0 and at most 0.2 of the Rayleigh time.
+void validate_material_and_dt(const Material &m, double dt);
+std::string material_toml(const Material &m); // "\n[material]\n..." with every key
 
 } // namespace granlift::detail
