@@ -23,7 +23,7 @@ Simulation::Simulation(SimulationSetup setup, Particles particles)
     : setup_(std::move(setup)), p_(std::move(particles)) {
   if (setup_.skin <= 0) setup_.skin = 0.1 * setup_.material.diameter;
   if (setup_.groups.empty()) setup_.groups.push_back(Group{});
-  check_particles(p_, 0);
+  check_particles(p_);
   bodies_.walls = setup_.walls;
   bodies_.has_cylinder = setup_.cylinder.has_value();
   if (bodies_.has_cylinder) bodies_.cylinder = *setup_.cylinder;
@@ -36,8 +36,8 @@ Simulation::Simulation(SimulationSetup setup, Particles particles)
   compute_forces(false);
 }
 
-void Simulation::check_particles(const Particles &p, std::size_t from) const {
-  for (std::size_t i = from; i < p.size(); ++i) {
+void Simulation::check_particles(const Particles &p) const {
+  for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.id[i] < 0 || p.id[i] > std::int64_t(0xffffffff))
       throw std::invalid_argument("particle id " + std::to_string(p.id[i]) +
                                   " outside [0, 2^32)");
@@ -56,7 +56,7 @@ void Simulation::refresh_particle_kinds() {
 }
 
 void Simulation::add_particles(const Particles &more) {
-  check_particles(more, 0);
+  check_particles(more);
   for (std::size_t k = 0; k < more.size(); ++k)
     if (index_of_or_none(more.id[k]))
       throw std::invalid_argument("particle id " + std::to_string(more.id[k]) + " already exists");
@@ -102,7 +102,7 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
 }
 
 void Simulation::particles_changed() {
-  check_particles(p_, 0);
+  check_particles(p_);
   refresh_particle_kinds();
   rebuild();
   compute_forces(false);
@@ -132,7 +132,7 @@ void Simulation::compute_forces(bool advance_history) {
     }
     Timer t{times_.reduce};
     body_forces_ = reduce_forces(p_, list_, setup_.box, bodies_, body_hist_, setup_.groups,
-                                 setup_.gravity.data(), coef, history_dt);
+                                 setup_.gravity.data(), coef, history_dt, block_forces_);
   });
 }
 

@@ -118,7 +118,7 @@ public:
 
 private:
   void rebuild_with(const std::vector<HistoryEntry> &saved);
-  void check_particles(const Particles &p, std::size_t from) const;
+  void check_particles(const Particles &p) const;
   void refresh_particle_kinds();
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
   void compute_forces(bool advance_history);
@@ -136,6 +136,7 @@ private:
   mutable std::unordered_map<std::int64_t, std::size_t> index_;
   mutable bool index_valid_ = false;
   BodyForces body_forces_;
+  std::vector<BodyForces> block_forces_;  // scratch of reduce_forces
   std::int64_t step_ = 0, rebuilds_ = 0, pair_contacts_ = 0;
   double max_radius_ = 0;
   StageTimes times_;

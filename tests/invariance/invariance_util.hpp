@@ -22,13 +22,7 @@
 
 namespace granlift::test {
 
-inline Box make_box(double lx, double ly, double lz) {
-  Box b;
-  b.hi[0] = lx;
-  b.hi[1] = ly;
-  b.hi[2] = lz;
-  return b;
-}
+using granlift::make_box;
 
 // Group with a velocity imposed (prescribed: all components; lid: x, y), gravity off.
 inline Group kinematic_group(Motion motion, double vx, double vy = 0, double vz = 0) {

@@ -78,13 +78,7 @@ inline void report(const std::string &what, double parameter, double value) {
   std::printf("[ measured ] %s = %s\n", key, text);
 }
 
-inline Box make_box(double lx, double ly, double lz) {
-  Box b;
-  b.hi[0] = lx;
-  b.hi[1] = ly;
-  b.hi[2] = lz;
-  return b;
-}
+using granlift::make_box;
 
 // A box of (lx, ly, lz), no gravity, the given material and dt, no walls.
 inline SimulationSetup quiet_setup(const Material &mat, Box box, double dt) {

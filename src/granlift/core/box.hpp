@@ -13,7 +13,8 @@ struct Box {
   double wrap(int axis, double v) const {
     const double L = length(axis);
     double w = v - L * std::floor((v - lo[axis]) / L);
-    if (w >= hi[axis]) w -= L;  // floor round-off at the upper edge
+    if (w >= hi[axis])
+      w -= L; // floor round-off at the upper edge
     return w;
   }
   // Minimum-image separation along a periodic axis.
@@ -22,5 +23,14 @@ struct Box {
     return d - L * std::nearbyint(d / L);
   }
 };
+
+// The box [0, lx) x [0, ly) x [0, lz).
+inline Box make_box(double lx, double ly, double lz) {
+  Box b;
+  b.hi[0] = lx;
+  b.hi[1] = ly;
+  b.hi[2] = lz;
+  return b;
+}
 
 } // namespace granlift

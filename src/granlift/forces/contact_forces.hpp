@@ -151,15 +151,17 @@ inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const 
 }
 
 // Sum the pair forces onto the particles, add rigid-body contacts and gravity (per group).
+// `partial` is scratch for the per-block body totals (kept by the caller: no allocation per step).
 // Torques: both grains of a pair receive -r (n x Ft) (SPEC §2 lever arm r, as LAMMPS and
 // LIGGGHTS), so the pair stores n x Ft once.
 template <class Coef>
 BodyForces reduce_forces(Particles &p, const PairList &list, const Box &box, const Bodies &bodies,
                          std::vector<BodyHistory> &body_hist, const std::vector<Group> &groups,
-                         const double gravity[3], const Coef &coef, double dt) {
+                         const double gravity[3], const Coef &coef, double dt,
+                         std::vector<BodyForces> &partial) {
   const std::size_t n = p.size();
   const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
-  std::vector<BodyForces> partial(nblocks);
+  partial.assign(nblocks, BodyForces{});
   const std::size_t nw = bodies.walls.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < nblocks; ++b) {

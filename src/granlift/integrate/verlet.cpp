@@ -55,14 +55,4 @@ double kick_drift(Particles &p, const std::vector<Group> &groups, double h, doub
   return worst;
 }
 
-void drift(Particles &p, double dt) {
-  const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    p.x[i] += dt * p.vx[i];
-    p.y[i] += dt * p.vy[i];
-    p.z[i] += dt * p.vz[i];
-  }
-}
-
 } // namespace granlift

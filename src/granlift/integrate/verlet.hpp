@@ -12,9 +12,6 @@ namespace granlift {
 // values (prescribed: v = group velocity, w = 0; lid: vx, vy imposed, vz free, w = 0).
 void kick(Particles &p, const std::vector<Group> &groups, double h);
 
-// x += dt v for every particle.
-void drift(Particles &p, double dt);
-
 // The first half of a step in one pass: kick(h) then drift(dt); returns the largest squared
 // displacement from the reference positions (the skin test of the pair list).
 double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
