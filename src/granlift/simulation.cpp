@@ -36,6 +36,71 @@ Simulation::Simulation(SimulationSetup setup, Particles particles)
   compute_forces(false);
 }
 
+Simulation::Simulation(SimulationSetup setup, SimulationState state)
+    : setup_(std::move(setup)), p_(std::move(state.particles)) {
+  if (setup_.skin <= 0) setup_.skin = 0.1 * setup_.material.diameter;
+  setup_.groups = std::move(state.groups);
+  setup_.walls = std::move(state.walls);
+  setup_.cylinder = state.cylinder;
+  check_particles(p_);
+  bodies_.walls = setup_.walls;
+  bodies_.has_cylinder = setup_.cylinder.has_value();
+  if (bodies_.has_cylinder) bodies_.cylinder = *setup_.cylinder;
+  const std::size_t n = p_.size();
+  const auto bad = [](const std::string &what) {
+    return std::invalid_argument("inconsistent simulation state: " + what);
+  };
+  if (bodies_.count() > kMaxBodies) throw bad("too many rigid bodies");
+  if (state.body_history.size() != bodies_.count()) throw bad("one body history per body");
+  for (auto &h : state.body_history)
+    for (auto *a : h.arrays())
+      if (a->size() != n) throw bad("body history of the wrong length");
+  const PairList &l = state.pairs;
+  const std::size_t m = l.j.size();
+  if (l.offset.size() != n + 1 || l.offset.front() != 0 || l.offset.back() != m ||
+      l.i.size() != m || l.image.size() != m || l.hx.size() != m || l.hy.size() != m ||
+      l.hz.size() != m || l.rev_offset.size() != n + 1 || l.rev_pair.size() != m ||
+      l.fx.size() != m || l.fy.size() != m || l.fz.size() != m || l.cx.size() != m ||
+      l.cy.size() != m || l.cz.size() != m)
+    throw bad("pair list arrays of the wrong length");
+  for (std::size_t q = 0; q < m; ++q)
+    if (l.i[q] >= n || l.j[q] >= n || l.image[q] >= 9 || l.rev_pair[q] >= m)
+      throw bad("pair list index out of range");
+  for (std::size_t i = 0; i < n; ++i)
+    if (l.offset[i] > l.offset[i + 1] || l.rev_offset[i] > l.rev_offset[i + 1])
+      throw bad("pair list offsets not ascending");
+  if (state.ref_x.size() != n || state.ref_y.size() != n || state.ref_z.size() != n)
+    throw bad("reference positions of the wrong length");
+  body_hist_ = std::move(state.body_history);
+  body_forces_ = state.body_forces;
+  list_ = std::move(state.pairs);
+  ref_x_ = std::move(state.ref_x);
+  ref_y_ = std::move(state.ref_y);
+  ref_z_ = std::move(state.ref_z);
+  step_ = state.step;
+  rebuilds_ = state.rebuilds;
+  pair_contacts_ = state.pair_contacts;
+  refresh_particle_kinds();
+}
+
+SimulationState Simulation::state() const {
+  SimulationState s;
+  s.step = step_;
+  s.rebuilds = rebuilds_;
+  s.pair_contacts = pair_contacts_;
+  s.groups = setup_.groups;
+  s.walls = setup_.walls;
+  s.cylinder = setup_.cylinder;
+  s.particles = p_;
+  s.body_history = body_hist_;
+  s.body_forces = body_forces_;
+  s.pairs = list_;
+  s.ref_x = ref_x_;
+  s.ref_y = ref_y_;
+  s.ref_z = ref_z_;
+  return s;
+}
+
 void Simulation::check_particles(const Particles &p) const {
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.id[i] < 0 || p.id[i] > std::int64_t(0xffffffff))

@@ -31,6 +31,21 @@ struct SimulationSetup {
   bool spatial_sort = true;  // reorder particles by cell at every rebuild
 };
 
+// Everything a bitwise restart needs. What the stages derive (cell grid, species table, id
+// index) is rebuilt from it; the pair list is restored as it was, never rebuilt, since a
+// rebuild at another step changes the summation order (ARCHITECTURE.md "Determinism").
+struct SimulationState {
+  std::int64_t step = 0, rebuilds = 0, pair_contacts = 0;
+  std::vector<Group> groups;
+  std::vector<PlaneWall> walls;
+  std::optional<Cylinder> cylinder;
+  Particles particles;
+  std::vector<BodyHistory> body_history; // walls first, then the cylinder
+  BodyForces body_forces;                // of the last step
+  PairList pairs;
+  std::vector<double> ref_x, ref_y, ref_z; // positions at the last rebuild (skin test)
+};
+
 // Wall-clock seconds spent in each stage since construction.
 struct StageTimes {
   double pair_forces = 0, reduce = 0, integrate = 0, rebuild = 0;
@@ -42,8 +57,16 @@ public:
   // rigid bodies than kMaxBodies, or a box too small for the cell list.
   Simulation(SimulationSetup setup, Particles particles);
 
+  // Continue exactly from `state` (from state() of a simulation with the same setup: box,
+  // material, dt, gravity, skin, sort flag; the groups, walls and cylinder come from the
+  // state). Throws std::invalid_argument if the arrays do not fit together.
+  Simulation(SimulationSetup setup, SimulationState state);
+
   void step();
   void run(std::int64_t steps);
+
+  // A copy of the whole dynamic state (for a checkpoint).
+  SimulationState state() const;
 
   const Particles &particles() const { return p_; }
   const SimulationSetup &setup() const { return setup_; }

@@ -1,0 +1,158 @@
+#include "granlift/io/state_archive.hpp"
+
+#include <stdexcept>
+
+namespace granlift {
+
+namespace {
+
+// Every per-particle array of the store with its entry name.
+template <class P, class Visit> void for_each_particle_array(P &p, Visit &&visit) {
+  visit("id", p.id);
+  visit("x", p.x), visit("y", p.y), visit("z", p.z);
+  visit("vx", p.vx), visit("vy", p.vy), visit("vz", p.vz);
+  visit("wx", p.wx), visit("wy", p.wy), visit("wz", p.wz);
+  visit("fx", p.fx), visit("fy", p.fy), visit("fz", p.fz);
+  visit("tx", p.tx), visit("ty", p.ty), visit("tz", p.tz);
+  visit("radius", p.radius), visit("density", p.density);
+  visit("inv_mass", p.inv_mass), visit("inv_inertia", p.inv_inertia);
+  visit("group", p.group), visit("species", p.species);
+}
+
+template <class L, class Visit> void for_each_pair_array(L &l, Visit &&visit) {
+  visit("offset", l.offset), visit("i", l.i), visit("j", l.j), visit("image", l.image);
+  visit("rev_offset", l.rev_offset), visit("rev_pair", l.rev_pair);
+  visit("hx", l.hx), visit("hy", l.hy), visit("hz", l.hz);
+  visit("fx", l.fx), visit("fy", l.fy), visit("fz", l.fz);
+  visit("cx", l.cx), visit("cy", l.cy), visit("cz", l.cz);
+}
+
+template <class T> std::vector<T> get_as(const Archive &a, const std::string &name);
+template <> std::vector<double> get_as(const Archive &a, const std::string &n) { return a.doubles(n); }
+template <> std::vector<std::int64_t> get_as(const Archive &a, const std::string &n) {
+  return a.int64s(n);
+}
+template <> std::vector<std::uint32_t> get_as(const Archive &a, const std::string &n) {
+  return a.uint32s(n);
+}
+template <> std::vector<std::uint8_t> get_as(const Archive &a, const std::string &n) {
+  return a.bytes(n);
+}
+
+std::vector<double> get_fixed(const Archive &a, const std::string &name, std::size_t n) {
+  std::vector<double> v = a.doubles(name);
+  if (v.size() != n) throw std::runtime_error("checkpoint entry '" + name + "' has the wrong length");
+  return v;
+}
+
+} // namespace
+
+void put_state(Archive &a, const std::string &prefix, const SimulationState &s) {
+  a.put(prefix + "counters", std::vector<std::int64_t>{s.step, s.rebuilds, s.pair_contacts});
+  std::vector<std::uint8_t> motion, gravity;
+  std::vector<double> velocity;
+  for (const Group &g : s.groups) {
+    motion.push_back(std::uint8_t(g.motion));
+    gravity.push_back(g.gravity ? 1 : 0);
+    velocity.insert(velocity.end(), g.velocity, g.velocity + 3);
+  }
+  a.put(prefix + "group.motion", motion);
+  a.put(prefix + "group.gravity", gravity);
+  a.put(prefix + "group.velocity", velocity);
+  std::vector<double> wall;
+  for (const PlaneWall &w : s.walls) wall.insert(wall.end(), {w.height, w.up ? 1.0 : 0.0, w.vx, w.vy});
+  a.put(prefix + "walls", wall);
+  a.put(prefix + "cylinder", s.cylinder ? std::vector<double>{s.cylinder->cx, s.cylinder->cz,
+                                                              s.cylinder->radius}
+                                        : std::vector<double>{});
+  for_each_particle_array(s.particles,
+                          [&](const char *name, const auto &v) { a.put(prefix + "p." + name, v); });
+  for (std::size_t k = 0; k < s.body_history.size(); ++k) {
+    const BodyHistory &h = s.body_history[k];
+    const std::string b = prefix + "body" + std::to_string(k) + ".";
+    a.put(b + "sx", h.sx), a.put(b + "sy", h.sy), a.put(b + "sz", h.sz);
+    a.put(b + "fx", h.fx), a.put(b + "fy", h.fy), a.put(b + "fz", h.fz);
+  }
+  a.put(prefix + "bodies", std::vector<std::int64_t>{std::int64_t(s.body_history.size())});
+  std::vector<double> force;
+  std::vector<std::int64_t> contacts;
+  for (std::size_t k = 0; k < kMaxBodies; ++k) {
+    force.insert(force.end(), s.body_forces.force[k].begin(), s.body_forces.force[k].end());
+    contacts.push_back(s.body_forces.contacts[k]);
+  }
+  a.put(prefix + "body_force", force);
+  a.put(prefix + "body_contacts", contacts);
+  for_each_pair_array(s.pairs, [&](const char *name, const auto &v) {
+    a.put(prefix + "pairs." + name, v);
+  });
+  a.put(prefix + "pairs.shift_x", std::vector<double>(s.pairs.shift_x, s.pairs.shift_x + 9));
+  a.put(prefix + "pairs.shift_y", std::vector<double>(s.pairs.shift_y, s.pairs.shift_y + 9));
+  a.put(prefix + "ref_x", s.ref_x), a.put(prefix + "ref_y", s.ref_y);
+  a.put(prefix + "ref_z", s.ref_z);
+}
+
+SimulationState get_state(const Archive &a, const std::string &prefix) {
+  SimulationState s;
+  const auto counters = a.int64s(prefix + "counters");
+  if (counters.size() != 3) throw std::runtime_error("checkpoint entry 'counters' is malformed");
+  s.step = counters[0], s.rebuilds = counters[1], s.pair_contacts = counters[2];
+  const auto motion = a.bytes(prefix + "group.motion");
+  const auto gravity = a.bytes(prefix + "group.gravity");
+  const auto velocity = get_fixed(a, prefix + "group.velocity", 3 * motion.size());
+  if (gravity.size() != motion.size()) throw std::runtime_error("checkpoint groups are malformed");
+  for (std::size_t g = 0; g < motion.size(); ++g) {
+    if (motion[g] > std::uint8_t(Motion::lid))
+      throw std::runtime_error("checkpoint group has an unknown motion");
+    Group grp;
+    grp.motion = Motion(motion[g]);
+    grp.gravity = gravity[g] != 0;
+    for (int c = 0; c < 3; ++c) grp.velocity[c] = velocity[3 * g + c];
+    s.groups.push_back(grp);
+  }
+  const auto wall = a.doubles(prefix + "walls");
+  if (wall.size() % 4 != 0) throw std::runtime_error("checkpoint walls are malformed");
+  for (std::size_t k = 0; k < wall.size(); k += 4)
+    s.walls.push_back(PlaneWall{wall[k], wall[k + 1] != 0.0, wall[k + 2], wall[k + 3]});
+  const auto cyl = a.doubles(prefix + "cylinder");
+  if (cyl.size() == 3) s.cylinder = Cylinder{cyl[0], cyl[1], cyl[2]};
+  else if (!cyl.empty()) throw std::runtime_error("checkpoint cylinder is malformed");
+  for_each_particle_array(s.particles, [&](const char *name, auto &v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    v = get_as<T>(a, prefix + "p." + name);
+  });
+  const std::size_t n = s.particles.id.size();
+  for_each_particle_array(s.particles, [&](const char *name, const auto &v) {
+    if (v.size() != n)
+      throw std::runtime_error(std::string("checkpoint particle array '") + name +
+                               "' has the wrong length");
+  });
+  const auto bodies = a.int64s(prefix + "bodies");
+  if (bodies.size() != 1 || bodies[0] < 0 || bodies[0] > std::int64_t(kMaxBodies))
+    throw std::runtime_error("checkpoint body count is malformed");
+  for (std::int64_t k = 0; k < bodies[0]; ++k) {
+    BodyHistory h;
+    const std::string b = prefix + "body" + std::to_string(k) + ".";
+    h.sx = a.doubles(b + "sx"), h.sy = a.doubles(b + "sy"), h.sz = a.doubles(b + "sz");
+    h.fx = a.doubles(b + "fx"), h.fy = a.doubles(b + "fy"), h.fz = a.doubles(b + "fz");
+    s.body_history.push_back(std::move(h));
+  }
+  const auto force = get_fixed(a, prefix + "body_force", 3 * kMaxBodies);
+  const auto contacts = a.int64s(prefix + "body_contacts");
+  if (contacts.size() != kMaxBodies) throw std::runtime_error("checkpoint body contacts malformed");
+  for (std::size_t k = 0; k < kMaxBodies; ++k) {
+    for (int c = 0; c < 3; ++c) s.body_forces.force[k][c] = force[3 * k + c];
+    s.body_forces.contacts[k] = contacts[k];
+  }
+  for_each_pair_array(s.pairs, [&](const char *name, auto &v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    v = get_as<T>(a, prefix + "pairs." + name);
+  });
+  const auto sx = get_fixed(a, prefix + "pairs.shift_x", 9);
+  const auto sy = get_fixed(a, prefix + "pairs.shift_y", 9);
+  for (int k = 0; k < 9; ++k) s.pairs.shift_x[k] = sx[k], s.pairs.shift_y[k] = sy[k];
+  s.ref_x = a.doubles(prefix + "ref_x"), s.ref_y = a.doubles(prefix + "ref_y");
+  s.ref_z = a.doubles(prefix + "ref_z");
+  return s;
+}
+
+} // namespace granlift
