@@ -29,6 +29,7 @@ using namespace granlift;
 namespace {
 
 constexpr int kExitInput = 2;
+constexpr int kExitBlowUp = 3;
 
 void set_threads(int threads) {
   if (threads > 0) omp_set_num_threads(threads);
@@ -86,11 +87,13 @@ SimulationSetup setup_of(const RunConfig &cfg) {
 }
 
 int cmd_run(const std::string &config_path, const std::string &out_dir,
-            const std::vector<std::string> &overrides) {
+            const std::vector<std::string> &overrides, bool resume, bool overwrite) {
   // A [study] section makes it the lift study of SPEC §3-4 (study/runner.hpp).
   if (is_study_config(config_path, overrides)) {
     study::StudyRunOptions opt;
     opt.plot_script = fs::path(GRANLIFT_SOURCE_DIR) / "analysis" / "plot_run.py";
+    opt.resume = resume;
+    opt.overwrite = overwrite;
     return study::run_study_command(config_path, out_dir, overrides, opt);
   }
   const RunConfig cfg = load_run_config(config_path, overrides);
@@ -271,6 +274,9 @@ int main(int argc, char **argv) {
   run->add_option("--out", out_dir, "output folder (default: out)");
   run->add_option("--set", overrides, "override a key: section.key=value (repeatable)");
   run->add_option("--threads", threads, "OpenMP threads");
+  bool resume = false, overwrite = false;
+  run->add_flag("--resume", resume, "continue the run in --out from its checkpoint.h5");
+  run->add_flag("--overwrite", overwrite, "replace a previous run's files in --out");
 
   auto *check = app.add_subcommand("check", "print the derived contact coefficients (Table I)");
   std::string check_config;
@@ -297,9 +303,19 @@ int main(int argc, char **argv) {
   }
   set_threads(threads);
   try {
-    if (*run) return cmd_run(run_config, out_dir, overrides);
+    if (*run) {
+      if (resume && overwrite) throw InputError("--resume and --overwrite exclude each other");
+      return cmd_run(run_config, out_dir, overrides, resume, overwrite);
+    }
     if (*check) return cmd_check(check_config, overrides);
     if (*bench) return cmd_bench(state, bench_steps, record, profile, scale);
+  } catch (const study::Interrupted &e) {
+    std::fprintf(stderr, "granlift: stopped by signal %d; checkpoint written, continue with "
+                         "--resume\n", e.signal);
+    return 128 + e.signal;
+  } catch (const study::BlowUp &e) {
+    std::fprintf(stderr, "granlift: %s\n", e.what());
+    return kExitBlowUp;
   } catch (const InputError &e) {
     std::fprintf(stderr, "granlift: error: %s\n", e.what());
     return kExitInput;

@@ -3,9 +3,12 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <tuple>
+
+#include <fmt/format.h>
 
 #include "granlift/integrate/verlet.hpp"
 
@@ -282,6 +285,65 @@ template <class F> double block_sum(std::size_t n, F &&term) {
   return total;
 }
 } // namespace
+
+std::optional<std::string> Simulation::find_blow_up(double max_overlap_fraction) const {
+  const std::size_t n = p_.size();
+  const auto where = [&](std::size_t i) {
+    return fmt::format("grain {} at ({:.6g}, {:.6g}, {:.6g}) m", p_.id[i], p_.x[i], p_.y[i],
+                       p_.z[i]);
+  };
+  const auto head = [&] { return fmt::format("step {}: ", step_); };
+  for (std::size_t i = 0; i < n; ++i) {
+    const double v[] = {p_.x[i],  p_.y[i],  p_.z[i],  p_.vx[i], p_.vy[i], p_.vz[i],
+                        p_.wx[i], p_.wy[i], p_.wz[i], p_.fx[i], p_.fy[i], p_.fz[i]};
+    for (double a : v)
+      if (!std::isfinite(a))
+        return head() + "non-finite position, velocity, spin or force of " + where(i) +
+               fmt::format(", velocity ({:.3g}, {:.3g}, {:.3g}) m/s", p_.vx[i], p_.vy[i],
+                           p_.vz[i]);
+    if (p_.z[i] < setup_.box.lo[2] || p_.z[i] > setup_.box.hi[2])
+      return head() +
+             fmt::format("{} left the box through a wall (z from {:.6g} to {:.6g} m), velocity "
+                         "({:.3g}, {:.3g}, {:.3g}) m/s",
+                         where(i), setup_.box.lo[2], setup_.box.hi[2], p_.vx[i], p_.vy[i],
+                         p_.vz[i]);
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t q = list_.offset[i]; q < list_.offset[i + 1]; ++q) {
+      const std::uint32_t j = list_.j[q];
+      const double dx = p_.x[i] - p_.x[j] + list_.shift_x[list_.image[q]];
+      const double dy = p_.y[i] - p_.y[j] + list_.shift_y[list_.image[q]];
+      const double dz = p_.z[i] - p_.z[j];
+      const double overlap = p_.radius[i] + p_.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double limit = max_overlap_fraction * 2.0 * std::min(p_.radius[i], p_.radius[j]);
+      if (overlap > limit)
+        return head() + fmt::format("overlap {:.3g} of the smaller diameter (limit {:g}) between "
+                                    "{} and {}",
+                                    overlap / (2.0 * std::min(p_.radius[i], p_.radius[j])),
+                                    max_overlap_fraction, where(i), where(j));
+    }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double limit = max_overlap_fraction * 2.0 * p_.radius[i];
+    for (std::size_t k = 0; k < setup_.walls.size(); ++k) {
+      const PlaneWall &w = setup_.walls[k];
+      const double gap = w.up ? p_.z[i] - w.height : w.height - p_.z[i];
+      if (p_.radius[i] - gap > limit)
+        return head() + fmt::format("overlap {:.3g} d with wall {} (z = {:.6g} m, limit {:g}) of "
+                                    "{}",
+                                    (p_.radius[i] - gap) / (2.0 * p_.radius[i]), k, w.height,
+                                    max_overlap_fraction, where(i));
+    }
+    if (setup_.cylinder) {
+      const Cylinder &c = *setup_.cylinder;
+      const double dx = setup_.box.min_image(0, p_.x[i] - c.cx), dz = p_.z[i] - c.cz;
+      const double overlap = c.radius + p_.radius[i] - std::sqrt(dx * dx + dz * dz);
+      if (overlap > limit)
+        return head() + fmt::format("overlap {:.3g} d with the cylinder (limit {:g}) of {}",
+                                    overlap / (2.0 * p_.radius[i]), max_overlap_fraction, where(i));
+    }
+  }
+  return std::nullopt;
+}
 
 double Simulation::kinetic_energy() const {
   return block_sum(p_.size(), [&](std::size_t i) {

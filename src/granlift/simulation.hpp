@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <unordered_map>
 #include <vector>
 
@@ -87,6 +88,13 @@ public:
   std::array<double, 3> cylinder_force() const;
   std::int64_t wall_contacts(std::size_t k) const { return body_forces_.contacts[k]; }
   std::int64_t cylinder_contacts() const;
+
+  // A state that is no longer physics: a non-finite position, velocity, spin or force, a
+  // centre outside the box along z (through a wall), or an overlap above
+  // max_overlap_fraction of the smaller diameter (grain-grain) or of the grain's diameter
+  // (grain-body). Returns a one-line diagnostic with the step, the ids and positions of the
+  // first offender; nothing when the state is sound. O(particles + pairs).
+  std::optional<std::string> find_blow_up(double max_overlap_fraction) const;
 
   double kinetic_energy() const;     // sum of m v^2 / 2 [J]
   double rotational_energy() const;  // sum of I w^2 / 2 [J]

@@ -54,9 +54,36 @@ const ConfigSchema &schema() {
       {"neighbor", {"skin"}},
       {"fields", {"enabled", "grid", "window_d", "every"}},
       {"output", {"series_every", "plots", "angular_stress", "angular_every"}},
+      {"checkpoint", {"every", "keep"}},
+      {"checks", {"every", "max_overlap_d"}},
   };
   return s;
 }
+
+// SPEC §1 gravity, which the study applies (study/protocol.hpp kGravity).
+constexpr double kStudyGravity = 9.81;
+// Heaviest lid (SPEC §3 step 3): one lid sphere's weight, ρ*g/ρg · m g, pressed on a single
+// grain-grain Hertz contact (k*n of Table I; the lid spheres have the grains' d and moduli)
+// compresses it by δ = (ρ*g/ρg · m g / k*n)^(2/3); δ must stay below kMaxLidOverlap · d.
+// Hertz theory and the Table I coefficients are small-strain results, and deeper in the bed
+// the contact forces carry the lid's whole load: in a settled reduced fig8_lid bed (ρ*g/ρg =
+// 100, δ = 0.009 d) the largest overlap was 0.035 d, about 4 times δ. At the bound (δ = 0.02 d,
+// ρ*g/ρg ≈ 307 for the SPEC material, 1.5 times the paper's heaviest lid of 210) the peak stays
+// near 0.07 d, below the 0.1 d at which a saved packing would be refused on reading
+// (kMaxInputOverlap), so every packing the study writes can be reused. The time step is not the
+// limit: the lid's own Rayleigh time is √(ρ*g/ρg) times the grains', and the stiffness of the
+// loaded contact only grows as F^(1/3) (at the bound, with dt = 0.2 T_R, a bulk grain under a
+// lid sphere still takes some 13 steps per half period of its contact oscillation, 26 at the
+// default dt = 1e-5 s).
+constexpr double kMaxLidOverlap = 0.02;
+// Larger boxes than this are typos, not studies: 1e8 d^3 holds about 6e7 grains, 600 times the
+// paper's 140 x 10 x 120 d (and more memory than a 2-core machine has).
+constexpr double kMaxBoxVolume_d3 = 1e8;
+// 1e7 field points (the paper's grid has 43,200) need some 2 GB of accumulators.
+constexpr double kMaxFieldPoints = 1e7;
+// A drive of more steps cannot finish (at 1e7 particle-steps/s, a 1e4-grain bed runs 1e3
+// steps/s, so 1e12 steps take 30 years); the bound also keeps the step count an exact integer.
+constexpr double kMaxDriveSteps = 1e12;
 
 StudyMode parse_mode(const std::string &s) {
   if (s == "free_surface")
@@ -88,12 +115,22 @@ void validate(StudyConfig &c) {
             fmt::format("'study.box_d' element {} must be > 0, got {}", a, s.box_d[a]));
   require(s.polydispersity >= 0 && s.polydispersity < 0.5,
           fmt::format("'study.polydispersity' must lie in [0, 0.5), got {}", s.polydispersity));
-  // The cell list needs 3 cells of 2 r_max + skin across x and y (with the default skin).
-  const double min_width = 3.0 * ((1 + s.polydispersity) + 0.1) + 0.5;
+  const double volume = s.box_d[0] * s.box_d[1] * s.box_d[2];
+  require(volume <= kMaxBoxVolume_d3,
+          fmt::format("'study.box_d' = [{}, {}, {}] holds {:.3g} d^3: at most {:g} d^3 (about 6e7 "
+                      "grains)",
+                      s.box_d[0], s.box_d[1], s.box_d[2], volume, kMaxBoxVolume_d3));
+  // The cell list needs 3 cells of 2 r_max + skin across x and y.
+  const double skin_d = (c.skin > 0 ? c.skin : 0.1 * d) / d;
+  const double min_width = 3.0 * ((1 + s.polydispersity) + skin_d) + 0.5;
   require(s.box_d[1] >= min_width,
           fmt::format("'study.box_d' Ly = {} d is too narrow: at least {:.3g} d (three "
                       "neighbour cells)",
                       s.box_d[1], min_width));
+  require(s.box_d[0] >= min_width,
+          fmt::format("'study.box_d' Lx = {} d is too narrow: at least {:.3g} d (three "
+                      "neighbour cells)",
+                      s.box_d[0], min_width));
   require(s.box_d[0] >= s.D_over_d + 4,
           fmt::format("'study.box_d' Lx = {} d must exceed the cylinder diameter by 4 d "
                       "(D = {:.4g} d)",
@@ -108,6 +145,11 @@ void validate(StudyConfig &c) {
           fmt::format("'study.axis_height_over_D' = {} puts the cylinder within 2 d of the "
                       "bottom layer: at least {:.4g}",
                       s.axis_height_over_D, min_axis));
+  const double top_d = (s.axis_height_over_D + 0.5) * s.D_over_d;
+  require(top_d <= s.box_d[2],
+          fmt::format("'study.axis_height_over_D' = {} puts the top of the cylinder at {:.4g} d, "
+                      "above the box (Lz = {} d)",
+                      s.axis_height_over_D, top_d, s.box_d[2]));
   const double surface_d = (s.axis_height_over_D + s.depth_over_D) * s.D_over_d;
   const double need_d = surface_d + (has_lid(s.mode) ? 1.0 : 0.0) + 3.0;
   require(s.box_d[2] >= need_d,
@@ -122,9 +164,26 @@ void validate(StudyConfig &c) {
         s.box_d[2], s.box_d[2] - surface_d));
   require(s.lid_density_ratio >= 1,
           fmt::format("'study.lid_density_ratio' must be >= 1, got {}", s.lid_density_ratio));
+  if (has_lid(s.mode)) {
+    const TableI t = table_one(c.material);
+    const double weight = s.lid_density_ratio * t.grain_mass * kStudyGravity;
+    const double overlap_d = std::pow(weight / t.grain_grain.kn_star, 2.0 / 3.0) / d;
+    const double max_ratio = t.grain_grain.kn_star * std::pow(kMaxLidOverlap * d, 1.5) /
+                             (t.grain_mass * kStudyGravity);
+    require(overlap_d <= kMaxLidOverlap,
+            fmt::format("'study.lid_density_ratio' = {} is too heavy for this material: one lid "
+                        "sphere's weight compresses a Hertz contact by {:.3g} d, at most {:g} d "
+                        "is accepted, i.e. lid_density_ratio <= {:.4g}",
+                        s.lid_density_ratio, overlap_d, kMaxLidOverlap, max_ratio));
+  }
   require(s.U0 > 0, fmt::format("'study.U0' must be > 0 m/s, got {}", s.U0));
   require(s.displacement_D > 0,
           fmt::format("'study.displacement_D' must be > 0, got {}", s.displacement_D));
+  const double drive_steps = s.displacement_D * D / (s.U0 * c.dt);
+  require(drive_steps <= kMaxDriveSteps,
+          fmt::format("'study.U0' = {} m/s makes the drive of displacement_D = {} D last {:.3g} "
+                      "steps of {} s: at most {:g}",
+                      s.U0, s.displacement_D, drive_steps, c.dt, kMaxDriveSteps));
   require(s.steady_after_D >= 0 && s.steady_after_D < s.displacement_D,
           fmt::format("'study.steady_after_D' must lie in [0, displacement_D = {}), got {}",
                       s.displacement_D, s.steady_after_D));
@@ -150,9 +209,10 @@ void validate(StudyConfig &c) {
           fmt::format("'study.bottom_jitter_d' must lie in [0, 0.5], got {}", s.bottom_jitter_d));
 
   const FieldsSection &f = c.fields;
-  for (int a = 0; a < 3; ++a)
-    require(f.grid[a] > 0 && f.grid[a] <= 4096,
-            fmt::format("'fields.grid' element {} must lie in [1, 4096], got {}", a, f.grid[a]));
+  const double points = double(f.grid[0]) * double(f.grid[1]) * double(f.grid[2]);
+  require(points <= kMaxFieldPoints,
+          fmt::format("'fields.grid' = [{}, {}, {}] has {:.3g} points: at most {:g}", f.grid[0],
+                      f.grid[1], f.grid[2], points, kMaxFieldPoints));
   require(f.window_d > 0, fmt::format("'fields.window_d' must be > 0, got {}", f.window_d));
 }
 
@@ -221,6 +281,8 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   for (int a = 0; a < 3; ++a) {
     require(grid[a] == std::floor(grid[a]),
             fmt::format("'fields.grid' element {} must be a whole number, got {}", a, grid[a]));
+    require(grid[a] >= 1 && grid[a] <= 4096,
+            fmt::format("'fields.grid' element {} must lie in [1, 4096], got {}", a, grid[a]));
     c.fields.grid[a] = std::int64_t(grid[a]);
   }
   c.fields.window_d = fields.number("window_d", c.fields.window_d);
@@ -231,6 +293,18 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   c.output.plots = out.boolean("plots", c.output.plots);
   c.output.angular_stress = out.boolean("angular_stress", c.output.angular_stress);
   c.output.angular_every = positive_integer(out, "angular_every", c.output.angular_every);
+
+  const SectionReader ck(root, "checkpoint");
+  c.checkpoint.every = ck.integer("every", c.checkpoint.every);
+  require(c.checkpoint.every >= 0,
+          fmt::format("'checkpoint.every' must be >= 0 (0: no periodic checkpoints), got {}",
+                      c.checkpoint.every));
+  c.checkpoint.keep = ck.boolean("keep", c.checkpoint.keep);
+  const SectionReader checks(root, "checks");
+  c.checks.every = positive_integer(checks, "every", c.checks.every);
+  c.checks.max_overlap_d = checks.number("max_overlap_d", c.checks.max_overlap_d);
+  require(c.checks.max_overlap_d > 0 && c.checks.max_overlap_d < 1,
+          fmt::format("'checks.max_overlap_d' must lie in (0, 1), got {}", c.checks.max_overlap_d));
 
   validate(c);
   if (c.skin == 0)
@@ -325,6 +399,10 @@ std::string to_toml(const StudyConfig &c) {
                  "angular_every = {}\n",
                  c.output.series_every, c.output.plots, c.output.angular_stress,
                  c.output.angular_every);
+  fmt::format_to(out, "\n[checkpoint]\nevery = {}\nkeep = {}\n", c.checkpoint.every,
+                 c.checkpoint.keep);
+  fmt::format_to(out, "\n[checks]\nevery = {}\nmax_overlap_d = {}\n", c.checks.every,
+                 format_double(c.checks.max_overlap_d));
   return s;
 }
 

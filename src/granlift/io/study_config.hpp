@@ -74,6 +74,19 @@ struct StudyOutputSection {
   std::int64_t angular_every = 10;  // steps between angular-stress samples (steady window)
 };
 
+// Checkpoints (study/checkpoint.hpp): checkpoint.h5 in the run folder, rewritten atomically.
+struct CheckpointSection {
+  std::int64_t every = 20000; // steps between checkpoints; 0: none (SIGINT/SIGTERM still write one)
+  bool keep = false;          // keep checkpoint.h5 after the run has finished
+};
+
+// Blow-up detection (Simulation::find_blow_up): the run stops with a diagnostic and keeps its
+// last good checkpoint.
+struct ChecksSection {
+  std::int64_t every = 200;   // steps between checks
+  double max_overlap_d = 0.1; // largest overlap, as a fraction of the smaller diameter
+};
+
 struct StudyConfig {
   StudySection study;
   Material material;
@@ -81,6 +94,8 @@ struct StudyConfig {
   double skin = 0;  // Verlet skin [m]; resolved to 0.1 d when 0
   FieldsSection fields;
   StudyOutputSection output;
+  CheckpointSection checkpoint;
+  ChecksSection checks;
   std::filesystem::path source; // the config file (empty for text)
   // Not errors, but worth telling (e.g. a drive longer than the box, SPEC §3 step 5).
   std::vector<std::string> warnings;

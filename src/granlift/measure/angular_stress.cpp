@@ -51,6 +51,15 @@ double AngularStress::angle_of(double dx, double dz) {
   return t;
 }
 
+void AngularStress::restore(const Sums &s) {
+  const std::size_t m = std::size_t(bins_);
+  if (s.fx.size() != m || s.fy.size() != m || s.fz.size() != m || s.samples < 0)
+    throw std::invalid_argument("angular stress: sums of another size");
+  samples_ = s.samples;
+  length_ = s.length, diameter_ = s.diameter;
+  fx_ = s.fx, fy_ = s.fy, fz_ = s.fz;
+}
+
 void AngularStress::begin(double length, double diameter) {
   if (!(length > 0) || !(diameter > 0))
     throw std::logic_error("angular stress: cylinder length and diameter must be positive");

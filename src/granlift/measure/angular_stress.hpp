@@ -59,6 +59,16 @@ public:
   void reset();
   long samples() const { return samples_; }
   int bins() const { return bins_; }
+
+  // The running sums, for a checkpoint; restore() takes them back (same bins and width;
+  // throws std::invalid_argument for sums of another length).
+  struct Sums {
+    long samples = 0;
+    double length = 0, diameter = 0;
+    std::vector<double> fx, fy, fz;
+  };
+  Sums sums() const { return {samples_, length_, diameter_, fx_, fy_, fz_}; }
+  void restore(const Sums &s);
   double width() const { return width_; }
   AngularStressResults results() const;
 

@@ -92,6 +92,13 @@ FieldGridOptions resolve(const Simulation &sim, FieldGridOptions o) {
 FieldGrid::FieldGrid(const Simulation &sim, FieldGridOptions options)
     : FieldGrid(sim.setup().box, resolve(sim, options)) {}
 
+void FieldGrid::restore(long samples, const std::vector<double> &sums) {
+  if (sums.size() != acc_.size() || samples < 0)
+    throw std::invalid_argument("fields: sums of another size");
+  samples_ = samples;
+  acc_ = sums;
+}
+
 void FieldGrid::reset() {
   samples_ = 0;
   acc_.assign(std::size_t(opt_.nx) * opt_.ny * opt_.nz * kAcc, 0.0);

@@ -103,6 +103,11 @@ public:
   void reset();
   long samples() const { return samples_; }
   const FieldGridOptions &options() const { return opt_; }
+
+  // The running sums, for a checkpoint; restore() takes them back (same grid; throws
+  // std::invalid_argument for sums of another length).
+  const std::vector<double> &sums() const { return acc_; }
+  void restore(long samples, const std::vector<double> &sums);
   FieldResults results() const;
 
   // Write the time-averaged fields to `h5_file` (datasets x, y, z, solid_fraction, density,

@@ -49,7 +49,8 @@ void Progress::update(std::int64_t done, const std::string &extra) {
     return;
   last_ = now;
   const double el = elapsed();
-  const double left = done > 0 ? el * double(total_ - done) / double(done) : 0.0;
+  const double left =
+      done > start_ ? el * double(total_ - done) / double(done - start_) : 0.0;
   log_.print("  {}: {} / {} ({:.1f} %), elapsed {}, about {} left{}", label_, done, total_,
              total_ > 0 ? 100.0 * double(done) / double(total_) : 100.0, format_duration(el),
              format_duration(left), extra.empty() ? "" : ", " + extra);

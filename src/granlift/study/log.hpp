@@ -44,13 +44,15 @@ public:
   // A line if `interval` has passed since the last one (or at the end): "label: done / total
   // (x %), elapsed, about y left" plus `extra`.
   void update(std::int64_t done, const std::string &extra = {});
+  // Counted from `done` on (a resumed run): the estimate uses this session's rate only.
+  void starting_at(std::int64_t done) { start_ = done; }
   double elapsed() const;
 
 private:
   using clock = std::chrono::steady_clock;
   StudyLog &log_;
   std::string label_;
-  std::int64_t total_;
+  std::int64_t total_, start_ = 0;
   double interval_;
   clock::time_point t0_, last_;
 };

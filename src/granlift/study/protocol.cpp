@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <fstream>
 #include <numbers>
 #include <stdexcept>
@@ -184,8 +183,7 @@ void Bed::run(std::int64_t steps) {
     step();
 }
 
-Simulation make_study_simulation(const StudyConfig &cfg, const StudyGeometry &geo,
-                                 Particles particles) {
+SimulationSetup study_setup(const StudyConfig &cfg, const StudyGeometry &geo) {
   SimulationSetup s;
   s.box = geo.box;
   s.material = cfg.material;
@@ -197,7 +195,12 @@ Simulation make_study_simulation(const StudyConfig &cfg, const StudyGeometry &ge
   s.groups[kBottom] = Group{Motion::prescribed, {0, 0, 0}, true};
   s.groups[kLid] = Group{Motion::lid, {0, 0, 0}, true};
   s.walls.push_back(PlaneWall{0.0, true, 0.0, 0.0});
-  return Simulation(std::move(s), std::move(particles));
+  return s;
+}
+
+Simulation make_study_simulation(const StudyConfig &cfg, const StudyGeometry &geo,
+                                 Particles particles) {
+  return Simulation(study_setup(cfg, geo), std::move(particles));
 }
 
 Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo) {
@@ -238,84 +241,90 @@ double energy_per_grain(const Bed &bed, const StudyConfig &cfg) {
 }
 
 void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double target_z,
-             StudyLog &log, const std::string &label) {
+             StudyLog &log, const std::string &label, PourState &st) {
   const double d = geo.d, dmax = max_diameter(cfg), dt = cfg.dt;
   const double vmean = grain_volume_mean(cfg);
   const StudySection &s = cfg.study;
-  double phi_est = 0.6;
   const auto t0 = std::chrono::steady_clock::now();
-  for (int pass = 1;; ++pass) {
-    const BedLevels lv = levels_of(bed, geo);
-    const bool have_bulk = lv.bulk_hi - lv.bulk_lo > 2 * d;
-    if (have_bulk)
-      phi_est = std::clamp(lv.phi_bulk, 0.45, 0.66);
-    if (lv.surface >= target_z - 0.5 * d) {
-      log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}", label,
-                lv.surface / d, target_z / d, pass - 1, pass == 2 ? "" : "es",
-                bed.sim.particles().size(),
-                format_duration(
-                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()));
-      return;
+  while (true) {
+    if (!st.in_pass) {
+      const BedLevels lv = levels_of(bed, geo);
+      const bool have_bulk = lv.bulk_hi - lv.bulk_lo > 2 * d;
+      if (have_bulk)
+        st.phi_est = std::clamp(lv.phi_bulk, 0.45, 0.66);
+      if (lv.surface >= target_z - 0.5 * d) {
+        log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}",
+                  label, lv.surface / d, target_z / d, st.pass, st.pass == 1 ? "" : "es",
+                  bed.sim.particles().size(),
+                  format_duration(
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+                          .count()));
+        return;
+      }
+      if (st.pass >= 200)
+        throw std::runtime_error(fmt::format("{}: the surface is still at {:.2f} d after 200 "
+                                             "passes (target {:.2f} d)",
+                                             label, lv.surface / d, target_z / d));
+      ++st.pass;
+      const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
+      const auto free_volume = [&](double a, double b) {
+        double v = geo.Lx * geo.Ly * (b - a);
+        if (cyl)
+          v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
+        return std::max(v, 0.0);
+      };
+      const double z_lo = highest_top(bed.sim.particles(), geo.floor) + 0.25 * d;
+      const double z_hi = std::min(geo.Lz - 0.25 * d, z_lo + s.pour_slab_d * d);
+      if (z_hi - z_lo < 2 * dmax)
+        throw std::runtime_error(fmt::format(
+            "{}: no room left to pour: the grains reach {:.2f} d and the box ends at {:.2f} d "
+            "(raise study.box_d Lz)",
+            label, z_lo / d, geo.Lz / d));
+      // Aim a little above the target: the fresh top layer is looser than the bulk, and the
+      // bed compacts as it settles.
+      const double need = st.phi_est * free_volume(lv.surface, target_z + 0.3 * d) / vmean;
+      const double cap = s.pour_fill * free_volume(z_lo, z_hi) / vmean;
+      const std::size_t wanted = std::size_t(std::max(1.0, std::ceil(std::min(need, cap))));
+      Particles more = random_grains(bed, cfg, geo, z_lo, z_hi, wanted);
+      if (more.size() == 0)
+        throw std::runtime_error(fmt::format("{}: could not insert any grain in the slab "
+                                             "[{:.2f}, {:.2f}] d",
+                                             label, z_lo / d, z_hi / d));
+      bed.sim.add_particles(more);
+      st.in_pass = true;
+      st.inserted = std::int64_t(more.size());
+      st.wanted = std::int64_t(wanted);
+      st.z_lo = z_lo, st.z_hi = z_hi, st.surface_before = lv.surface;
+      // Wait for the slab to land: at least the free-fall time from its top to the surface.
+      st.fall_steps =
+          std::int64_t(std::ceil(std::sqrt(2.0 * (z_hi - lv.surface) / kGravity) / dt));
+      st.steps = 0;
+      st.below = 0;
     }
-    if (pass > 200)
-      throw std::runtime_error(fmt::format("{}: the surface is still at {:.2f} d after 200 "
-                                           "passes (target {:.2f} d)",
-                                           label, lv.surface / d, target_z / d));
-    const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
-    const auto free_volume = [&](double a, double b) {
-      double v = geo.Lx * geo.Ly * (b - a);
-      if (cyl)
-        v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
-      return std::max(v, 0.0);
-    };
-    const double z_lo = highest_top(bed.sim.particles(), geo.floor) + 0.25 * d;
-    const double z_hi = std::min(geo.Lz - 0.25 * d, z_lo + s.pour_slab_d * d);
-    if (z_hi - z_lo < 2 * dmax)
-      throw std::runtime_error(fmt::format(
-          "{}: no room left to pour: the grains reach {:.2f} d and the box ends at {:.2f} d "
-          "(raise study.box_d Lz)",
-          label, z_lo / d, geo.Lz / d));
-    // Aim a little above the target: the fresh top layer is looser than the bulk, and the bed
-    // compacts as it settles.
-    const double need = phi_est * free_volume(lv.surface, target_z + 0.3 * d) / vmean;
-    const double cap = s.pour_fill * free_volume(z_lo, z_hi) / vmean;
-    const std::size_t wanted = std::size_t(std::max(1.0, std::ceil(std::min(need, cap))));
-    Particles more = random_grains(bed, cfg, geo, z_lo, z_hi, wanted);
-    const std::size_t inserted = more.size();
-    if (inserted == 0)
-      throw std::runtime_error(fmt::format("{}: could not insert any grain in the slab "
-                                           "[{:.2f}, {:.2f}] d",
-                                           label, z_lo / d, z_hi / d));
-    bed.sim.add_particles(more);
-
-    // Wait for the slab to land: at least the free-fall time from its top to the surface.
-    const std::int64_t fall_steps =
-        std::int64_t(std::ceil(std::sqrt(2.0 * (z_hi - lv.surface) / kGravity) / dt));
     const std::int64_t check = s.settle_check_every;
-    Progress progress(log, fmt::format("{} pass {}", label, pass),
-                      fall_steps + check * s.settle_window);
-    std::int64_t steps = 0;
-    int below = 0;
-    double e = 0;
+    Progress progress(log, fmt::format("{} pass {}", label, st.pass),
+                      st.fall_steps + check * s.settle_window);
     while (true) {
       bed.run(check);
-      steps += check;
-      e = energy_per_grain(bed, cfg);
-      below = e < s.pour_energy ? below + 1 : 0;
-      if (steps >= fall_steps && below >= 2)
+      st.steps += check;
+      const double e = energy_per_grain(bed, cfg);
+      st.below = e < s.pour_energy ? st.below + 1 : 0;
+      if (st.steps >= st.fall_steps && st.below >= 2)
         break;
-      if (steps >= fall_steps + s.settle_max_steps) {
+      if (st.steps >= st.fall_steps + s.settle_max_steps) {
         log.warn(fmt::format("{} pass {}: energy per grain still {:.3g} m g d after {} steps",
-                             label, pass, e, steps));
+                             label, st.pass, e, st.steps));
         break;
       }
-      progress.update(std::min(steps, fall_steps + check * s.settle_window - 1),
+      progress.update(std::min(st.steps, st.fall_steps + check * s.settle_window - 1),
                       fmt::format("energy {:.2e} m g d", e));
+      bed.check_point();
     }
+    st.in_pass = false;
     log.print("{} pass {}: {} grains inserted in [{:.1f}, {:.1f}] d (wanted {}), {} steps, "
               "surface was {:.2f} d, now {} grains",
-              label, pass, inserted, z_lo / d, z_hi / d, wanted, steps, lv.surface / d,
-              bed.sim.particles().size());
+              label, st.pass, st.inserted, st.z_lo / d, st.z_hi / d, st.wanted, st.steps,
+              st.surface_before / d, bed.sim.particles().size());
     log.flush();
   }
 }
@@ -391,28 +400,31 @@ double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stu
 }
 
 SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog &log,
-                    const std::string &label) {
+                    const std::string &label, SettleState &st) {
   const StudySection &s = cfg.study;
   SettleResult res;
-  std::deque<double> recent;
   Progress progress(log, label, s.settle_max_steps);
-  while (res.steps < s.settle_max_steps) {
+  while (st.steps < s.settle_max_steps) {
     bed.run(s.settle_check_every);
-    res.steps += s.settle_check_every;
+    st.steps += s.settle_check_every;
     res.energy = energy_per_grain(bed, cfg);
     if (res.energy >= threshold && s.settle_damping > 0)
       damp_velocities(bed, s.settle_damping);
-    recent.push_back(res.energy);
-    if (std::int64_t(recent.size()) > s.settle_window)
-      recent.pop_front();
-    if (std::int64_t(recent.size()) == s.settle_window &&
-        *std::max_element(recent.begin(), recent.end()) < threshold) {
+    st.recent.push_back(res.energy);
+    if (std::int64_t(st.recent.size()) > s.settle_window)
+      st.recent.erase(st.recent.begin());
+    if (std::int64_t(st.recent.size()) == s.settle_window &&
+        *std::max_element(st.recent.begin(), st.recent.end()) < threshold) {
       res.settled = true;
       break;
     }
-    progress.update(res.steps,
+    progress.update(st.steps,
                     fmt::format("energy {:.2e} m g d (threshold {:.1e})", res.energy, threshold));
+    bed.check_point();
   }
+  res.steps = st.steps;
+  if (!st.recent.empty())
+    res.energy = st.recent.back();
   if (res.settled)
     log.print("{}: settled after {} steps ({:.3g} s): kinetic energy per grain {:.2e} m g d < "
               "{:.1e} over the last {} checks",
@@ -423,6 +435,12 @@ SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog
                          label, res.steps, res.energy, threshold));
   log.flush();
   return res;
+}
+
+SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog &log,
+                    const std::string &label) {
+  SettleState st;
+  return settle(bed, cfg, threshold, log, label, st);
 }
 
 void switch_off_bulk_gravity(Simulation &sim) {
@@ -475,28 +493,69 @@ BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeomet
   return m;
 }
 
-Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
-  const double d = geo.d;
-  if (!cfg.study.packing_file.empty()) {
-    Bed bed = load_packing(cfg, geo, log);
-    if (has_lid(cfg.study.mode) && !bed.info.has_lid())
-      place_lid(bed, cfg, geo, log);
-    bed.settled = settle(bed, cfg, cfg.study.settle_energy, log, "settle (loaded packing)").settled;
-    return bed;
+void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeometry &geo,
+                 StudyLog &log, PrepareState &st, const std::function<void(Bed &)> &on_new_bed) {
+  // Stages: 0 make the bottom (or load the packing), 1 pour to the axis, 2 insert the
+  // cylinder, 3 pour to h, 4 lid, 5 settle; 6 is done. A loaded packing skips 1-3.
+  const bool from_packing = !cfg.study.packing_file.empty();
+  const auto next = [&](int stage) {
+    st.stage = stage;
+    st.pour = PourState{};
+    st.settle = SettleState{};
+  };
+  while (st.stage < 6) {
+    switch (st.stage) {
+    case 0:
+      if (from_packing) {
+        bed.emplace(load_packing(cfg, geo, log));
+      } else {
+        bed.emplace(make_bottom(cfg, geo));
+        log.print("bottom: {} fixed spheres (square lattice, z jitter {:g} d)",
+                  bed->sim.particles().size(), cfg.study.bottom_jitter_d);
+      }
+      if (on_new_bed)
+        on_new_bed(*bed);
+      next(from_packing ? 4 : 1);
+      break;
+    case 1:
+      pour_to(*bed, cfg, geo, geo.cz, log, "pour to the axis", st.pour);
+      next(2);
+      break;
+    case 2:
+      insert_cylinder(*bed, geo, log);
+      next(3);
+      break;
+    case 3:
+      pour_to(*bed, cfg, geo, geo.target_surface, log, "pour to h", st.pour);
+      next(4);
+      break;
+    case 4:
+      if (has_lid(cfg.study.mode) && !bed->info.has_lid())
+        place_lid(*bed, cfg, geo, log);
+      next(5);
+      break;
+    case 5: {
+      const char *label = from_packing ? "settle (loaded packing)" : "settle";
+      bed->settled = settle(*bed, cfg, cfg.study.settle_energy, log, label, st.settle).settled;
+      if (!from_packing) {
+        const BedMeasure m = measure_bed(*bed, cfg, geo);
+        log.print("packing: surface {:.2f} d, h = {:.3f} D (target {:.3f}), phi_bulk = {:.4f}",
+                  m.surface / geo.d, m.h / geo.D, cfg.study.depth_over_D, m.phi_bulk);
+      }
+      next(6);
+      break;
+    }
+    default:
+      throw std::logic_error("prepare_bed: unknown stage");
+    }
   }
-  Bed bed = make_bottom(cfg, geo);
-  log.print("bottom: {} fixed spheres (square lattice, z jitter {:g} d)",
-            bed.sim.particles().size(), cfg.study.bottom_jitter_d);
-  pour_to(bed, cfg, geo, geo.cz, log, "pour to the axis");
-  insert_cylinder(bed, geo, log);
-  pour_to(bed, cfg, geo, geo.target_surface, log, "pour to h");
-  if (has_lid(cfg.study.mode))
-    place_lid(bed, cfg, geo, log);
-  bed.settled = settle(bed, cfg, cfg.study.settle_energy, log, "settle").settled;
-  const BedMeasure m = measure_bed(bed, cfg, geo);
-  log.print("packing: surface {:.2f} d, h = {:.3f} D (target {:.3f}), phi_bulk = {:.4f}",
-            m.surface / d, m.h / geo.D, cfg.study.depth_over_D, m.phi_bulk);
-  return bed;
+}
+
+Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
+  std::optional<Bed> bed;
+  PrepareState st;
+  prepare_bed(bed, cfg, geo, log, st);
+  return std::move(*bed);
 }
 
 void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyConfig &cfg,

@@ -9,8 +9,11 @@
 // kLid (x, y velocity imposed, z free, no rotation; gravity on in every mode).
 #include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "granlift/core/box.hpp"
 #include "granlift/geometry/obstacles.hpp"
@@ -55,12 +58,24 @@ struct Bed {
   double particle_steps = 0;
   bool settled = false; // whether the last settle() of prepare_bed met its criterion
 
+  // Called by the protocol at every check of pouring and settling and by the runner after
+  // every drive step, with the loop's state up to date: where the runner writes checkpoints
+  // and looks for a blow-up (study/runner.cpp).
+  std::function<void()> at_check;
+
   Bed(Simulation s, PackingInfo i, std::uint64_t seed);
+  void check_point() {
+    if (at_check) at_check();
+  }
   void step();
   void run(std::int64_t steps);
   // Header and a row for the current state; then a row every `every` steps.
   void start_series(std::int64_t every);
 };
+
+// The set-up of the study's simulation: box, material, dt, gravity, skin, the three groups
+// and the safety floor (below).
+SimulationSetup study_setup(const StudyConfig &cfg, const StudyGeometry &geo);
 
 // A simulation of the study's box, material, dt and groups, holding `particles`; a plane at
 // z = 0 below the bottom layer is a safety floor only (no grain touches it unless one slips
@@ -77,12 +92,24 @@ Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo);
 // Kinetic energy per grain (all but the bottom layer) in units of m g d of a bulk grain.
 double energy_per_grain(const Bed &bed, const StudyConfig &cfg);
 
+// Where a pouring is: the state a checkpoint keeps to continue it exactly.
+struct PourState {
+  int pass = 0;         // passes begun
+  bool in_pass = false; // grains of pass `pass` inserted and landing
+  double phi_est = 0.6; // solid fraction assumed for sizing a pass
+  std::int64_t steps = 0, fall_steps = 0;
+  std::int64_t below = 0; // consecutive checks below pour_energy
+  std::int64_t inserted = 0, wanted = 0;
+  double z_lo = 0, z_hi = 0, surface_before = 0;
+};
+
 // Pouring (steps 1-2): passes of random insertion into a slab above the bed (non-overlapping
 // positions, std::mt19937_64 seeded with study.seed), each sized for the grains still missing
 // and run until the grains have landed (energy per grain below pour_energy after at least the
-// free-fall time of the slab). Stops when the surface is within d/2 of `target_z`.
+// free-fall time of the slab). Stops when the surface is within d/2 of `target_z`. Continues
+// from `state` (a fresh PourState to begin); calls bed.check_point() at every check.
 void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double target_z,
-             StudyLog &log, const std::string &label);
+             StudyLog &log, const std::string &label, PourState &state);
 
 // Step 2: remove the grains the cylinder overlaps and insert it. Returns the grains removed.
 std::size_t insert_cylinder(Bed &bed, const StudyGeometry &geo, StudyLog &log);
@@ -94,12 +121,19 @@ double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stu
 
 // Step 4: run until the energy per grain has stayed below `threshold` (m g d units) for
 // study.settle_window checks, one every study.settle_check_every steps, or until
-// study.settle_max_steps (then `settled` is false and a warning is logged).
+// study.settle_max_steps (then `settled` is false and a warning is logged). Continues from
+// `state` (a fresh SettleState to begin); calls bed.check_point() at every check.
+struct SettleState {
+  std::int64_t steps = 0;
+  std::vector<double> recent; // energies of the last settle_window checks
+};
 struct SettleResult {
   std::int64_t steps = 0;
   double energy = 0;
   bool settled = false;
 };
+SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog &log,
+                    const std::string &label, SettleState &state);
 SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog &log,
                     const std::string &label);
 
@@ -123,9 +157,19 @@ struct BedMeasure {
 };
 BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo);
 
-// Steps 1-4 (up to, not including, the bulk-gravity switch of lid_no_gravity): from scratch,
-// or from study.packing_file (adding a lid and settling if the mode needs one the packing
-// lacks).
+// Steps 1-4 (up to, not including, the bulk-gravity switch of lid_no_gravity), from scratch
+// or from study.packing_file (adding a lid if the mode needs one the packing lacks), as a
+// sequence of stages that a checkpoint can stop between or inside (pouring, settling).
+struct PrepareState {
+  int stage = 0; // next stage to run (see prepare_bed)
+  PourState pour;
+  SettleState settle;
+};
+// Runs the stages from state.stage on; `bed` is empty at stage 0 and filled by it.
+void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeometry &geo,
+                 StudyLog &log, PrepareState &state,
+                 const std::function<void(Bed &)> &on_new_bed = {});
+// Without checkpoints: the bed prepared from scratch or from the packing file.
 Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log);
 
 // The packing: particle CSV plus a JSON file beside it (same name, extension .json) with the

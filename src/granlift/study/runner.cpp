@@ -1,14 +1,18 @@
 #include "granlift/study/runner.hpp"
 
 #include <omp.h>
+#include <signal.h>
 #include <sys/wait.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <exception>
 #include <numbers>
+#include <fstream>
 #include <optional>
+#include <sstream>
 
 #include <fmt/format.h>
 
@@ -16,6 +20,7 @@
 #include "granlift/io/series.hpp"
 #include "granlift/measure/angular_stress.hpp"
 #include "granlift/measure/coarse_grain.hpp"
+#include "granlift/study/checkpoint.hpp"
 #include "granlift/study/protocol.hpp"
 
 namespace granlift::study {
@@ -31,12 +36,6 @@ double seconds_since(clock_type::time_point t0) {
 
 // The paper's box (Sec. III A), in grain diameters.
 constexpr double kPaperBox[3] = {140, 10, 120};
-
-struct ForceRow {
-  std::int64_t step;
-  double time, displacement, drag, lift, force_y;
-  std::int64_t contacts;
-};
 
 struct MeanStd {
   double mean = 0, std = 0;
@@ -160,48 +159,131 @@ void make_figures(StudyLog &log, const StudyConfig &cfg, const fs::path &out,
     log.warn(fmt::format("figures: {} exited with status {}", opt.plot_script.string(), rc));
 }
 
+
+// SIGINT / SIGTERM: noted by the handler, acted upon at the next check point (a checkpoint,
+// then Interrupted). The handler resets itself, so a second signal ends the process at once.
+std::atomic<int> g_signal{0};
+extern "C" void note_signal(int sig) { g_signal.store(sig); }
+
+class SignalGuard {
+public:
+  SignalGuard() {
+    g_signal.store(0);
+    struct sigaction sa {};
+    sa.sa_handler = note_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~SignalGuard() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard &) = delete;
+  SignalGuard &operator=(const SignalGuard &) = delete;
+
+private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+// What a run writes into its folder (a previous run's are replaced only with --overwrite).
+constexpr const char *kRunFiles[] = {
+    "config.resolved.toml", "log.txt",      "packing.csv",        "packing.json",
+    "forces.csv",           "summary.json", "stress_angular.csv", "fields.h5",
+    "fields.xdmf",          "series.csv",   "final_state.csv",    "checkpoint.h5"};
+
+std::string read_text(const fs::path &p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// The output folder: created, and checked against the options (a previous run in it is an
+// error unless resuming or overwriting).
+void prepare_output_folder(const fs::path &out, const StudyRunOptions &opt) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw InputError(fmt::format("output folder '{}' is a file", out.string()));
+  std::vector<std::string> previous;
+  for (const char *name : kRunFiles)
+    if (fs::exists(out / name, ec))
+      previous.push_back(name);
+  if (opt.resume) {
+    // A checkpoint being written when the run was killed leaves its temporary file.
+    for (const auto &e : fs::directory_iterator(out, ec))
+      if (e.path().filename().string().rfind("checkpoint.h5.tmp", 0) == 0)
+        fs::remove(e.path(), ec);
+    if (!fs::exists(out / "checkpoint.h5", ec))
+      throw InputError(fmt::format("--resume: no checkpoint.h5 in '{}' to resume from{}",
+                                   out.string(),
+                                   fs::exists(out / "summary.json", ec)
+                                       ? " (the run there has finished: summary.json)"
+                                       : ""));
+    return;
+  }
+  if (!previous.empty() && !opt.overwrite)
+    throw InputError(fmt::format("output folder '{}' holds a previous run ({}); give --overwrite to "
+                                 "replace it, --resume to continue it, or another --out",
+                                 out.string(), previous.front()));
+  for (const std::string &name : previous)
+    fs::remove(out / name, ec);
+  fs::remove_all(out / "figures", ec);
+  fs::create_directories(out, ec);
+  if (ec)
+    throw InputError(
+        fmt::format("cannot create output folder '{}': {}", out.string(), ec.message()));
+  // Writable? (a read-only folder is an input error, found now rather than hours later)
+  const fs::path probe = out / ".granlift-write-test";
+  {
+    std::ofstream f(probe);
+    if (!f || !(f << "ok") || !(f.flush()))
+      throw InputError(fmt::format("output folder '{}' is not writable", out.string()));
+  }
+  fs::remove(probe, ec);
+}
+
 } // namespace
 
 nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &out,
                          const StudyRunOptions &opt) {
   const auto t_start = clock_type::now();
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec)
-    throw InputError(
-        fmt::format("cannot create output folder '{}': {}", out.string(), ec.message()));
-  write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
-  StudyLog log(out / "log.txt", opt.echo);
+  prepare_output_folder(out, opt);
   const StudyGeometry geo = study_geometry(cfg);
   const StudySection &s = cfg.study;
-  log_header(log, cfg, geo);
+  const fs::path checkpoint_file = out / "checkpoint.h5";
+
+  // A resumed run takes its state from the checkpoint (read before anything is written).
+  RunState run;
+  std::optional<Bed> bed_slot;
+  std::optional<Checkpoint> resumed;
+  if (opt.resume) {
+    resumed.emplace(read_checkpoint(checkpoint_file, cfg, geo));
+    run = resumed->run;
+    bed_slot = std::move(resumed->bed);
+  }
+  StudyLog log(out / "log.txt", opt.echo);
+  if (opt.resume) {
+    std::string before = read_text(out / "log.txt");
+    while (!before.empty() && before.back() == '\n')
+      before.pop_back();
+    if (!before.empty())
+      log.record(before);
+    log.print("resumed from {} at step {} ({} threads)", checkpoint_file.string(),
+              bed_slot->sim.step_count(), omp_get_max_threads());
+  } else {
+    write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
+    log_header(log, cfg, geo);
+  }
   log.flush();
+  SignalGuard signals;
 
-  try {
-    // Steps 1-4.
-    Bed bed = prepare_bed(cfg, geo, log);
-    save_packing(out / "packing.csv", bed, cfg, geo);
-    log.print("packing written to {} (+ packing.json)", (out / "packing.csv").string());
-    bool settled = bed.settled;
-    if (s.mode == StudyMode::lid_no_gravity) {
-      switch_off_bulk_gravity(bed.sim);
-      log.print("gravity off for the bulk and the bottom, on for the lid");
-      settled =
-          settle(bed, cfg, s.settle_energy, log, "settle without bulk gravity").settled && settled;
-    }
-    const BedMeasure m = measure_bed(bed, cfg, geo);
-    log_measure(log, cfg, geo, m);
-    log.flush();
-
-    // Step 5: the drive.
-    const std::int64_t n_drive =
-        std::max<std::int64_t>(1, std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)));
-    const std::int64_t step0 = bed.sim.step_count();
-    start_drive(bed.sim, s.U0);
-    std::optional<AngularStress> angular;
+  std::optional<AngularStress> angular;
+  std::optional<FieldGrid> fields;
+  const auto make_accumulators = [&] {
     if (cfg.output.angular_stress)
       angular.emplace();
-    std::optional<FieldGrid> fields;
     if (cfg.fields.enabled) {
       FieldGridOptions fo;
       fo.nx = int(cfg.fields.grid[0]);
@@ -211,19 +293,111 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       fo.far_field_vx = s.U0;
       fields.emplace(geo.box, fo);
     }
-    std::vector<ForceRow> rows;
+  };
+  if (resumed && run.phase >= 2) {
+    make_accumulators();
+    if (angular && resumed->angular)
+      angular->restore(*resumed->angular);
+    if (fields && resumed->field_sums)
+      fields->restore(resumed->field_samples, *resumed->field_sums);
+  }
+  resumed.reset();
+
+  // Checkpoints and blow-up checks, at the protocol's check points and after every drive step.
+  std::int64_t last_checkpoint = bed_slot ? bed_slot->sim.step_count() : 0;
+  std::int64_t last_check = last_checkpoint;
+  const auto health = [&](const Bed &bed) {
+    if (const auto what = bed.sim.find_blow_up(cfg.checks.max_overlap_d))
+      throw BlowUp(fmt::format("blow-up at {}; the last good checkpoint is {}", *what,
+                               fs::exists(checkpoint_file) ? checkpoint_file.string()
+                                                           : std::string("not written yet")));
+  };
+  const auto save = [&](const Bed &bed) {
+    health(bed);
+    const auto t0 = clock_type::now();
+    RunState snapshot = run;
+    snapshot.wall_before = run.wall_before + seconds_since(t_start);
+    write_checkpoint(checkpoint_file, cfg, snapshot, bed, angular ? &*angular : nullptr,
+                     fields ? &*fields : nullptr);
+    log.print("checkpoint: step {} -> {} ({:.3g} MB, {:.2g} s)", bed.sim.step_count(),
+              checkpoint_file.filename().string(),
+              double(fs::file_size(checkpoint_file)) / 1048576.0, seconds_since(t0));
+    log.flush();
+  };
+  const auto check_point = [&](Bed &bed) {
+    const std::int64_t step = bed.sim.step_count();
+    if (step - last_check >= cfg.checks.every) {
+      health(bed);
+      last_check = step;
+    }
+    const int sig = g_signal.load();
+    if (sig != 0 || (cfg.checkpoint.every > 0 && step - last_checkpoint >= cfg.checkpoint.every)) {
+      save(bed);
+      last_checkpoint = step;
+    }
+    if (sig != 0) {
+      log.print("stopped by {} at step {}; continue with: granlift run CONFIG --out {} --resume",
+                sig == SIGINT ? "SIGINT" : "SIGTERM", step, out.string());
+      log.flush();
+      throw Interrupted(sig);
+    }
+  };
+  const auto attach = [&](Bed &bed) { bed.at_check = [&check_point, &bed] { check_point(bed); }; };
+  if (bed_slot)
+    attach(*bed_slot);
+
+  try {
+    // Steps 1-4.
+    if (run.phase == 0) {
+      prepare_bed(bed_slot, cfg, geo, log, run.prepare, attach);
+      Bed &bed = *bed_slot;
+      save_packing(out / "packing.csv", bed, cfg, geo);
+      log.print("packing written to {} (+ packing.json)", (out / "packing.csv").string());
+      run.settled = bed.settled;
+      if (s.mode == StudyMode::lid_no_gravity) {
+        switch_off_bulk_gravity(bed.sim);
+        log.print("gravity off for the bulk and the bottom, on for the lid");
+      }
+      run.phase = 1;
+    }
+    Bed &bed = *bed_slot;
+    if (run.phase == 1) {
+      if (s.mode == StudyMode::lid_no_gravity)
+        run.settled = settle(bed, cfg, s.settle_energy, log, "settle without bulk gravity",
+                             run.settle_no_gravity)
+                          .settled &&
+                      run.settled;
+      run.measure = measure_bed(bed, cfg, geo);
+      log_measure(log, cfg, geo, run.measure);
+      log.flush();
+      // Step 5: the drive.
+      run.n_drive =
+          std::max<std::int64_t>(1, std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)));
+      run.step0 = bed.sim.step_count();
+      run.k = 0;
+      start_drive(bed.sim, s.U0);
+      make_accumulators();
+      run.particle_steps_drive0 = bed.particle_steps;
+      run.phase = 2;
+    }
+    const BedMeasure &m = run.measure;
+    std::vector<ForceRow> &rows = run.rows;
+    const std::int64_t n_drive = run.n_drive, step0 = run.step0;
     const auto sample_row = [&](std::int64_t k) {
       const auto f = bed.sim.cylinder_force();
       const double t = double(k) * cfg.dt;
       rows.push_back({k, t, s.U0 * t / geo.D, f[0], f[2], f[1], bed.sim.cylinder_contacts()});
     };
-    sample_row(0);
-    log.print("drive: {} steps, bottom{} at U0 = {:g} m/s along +x", n_drive,
-              has_lid(s.mode) ? " and lid" : "", s.U0);
+    if (run.k == 0 && rows.empty()) {
+      sample_row(0);
+      log.print("drive: {} steps, bottom{} at U0 = {:g} m/s along +x", n_drive,
+                has_lid(s.mode) ? " and lid" : "", s.U0);
+    }
     Progress progress(log, "drive", n_drive);
+    progress.starting_at(run.k);
     const auto t_drive = clock_type::now();
-    const double ps_drive0 = bed.particle_steps;
-    for (std::int64_t k = 1; k <= n_drive; ++k) {
+    const double drive_wall_before = run.drive_wall_before;
+    for (std::int64_t k = run.k + 1; k <= n_drive; ++k) {
       bed.step();
       const double disp = s.U0 * double(k) * cfg.dt / geo.D;
       if (k % s.sample_every == 0 || k == n_drive)
@@ -237,9 +411,15 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       if (k % 500 == 0 || k == n_drive)
         progress.update(k, fmt::format("{:.2f} D, drag {:.4g} N, lift {:.4g} N", disp,
                                        rows.back().drag, rows.back().lift));
+      run.k = k;
+      run.drive_wall_before = drive_wall_before + seconds_since(t_drive);
+      if (k < n_drive)
+        bed.check_point();
     }
-    const double drive_wall = seconds_since(t_drive);
-    const double drive_pps = (bed.particle_steps - ps_drive0) / std::max(drive_wall, 1e-9);
+    run.phase = 3;
+    const double drive_wall = drive_wall_before + seconds_since(t_drive);
+    const double drive_pps =
+        (bed.particle_steps - run.particle_steps_drive0) / std::max(drive_wall, 1e-9);
 
     // Steady averages (SPEC §4) over the rows at or after steady_after_D.
     std::vector<ForceRow> steady;
@@ -255,7 +435,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
     const double buoyancy = m.rho_bulk * kGravity * std::numbers::pi * D * D * L / 4.0;
     const BedMeasure after = measure_bed(bed, cfg, geo);
 
-    const double wall = seconds_since(t_start);
+    const double wall = run.wall_before + seconds_since(t_start);
     nlohmann::json j = {
         {"mode", std::string(mode_name(s.mode))},
         {"D_over_d", s.D_over_d},
@@ -309,7 +489,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
          {s.box_d[0] / kPaperBox[0], s.box_d[1] / kPaperBox[1], s.box_d[2] / kPaperBox[2]}},
         {"seed", s.seed},
         {"polydispersity", s.polydispersity},
-        {"settled", settled},
+        {"settled", run.settled},
     };
 
     // Forces.
@@ -367,10 +547,16 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
     if ((bed.sim.step_count()) % cfg.output.series_every != 0)
       bed.series += series_row(bed.sim);
     write_file_atomic(out / "series.csv", bed.series);
+    if (!cfg.checkpoint.keep) {
+      std::error_code ec;
+      fs::remove(checkpoint_file, ec);
+    }
     log.print("wrote {}", out.string());
     make_figures(log, cfg, out, opt);
     log.flush();
     return j;
+  } catch (const Interrupted &) {
+    throw;
   } catch (const std::exception &e) {
     log.record(fmt::format("granlift: study failed: {}", e.what()));
     log.flush();

@@ -14,6 +14,7 @@
 //   final_state.csv       the state at the end
 //   figures/              analysis/plot_run.py, when python3 and the script are there
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -26,11 +27,30 @@ namespace granlift::study {
 struct StudyRunOptions {
   std::filesystem::path plot_script; // empty: no figures
   std::filesystem::path python = "/usr/bin/python3";
-  bool echo = true; // print the log on stderr as well
+  bool echo = true;       // print the log on stderr as well
+  bool resume = false;    // continue from out_dir/checkpoint.h5 (the same config)
+  bool overwrite = false; // replace a previous run's files in out_dir
+};
+
+// A run stopped by SIGINT or SIGTERM, after writing its checkpoint (exit status 128 + signal).
+struct Interrupted : std::runtime_error {
+  int signal;
+  explicit Interrupted(int sig)
+      : std::runtime_error("interrupted by signal " + std::to_string(sig)), signal(sig) {}
+};
+
+// The state stopped being physics (Simulation::find_blow_up: NaN, a grain through a wall, an
+// overlap above checks.max_overlap_d); the message holds the diagnostic. The last good
+// checkpoint is kept (exit status 3).
+struct BlowUp : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 // Runs the study of `cfg` into `out_dir` (created if needed) and returns summary.json's
-// content.
+// content. Writes out_dir/checkpoint.h5 every checkpoint.every steps and on SIGINT/SIGTERM
+// (then throws Interrupted); removes it at the end unless checkpoint.keep. Throws InputError
+// if out_dir holds a previous run (without options.overwrite or options.resume), or, resuming,
+// if there is no checkpoint or it was written for another config.
 nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &out_dir,
                          const StudyRunOptions &options);
 

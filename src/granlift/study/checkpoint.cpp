@@ -1,0 +1,210 @@
+#include "granlift/study/checkpoint.hpp"
+
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "granlift/io/archive.hpp"
+#include "granlift/io/state_archive.hpp"
+
+namespace granlift::study {
+
+namespace {
+
+using nlohmann::json;
+
+// Doubles go through JSON exactly: nlohmann writes the shortest text that reads back to the
+// same double.
+json pour_json(const PourState &p) {
+  return {{"pass", p.pass},       {"in_pass", p.in_pass},   {"phi_est", p.phi_est},
+          {"steps", p.steps},     {"fall_steps", p.fall_steps}, {"below", p.below},
+          {"inserted", p.inserted}, {"wanted", p.wanted},   {"z_lo", p.z_lo},
+          {"z_hi", p.z_hi},       {"surface_before", p.surface_before}};
+}
+PourState pour_from(const json &j) {
+  PourState p;
+  p.pass = j.at("pass"), p.in_pass = j.at("in_pass"), p.phi_est = j.at("phi_est");
+  p.steps = j.at("steps"), p.fall_steps = j.at("fall_steps"), p.below = j.at("below");
+  p.inserted = j.at("inserted"), p.wanted = j.at("wanted");
+  p.z_lo = j.at("z_lo"), p.z_hi = j.at("z_hi"), p.surface_before = j.at("surface_before");
+  return p;
+}
+json settle_json(const SettleState &s) { return {{"steps", s.steps}, {"recent", s.recent}}; }
+SettleState settle_from(const json &j) {
+  SettleState s;
+  s.steps = j.at("steps");
+  s.recent = j.at("recent").get<std::vector<double>>();
+  return s;
+}
+json measure_json(const BedMeasure &m) {
+  return {{"surface", m.surface}, {"phi_bulk", m.phi_bulk}, {"rho_bulk", m.rho_bulk},
+          {"h", m.h},             {"lid_load", m.lid_load}, {"h_tilde", m.h_tilde},
+          {"P0", m.P0},           {"inertial_number", m.inertial_number},
+          {"bulk", m.bulk},       {"bottom", m.bottom},     {"lid", m.lid}};
+}
+BedMeasure measure_from(const json &j) {
+  BedMeasure m;
+  m.surface = j.at("surface"), m.phi_bulk = j.at("phi_bulk"), m.rho_bulk = j.at("rho_bulk");
+  m.h = j.at("h"), m.lid_load = j.at("lid_load"), m.h_tilde = j.at("h_tilde");
+  m.P0 = j.at("P0"), m.inertial_number = j.at("inertial_number");
+  m.bulk = j.at("bulk"), m.bottom = j.at("bottom"), m.lid = j.at("lid");
+  return m;
+}
+
+// The config as far as it decides the results: checkpoint and check intervals and plotting may
+// differ between the sessions of one run.
+std::string results_toml(const StudyConfig &cfg) {
+  StudyConfig c = cfg;
+  c.checkpoint = CheckpointSection{};
+  c.checks = ChecksSection{};
+  c.output.plots = true;
+  return to_toml(c);
+}
+
+std::string first_difference(const std::string &a, const std::string &b) {
+  std::istringstream sa(a), sb(b);
+  std::string la, lb;
+  while (true) {
+    const bool ga = bool(std::getline(sa, la)), gb = bool(std::getline(sb, lb));
+    if (!ga && !gb) return "";
+    if (!ga) la = "(nothing)";
+    if (!gb) lb = "(nothing)";
+    if (la != lb || !ga || !gb) return fmt::format("checkpoint has '{}', this config '{}'", la, lb);
+  }
+}
+
+} // namespace
+
+void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
+                      const RunState &run, const Bed &bed, const AngularStress *angular,
+                      const FieldGrid *fields) {
+  Archive a;
+  a.put_text("config", results_toml(cfg));
+  std::ostringstream rng;
+  rng << bed.rng;
+  const PackingInfo &info = bed.info;
+  json j = {
+      {"phase", run.phase},
+      {"prepare", {{"stage", run.prepare.stage},
+                   {"pour", pour_json(run.prepare.pour)},
+                   {"settle", settle_json(run.prepare.settle)}}},
+      {"settle_no_gravity", settle_json(run.settle_no_gravity)},
+      {"settled", run.settled},
+      {"measure", measure_json(run.measure)},
+      {"n_drive", run.n_drive},
+      {"step0", run.step0},
+      {"k", run.k},
+      {"particle_steps_drive0", run.particle_steps_drive0},
+      {"wall_before", run.wall_before},
+      {"drive_wall_before", run.drive_wall_before},
+      {"bed",
+       {{"bottom", {info.bottom_begin, info.bottom_end}},
+        {"lid", {info.lid_begin, info.lid_end}},
+        {"next_id", info.next_id},
+        {"has_cylinder", info.has_cylinder},
+        {"rng", rng.str()},
+        {"series_every", bed.series_every},
+        {"particle_steps", bed.particle_steps},
+        {"settled", bed.settled}}},
+      {"angular_samples", angular ? angular->samples() : 0},
+      {"fields_samples", fields ? fields->samples() : 0},
+  };
+  if (angular) {
+    const AngularStress::Sums s = angular->sums();
+    j["angular"] = {{"length", s.length}, {"diameter", s.diameter}};
+    a.put("angular.fx", s.fx), a.put("angular.fy", s.fy), a.put("angular.fz", s.fz);
+  }
+  if (fields) a.put("fields.sums", fields->sums());
+  a.put_text("run", j.dump());
+  a.put_text("series", bed.series);
+  std::vector<std::int64_t> step, contacts;
+  std::vector<double> time, disp, drag, lift, fy;
+  for (const ForceRow &r : run.rows) {
+    step.push_back(r.step), contacts.push_back(r.contacts);
+    time.push_back(r.time), disp.push_back(r.displacement), drag.push_back(r.drag);
+    lift.push_back(r.lift), fy.push_back(r.force_y);
+  }
+  a.put("rows.step", step), a.put("rows.contacts", contacts), a.put("rows.time", time);
+  a.put("rows.displacement", disp), a.put("rows.drag", drag), a.put("rows.lift", lift);
+  a.put("rows.force_y", fy);
+  put_state(a, "sim.", bed.sim.state());
+  a.write(file, kCheckpointFormat, kCheckpointVersion);
+}
+
+Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
+                           const StudyGeometry &geo) {
+  const auto bad = [&](const std::string &what) {
+    return InputError(fmt::format("cannot resume from {}: {}", file.string(), what));
+  };
+  Archive a;
+  try {
+    a = Archive::read(file, kCheckpointFormat, kCheckpointVersion);
+  } catch (const std::exception &e) {
+    throw bad(e.what());
+  }
+  Checkpoint c;
+  try {
+    const std::string stored = a.text("config"), now = results_toml(cfg);
+    if (stored != now)
+      throw bad("it was written for another config (" + first_difference(stored, now) +
+                "); resume with the config of the run, or start a new run in another folder");
+    const json j = json::parse(a.text("run"));
+    RunState &r = c.run;
+    r.phase = j.at("phase");
+    r.prepare.stage = j.at("prepare").at("stage");
+    r.prepare.pour = pour_from(j.at("prepare").at("pour"));
+    r.prepare.settle = settle_from(j.at("prepare").at("settle"));
+    r.settle_no_gravity = settle_from(j.at("settle_no_gravity"));
+    r.settled = j.at("settled");
+    r.measure = measure_from(j.at("measure"));
+    r.n_drive = j.at("n_drive"), r.step0 = j.at("step0"), r.k = j.at("k");
+    r.particle_steps_drive0 = j.at("particle_steps_drive0");
+    r.wall_before = j.at("wall_before"), r.drive_wall_before = j.at("drive_wall_before");
+    const auto step = a.int64s("rows.step"), contacts = a.int64s("rows.contacts");
+    const auto time = a.doubles("rows.time"), disp = a.doubles("rows.displacement");
+    const auto drag = a.doubles("rows.drag"), lift = a.doubles("rows.lift");
+    const auto fy = a.doubles("rows.force_y");
+    const std::size_t n = step.size();
+    if (contacts.size() != n || time.size() != n || disp.size() != n || drag.size() != n ||
+        lift.size() != n || fy.size() != n)
+      throw bad("the force rows are malformed");
+    for (std::size_t k = 0; k < n; ++k)
+      r.rows.push_back({step[k], time[k], disp[k], drag[k], lift[k], fy[k], contacts[k]});
+
+    const json &b = j.at("bed");
+    PackingInfo info;
+    info.bottom_begin = b.at("bottom").at(0), info.bottom_end = b.at("bottom").at(1);
+    info.lid_begin = b.at("lid").at(0), info.lid_end = b.at("lid").at(1);
+    info.next_id = b.at("next_id"), info.has_cylinder = b.at("has_cylinder");
+    Simulation sim(study_setup(cfg, geo), get_state(a, "sim."));
+    c.bed.emplace(std::move(sim), info, 0);
+    std::istringstream rng(b.at("rng").get<std::string>());
+    rng >> c.bed->rng;
+    if (rng.fail()) throw bad("the random-number state is malformed");
+    c.bed->series_every = b.at("series_every");
+    c.bed->particle_steps = b.at("particle_steps");
+    c.bed->settled = b.at("settled");
+    c.bed->series = a.text("series");
+    if (j.contains("angular")) {
+      AngularStress::Sums s;
+      s.samples = j.at("angular_samples");
+      s.length = j.at("angular").at("length"), s.diameter = j.at("angular").at("diameter");
+      s.fx = a.doubles("angular.fx"), s.fy = a.doubles("angular.fy");
+      s.fz = a.doubles("angular.fz");
+      c.angular = std::move(s);
+    }
+    if (a.has("fields.sums")) {
+      c.field_sums = a.doubles("fields.sums");
+      c.field_samples = j.at("fields_samples");
+    }
+  } catch (const InputError &) {
+    throw;
+  } catch (const std::exception &e) {
+    throw bad(e.what());
+  }
+  return c;
+}
+
+} // namespace granlift::study

@@ -1,0 +1,243 @@
+// A study run killed (SIGKILL at a random moment, SIGTERM during the drive) and resumed with
+// --resume gives bitwise the final_state.csv, forces.csv, series.csv, stress_angular.csv,
+// fields sums and summary.json (but for its wall-clock and thread entries) of the run that was
+// never stopped. Runs the granlift binary as a user would. Tiny box: about 550 grains, 44,000
+// steps, a few seconds on one core per run.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+extern char **environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char *const kConfig = R"([study]
+mode = "lid"
+D_over_d = 3.3
+box_d = [10, 4, 20]
+depth_over_D = 2
+axis_height_over_D = 1.6
+lid_density_ratio = 60
+U0 = 0.05
+displacement_D = 0.4
+steady_after_D = 0.1
+seed = 3
+sample_every = 20
+[fields]
+grid = [10, 2, 20]
+every = 50
+[output]
+series_every = 500
+plots = false
+angular_every = 5
+[checkpoint]
+every = 700
+)";
+
+std::string read(const fs::path &p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// granlift with `args`, output to `log`; returns the pid.
+pid_t spawn(const std::vector<std::string> &args, const fs::path &log) {
+  std::vector<std::string> all = {GRANLIFT_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char *> argv;
+  for (std::string &a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  EXPECT_EQ(rc, 0) << "cannot start " << GRANLIFT_BINARY;
+  return pid;
+}
+
+// Exit status (128 + signal for a signal).
+int wait_for(pid_t pid) {
+  int st = 0;
+  waitpid(pid, &st, 0);
+  if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
+  return WEXITSTATUS(st);
+}
+
+int run(const std::vector<std::string> &args, const fs::path &log) {
+  return wait_for(spawn(args, log));
+}
+
+bool running(pid_t pid) {
+  int st = 0;
+  return waitpid(pid, &st, WNOHANG) == 0;
+}
+
+// Wait until `pred` holds or the process ended; false if it ended first (it is reaped then,
+// and its status is lost: the caller fails the test).
+template <class Pred> bool wait_until(pid_t pid, Pred &&pred) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!pred()) {
+    if (!running(pid)) return false;
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::minutes(5)) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+class StudyResume : public ::testing::Test {
+protected:
+  void SetUp() override {
+    dir = fs::temp_directory_path() /
+          ("granlift_resume_" + std::to_string(::getpid()) + "_" +
+           std::to_string(std::random_device{}()));
+    fs::create_directories(dir);
+    config = dir / "tiny.toml";
+    std::ofstream(config) << kConfig;
+  }
+  void TearDown() override {
+    if (!HasFailure()) fs::remove_all(dir);
+    else std::fprintf(stderr, "run folders kept in %s\n", dir.c_str());
+  }
+  std::vector<std::string> args(const fs::path &out, std::vector<std::string> extra = {}) const {
+    std::vector<std::string> a = {"run", config.string(), "--out", out.string(), "--threads", "1"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  }
+  fs::path dir, config;
+};
+
+nlohmann::json without_timing(nlohmann::json j) {
+  for (const char *k : {"wall_s", "drive_wall_s", "particle_steps_per_s",
+                        "drive_particle_steps_per_s"})
+    j.erase(k);
+  return j;
+}
+
+TEST_F(StudyResume, KilledAndResumedRunIsBitwiseTheUninterruptedRun) {
+  const fs::path straight = dir / "straight", broken = dir / "broken";
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(run(args(straight), dir / "straight.log"), 0) << read(dir / "straight.log");
+  const double straight_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_FALSE(fs::exists(straight / "checkpoint.h5")) << "removed at the end (keep = false)";
+
+  // 1. SIGKILL at a random moment after the first checkpoint (within the first 60 % of the
+  // straight run's time; tried again, sooner, if the run was faster and had finished).
+  const unsigned seed = std::random_device{}();
+  std::mt19937 rng(seed);
+  double fraction = std::uniform_real_distribution<double>(0.0, 0.6)(rng);
+  const fs::path log = dir / "broken.log";
+  bool killed = false;
+  for (int attempt = 0; attempt < 4 && !killed; ++attempt, fraction *= 0.3) {
+    SCOPED_TRACE("kill after " + std::to_string(fraction) + " of the run time (seed " +
+                 std::to_string(seed) + ")");
+    fs::remove_all(broken);
+    pid_t pid = spawn(args(broken), log);
+    ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(broken / "checkpoint.h5"); }))
+        << read(log);
+    std::this_thread::sleep_for(std::chrono::duration<double>(fraction * straight_s));
+    killed = running(pid);
+    if (killed) kill(pid, SIGKILL);
+    const int rc = wait_for(pid);
+    if (killed) EXPECT_EQ(rc, 128 + SIGKILL);
+  }
+  ASSERT_TRUE(killed) << "every run finished before its kill";
+
+  // 2. Resume, then SIGTERM once the drive has begun: a checkpoint, exit status 143.
+  pid_t pid = spawn(args(broken, {"--resume"}), log);
+  const auto in_drive = [&] {
+    const std::string t = read(broken / "log.txt");
+    const auto resumed = t.rfind("resumed from"), drive = t.rfind("\ndrive:");
+    return resumed != std::string::npos && drive != std::string::npos && drive > resumed;
+  };
+  if (wait_until(pid, in_drive)) {
+    kill(pid, SIGTERM);
+    EXPECT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
+    EXPECT_NE(read(broken / "log.txt").find("stopped by SIGTERM"), std::string::npos);
+    // 3. Resume to the end.
+    ASSERT_EQ(run(args(broken, {"--resume"}), log), 0) << read(log);
+  } // else the resumed run was killed during the drive and has finished already
+  ASSERT_TRUE(fs::exists(broken / "summary.json")) << read(log);
+  for (const char *name : {"final_state.csv", "forces.csv", "series.csv", "stress_angular.csv",
+                           "packing.csv", "packing.json"})
+    EXPECT_TRUE(read(straight / name) == read(broken / name)) << name << " differs";
+  EXPECT_EQ(without_timing(nlohmann::json::parse(read(straight / "summary.json"))),
+            without_timing(nlohmann::json::parse(read(broken / "summary.json"))));
+  for (const auto &e : fs::directory_iterator(broken))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos)
+        << "temporary file left: " << e.path();
+}
+
+TEST_F(StudyResume, PreviousRunsAreNeitherOverwrittenNorResumedByMistake) {
+  const fs::path out = dir / "run";
+  const fs::path log = dir / "log";
+  // Nothing to resume.
+  EXPECT_EQ(run(args(out, {"--resume"}), log), 2);
+  EXPECT_NE(read(log).find("no checkpoint.h5"), std::string::npos) << read(log);
+  // A SIGTERM early on leaves a checkpoint; the folder now holds a run.
+  pid_t pid = spawn(args(out), log);
+  ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(out / "checkpoint.h5"); })) << read(log);
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
+  fs::remove(log);
+  EXPECT_EQ(run(args(out), log), 2) << "a second run into the same folder";
+  EXPECT_NE(read(log).find("--overwrite"), std::string::npos) << read(log);
+  fs::remove(log);
+  EXPECT_EQ(run(args(out, {"--resume", "--set", "study.U0=0.04"}), log), 2);
+  EXPECT_NE(read(log).find("another config"), std::string::npos) << read(log);
+  EXPECT_NE(read(log).find("U0"), std::string::npos) << read(log);
+  // A damaged checkpoint is refused, not used.
+  const std::string good = read(out / "checkpoint.h5");
+  {
+    std::string bad = good;
+    bad[bad.size() / 2] = char(bad[bad.size() / 2] ^ 0x33);
+    std::ofstream(out / "checkpoint.h5", std::ios::binary) << bad;
+  }
+  fs::remove(log);
+  EXPECT_EQ(run(args(out, {"--resume"}), log), 2) << read(log);
+  std::ofstream(out / "checkpoint.h5", std::ios::binary) << good;
+  // --overwrite starts afresh.
+  fs::remove(log);
+  EXPECT_EQ(run(args(out, {"--overwrite"}), log), 0) << read(log);
+  EXPECT_TRUE(fs::exists(out / "summary.json"));
+  EXPECT_EQ(read(out / "log.txt").find("resumed"), std::string::npos);
+}
+
+} // namespace
+
+namespace {
+
+TEST_F(StudyResume, ABlowUpStopsTheRunWithADiagnosticAndExitStatus3) {
+  // An overlap limit far below the bed's ordinary overlaps (about 1e-3 d here) trips the check
+  // as soon as the first grains land: the plumbing of a real blow-up, without making one.
+  const fs::path out = dir / "run", log = dir / "log";
+  EXPECT_EQ(run(args(out, {"--set", "checks.max_overlap_d=1e-5"}), log), 3) << read(log);
+  const std::string text = read(log);
+  EXPECT_NE(text.find("blow-up at step"), std::string::npos) << text;
+  EXPECT_NE(text.find("overlap"), std::string::npos) << text;
+  EXPECT_NE(text.find("grain "), std::string::npos) << text;
+  EXPECT_NE(read(out / "log.txt").find("blow-up at step"), std::string::npos);
+}
+
+} // namespace
