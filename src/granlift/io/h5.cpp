@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -159,6 +160,16 @@ std::uint64_t read_u64_attribute(const File &f, const std::string &name) {
   if (attr.id < 0 || H5Aread(attr.id, H5T_NATIVE_UINT64, &v) < 0)
     fail(f.path(), "cannot read attribute " + name);
   return v;
+}
+
+double read_double_attribute(const File &f, const std::string &name) {
+  if (!has_attribute(f, name)) fail(f.path(), "no attribute " + name);
+  Handle attr(H5Aopen(f.id(), name.c_str(), H5P_DEFAULT), H5Aclose);
+  Handle space(H5Aget_space(attr.id), H5Sclose);
+  std::vector<double> v(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(space.id)));
+  if (attr.id < 0 || H5Aread(attr.id, H5T_NATIVE_DOUBLE, v.data()) < 0)
+    fail(f.path(), "cannot read attribute " + name);
+  return v[0];
 }
 
 std::string read_text_attribute(const File &f, const std::string &name) {

@@ -72,6 +72,7 @@ void write_attribute(const File &f, const std::string &name, const std::string &
 // Whole dataset, flattened; throws if it is missing or not of type T.
 template <class T> std::vector<T> read(const File &f, const std::string &name);
 std::uint64_t read_u64_attribute(const File &f, const std::string &name);
+double read_double_attribute(const File &f, const std::string &name); // the first value
 std::string read_text_attribute(const File &f, const std::string &name);
 bool has_attribute(const File &f, const std::string &name);
 

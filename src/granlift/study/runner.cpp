@@ -18,6 +18,7 @@
 
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
+#include "granlift/io/snapshot.hpp"
 #include "granlift/measure/angular_stress.hpp"
 #include "granlift/measure/coarse_grain.hpp"
 #include "granlift/study/checkpoint.hpp"
@@ -191,7 +192,8 @@ private:
 constexpr const char *kRunFiles[] = {
     "config.resolved.toml", "log.txt",      "packing.csv",        "packing.json",
     "forces.csv",           "summary.json", "stress_angular.csv", "fields.h5",
-    "fields.xdmf",          "series.csv",   "final_state.csv",    "checkpoint.h5"};
+    "fields.xdmf",          "series.csv",   "final_state.csv",    "checkpoint.h5",
+    "snapshots.xdmf"};
 
 std::string read_text(const fs::path &p) {
   std::ifstream f(p);
@@ -230,6 +232,7 @@ void prepare_output_folder(const fs::path &out, const StudyRunOptions &opt) {
   for (const std::string &name : previous)
     fs::remove(out / name, ec);
   fs::remove_all(out / "figures", ec);
+  fs::remove_all(out / "snapshots", ec);
   fs::create_directories(out, ec);
   if (ec)
     throw InputError(
@@ -388,8 +391,13 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       const double t = double(k) * cfg.dt;
       rows.push_back({k, t, s.U0 * t / geo.D, f[0], f[2], f[1], bed.sim.cylinder_contacts()});
     };
+    const auto snapshot = [&](std::int64_t k) {
+      if (cfg.output.snapshot_every > 0 && k % cfg.output.snapshot_every == 0)
+        write_particle_snapshot(out, bed.sim.particles(), k, double(k) * cfg.dt);
+    };
     if (run.k == 0 && rows.empty()) {
       sample_row(0);
+      snapshot(0);
       log.print("drive: {} steps, bottom{} at U0 = {:g} m/s along +x", n_drive,
                 has_lid(s.mode) ? " and lid" : "", s.U0);
     }
@@ -408,6 +416,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
         if (fields && k % cfg.fields.every == 0)
           fields->sample(bed.sim);
       }
+      snapshot(k);
       if (k % 500 == 0 || k == n_drive)
         progress.update(k, fmt::format("{:.2f} D, drag {:.4g} N, lift {:.4g} N", disp,
                                        rows.back().drag, rows.back().lift));

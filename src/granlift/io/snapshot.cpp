@@ -1,0 +1,139 @@
+#include "granlift/io/snapshot.hpp"
+
+#include <algorithm>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "granlift/io/h5.hpp"
+#include "granlift/io/particle_csv.hpp"
+
+namespace granlift {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string snapshot_name(std::int64_t step) { return fmt::format("particles_{:010d}.h5", step); }
+
+// Step of a snapshot file name, or -1.
+std::int64_t step_of(const std::string &name) {
+  if (name.size() != 23 || name.rfind("particles_", 0) != 0 || name.substr(20) != ".h5") return -1;
+  std::int64_t s = 0;
+  for (char c : name.substr(10, 10)) {
+    if (c < '0' || c > '9') return -1;
+    s = 10 * s + (c - '0');
+  }
+  return s;
+}
+
+struct Entry {
+  std::int64_t step;
+  double time;
+  std::size_t n;
+};
+
+std::string xdmf_index(const std::vector<Entry> &entries) {
+  std::string t = "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+                  "<Xdmf Version=\"2.0\">\n <Domain>\n"
+                  "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  for (const Entry &e : entries) {
+    const std::string h5 = "snapshots/" + snapshot_name(e.step);
+    const auto item = [&](const char *set, int components, const char *type, int precision) {
+      const std::string dims = components > 1 ? fmt::format("{} {}", e.n, components)
+                                              : std::to_string(e.n);
+      return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"{}\" "
+                         "Format=\"HDF\">{}:/{}</DataItem>",
+                         dims, type, precision, h5, set);
+    };
+    t += fmt::format("   <Grid Name=\"step {}\" GridType=\"Uniform\">\n"
+                     "    <Time Value=\"{:.17g}\"/>\n"
+                     "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\"/>\n"
+                     "    <Geometry GeometryType=\"XYZ\">\n     {}\n    </Geometry>\n",
+                     e.step, e.time, e.n, item("position", 3, "Float", 8));
+    for (const char *v : {"velocity", "angular_velocity", "force"})
+      t += fmt::format("    <Attribute Name=\"{}\" AttributeType=\"Vector\" Center=\"Node\">\n"
+                       "     {}\n    </Attribute>\n",
+                       v, item(v, 3, "Float", 8));
+    t += fmt::format("    <Attribute Name=\"diameter\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+                     "     {}\n    </Attribute>\n",
+                     item("diameter", 1, "Float", 8));
+    t += fmt::format("    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+                     "     {}\n    </Attribute>\n",
+                     item("id", 1, "Int", 8));
+    t += fmt::format("    <Attribute Name=\"group\" AttributeType=\"Scalar\" Center=\"Node\">\n"
+                     "     {}\n    </Attribute>\n",
+                     item("group", 1, "UChar", 1));
+    t += "   </Grid>\n";
+  }
+  t += "  </Grid>\n </Domain>\n</Xdmf>\n";
+  return t;
+}
+
+} // namespace
+
+void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::int64_t step,
+                             double time) {
+  const fs::path dir = run_dir / "snapshots";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
+  const std::size_t n = p.size();
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t(0));
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  const auto triple = [&](const std::vector<double> &a, const std::vector<double> &b,
+                          const std::vector<double> &c) {
+    std::vector<double> out(3 * n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = order[k];
+      out[3 * k] = a[i], out[3 * k + 1] = b[i], out[3 * k + 2] = c[i];
+    }
+    return out;
+  };
+  std::vector<std::int64_t> id(n);
+  std::vector<double> diameter(n);
+  std::vector<std::uint8_t> group(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = order[k];
+    id[k] = p.id[i], diameter[k] = 2.0 * p.radius[i], group[k] = p.group[i];
+  }
+  h5::write_atomic(dir / snapshot_name(step), [&](const h5::File &f) {
+    const hsize_t rows = n;
+    h5::write<std::int64_t>(f, "id", id);
+    h5::write<double>(f, "position", triple(p.x, p.y, p.z), {rows, 3});
+    h5::write<double>(f, "velocity", triple(p.vx, p.vy, p.vz), {rows, 3});
+    h5::write<double>(f, "angular_velocity", triple(p.wx, p.wy, p.wz), {rows, 3});
+    h5::write<double>(f, "force", triple(p.fx, p.fy, p.fz), {rows, 3});
+    h5::write<double>(f, "diameter", diameter);
+    h5::write<std::uint8_t>(f, "group", group);
+    h5::write_attribute(f, "step", std::uint64_t(step));
+    const double t[1] = {time};
+    h5::write_attribute(f, "time_s", std::span<const double>(t, 1));
+  });
+
+  // The index: every snapshot file up to this step, with its time and size from the file.
+  std::vector<Entry> entries;
+  for (const auto &e : fs::directory_iterator(dir, ec)) {
+    const std::int64_t s = step_of(e.path().filename().string());
+    if (s < 0 || s > step) continue;
+    if (s == step) {
+      entries.push_back({s, time, n});
+      continue;
+    }
+    try {
+      const h5::File f = h5::File::open_read(e.path());
+      entries.push_back({s, h5::read_double_attribute(f, "time_s"),
+                         h5::read<double>(f, "diameter").size()});
+    } catch (const std::exception &) {
+      // not a snapshot of this writer: left out of the index
+    }
+  }
+  std::sort(entries.begin(), entries.end(),
+            [](const Entry &a, const Entry &b) { return a.step < b.step; });
+  write_file_atomic(run_dir / "snapshots.xdmf", xdmf_index(entries));
+}
+
+} // namespace granlift
