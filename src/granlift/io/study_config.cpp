@@ -53,7 +53,7 @@ const ConfigSchema &schema() {
       {"time", {"dt"}},
       {"neighbor", {"skin"}},
       {"fields", {"enabled", "grid", "window_d", "every"}},
-      {"output", {"series_every", "plots", "angular_stress", "angular_every"}},
+      {"output", {"series_every", "plots", "angular_stress", "angular_every", "snapshot_every"}},
       {"checkpoint", {"every", "keep"}},
       {"checks", {"every", "max_overlap_d"}},
   };
@@ -293,6 +293,10 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   c.output.plots = out.boolean("plots", c.output.plots);
   c.output.angular_stress = out.boolean("angular_stress", c.output.angular_stress);
   c.output.angular_every = positive_integer(out, "angular_every", c.output.angular_every);
+  c.output.snapshot_every = out.integer("snapshot_every", c.output.snapshot_every);
+  require(c.output.snapshot_every >= 0,
+          fmt::format("'output.snapshot_every' must be >= 0 (0: no snapshots), got {}",
+                      c.output.snapshot_every));
 
   const SectionReader ck(root, "checkpoint");
   c.checkpoint.every = ck.integer("every", c.checkpoint.every);
@@ -396,9 +400,9 @@ std::string to_toml(const StudyConfig &c) {
                  format_double(c.fields.window_d), c.fields.every);
   fmt::format_to(out,
                  "\n[output]\nseries_every = {}\nplots = {}\nangular_stress = {}\n"
-                 "angular_every = {}\n",
+                 "angular_every = {}\nsnapshot_every = {}\n",
                  c.output.series_every, c.output.plots, c.output.angular_stress,
-                 c.output.angular_every);
+                 c.output.angular_every, c.output.snapshot_every);
   fmt::format_to(out, "\n[checkpoint]\nevery = {}\nkeep = {}\n", c.checkpoint.every,
                  c.checkpoint.keep);
   fmt::format_to(out, "\n[checks]\nevery = {}\nmax_overlap_d = {}\n", c.checks.every,

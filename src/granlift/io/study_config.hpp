@@ -72,6 +72,9 @@ struct StudyOutputSection {
   bool plots = true;                // call analysis/plot_run.py at the end when available
   bool angular_stress = true;       // stress_angular.csv (M = 64, 8 degrees)
   std::int64_t angular_every = 10;  // steps between angular-stress samples (steady window)
+  // Drive steps between particle snapshots for ParaView (io/snapshot.hpp: snapshots/ and
+  // snapshots.xdmf), the first at the start of the drive; 0: none.
+  std::int64_t snapshot_every = 0;
 };
 
 // Checkpoints (study/checkpoint.hpp): checkpoint.h5 in the run folder, rewritten atomically.
