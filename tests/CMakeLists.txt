@@ -24,3 +24,10 @@ endforeach()
 add_test(NAME analysis_plot_run
          COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis)
 set_tests_properties(analysis_plot_run PROPERTIES LABELS unit TIMEOUT 300)
+
+# ParaView (Debian's python3-paraview, with Xvfb) opens the snapshots and fields a study writes
+# and renders the grains.
+add_test(NAME paraview_open_study_output
+         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/paraview)
+set_tests_properties(paraview_open_study_output PROPERTIES LABELS invariance TIMEOUT 600
+                     ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>;OMP_NUM_THREADS=1")
