@@ -2,7 +2,8 @@
 # Shared install + build steps for scripts/test and scripts/demo. Source it, then call the
 # functions; it does nothing when sourced. Works from any working directory.
 #
-#   granlift_install_packages   Debian packages the build, the tests and the plotting need
+#   granlift_install_packages   Debian packages the build, the tests, the fuzzing (clang with
+#                               libFuzzer, scripts/fuzz) and the plotting need
 #   granlift_build [cmake args] configure (Release, portable) into build/ and compile
 #   granlift_setup [cmake args] both, in that order
 #
@@ -20,6 +21,7 @@ GRANLIFT_APT_PACKAGES=(
   libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev libhdf5-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy python3-matplotlib python3-h5py
+  clang libclang-rt-14-dev
   ca-certificates
 )
 

@@ -10,6 +10,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -26,6 +27,18 @@ Result run_granlift(const std::string &args) {
   std::string out;
   std::array<char, 4096> buf;
   while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  const int st = pclose(pipe);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+// The same, for a shell command line (its own redirections and limits).
+Result run_granlift_sh(const std::string &command) {
+  const std::string cmd = "(" + command + ") 2>&1";
+  FILE *pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe))
+    out.append(buf.data(), n);
   const int st = pclose(pipe);
   return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
 }
@@ -132,6 +145,90 @@ TEST_F(CliTest, ParticleOutsideTheBoxIsNamed) {
   const Result r = run_granlift("run " + (dir / "run.toml").string());
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("41"), std::string::npos) << r.output;
+}
+
+// Bad input of every kind: one line naming the key, value or line, and exit status 2.
+TEST_F(CliTest, BadInputGivesOneLineNamingItAndStatus2) {
+  const std::string good_state = "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n"
+                                 "1,0.004,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n"
+                                 "2,0.006,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n";
+  const std::vector<std::array<std::string, 3>> bad = {
+      // {config, state CSV, part of the message}
+      {"[domain]\nx = [0.0, 0.012]\ny = [0.0, 0.012]\nz = [0.0, 0.012]\n[time]\nsteps = 1\n",
+       good_state, "missing required section [particles]"},
+      {config("[gravity]\ng = \"down\"\n"), good_state,
+       "'gravity.g' must be an array of 3 numbers [gx, gy, gz], got string \"down\""},
+      {config("[cylinder]\ncenter = [0.006]\ndiameter = 0.004\n"), good_state,
+       "'cylinder.center' must be an array of 2 numbers"},
+      {config("[cylinder]\ncenter = [0.006, 0.001]\ndiameter = 0.004\n"), good_state,
+       "'cylinder' of diameter 0.004 at z = 0.001 reaches outside the domain z range"},
+      {config("[material]\ndiameter = -0.0015\n"), good_state,
+       "'material.diameter' must be > 0, got -0.0015"},
+      {config(),
+       "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n"
+       "1,0.004,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n"
+       "1,0.008,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n",
+       "state.csv:3: duplicate id 1 (first on line 2)"},
+      {config(),
+       "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n"
+       "1,0.004,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n"
+       "2,0.005,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n",
+       "particles id 1 and id 2 overlap by 0.333 of the smaller diameter"},
+      {config(),
+       "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n"
+       "1,0.004,0.006,0.00075,0,0,0,0,0,0,1.5,2500\n",
+       "particle id 1 (diameter 1.5 m) overlaps its own periodic image"}, // mm, not m
+  };
+  for (const auto &[cfg, state, expected] : bad) {
+    SCOPED_TRACE(expected);
+    write("run.toml", cfg);
+    write("state.csv", state);
+    const Result r =
+        run_granlift("run " + (dir / "run.toml").string() + " --out " + (dir / "out").string());
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_EQ(r.output.rfind("granlift: error: ", 0), 0u) << r.output;
+  }
+}
+
+TEST_F(CliTest, UnusableOutputFolderIsStatus2NamingIt) {
+  write("run.toml", config());
+  write("taken", "a file, not a folder");
+  Result r = run_granlift("run " + (dir / "run.toml").string() + " --out " +
+                          (dir / "taken" / "out").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot create output folder '" + (dir / "taken" / "out").string()),
+            std::string::npos)
+      << r.output;
+  if (fs::is_directory("/proc/self")) { // a folder that exists but takes no files, even for root
+    r = run_granlift("run " + (dir / "run.toml").string() + " --out /proc");
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("cannot write '/proc/config.resolved.toml'"), std::string::npos)
+        << r.output;
+  }
+}
+
+// A file-size limit (ulimit -f, SIGXFSZ ignored) fails write() with EFBIG, the way a full disk
+// fails it with ENOSPC: a non-zero status, one line naming the file and the reason, no
+// temporary file left behind.
+TEST_F(CliTest, AFailedWriteOfAnOutputIsNamedAndLeavesNoPartialFile) {
+  write("run.toml", config());
+  const fs::path out = dir / "out";
+  const std::string cmd = "trap '' XFSZ; ulimit -f 8; exec " + std::string(GRANLIFT_BINARY) +
+                          " run " + (dir / "run.toml").string() + " --out " + out.string() +
+                          " --set time.steps=20000 --set output.every=1";
+  const Result r = run_granlift_sh(cmd);
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.status, 2) << r.output; // not an input error
+  EXPECT_NE(r.output.find("cannot write '" + (out / "series.csv").string() +
+                          "': write failed: File too large"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(fs::exists(out / "config.resolved.toml"));
+  EXPECT_FALSE(fs::exists(out / "series.csv"));
+  for (const auto &e : fs::directory_iterator(out))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
 }
 
 TEST_F(CliTest, CheckPrintsTableOne) {

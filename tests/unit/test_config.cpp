@@ -260,15 +260,27 @@ TEST(RunConfigErrors, WrongTypesNameTheKeyAndTheExpectedType) {
 
 TEST(RunConfigErrors, MissingRequiredKeysAreNamed) {
   EXPECT_EQ(error_of("[time]\nsteps = 1\n[particles]\nfile = \"s.csv\"\n"),
-            "missing required key 'domain.x' (an array of 2 numbers [lo, hi])");
+            "missing required section [domain] (with key 'domain.x': an array of 2 numbers "
+            "[lo, hi])");
+  const std::string no_x = "[domain]\ny = [0, 1]\nz = [0, 1]\n[time]\nsteps = 1\n"
+                           "[particles]\nfile = \"s.csv\"\n";
+  EXPECT_EQ(error_of(no_x), "missing required key 'domain.x' (an array of 2 numbers [lo, hi])");
+  EXPECT_EQ(error_of(""), "missing required section [domain] (with key 'domain.x': an array of "
+                          "2 numbers [lo, hi])");
   const std::string no_z = "[domain]\nx = [0, 1]\ny = [0, 1]\n[time]\nsteps = 1\n"
                            "[particles]\nfile = \"s.csv\"\n";
   EXPECT_TRUE(contains(error_of(no_z), "missing required key 'domain.z'"));
   const std::string no_steps =
       "[domain]\nx = [0, 1]\ny = [0, 1]\nz = [0, 1]\n[particles]\nfile = \"s.csv\"\n";
-  EXPECT_EQ(error_of(no_steps), "missing required key 'time.steps' (an integer)");
+  EXPECT_EQ(error_of(no_steps),
+            "missing required section [time] (with key 'time.steps': an integer)");
+  EXPECT_EQ(error_of(no_steps + "[time]\ndt = 1e-5\n"),
+            "missing required key 'time.steps' (an integer)");
   const std::string no_file = "[domain]\nx = [0, 1]\ny = [0, 1]\nz = [0, 1]\n[time]\nsteps = 1\n";
-  EXPECT_EQ(error_of(no_file), "missing required key 'particles.file' (a string)");
+  EXPECT_EQ(error_of(no_file),
+            "missing required section [particles] (with key 'particles.file': a string)");
+  EXPECT_EQ(error_of(no_file + "[particles]\n"),
+            "missing required key 'particles.file' (a string)");
   EXPECT_TRUE(contains(error_of(minimal, {"particles.file=\"\""}), "'particles.file'"));
 }
 
@@ -360,6 +372,57 @@ TEST(RunConfigErrors, CylinderNeedsBothKeysAPositiveDiameterAndItsAxisInTheDomai
                        "'cylinder.center' x = 0.15 lies outside the domain x range [0, 0.1]"));
   EXPECT_TRUE(contains(error_of(minimal + "[cylinder]\ncenter = [0.05, 0.25]\ndiameter = 0.005\n"),
                        "'cylinder.center' z = 0.25 lies outside the domain z range (0, 0.2)"));
+}
+
+TEST(RunConfigErrors, CylinderMustLieWhollyInTheDomainAboveTheWallAndFitThePeriod) {
+  // minimal: x [0, 0.1], z [0, 0.2], grains of 1.5 mm.
+  const std::string cyl = "[cylinder]\ncenter = [0.05, 0.1]\ndiameter = 0.01\n";
+  EXPECT_EQ(error_of(minimal + cyl), "");
+  EXPECT_EQ(error_of(minimal + cyl, {"cylinder.center=[0.05, 0.004]"}),
+            "'cylinder' of diameter 0.01 at z = 0.004 reaches outside the domain z range [0, 0.2]");
+  EXPECT_EQ(error_of(minimal + cyl, {"cylinder.center=[0.05, 0.197]"}),
+            "'cylinder' of diameter 0.01 at z = 0.197 reaches outside the domain z range [0, 0.2]");
+  EXPECT_EQ(
+      error_of(minimal + cyl + "[bottom_wall]\nz = 0.02\n", {"cylinder.center=[0.05, 0.024]"}),
+      "'cylinder' of diameter 0.01 at z = 0.024 cuts the bottom wall at z = 0.02");
+  EXPECT_TRUE(contains(error_of(minimal + cyl, {"cylinder.diameter=0.0990"}),
+                       "'cylinder.diameter' = 0.099 m does not fit the periodic domain"));
+  EXPECT_TRUE(contains(error_of(minimal + cyl, {"cylinder.diameter=0.0990"}), "Lx = 0.1 m"));
+  EXPECT_EQ(error_of(minimal + cyl, {"cylinder.diameter=0.098"}), "");
+}
+
+// Every size, count and interval that must be positive, through an override of each.
+TEST(RunConfigErrors, ZeroAndNegativeSizesAndIntervalsAreRefused) {
+  const std::string cyl = "[cylinder]\ncenter = [0.05, 0.1]\ndiameter = 0.01\n";
+  for (const auto &[ov, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"material.diameter=-1e-3", "'material.diameter' must be > 0, got -0.001"},
+           {"time.dt=0.0", "'time.dt' must be > 0, got 0"},
+           {"output.every=-5", "'output.every' must be > 0, got -5"},
+           {"cylinder.diameter=-0.01", "'cylinder.diameter' must be > 0, got -0.01"},
+           {"domain.x=[0.1, 0.1]", "'domain.x' must have lo < hi, got [0.1, 0.1]"},
+       }) {
+    SCOPED_TRACE(ov);
+    EXPECT_EQ(error_of(minimal + cyl, {ov}), expected);
+  }
+}
+
+TEST(RunConfigErrors, WrongTypesInEverySectionNameTheKey) {
+  const std::string cyl = "[cylinder]\ncenter = [0.05, 0.1]\ndiameter = 0.01\n";
+  for (const auto &[ov, expected] : std::vector<std::pair<std::string, std::string>>{
+           {"cylinder.center=[0.05]",
+            "'cylinder.center' must be an array of 2 numbers [x, z], got array of 1 element"},
+           {"cylinder.diameter=\"5 mm\"",
+            "'cylinder.diameter' must be a number, got string \"5 mm\""},
+           {"bottom_wall.velocity=[1, 0]",
+            "'bottom_wall.velocity' must be an array of 3 numbers [vx, vy, 0], got array of 2 "
+            "elements"},
+           {"neighbor.skin=[1]", "'neighbor.skin' must be a number, got array of 1 element"},
+           {"time.dt=1e-5s", "'time.dt' must be a number, got string \"1e-5s\""},
+           {"material.density=2020-01-01", "'material.density' must be a number, got date"},
+       }) {
+    SCOPED_TRACE(ov);
+    EXPECT_EQ(error_of(minimal + cyl + "[bottom_wall]\nz = 0.0\n", {ov}), expected);
+  }
 }
 
 TEST(RunConfigOverrides, ValuesAreParsedAsToml) {
@@ -460,6 +523,44 @@ TEST(RunConfigErrors, SyntaxErrorsGiveFileLineAndColumn) {
     EXPECT_TRUE(contains(std::string(e.what()), "TOML syntax error"));
   }
   EXPECT_TRUE(contains(error_of("[time]\nsteps = = 3\n"), "<config>:2:"));
+}
+
+// toml++ 3.3 reaches __builtin_unreachable when it asks whether some code points (U+00A1..U+0499
+// among them) are whitespace; parse_toml keeps them away from it without changing any value.
+TEST(RunConfigUnicode, NonAsciiTextInCommentsAndStringsKeepsItsValue) {
+  const std::string domain = "[domain]\nx = [0, 1]\ny = [0, 1]\nz = [0, 1]\n[time]\nsteps = 1\n";
+  const RunConfig a =
+      parse_run_config("# SPEC \u00a7 3, \u03c1*g/\u03c1g \u2200\n" + domain +
+                           "[particles] # \u00e9\nfile = \"donn\u00e9es \u00a7 \u2200.csv\"\n",
+                       "/base");
+  EXPECT_EQ(a.particles_file, fs::path("/base/donn\u00e9es \u00a7 \u2200.csv"));
+  // After a line-ending backslash of a multi-line string, where toml++ tests for whitespace.
+  const RunConfig b =
+      parse_run_config(domain + "[particles]\nfile = \"\"\"a/\\\n   \u00a7b.csv\"\"\"\n", "/base");
+  EXPECT_EQ(b.particles_file, fs::path("/base/a/\u00a7b.csv"));
+  // Literal strings keep code points outside toml++'s broken table.
+  EXPECT_EQ(parse_run_config(domain + "[particles]\nfile = '\u2200.csv'\n", "/base").particles_file,
+            fs::path("/base/\u2200.csv"));
+  // Overrides: a bare word or a TOML string.
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\u00e9.csv"}).particles_file,
+            fs::path("/base/\u00e9.csv"));
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\"\u00a7.csv\""}).particles_file,
+            fs::path("/base/\u00a7.csv"));
+}
+
+TEST(RunConfigUnicode, NonAsciiWhereTomlHasNoneIsASyntaxErrorWithItsPlace) {
+  EXPECT_EQ(error_of("[time]\nsteps = 1\u00e9\n"),
+            "<config>:2:10: TOML syntax error: unexpected non-ASCII character outside a string "
+            "or comment");
+  EXPECT_EQ(error_of("\ufedf = 1\n"), "<config>:1:1: TOML syntax error: unexpected non-ASCII "
+                                      "character outside a string or comment");
+  EXPECT_EQ(error_of("a = \"\\\u00e9\"\n"),
+            "<config>:1:7: TOML syntax error: invalid escape sequence (escapes are \\b \\t \\n "
+            "\\f \\r \\\" \\\\ \\uXXXX \\UXXXXXXXX)");
+  EXPECT_EQ(error_of(minimal + "[output]\nx = 'caf\u00e9'\n"),
+            "<config>:12:9: TOML syntax error: U+00E9 in a 'literal string' is not supported by "
+            "this build's TOML parser (toml++ 3.3); write the string in double quotes with "
+            "\\u00E9");
 }
 
 TEST(RunConfigToml, FullConfigRoundTrips) {

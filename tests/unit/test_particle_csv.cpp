@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
@@ -117,10 +118,10 @@ void expect_same(const Particles &a, const Particles &b) {
 
 TEST_F(ParticleCsv, ReadsEveryColumnAndDerivesTheMass) {
   const Particles p = read_particle_csv(
-      file(header + "7,0.1,0.2,0.3,1,2,3,4,5,6,0.0015,2500\n-2,1e-3,2e-3,3e-3,0,0,-1,0,0,0,2e-3,"
+      file(header + "7,0.1,0.2,0.3,1,2,3,4,5,6,0.0015,2500\n2,1e-3,2e-3,3e-3,0,0,-1,0,0,0,2e-3,"
                     "2600\n"));
   ASSERT_EQ(p.size(), 2u);
-  EXPECT_EQ(p.id, (std::vector<std::int64_t>{7, -2}));
+  EXPECT_EQ(p.id, (std::vector<std::int64_t>{7, 2}));
   EXPECT_EQ(p.x[0], 0.1);
   EXPECT_EQ(p.y[0], 0.2);
   EXPECT_EQ(p.z[0], 0.3);
@@ -224,6 +225,37 @@ TEST_F(ParticleCsv, DuplicateIdNamesBothLines) {
             where(4) + " duplicate id 7 (first on line 2)");
 }
 
+TEST_F(ParticleCsv, IdsOutsideTheEnginesRangeNameTheLine) {
+  EXPECT_EQ(error_of(header + "-1,0,0,0,0,0,0,0,0,0,0.001,2500\n"),
+            where(2) + " column 'id': -1 lies outside [0, 2^32)");
+  EXPECT_EQ(error_of(header + "4294967296,0,0,0,0,0,0,0,0,0,0.001,2500\n"),
+            where(2) + " column 'id': 4294967296 lies outside [0, 2^32)");
+  EXPECT_EQ(read_particle_csv(file(header + "4294967295,0,0,0,0,0,0,0,0,0,0.001,2500\n")).id[0],
+            4294967295);
+}
+
+// 1/m and 1/I feed the integrator: a diameter whose cube under- or overflows is refused.
+TEST_F(ParticleCsv, GrainsWhoseMassIsNotARepresentableNumberAreRefused) {
+  EXPECT_TRUE(contains(error_of(header + "1,0,0,0,0,0,0,0,0,0,1e-120,2500\n"),
+                       where(2) + " diameter 1e-120 and density 2500 give a grain mass of"));
+  EXPECT_TRUE(contains(error_of(header + "1,0,0,0,0,0,0,0,0,0,1e120,2500\n"),
+                       where(2) + " diameter 1e120"));
+  EXPECT_TRUE(contains(error_of(header + "1,0,0,0,0,0,0,0,0,0,0.001,1e-320\n"), where(2)));
+}
+
+TEST_F(ParticleCsv, TextAndFileGiveTheSameStoreAndTheSameMessages) {
+  const std::string text = header + "3,0.1,0.2,0.3,1,2,3,4,5,6,0.0015,2500\n"
+                                    "1,0.4,0.5,0.6,0,0,0,0,0,0,0.002,2600\n";
+  expect_same(parse_particle_csv(text, "mem"), read_particle_csv(file(text)));
+  try {
+    parse_particle_csv(header + "1,0,0,0,0,0,0,0,0,0,0.001\n", "mem.csv");
+    FAIL() << "no error for a short row";
+  } catch (const InputError &e) {
+    EXPECT_EQ(std::string(e.what()), "mem.csv:2: expected 12 fields, got 11");
+  }
+  EXPECT_THROW(parse_particle_csv("", "x"), InputError);
+}
+
 TEST_F(ParticleCsv, EmptyAndMissingFilesAreErrors) {
   EXPECT_TRUE(contains(error_of("\n\n"), "empty file"));
   const fs::path absent = dir.path() / "absent.csv";
@@ -240,8 +272,9 @@ Particles two_particles() {
   const double pos[3] = {0.01, 0.02, 0.03};
   const double vel[3] = {0, 0, 0};
   const double omega[3] = {0, 0, 0};
+  const double above[3] = {0.01, 0.02, 0.06};
   p.push_back(42, pos, vel, omega, 0.0015, 2500);
-  p.push_back(43, pos, vel, omega, 0.0015, 2500);
+  p.push_back(43, above, vel, omega, 0.0015, 2500);
   return p;
 }
 
@@ -277,6 +310,85 @@ TEST(CheckParticlesInBox, RefusesNonFiniteCoordinatesNamingTheId) {
   } catch (const InputError &e) {
     EXPECT_TRUE(contains(std::string(e.what()), "particle id 42: non-finite position"));
   }
+}
+
+// Two grains of diameter d along x with their centres `gap` apart, in a 1 cm box.
+Particles pair_at(double gap, double d = 0.0015, double x0 = 0.004) {
+  Particles p;
+  const double zero[3] = {0, 0, 0};
+  const double a[3] = {x0, 0.005, 0.005}, b[3] = {x0 + gap, 0.005, 0.005};
+  p.push_back(7, a, zero, zero, d, 2500);
+  p.push_back(9, b, zero, zero, d, 2500);
+  return p;
+}
+
+std::string overlap_error(const Particles &p, const Box &box) {
+  try {
+    check_particles_in_box(p, box);
+  } catch (const InputError &e) {
+    return e.what();
+  }
+  return {};
+}
+
+TEST(CheckParticleOverlaps, OverlapsAboveATenthOfTheSmallerDiameterAreRefusedNamingBothIds) {
+  const Box box = make_box(0.01, 0.01, 0.01);
+  const double d = 0.0015;
+  EXPECT_EQ(overlap_error(pair_at(d - 0.09 * d), box), "");
+  const std::string message = overlap_error(pair_at(d - 0.2 * d), box);
+  EXPECT_TRUE(contains(message, "particles id 7 and id 9 overlap by 0.2 of the smaller diameter"));
+  EXPECT_TRUE(contains(message, "at most 0.1 is accepted"));
+  EXPECT_EQ(kMaxInputOverlap, 0.1);
+  // A grain listed twice at the same place.
+  EXPECT_TRUE(contains(overlap_error(pair_at(0.0), box), "overlap by 1 of the smaller diameter"));
+  // The fraction is of the smaller grain: a small grain half inside a large one.
+  Particles mixed;
+  const double zero[3] = {0, 0, 0};
+  const double a[3] = {0.005, 0.005, 0.005}, b[3] = {0.005 + 0.002, 0.005, 0.005};
+  mixed.push_back(1, a, zero, zero, 0.004, 2500);
+  mixed.push_back(2, b, zero, zero, 0.001, 2500); // overlap 0.0005 = 0.5 of 1 mm
+  EXPECT_TRUE(contains(overlap_error(mixed, box), "overlap by 0.5 of the smaller diameter"));
+}
+
+TEST(CheckParticleOverlaps, PeriodicImagesAlongXAndYCountButNotAlongZ) {
+  const Box box = make_box(0.01, 0.01, 0.01);
+  const double d = 0.0015;
+  // Centres 0.0007 and 0.0095: 0.0012 apart through the periodic boundary in x.
+  Particles p = pair_at(0.0088, d, 0.0007);
+  EXPECT_TRUE(contains(overlap_error(p, box), "particles id 7 and id 9 overlap by 0.2"));
+  // Outside the box along x (the caller wraps later): the same pair.
+  p.x[1] -= 0.03;
+  EXPECT_TRUE(contains(overlap_error(p, box), "particles id 7 and id 9"));
+  // Along z the box is bounded: grains at the bottom and the top do not touch.
+  Particles q;
+  const double zero[3] = {0, 0, 0};
+  const double lo[3] = {0.005, 0.005, 0.0005}, hi[3] = {0.005, 0.005, 0.0095};
+  q.push_back(1, lo, zero, zero, d, 2500);
+  q.push_back(2, hi, zero, zero, d, 2500);
+  EXPECT_EQ(overlap_error(q, box), "");
+}
+
+TEST(CheckParticleOverlaps, FindsTheOneOverlapAmongManyGrainsAndCopesWithExtremeSizes) {
+  // A square lattice of 20 x 20 x 5 grains, spacing 1.01 d; then one grain moved onto another.
+  const double d = 0.0015, s = 1.01 * d;
+  const Box box = make_box(20 * s, 20 * s, 10 * s);
+  Particles p;
+  const double zero[3] = {0, 0, 0};
+  std::int64_t id = 0;
+  for (int k = 0; k < 5; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 20; ++i) {
+        const double pos[3] = {(i + 0.5) * s, (j + 0.5) * s, (k + 0.5) * s};
+        p.push_back(id++, pos, zero, zero, d, 2500);
+      }
+  EXPECT_EQ(overlap_error(p, box), "");
+  p.x[1234] += 0.5 * d;
+  EXPECT_TRUE(contains(overlap_error(p, box), "particles id 1234 and id 1235 overlap"));
+  // Grains far smaller than the box, or larger than it: no grid blow-up, no false alarm.
+  Particles tiny = pair_at(1e-9, 1e-12);
+  EXPECT_EQ(overlap_error(tiny, make_box(1.0, 1.0, 1.0)), "");
+  Particles huge = pair_at(0.001, 1.0);
+  EXPECT_TRUE(contains(overlap_error(huge, make_box(0.01, 0.01, 0.01)), "overlap"));
 }
 
 Particles random_particles(std::size_t n, std::uint64_t seed) {
@@ -340,15 +452,73 @@ TEST_F(ParticleCsv, AtomicWritesLeaveNoTemporaryFileBehind) {
   EXPECT_EQ(dir.entries(), (std::vector<std::string>{"notes.txt", "out.csv"}));
 }
 
-TEST_F(ParticleCsv, WriteIntoAMissingFolderThrowsNamingTheFile) {
+TEST_F(ParticleCsv, WriteIntoAMissingFolderIsAnInputErrorNamingTheFile) {
   const fs::path f = dir.path() / "no" / "such" / "out.csv";
   try {
     write_file_atomic(f, "text");
     FAIL() << "no error for a missing folder";
-  } catch (const std::runtime_error &e) {
-    EXPECT_TRUE(contains(std::string(e.what()), f.string()));
+  } catch (const InputError &e) {
+    EXPECT_TRUE(contains(std::string(e.what()), "cannot write '" + f.string() + "'"));
+    EXPECT_TRUE(contains(std::string(e.what()), "No such file or directory"));
   }
   EXPECT_TRUE(dir.entries().empty());
+}
+
+// A folder that takes no new files (here /proc: creating a file fails even for root).
+TEST_F(ParticleCsv, WriteIntoAFolderThatTakesNoFilesIsAnInputError) {
+  if (!fs::is_directory("/proc/self"))
+    GTEST_SKIP() << "no /proc";
+  try {
+    write_file_atomic("/proc/granlift_test.txt", "text");
+    FAIL() << "no error for /proc";
+  } catch (const InputError &e) {
+    EXPECT_TRUE(contains(std::string(e.what()), "cannot write '/proc/granlift_test.txt'"));
+  }
+}
+
+TEST_F(ParticleCsv, WriteIntoAReadOnlyFolderIsAnInputErrorAndKeepsThePreviousFile) {
+  if (::geteuid() == 0)
+    GTEST_SKIP() << "root writes into read-only folders";
+  const fs::path f = dir.path() / "ro" / "notes.txt";
+  fs::create_directory(dir.path() / "ro");
+  write_file_atomic(f, "old\n");
+  fs::permissions(dir.path() / "ro", fs::perms::owner_read | fs::perms::owner_exec);
+  try {
+    write_file_atomic(f, "new\n");
+    ADD_FAILURE() << "no error for a read-only folder";
+  } catch (const InputError &e) {
+    EXPECT_TRUE(contains(std::string(e.what()), "Permission denied"));
+  }
+  fs::permissions(dir.path() / "ro", fs::perms::owner_all);
+  EXPECT_EQ(read_text(f), "old\n");
+}
+
+// /dev/full fails every write with ENOSPC: what a full disk does.
+TEST(WriteAll, AFullDiskIsAnOutputErrorNamingTheFileAndTheReason) {
+  const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
+  if (fd < 0)
+    GTEST_SKIP() << "no /dev/full";
+  try {
+    detail::write_all(fd, std::string(10000, 'x'), "out/forces.csv");
+    ADD_FAILURE() << "no error on /dev/full";
+  } catch (const OutputError &e) {
+    EXPECT_EQ(std::string(e.what()),
+              "cannot write 'out/forces.csv': write failed: No space left on device");
+  }
+  ::close(fd);
+}
+
+TEST(WriteAll, WritesEveryByteToAnOpenFile) {
+  TempDir dir;
+  const fs::path f = dir.path() / "a.bin";
+  const int fd = ::open(f.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  std::string bytes(3 << 20, '\0');
+  for (std::size_t i = 0; i < bytes.size(); ++i)
+    bytes[i] = char(i * 7919 % 251);
+  detail::write_all(fd, bytes, f);
+  ::close(fd);
+  EXPECT_EQ(read_text(f), bytes);
 }
 
 TEST_F(ParticleCsv, WriteOntoAFolderFailsAndRemovesItsTemporaryFile) {
@@ -370,9 +540,10 @@ TEST_F(ParticleCsv, FailedWriteThrowsAndKeepsThePreviousFile) {
   bool threw = false;
   try {
     write_file_atomic(f, std::string(64 * 1024, 'x'));
-  } catch (const std::runtime_error &e) {
+  } catch (const OutputError &e) {
     threw = true;
-    EXPECT_TRUE(contains(std::string(e.what()), f.string()));
+    EXPECT_TRUE(contains(std::string(e.what()), "cannot write '" + f.string() + "'"));
+    EXPECT_TRUE(contains(std::string(e.what()), "File too large"));
   }
   ::setrlimit(RLIMIT_FSIZE, &saved);
   std::signal(SIGXFSZ, old_handler);

@@ -2,6 +2,7 @@
 // warnings, the resolved config.
 #include "granlift/io/study_config.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -104,6 +105,151 @@ TEST(StudyConfigErrors, WrongValuesNameTheKey) {
   EXPECT_TRUE(contains(error_of("[study]\nmode = \"lid\"\nbox_d = [48, 6, 30]\n"
                                 "depth_over_D = 3\n"),
                        "missing required key 'study.D_over_d'"));
+}
+
+// The geometry of study_geometry() (study/protocol.cpp): axis at x = Lx/2, z = axis_height_over_D
+// D; the top of the bottom monolayer at z = d; the target surface depth_over_D D above the axis.
+// minimal: D = 3.3 d, box 48 x 6 x 40 d, axis at 4 D = 13.2 d, surface at 7 D = 23.1 d.
+TEST(StudyConfigErrors, CylinderOutsideTheBoxOrBelowTheBedIsRefused) {
+  EXPECT_EQ(error_of(minimal + "axis_height_over_D = 0.6\n"),
+            "'study.axis_height_over_D' = 0.6 puts the cylinder within 2 d of the bottom layer: "
+            "at least 1.409");
+  EXPECT_EQ(error_of(minimal + "axis_height_over_D = 1.41\n"), "");
+  EXPECT_EQ(error_of(minimal + "axis_height_over_D = 12\n"),
+            "'study.axis_height_over_D' = 12 puts the top of the cylinder at 41.25 d, above the "
+            "box (Lz = 40 d)");
+  EXPECT_EQ(error_of(minimal, {"study.depth_over_D=9", "study.axis_height_over_D=4"}),
+            "'study.box_d' Lz = 40 d leaves no room to pour: the surface ends at 42.9 d "
+            "(axis_height_over_D + depth_over_D = 13 D), so Lz must be at least 46.9 d");
+  // The lid needs one more d than a free surface.
+  EXPECT_TRUE(contains(error_of(minimal, {"study.box_d=[48, 6, 27]"}),
+                       "'study.box_d' Lz = 27 d leaves no room to pour"));
+  EXPECT_EQ(error_of(minimal, {"study.box_d=[48, 6, 27]", "study.mode=free_surface"}), "");
+  EXPECT_EQ(error_of(minimal, {"study.D_over_d=46"}),
+            "'study.box_d' Lx = 48 d must exceed the cylinder diameter by 4 d (D = 46 d)");
+  EXPECT_TRUE(
+      contains(error_of(minimal, {"study.box_d=[4.5, 6, 40]", "study.D_over_d=0.5",
+                                  "study.axis_height_over_D=8", "study.polydispersity=0.4"}),
+               "'study.box_d' Lx = 4.5 d is too narrow"));
+}
+
+// Every size, count and interval that must be positive.
+TEST(StudyConfigErrors, ZeroAndNegativeSizesCountsAndIntervalsAreRefused) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"study.box_d=[0, 6, 40]", "'study.box_d' element 0 must be > 0, got 0"},
+      {"study.box_d=[48, -6, 40]", "'study.box_d' element 1 must be > 0, got -6"},
+      {"study.D_over_d=0", "'study.D_over_d' must be > 0, got 0"},
+      {"study.D_over_d=-3.3", "'study.D_over_d' must be > 0, got -3.3"},
+      {"study.depth_over_D=0", "'study.depth_over_D' must be >= 0.5"},
+      {"study.U0=0", "'study.U0' must be > 0 m/s, got 0"},
+      {"study.U0=-0.02", "'study.U0' must be > 0 m/s, got -0.02"},
+      {"study.displacement_D=0", "'study.displacement_D' must be > 0, got 0"},
+      {"study.displacement_D=-10", "'study.displacement_D' must be > 0, got -10"},
+      {"study.steady_after_D=-1", "'study.steady_after_D' must lie in [0, displacement_D"},
+      {"study.lid_density_ratio=0", "'study.lid_density_ratio' must be >= 1, got 0"},
+      {"study.lid_density_ratio=-100", "'study.lid_density_ratio' must be >= 1, got -100"},
+      {"study.sample_every=0", "'study.sample_every' must be > 0, got 0"},
+      {"study.settle_check_every=-200", "'study.settle_check_every' must be > 0, got -200"},
+      {"study.settle_window=0", "'study.settle_window' must be > 0, got 0"},
+      {"study.settle_max_steps=0", "'study.settle_max_steps' must be > 0, got 0"},
+      {"study.settle_energy=0", "'study.settle_energy' must be > 0, got 0"},
+      {"study.pour_energy=-1e-3", "'study.pour_energy' must be > 0, got -0.001"},
+      {"study.pour_slab_d=0", "'study.pour_slab_d' must be >= 2"},
+      {"study.pour_fill=0", "'study.pour_fill' must lie in (0, 0.35]"},
+      {"material.diameter=0", "'material.diameter' must be > 0, got 0"},
+      {"material.diameter=-1.5e-3", "'material.diameter' must be > 0, got -0.0015"},
+      {"time.dt=0", "'time.dt' must be > 0, got 0"},
+      {"neighbor.skin=-1e-4", "'neighbor.skin' must be >= 0, got -0.0001"},
+      {"fields.grid=[120, 0, 120]", "'fields.grid' element 1 must lie in [1, 4096], got 0"},
+      {"fields.grid=[-1, 3, 120]", "'fields.grid' element 0 must lie in [1, 4096], got -1"},
+      {"fields.window_d=0", "'fields.window_d' must be > 0, got 0"},
+      {"fields.every=0", "'fields.every' must be > 0, got 0"},
+      {"output.series_every=0", "'output.series_every' must be > 0, got 0"},
+      {"output.angular_every=-10", "'output.angular_every' must be > 0, got -10"},
+  };
+  for (const auto &[ov, expected] : cases) {
+    SCOPED_TRACE(ov);
+    EXPECT_TRUE(contains(error_of(minimal, {ov}), expected));
+  }
+  std::string by_size = minimal;
+  by_size.replace(by_size.find("D_over_d = 3.3"), 14, "cylinder_diameter = -0.005");
+  EXPECT_EQ(error_of(by_size), "'study.cylinder_diameter' must be > 0, got -0.005");
+}
+
+TEST(StudyConfigErrors, WrongTypesNameTheKeyAndTheExpectedType) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"study.box_d=[48, 6]", "'study.box_d' must be an array of 3 numbers [Lx, Ly, Lz] in grain "
+                              "diameters, got array of 2 elements"},
+      {"study.box_d=48", "'study.box_d' must be an array of 3 numbers"},
+      {"study.D_over_d=\"3.3\"", "'study.D_over_d' must be a number, got string \"3.3\""},
+      {"study.mode=3", "'study.mode' must be a string, got integer 3"},
+      {"study.seed=-1", "'study.seed' must be >= 0, got -1"},
+      {"study.packing_file=3", "'study.packing_file' must be a string, got integer 3"},
+      {"study.sample_every=1e2", "'study.sample_every' must be an integer, got floating-point 100"},
+      {"fields.grid=[10, 10]", "'fields.grid' must be an array of 3 numbers [nx, ny, nz]"},
+      {"fields.grid=[10.5, 3, 10]", "'fields.grid' element 0 must be a whole number, got 10.5"},
+      {"fields.grid=[1e30, 3, 10]", "'fields.grid' element 0 must lie in [1, 4096], got 1e+30"},
+      {"fields.enabled=\"yes\"", "'fields.enabled' must be true or false, got string \"yes\""},
+      {"output.angular_stress=0", "'output.angular_stress' must be true or false, got integer 0"},
+  };
+  for (const auto &[ov, expected] : cases) {
+    SCOPED_TRACE(ov);
+    EXPECT_TRUE(contains(error_of(minimal, {ov}), expected));
+  }
+  EXPECT_EQ(error_of("[study]\nmode = \"lid\"\nD_over_d = 3.3\ndepth_over_D = 3\n"),
+            "missing required key 'study.box_d' (an array of 3 numbers [Lx, Ly, Lz] in grain "
+            "diameters)");
+  EXPECT_EQ(error_of("[study]\nD_over_d = 3.3\nbox_d = [48, 6, 40]\ndepth_over_D = 3\n"),
+            "missing required key 'study.mode' (a string)");
+  EXPECT_EQ(error_of("[study]\nmode = \"lid\"\nD_over_d = 3.3\nbox_d = [48, 6, 40]\n"),
+            "missing required key 'study.depth_over_D' (a number)");
+  EXPECT_TRUE(contains(error_of("study = 3\n"), "'study' must be a table"));
+}
+
+TEST(StudyConfigErrors, SizesBeyondAnyMachineAreRefused) {
+  EXPECT_TRUE(
+      contains(error_of(minimal, {"study.box_d=[1e5, 1e3, 1e5]"}),
+               "'study.box_d' = [100000, 1000, 100000] holds 1e+13 d^3: at most 1e+08 d^3"));
+  EXPECT_TRUE(contains(error_of(minimal, {"fields.grid=[4096, 4096, 4096]"}),
+                       "'fields.grid' = [4096, 4096, 4096] has 6.87e+10 points: at most 1e+07"));
+  EXPECT_TRUE(contains(error_of(minimal, {"study.U0=1e-12"}),
+                       "'study.U0' = 1e-12 m/s makes the drive of displacement_D = 10 D last "
+                       "4.95e+15 steps of 1e-05 s: at most 1e+12"));
+}
+
+// The heaviest lid: one lid sphere's weight must not compress a grain-grain Hertz contact by
+// more than 0.02 d (kMaxLidOverlap in io/study_config.cpp): rho*/rho_g <= kn* (0.02 d)^1.5 / (m g).
+TEST(StudyConfigErrors, LidHeavierThanTheHertzOverlapBoundIsRefused) {
+  const Material spec;
+  const TableI t = table_one(spec);
+  const double bound =
+      t.grain_grain.kn_star * std::pow(0.02 * spec.diameter, 1.5) / (t.grain_mass * 9.81);
+  EXPECT_NEAR(bound, 306.9, 0.1);
+  EXPECT_EQ(error_of(minimal, {"study.lid_density_ratio=306"}), "");
+  EXPECT_EQ(error_of(minimal, {"study.lid_density_ratio=210"}), ""); // the paper's heaviest
+  EXPECT_EQ(error_of(minimal, {"study.lid_density_ratio=400"}),
+            "'study.lid_density_ratio' = 400 is too heavy for this material: one lid sphere's "
+            "weight compresses a Hertz contact by 0.0239 d, at most 0.02 d is accepted, i.e. "
+            "lid_density_ratio <= 306.9");
+  EXPECT_TRUE(
+      contains(error_of(minimal, {"study.lid_density_ratio=400", "study.mode=lid_no_gravity"}),
+               "lid_density_ratio <= 306.9"));
+  // Without a lid the ratio is unused.
+  EXPECT_EQ(error_of(minimal, {"study.lid_density_ratio=400", "study.mode=free_surface"}), "");
+  // Ten times stiffer grains take ten times heavier lids (with the shorter step they need).
+  EXPECT_EQ(
+      error_of(minimal, {"study.lid_density_ratio=3000", "material.young=5e7", "time.dt=5e-6"}),
+      "");
+}
+
+TEST(StudyConfig, ACylinderGivenInMetresReadsBackToTheSameRun) {
+  std::string text = minimal;
+  text.replace(text.find("D_over_d = 3.3"), 14, "cylinder_diameter = 0.005");
+  const StudyConfig c = parse_study_config(text, "/base");
+  const StudyConfig back = parse_study_config(to_toml(c), "/base");
+  EXPECT_EQ(back.study.cylinder_diameter, c.study.cylinder_diameter);
+  EXPECT_EQ(back.study.D_over_d, c.study.D_over_d);
+  EXPECT_EQ(to_toml(back), to_toml(c));
 }
 
 TEST(StudyConfig, DriveLongerThanTheBoxIsWarnedAbout) {

@@ -75,6 +75,22 @@ void validate(const RunConfig &c) {
     require(cy.center[1] > c.domain.z[0] && cy.center[1] < c.domain.z[1],
             fmt::format("'cylinder.center' z = {} lies outside the domain z range ({}, {})",
                         cy.center[1], c.domain.z[0], c.domain.z[1]));
+    const double R = 0.5 * cy.diameter;
+    require(cy.center[1] - R >= c.domain.z[0] && cy.center[1] + R <= c.domain.z[1],
+            fmt::format("'cylinder' of diameter {} at z = {} reaches outside the domain z range "
+                        "[{}, {}]",
+                        cy.diameter, cy.center[1], c.domain.z[0], c.domain.z[1]));
+    if (c.bottom_wall)
+      require(cy.center[1] - R > c.bottom_wall->z,
+              fmt::format("'cylinder' of diameter {} at z = {} cuts the bottom wall at z = {}",
+                          cy.diameter, cy.center[1], c.bottom_wall->z));
+    // Grain-cylinder contacts use the nearest periodic image along x: a grain must never touch
+    // two images at once.
+    const double Lx = c.domain.x[1] - c.domain.x[0];
+    require(cy.diameter + c.material.diameter <= Lx,
+            fmt::format("'cylinder.diameter' = {} m does not fit the periodic domain: diameter + "
+                        "grain diameter = {} m exceeds Lx = {} m",
+                        cy.diameter, cy.diameter + c.material.diameter, Lx));
   }
 }
 

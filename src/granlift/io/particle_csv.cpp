@@ -22,6 +22,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "granlift/core/material.hpp"
 #include "granlift/io/config.hpp"
 #include "granlift/io/suggest.hpp"
 
@@ -48,10 +49,10 @@ std::string_view trim(std::string_view s) {
 
 // Reads a file one line at a time (without the newline or a trailing CR) through a 1 MB
 // buffer: a state file of 200k grains is ~40 MB, and reading it whole into memory first made
-// loading it twice as slow, mostly in page faults.
+// loading it twice as slow, mostly in page faults. Also reads text already in memory.
 class LineReader {
 public:
-  explicit LineReader(const fs::path &file) : name_(file.string()) {
+  explicit LineReader(const fs::path &file) : name_(file.string()), from_file_(true) {
     std::error_code ec;
     const fs::file_status st = fs::status(file, ec);
     if (!fs::exists(st)) throw InputError(fmt::format("particle file '{}' not found", name_));
@@ -60,14 +61,17 @@ public:
     in_.open(file, std::ios::binary);
     if (!in_) throw InputError(fmt::format("cannot open particle file '{}'", name_));
   }
+  LineReader(std::string_view text, std::string name)
+      : name_(std::move(name)), from_file_(false), text_(text), eof_(true) {}
 
   // The view stays valid until the next call.
   bool next(std::string_view &line) {
     while (true) {
-      const auto newline = buf_.find('\n', pos_);
-      if (newline != std::string::npos || (eof_ && pos_ < buf_.size())) {
-        const std::size_t end = newline == std::string::npos ? buf_.size() : newline;
-        line = std::string_view(buf_).substr(pos_, end - pos_);
+      const std::string_view buf = from_file_ ? std::string_view(buf_) : text_;
+      const auto newline = buf.find('\n', pos_);
+      if (newline != std::string::npos || (eof_ && pos_ < buf.size())) {
+        const std::size_t end = newline == std::string::npos ? buf.size() : newline;
+        line = buf.substr(pos_, end - pos_);
         if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
         pos_ = newline == std::string::npos ? end : end + 1;
         ++number_;
@@ -78,6 +82,7 @@ public:
     }
   }
   std::size_t number() const { return number_; }
+  const std::string &name() const { return name_; }
 
 private:
   void refill() {
@@ -93,8 +98,10 @@ private:
   }
 
   std::string name_;
+  bool from_file_;
   std::ifstream in_;
   std::string buf_;
+  std::string_view text_;
   std::size_t pos_ = 0;
   std::size_t number_ = 0;
   bool eof_ = false;
@@ -151,6 +158,10 @@ std::int64_t parse_id(std::string_view field, const RowPlace &at) {
   if (ec != std::errc() || ptr != last)
     throw InputError(
         fmt::format("{}:{}: column 'id': expected an integer, got '{}'", at.file, at.line, field));
+  // The engine keys contact histories by 32-bit id pairs (neighbor/pair_list).
+  if (v < 0 || v > std::int64_t(0xffffffff))
+    throw InputError(
+        fmt::format("{}:{}: column 'id': {} lies outside [0, 2^32)", at.file, at.line, field));
   return v;
 }
 
@@ -173,9 +184,18 @@ double parse_double(std::string_view field, int c, const RowPlace &at) {
   return v;
 }
 
-std::string io_error_message(const fs::path &file, std::string_view what, int err) {
-  return fmt::format("cannot write '{}': {}: {}", file.string(), what,
-                     std::error_code(err, std::generic_category()).message());
+// The folder cannot take a file at all: the output folder the user named is unusable.
+bool folder_unusable(int err) {
+  return err == EACCES || err == EPERM || err == EROFS || err == ENOENT || err == ENOTDIR ||
+         err == EISDIR;
+}
+
+[[noreturn]] void throw_write_error(const fs::path &file, std::string_view what, int err) {
+  const std::string message = fmt::format("cannot write '{}': {}: {}", file.string(), what,
+                                          std::error_code(err, std::generic_category()).message());
+  if (folder_unusable(err))
+    throw InputError(message);
+  throw OutputError(message);
 }
 
 // Readers of `file` see either the old content or the new, never a partial write: the bytes go
@@ -190,26 +210,28 @@ void write_bytes_atomic(const fs::path &file, std::string_view bytes) {
     fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd < 0 && errno != EEXIST) break;
   }
-  if (fd < 0)
-    throw std::runtime_error(io_error_message(file, "cannot create a temporary file", errno));
+  if (fd < 0) {
+    const int err = errno;
+    throw_write_error(
+        file,
+        fmt::format("cannot create a file in '{}'", dir.empty() ? std::string(".") : dir.string()),
+        err);
+  }
 
   const auto fail = [&](std::string_view what, int err) {
     if (fd >= 0) ::close(fd);
     ::unlink(tmp.c_str());
-    throw std::runtime_error(io_error_message(file, what, err));
+    throw_write_error(file, what, err);
   };
-  const char *data = bytes.data();
-  std::size_t left = bytes.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, data, left);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      fail("write failed", errno);
-    }
-    data += n;
-    left -= static_cast<std::size_t>(n);
+  try {
+    detail::write_all(fd, bytes, file);
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw;
   }
-  // Without fsync a crash soon after the rename can leave an empty file under the final name.
+  // Without fsync a crash soon after the rename can leave an empty file under the final name;
+  // a delayed write error (NFS, a full thin volume) also only shows here or at close.
   if (::fsync(fd) != 0) fail("fsync failed", errno);
   const int closed = ::close(fd);
   fd = -1;
@@ -217,11 +239,8 @@ void write_bytes_atomic(const fs::path &file, std::string_view bytes) {
   if (::rename(tmp.c_str(), file.c_str()) != 0) fail("rename failed", errno);
 }
 
-} // namespace
-
-Particles read_particle_csv(const std::filesystem::path &file) {
-  const std::string name = file.string();
-  LineReader lines(file);
+Particles parse_rows(LineReader &lines) {
+  const std::string &name = lines.name();
   std::string_view line;
 
   bool have_header = false;
@@ -269,6 +288,16 @@ Particles read_particle_csv(const std::filesystem::path &file) {
       if (v[c] <= 0)
         throw InputError(fmt::format("{}:{}: column '{}' must be > 0, got {}", name, at.line,
                                      column_names[c], fields[c]));
+    // 1/m and 1/I must be finite and non-zero for the integrator (d^3 under- or overflows).
+    const double mass = sphere_mass(v[col::diameter], v[col::density]);
+    const double inertia = 0.1 * mass * v[col::diameter] * v[col::diameter];
+    if (!(std::isfinite(1.0 / mass) && std::isfinite(1.0 / inertia) && std::isfinite(inertia) &&
+          inertia > 0))
+      throw InputError(fmt::format("{}:{}: diameter {} and density {} give a grain mass of {} kg "
+                                   "and moment of inertia {} kg m^2, outside the range of a "
+                                   "double",
+                                   name, at.line, fields[col::diameter], fields[col::density], mass,
+                                   inertia));
     const double pos[3] = {v[col::x], v[col::y], v[col::z]};
     const double vel[3] = {v[col::vx], v[col::vy], v[col::vz]};
     const double omega[3] = {v[col::wx], v[col::wy], v[col::wz]};
@@ -286,6 +315,53 @@ Particles read_particle_csv(const std::filesystem::path &file) {
   return p;
 }
 
+// Cells of a coarse grid at least as wide as the largest diameter, so that touching grains lie
+// in the same or adjacent cells; coarser when a fine grid would hold far more cells than grains
+// (tiny grains in a large box). Along x, y the grid is periodic.
+struct OverlapGrid {
+  std::array<std::int64_t, 3> n{1, 1, 1};
+  std::array<double, 3> size{0, 0, 0};
+
+  OverlapGrid(const Box &box, double range, std::size_t particles) {
+    const double max_cells = std::max(27.0, 2.0 * double(particles));
+    std::array<double, 3> k{};
+    for (int a = 0; a < 3; ++a) {
+      const double cells = std::floor(box.length(a) / range);
+      k[a] = std::isfinite(cells) ? std::clamp(cells, 1.0, 1e6) : 1.0;
+    }
+    while (k[0] * k[1] * k[2] > max_cells) {
+      const int a = int(std::max_element(k.begin(), k.end()) - k.begin());
+      k[a] = std::max(1.0, std::floor(k[a] / 2));
+    }
+    for (int a = 0; a < 3; ++a) {
+      n[a] = std::int64_t(k[a]);
+      size[a] = box.length(a) / k[a];
+    }
+  }
+  // NaN and out-of-range coordinates land in the edge cells instead of overflowing the cast.
+  std::int64_t index(int a, double offset) const {
+    double c = std::floor(offset / size[a]);
+    if (!(c >= 0))
+      c = 0;
+    if (c > double(n[a] - 1))
+      c = double(n[a] - 1);
+    return std::int64_t(c);
+  }
+  std::int64_t count() const { return n[0] * n[1] * n[2]; }
+};
+
+} // namespace
+
+Particles read_particle_csv(const std::filesystem::path &file) {
+  LineReader lines(file);
+  return parse_rows(lines);
+}
+
+Particles parse_particle_csv(std::string_view text, const std::string &source) {
+  LineReader lines(text, source);
+  return parse_rows(lines);
+}
+
 void check_particles_in_box(const Particles &p, const Box &box) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!std::isfinite(p.x[i]) || !std::isfinite(p.y[i]) || !std::isfinite(p.z[i]))
@@ -295,9 +371,90 @@ void check_particles_in_box(const Particles &p, const Box &box) {
       throw InputError(fmt::format("particle id {}: z = {} lies outside the box [{}, {}] along z",
                                    p.id[i], p.z[i], box.lo[2], box.hi[2]));
   }
+  check_particle_overlaps(p, box);
 }
 
-void write_particle_csv(const std::filesystem::path &file, const Particles &p) {
+void check_particle_overlaps(const Particles &p, const Box &box, double max_fraction) {
+  const std::size_t n = p.size();
+  if (n == 0)
+    return;
+  double r_max = 0;
+  for (const double r : p.radius)
+    r_max = std::max(r_max, r);
+  for (int a = 0; a < 3; ++a)
+    if (!(box.length(a) > 0) || !std::isfinite(box.length(a)))
+      return; // not a box to check
+  if (!(r_max > 0) || !std::isfinite(r_max))
+    return;
+
+  // A grain wider than the period along x or y touches its own image.
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 2; ++a) {
+      const double overlap = 2 * p.radius[i] - box.length(a);
+      if (overlap > max_fraction * 2 * p.radius[i])
+        throw InputError(fmt::format(
+            "particle id {} (diameter {:.6g} m) overlaps its own periodic image: the box is "
+            "{:.6g} m along {}",
+            p.id[i], 2 * p.radius[i], box.length(a), a == 0 ? 'x' : 'y'));
+    }
+
+  const OverlapGrid grid(box, 2 * r_max, n);
+  // Counting sort of the grains into the cells.
+  std::vector<std::int64_t> cell(n);
+  std::vector<std::size_t> start(std::size_t(grid.count()) + 1, 0);
+  std::vector<std::array<std::int64_t, 3>> ijk(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double pos[3] = {box.wrap(0, p.x[i]), box.wrap(1, p.y[i]), p.z[i]};
+    for (int a = 0; a < 3; ++a)
+      ijk[i][a] = grid.index(a, pos[a] - box.lo[a]);
+    cell[i] = (ijk[i][2] * grid.n[1] + ijk[i][1]) * grid.n[0] + ijk[i][0];
+    ++start[std::size_t(cell[i]) + 1];
+  }
+  for (std::size_t c = 0; c + 1 < start.size(); ++c)
+    start[c + 1] += start[c];
+  std::vector<std::size_t> members(n), fill(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i)
+    members[fill[std::size_t(cell[i])]++] = i;
+
+  std::vector<std::int64_t> neighbours;
+  for (std::size_t i = 0; i < n; ++i) {
+    // The (up to) 27 cells around i's, each once even where the grid is under 3 cells wide.
+    neighbours.clear();
+    for (std::int64_t dz = -1; dz <= 1; ++dz) {
+      const std::int64_t cz = ijk[i][2] + dz;
+      if (cz < 0 || cz >= grid.n[2])
+        continue;
+      for (std::int64_t dy = -1; dy <= 1; ++dy)
+        for (std::int64_t dx = -1; dx <= 1; ++dx) {
+          const std::int64_t cy = (ijk[i][1] + dy + grid.n[1]) % grid.n[1];
+          const std::int64_t cx = (ijk[i][0] + dx + grid.n[0]) % grid.n[0];
+          neighbours.push_back((cz * grid.n[1] + cy) * grid.n[0] + cx);
+        }
+    }
+    std::sort(neighbours.begin(), neighbours.end());
+    neighbours.erase(std::unique(neighbours.begin(), neighbours.end()), neighbours.end());
+    for (const std::int64_t c : neighbours)
+      for (std::size_t k = start[std::size_t(c)]; k < start[std::size_t(c) + 1]; ++k) {
+        const std::size_t j = members[k];
+        if (j <= i)
+          continue;
+        const double ex = box.min_image(0, p.x[i] - p.x[j]);
+        const double ey = box.min_image(1, p.y[i] - p.y[j]);
+        const double ez = p.z[i] - p.z[j];
+        const double dist = std::sqrt(ex * ex + ey * ey + ez * ez);
+        const double smaller = 2 * std::min(p.radius[i], p.radius[j]);
+        const double overlap = p.radius[i] + p.radius[j] - dist;
+        if (overlap > max_fraction * smaller)
+          throw InputError(fmt::format(
+              "particles id {} and id {} overlap by {:.3g} of the smaller diameter (centres "
+              "{:.6g} m apart, diameters {:.6g} m and {:.6g} m); at most {:g} is accepted",
+              p.id[i], p.id[j], overlap / smaller, dist, 2 * p.radius[i], 2 * p.radius[j],
+              max_fraction));
+      }
+  }
+}
+
+std::string particle_csv_text(const Particles &p) {
   std::vector<std::size_t> order(p.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(),
@@ -310,11 +467,36 @@ void write_particle_csv(const std::filesystem::path &file, const Particles &p) {
                    "{:.17g},{:.17g}\n",
                    p.id[i], p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], p.wx[i], p.wy[i],
                    p.wz[i], 2.0 * p.radius[i], p.density[i]);
-  write_bytes_atomic(file, std::string_view(buf.data(), buf.size()));
+  return std::string(buf.data(), buf.size());
+}
+
+void write_particle_csv(const std::filesystem::path &file, const Particles &p) {
+  write_bytes_atomic(file, particle_csv_text(p));
 }
 
 void write_file_atomic(const std::filesystem::path &file, const std::string &text) {
   write_bytes_atomic(file, text);
 }
+
+namespace detail {
+
+void write_all(int fd, std::string_view bytes, const std::filesystem::path &file) {
+  const char *data = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR)
+        continue;
+      throw_write_error(file, "write failed", errno);
+    }
+    if (n == 0)
+      throw_write_error(file, "write failed", EIO); // no progress: never loop forever
+    data += n;
+    left -= static_cast<std::size_t>(n);
+  }
+}
+
+} // namespace detail
 
 } // namespace granlift

@@ -2,6 +2,7 @@
 // Particle state CSV: header `id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density`, SI units.
 #include <filesystem>
 #include <string>
+#include <string_view>
 
 #include "granlift/core/box.hpp"
 #include "granlift/core/particles.hpp"
@@ -10,20 +11,51 @@ namespace granlift {
 
 // Read a state file into a fresh particle store (group 0). Columns may come in any order;
 // all twelve are required, extra columns are an error. Throws InputError naming file:line
-// and column for a missing column, an unparsable or non-finite number, a non-positive
-// diameter or density, or a duplicate id.
+// and column for a missing column, an unparsable or non-finite number, an id outside
+// [0, 2^32), a non-positive diameter or density (or one whose mass is not a finite positive
+// number), or a duplicate id.
 Particles read_particle_csv(const std::filesystem::path &file);
+// Same, from the text of a state file; `source` stands for the file name in messages.
+Particles parse_particle_csv(std::string_view text, const std::string &source = "<csv>");
+
+// The largest overlap accepted between two grains of an input state, as a fraction of the
+// smaller diameter. A settled bed under the heaviest lid a study accepts peaks at about 0.07
+// (io/study_config.cpp); more means a bad file (a grain listed twice, diameters in the wrong
+// unit), and a Hertz overlap of 0.1 d already pushes with some 3000 grain weights.
+inline constexpr double kMaxInputOverlap = 0.1;
 
 // Throws InputError naming the particle id if a centre lies outside the box along z (x, y are
-// periodic and get wrapped by the caller) or if any coordinate is non-finite.
+// periodic and get wrapped by the caller) or if any coordinate is non-finite; then checks the
+// overlaps (check_particle_overlaps with kMaxInputOverlap).
 void check_particles_in_box(const Particles &p, const Box &box);
+// Throws InputError naming both ids when two grains overlap (periodic images along x, y
+// included) by more than `max_fraction` of the smaller diameter, or naming the id of a grain
+// that overlaps its own image (wider than the box along x or y). Expects finite positions
+// (check_particles_in_box checks them first).
+void check_particle_overlaps(const Particles &p, const Box &box,
+                             double max_fraction = kMaxInputOverlap);
 
-// Write the state, full double precision (17 significant digits), rows sorted by id,
-// atomically (temporary file in the same folder, then rename).
+// The state as CSV text: full double precision (17 significant digits), rows sorted by id.
+std::string particle_csv_text(const Particles &p);
+// Write particle_csv_text(p) to `file` atomically (write_file_atomic).
 void write_particle_csv(const std::filesystem::path &file, const Particles &p);
 
-// Write `text` to `file` atomically (temporary file + rename). Throws std::runtime_error
-// naming the file if it cannot be written completely.
+// Write `text` to `file` atomically: a temporary file in the same folder, written, flushed to
+// disk (fsync) and renamed over `file`; readers see the old content or the new, never a part.
+// On failure the temporary file is removed, the previous `file` is left as it was, and the
+// error names the file and the system's reason:
+//   InputError  when the folder is not usable (missing, not a folder, read-only, no
+//               permission: EACCES, EPERM, EROFS, ENOENT, ENOTDIR, EISDIR), the user's choice
+//               of output folder;
+//   OutputError when the write itself fails (ENOSPC, EDQUOT, EFBIG, EIO, ...), e.g.
+//               "cannot write 'out/forces.csv': write failed: No space left on device".
 void write_file_atomic(const std::filesystem::path &file, const std::string &text);
+
+namespace detail {
+// Write all of `bytes` to the open descriptor `fd` (retrying short writes and EINTR); throws
+// OutputError naming `file` and the system's reason on the first failed write. The building
+// block of write_file_atomic, tested on /dev/full (ENOSPC).
+void write_all(int fd, std::string_view bytes, const std::filesystem::path &file);
+} // namespace detail
 
 } // namespace granlift

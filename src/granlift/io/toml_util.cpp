@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fstream>
 #include <iterator>
 #include <utility>
@@ -84,6 +85,175 @@ std::string_view trim(std::string_view s) {
   return s.substr(first, last - first + 1);
 }
 
+// toml++ 3.3 (Debian 12) classifies code points as whitespace or not with a table whose gaps
+// end in __builtin_unreachable (toml++ issues #190 and #295, fixed upstream after 3.4): for
+// U+00A1..U+0499, U+2C8E..U+3087 and U+FEDA..U+FEFE it is undefined behaviour, not a parse
+// error, wherever the parser asks (at structural positions, in values it is reading, after a
+// line-ending backslash, ...). The same test as the library's:
+bool trips_toml_whitespace_table(char32_t c) {
+  if (c < 0xA0 || c > 0xFEFF || c == 0xA0 || c == 0x3000 || c == 0xFEFF)
+    return false;
+  const std::uint64_t index = (std::uint64_t(c) - 0xA0) / 0x3FA;
+  if ((std::uint64_t(1) << index) & 0x7FFFFFFFFFFFF75Eull)
+    return false;
+  return index != 0x05 && index != 0x07;
+}
+
+// The length of the well-formed UTF-8 sequence at t[i] and its code point, or 0 when the bytes
+// there are not one (RFC 3629: no overlong forms, no surrogates, at most U+10FFFF; the same
+// sequences toml++'s decoder accepts).
+std::size_t utf8_sequence(std::string_view t, std::size_t i, char32_t &c) {
+  const auto at = [&](std::size_t k) {
+    return i + k < t.size() ? static_cast<unsigned char>(t[i + k]) : 0u;
+  };
+  const unsigned b = at(0);
+  const auto cont = [&](std::size_t k, unsigned lo = 0x80, unsigned hi = 0xBF) {
+    return at(k) >= lo && at(k) <= hi;
+  };
+  std::size_t n = 0;
+  if (b < 0x80)
+    n = 1;
+  else if (b >= 0xC2 && b <= 0xDF && cont(1))
+    n = 2;
+  else if (b == 0xE0 && cont(1, 0xA0) && cont(2))
+    n = 3;
+  else if (((b >= 0xE1 && b <= 0xEC) || b == 0xEE || b == 0xEF) && cont(1) && cont(2))
+    n = 3;
+  else if (b == 0xED && cont(1, 0x80, 0x9F) && cont(2))
+    n = 3;
+  else if (b == 0xF0 && cont(1, 0x90) && cont(2) && cont(3))
+    n = 4;
+  else if (b >= 0xF1 && b <= 0xF3 && cont(1) && cont(2) && cont(3))
+    n = 4;
+  else if (b == 0xF4 && cont(1, 0x80, 0x8F) && cont(2) && cont(3))
+    n = 4;
+  if (n == 0)
+    return 0;
+  c = n == 1 ? b : b & (0xFF >> (n + 1));
+  for (std::size_t k = 1; k < n; ++k)
+    c = (c << 6) | (at(k) & 0x3F);
+  return n;
+}
+
+bool valid_utf8(std::string_view t) {
+  char32_t c = 0;
+  for (std::size_t i = 0; i < t.size();) {
+    const std::size_t n = utf8_sequence(t, i, c);
+    if (n == 0)
+      return false;
+    i += n;
+  }
+  return true;
+}
+
+// The text handed to toml++, with none of those code points left in it: in comments each
+// becomes '?' (columns stay the same), in "basic strings" a \uXXXX escape (the same value);
+// in 'literal strings' (no escapes) and outside strings and comments (where valid TOML is
+// ASCII: TOML 1.0 bare keys are [A-Za-z0-9_-]) any non-ASCII character is an InputError. Strings
+// and comments are found as TOML delimits them; where a broken document fools that, the worst
+// outcome is an InputError, never a table code point reaching the library. Lines never move.
+std::string toml_safe_text(std::string_view t, std::string_view source) {
+  std::string out;
+  out.reserve(t.size());
+  std::size_t i = 0, line = 1, line_start = 0;
+  const auto fail = [&](std::string_view what) {
+    std::size_t column = 1;
+    for (std::size_t k = line_start; k < i && k < t.size(); ++k)
+      if ((static_cast<unsigned char>(t[k]) & 0xC0) != 0x80)
+        ++column;
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, line, column, what));
+  };
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(t[k]); };
+  const auto newline_at = [&](std::size_t k) {
+    return k < t.size() && (t[k] == '\n' || (t[k] == '\r' && k + 1 < t.size() && t[k + 1] == '\n'));
+  };
+  const auto copy_newline = [&] {
+    if (t[i] == '\r')
+      out += t[i++];
+    out += t[i++];
+    ++line;
+    line_start = i;
+  };
+  const auto run_of = [&](std::size_t k, char q) {
+    std::size_t n = 0;
+    while (k + n < t.size() && t[k + n] == q)
+      ++n;
+    return n;
+  };
+  // Copies one non-ASCII character inside a string or comment; a malformed byte goes through
+  // as it is, for toml++ to report.
+  const auto copy_non_ascii = [&](char kind) {
+    char32_t c = 0;
+    const std::size_t n = std::max<std::size_t>(1, utf8_sequence(t, i, c));
+    if (n == 1 || !trips_toml_whitespace_table(c)) {
+      out.append(t.substr(i, n));
+    } else if (kind == '#') {
+      out += '?';
+    } else if (kind == '"') {
+      out += fmt::format("\\u{:04X}", std::uint32_t(c));
+    } else {
+      fail(fmt::format("U+{:04X} in a 'literal string' is not supported by this build's TOML "
+                       "parser (toml++ 3.3); write the string in double quotes with \\u{:04X}",
+                       std::uint32_t(c), std::uint32_t(c)));
+    }
+    i += n;
+  };
+  if (t.starts_with("\xEF\xBB\xBF")) { // the BOM toml++ skips
+    out += t.substr(0, 3);
+    i = 3;
+  }
+
+  while (i < t.size()) {
+    const char c = t[i];
+    if (newline_at(i)) {
+      copy_newline();
+    } else if (c == '#') {
+      while (i < t.size() && !newline_at(i)) {
+        if (byte(i) >= 0x80)
+          copy_non_ascii('#');
+        else
+          out += t[i++];
+      }
+    } else if (c == '"' || c == '\'') {
+      const bool multi = run_of(i, c) >= 3;
+      const std::size_t open = multi ? 3 : 1;
+      out.append(t.substr(i, open));
+      i += open;
+      while (i < t.size()) {
+        if (t[i] == c) {
+          // A run of 3 to 5 quotes closes a multi-line string (up to two are content).
+          const std::size_t n = multi ? run_of(i, c) : 1;
+          const std::size_t take = multi ? std::min<std::size_t>(n, 5) : 1;
+          out.append(t.substr(i, take));
+          i += take;
+          if (!multi || n >= 3)
+            break;
+        } else if (newline_at(i)) {
+          if (!multi)
+            break; // unterminated: toml++ reports it
+          copy_newline();
+        } else if (c == '"' && t[i] == '\\') {
+          out += t[i++];
+          if (i < t.size() && byte(i) >= 0x80)
+            fail("invalid escape sequence (escapes are \\b \\t \\n \\f \\r \\\" \\\\ \\uXXXX "
+                 "\\UXXXXXXXX)");
+          if (i < t.size() && !newline_at(i))
+            out += t[i++]; // an escaped quote does not close
+        } else if (byte(i) >= 0x80) {
+          copy_non_ascii(c);
+        } else {
+          out += t[i++];
+        }
+      }
+    } else if (byte(i) >= 0x80) {
+      fail("unexpected non-ASCII character outside a string or comment");
+    } else {
+      out += t[i++];
+    }
+  }
+  return out;
+}
+
 } // namespace
 
 void check_known_keys(const toml::table &root, const ConfigSchema &schema) {
@@ -139,6 +309,9 @@ std::string describe(const toml::node &n) {
 
 const toml::node &SectionReader::require(std::string_view k, std::string_view expected) const {
   const toml::node *n = find(k);
+  if (n == nullptr && table_ == nullptr)
+    throw InputError(
+        fmt::format("missing required section [{}] (with key '{}': {})", name_, key(k), expected));
   if (n == nullptr)
     throw InputError(fmt::format("missing required key '{}' ({})", key(k), expected));
   return *n;
@@ -171,8 +344,9 @@ std::string SectionReader::to_string(const toml::node &n, std::string_view k) co
 }
 
 toml::table parse_toml(std::string_view text, std::string_view source) {
+  const std::string safe = toml_safe_text(text, source);
   try {
-    return toml::parse(text, source);
+    return toml::parse(safe, source);
   } catch (const toml::parse_error &e) {
     throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, e.source().begin.line,
                                  e.source().begin.column, e.description()));
@@ -220,9 +394,10 @@ void apply_override(toml::table &root, const std::string &ov, const ConfigSchema
   toml::table parsed;
   bool is_value = false;
   try {
-    parsed = toml::parse("v = " + value);
+    parsed = toml::parse(toml_safe_text("v = " + value, "override"));
     is_value = parsed.size() == 1 && parsed.contains("v");
   } catch (const toml::parse_error &) {
+  } catch (const InputError &) {
   }
 
   toml::node *existing = root.get(section);
@@ -233,6 +408,8 @@ void apply_override(toml::table &root, const std::string &ov, const ConfigSchema
     throw InputError(fmt::format("'{}' must be a table (a [{}] section)", section, section));
   if (is_value)
     table->insert_or_assign(key, std::move(*parsed.get("v")));
+  else if (!valid_utf8(value)) // TOML text is UTF-8: config.resolved.toml could not hold it
+    throw InputError(fmt::format("malformed override '{}': the value is not valid UTF-8", ov));
   else
     table->insert_or_assign(key, value);
 }
