@@ -29,5 +29,5 @@ set_tests_properties(analysis_plot_run PROPERTIES LABELS unit TIMEOUT 300)
 # and renders the grains.
 add_test(NAME paraview_open_study_output
          COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/paraview)
-set_tests_properties(paraview_open_study_output PROPERTIES LABELS invariance TIMEOUT 600
+set_tests_properties(paraview_open_study_output PROPERTIES LABELS unit TIMEOUT 600
                      ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>;OMP_NUM_THREADS=1")

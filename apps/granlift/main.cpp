@@ -30,6 +30,7 @@ namespace {
 
 constexpr int kExitInput = 2;
 constexpr int kExitBlowUp = 3;
+constexpr int kExitOutput = 4;
 
 void set_threads(int threads) {
   if (threads > 0) omp_set_num_threads(threads);
@@ -319,6 +320,9 @@ int main(int argc, char **argv) {
   } catch (const InputError &e) {
     std::fprintf(stderr, "granlift: error: %s\n", e.what());
     return kExitInput;
+  } catch (const OutputError &e) {
+    std::fprintf(stderr, "granlift: error: %s\n", e.what());
+    return kExitOutput;
   } catch (const std::invalid_argument &e) {
     std::fprintf(stderr, "granlift: error: %s\n", e.what());
     return kExitInput;

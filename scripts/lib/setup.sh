@@ -8,6 +8,7 @@
 #   granlift_setup [cmake args] both, in that order
 #
 # Environment:
+#   GRANLIFT_TEST_PACKAGES=1  also install the test-only packages (GRANLIFT_TEST_APT_PACKAGES)
 #   GRANLIFT_SKIP_APT=1    never call apt-get (e.g. a machine set up by hand)
 #   GRANLIFT_FORCE_APT=1   call apt-get even when every package is already installed
 #   GRANLIFT_BUILD_DIR     build folder (default: <repo>/build)
@@ -21,9 +22,15 @@ GRANLIFT_APT_PACKAGES=(
   libcli11-dev libtomlplusplus-dev libfmt-dev nlohmann-json3-dev libhdf5-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy python3-matplotlib python3-h5py
-  clang libclang-rt-14-dev
   ca-certificates
 )
+# Only the tests need these (scripts/test and scripts/fuzz set GRANLIFT_TEST_PACKAGES=1): clang
+# and its libFuzzer runtime (a Recommends of clang-14, hence listed), ParaView's Python module and
+# a virtual X server for the check that ParaView opens and renders a study's output.
+GRANLIFT_TEST_APT_PACKAGES=(clang libclang-rt-14-dev python3-paraview xvfb)
+if [[ "${GRANLIFT_TEST_PACKAGES:-0}" == 1 ]]; then
+  GRANLIFT_APT_PACKAGES+=("${GRANLIFT_TEST_APT_PACKAGES[@]}")
+fi
 
 granlift_log() {
   printf '[granlift] %s\n' "$*" >&2

@@ -1,5 +1,7 @@
 #include "granlift/io/h5.hpp"
 
+#include "granlift/io/config.hpp"
+
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -18,6 +20,11 @@ namespace fs = std::filesystem;
 
 [[noreturn]] void fail(const fs::path &file, const std::string &what) {
   throw std::runtime_error(fmt::format("{}: {}", file.string(), what));
+}
+
+// A write that failed although the folder was usable (the disk is full, the device failed).
+[[noreturn]] void fail_write(const fs::path &file, const std::string &what) {
+  throw OutputError(fmt::format("cannot write '{}': {}", file.string(), what));
 }
 
 // HDF5 prints an error stack on stderr by default; the project reports errors itself.
@@ -53,7 +60,10 @@ File File::create(const fs::path &file) {
   File f;
   f.path_ = file;
   f.id_ = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f.id_ < 0) fail(file, "cannot create the HDF5 file");
+  if (f.id_ < 0) {
+    const std::string reason = std::strerror(errno);
+    throw InputError(fmt::format("cannot create '{}': {}", file.string(), reason));
+  }
   return f;
 }
 
@@ -73,7 +83,7 @@ void File::close() {
   const herr_t flushed = H5Fflush(id_, H5F_SCOPE_GLOBAL);
   const herr_t closed = H5Fclose(id_);
   id_ = H5I_INVALID_HID;
-  if (flushed < 0 || closed < 0) fail(path_, "cannot write the HDF5 file (disk full?)");
+  if (flushed < 0 || closed < 0) fail_write(path_, "HDF5 could not flush the file (disk full?)");
 }
 
 template <class T>
@@ -93,7 +103,7 @@ void write(const File &f, const std::string &name, std::span<const T> data,
   if (set.id < 0) fail(f.path(), "cannot create dataset " + name);
   if (count > 0 &&
       H5Dwrite(set.id, Type<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
-    fail(f.path(), "cannot write dataset " + name);
+    fail_write(f.path(), "dataset " + name);
 }
 
 template <class T> std::vector<T> read(const File &f, const std::string &name) {
@@ -229,7 +239,7 @@ void write_atomic(const fs::path &file, const std::function<void(const File &)> 
   fs::rename(tmp, file, ec);
   if (ec) {
     discard();
-    fail(file, "cannot rename the temporary file: " + ec.message());
+    fail_write(file, "cannot rename the temporary file: " + ec.message());
   }
   fsync_path(file.parent_path().empty() ? fs::path(".") : file.parent_path(),
              O_RDONLY | O_DIRECTORY);

@@ -1,8 +1,9 @@
 #pragma once
 // Thin RAII layer over the HDF5 C API for the project's files (fields.h5, particle snapshots,
 // checkpoints): one-dimensional or shaped datasets of a few native types, attributes, and
-// atomic creation (temporary file in the same folder, then rename). Errors throw
-// std::runtime_error naming the file and the dataset; HDF5's own error printing is off.
+// atomic creation (temporary file in the same folder, then rename). Errors name the file and
+// the dataset: OutputError for a failed write (disk full), InputError for a file that cannot
+// be created, std::runtime_error for reading; HDF5's own error printing is off.
 #include <hdf5.h>
 
 #include <cstdint>

@@ -7,8 +7,8 @@
 #include <string>
 
 #include <fmt/format.h>
-#include <hdf5.h>
 
+#include "granlift/io/h5.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/simulation.hpp"
 
@@ -280,54 +280,6 @@ FieldResults FieldGrid::results() const {
 
 namespace {
 
-struct H5File {
-  hid_t id = H5I_INVALID_HID;
-  ~H5File() {
-    if (id >= 0)
-      H5Fclose(id);
-  }
-};
-
-void write_dataset(hid_t file, const char *name, const std::vector<hsize_t> &dims,
-                   const std::vector<double> &data, const std::string &where) {
-  hsize_t count = 1;
-  for (hsize_t d : dims)
-    count *= d;
-  if (count != data.size())
-    throw std::logic_error(
-        fmt::format("{}: dataset {} has {} values for {} cells", where, name, data.size(), count));
-  const hid_t space = H5Screate_simple(int(dims.size()), dims.data(), nullptr);
-  if (space < 0)
-    throw std::runtime_error(fmt::format("{}: cannot create dataspace", where));
-  const hid_t set =
-      H5Dcreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  herr_t status = -1;
-  if (set >= 0) {
-    status = H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
-    if (H5Dclose(set) < 0)
-      status = -1;
-  }
-  H5Sclose(space);
-  if (status < 0)
-    throw std::runtime_error(fmt::format("{}: cannot write dataset {}", where, name));
-}
-
-void write_attribute(hid_t file, const char *name, const std::vector<double> &values,
-                     const std::string &where) {
-  const hsize_t n = values.size();
-  const hid_t space = H5Screate_simple(1, &n, nullptr);
-  const hid_t attr = H5Acreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
-  herr_t status = -1;
-  if (attr >= 0) {
-    status = H5Awrite(attr, H5T_NATIVE_DOUBLE, values.data());
-    if (H5Aclose(attr) < 0)
-      status = -1;
-  }
-  H5Sclose(space);
-  if (status < 0)
-    throw std::runtime_error(fmt::format("{}: cannot write attribute {}", where, name));
-}
-
 std::string xdmf_item(const std::string &dims, const std::string &h5, const char *set) {
   return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
                      "Format=\"HDF\">{}:/{}</DataItem>",
@@ -381,53 +333,26 @@ std::string xdmf_text(const FieldResults &r, const std::string &h5) {
 
 void FieldGrid::write(const std::filesystem::path &h5_file) const {
   const FieldResults r = results();
-  const std::string where = h5_file.string();
-  std::filesystem::path tmp = h5_file;
-  tmp += ".tmp";
-  {
-    H5File f;
-    f.id = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-    if (f.id < 0)
-      throw std::runtime_error(fmt::format("{}: cannot create", tmp.string()));
+  h5::write_atomic(h5_file, [&](const h5::File &f) {
     const hsize_t nx = r.nx, ny = r.ny, nz = r.nz;
-    try {
-      write_dataset(f.id, "x", {nx}, r.x, where);
-      write_dataset(f.id, "y", {ny}, r.y, where);
-      write_dataset(f.id, "z", {nz}, r.z, where);
-      write_dataset(f.id, "solid_fraction", {nz, ny, nx}, r.solid_fraction, where);
-      write_dataset(f.id, "density", {nz, ny, nx}, r.density, where);
-      write_dataset(f.id, "velocity", {nz, ny, nx, 3}, r.velocity, where);
-      write_dataset(f.id, "velocity_grain_frame", {nz, ny, nx, 3}, r.velocity_grain_frame, where);
-      write_dataset(f.id, "stress", {nz, ny, nx, 6}, r.stress, where);
-      write_dataset(f.id, "pressure", {nz, ny, nx}, r.pressure, where);
-      write_attribute(f.id, "samples", {double(r.samples)}, where);
-      write_attribute(f.id, "window_radius", {r.window_radius}, where);
-      write_attribute(f.id, "far_field_vx", {r.far_field_vx}, where);
-      write_attribute(f.id, "box_lo", {box_.lo[0], box_.lo[1], box_.lo[2]}, where);
-      write_attribute(f.id, "box_hi", {box_.hi[0], box_.hi[1], box_.hi[2]}, where);
-    } catch (...) {
-      H5Fclose(f.id);
-      f.id = H5I_INVALID_HID;
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw;
-    }
-    const herr_t closed = H5Fclose(f.id);
-    f.id = H5I_INVALID_HID;
-    if (closed < 0) {
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      throw std::runtime_error(fmt::format("{}: cannot close", tmp.string()));
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, h5_file, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw std::runtime_error(
-        fmt::format("{}: cannot rename the temporary file: {}", where, ec.message()));
-  }
+    h5::write<double>(f, "x", r.x);
+    h5::write<double>(f, "y", r.y);
+    h5::write<double>(f, "z", r.z);
+    h5::write<double>(f, "solid_fraction", r.solid_fraction, {nz, ny, nx});
+    h5::write<double>(f, "density", r.density, {nz, ny, nx});
+    h5::write<double>(f, "velocity", r.velocity, {nz, ny, nx, 3});
+    h5::write<double>(f, "velocity_grain_frame", r.velocity_grain_frame, {nz, ny, nx, 3});
+    h5::write<double>(f, "stress", r.stress, {nz, ny, nx, 6});
+    h5::write<double>(f, "pressure", r.pressure, {nz, ny, nx});
+    const auto attribute = [&](const char *name, std::initializer_list<double> v) {
+      h5::write_attribute(f, name, std::span<const double>(v.begin(), v.size()));
+    };
+    attribute("samples", {double(r.samples)});
+    attribute("window_radius", {r.window_radius});
+    attribute("far_field_vx", {r.far_field_vx});
+    attribute("box_lo", {box_.lo[0], box_.lo[1], box_.lo[2]});
+    attribute("box_hi", {box_.hi[0], box_.hi[1], box_.hi[2]});
+  });
   std::filesystem::path xdmf = h5_file;
   xdmf.replace_extension(".xdmf");
   write_file_atomic(xdmf, xdmf_text(r, h5_file.filename().string()));
