@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "granlift/core/material.hpp"
+#include "granlift/generic_run.hpp"
 #include "granlift/io/config.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
@@ -36,57 +37,6 @@ void set_threads(int threads) {
   if (threads > 0) omp_set_num_threads(threads);
 }
 
-std::string fmt_duration(double s) {
-  if (s < 120) return fmt::format("{:.0f} s", s);
-  if (s < 7200) return fmt::format("{:.1f} min", s / 60);
-  return fmt::format("{:.1f} h", s / 3600);
-}
-
-// Progress line with an estimate of the time left, at most every few seconds.
-class Progress {
-public:
-  Progress(std::int64_t total) : total_(total), t0_(clock::now()), last_(t0_) {}
-  void update(std::int64_t done) {
-    const auto now = clock::now();
-    if (std::chrono::duration<double>(now - last_).count() < 5.0 && done < total_) return;
-    last_ = now;
-    const double el = std::chrono::duration<double>(now - t0_).count();
-    const double left = done > 0 ? el * double(total_ - done) / double(done) : 0.0;
-    std::fprintf(stderr, "  step %lld / %lld (%.1f %%), elapsed %s, about %s left\n",
-                 (long long)done, (long long)total_, 100.0 * double(done) / double(total_),
-                 fmt_duration(el).c_str(), fmt_duration(left).c_str());
-  }
-
-private:
-  using clock = std::chrono::steady_clock;
-  std::int64_t total_;
-  clock::time_point t0_, last_;
-};
-
-Box box_of(const DomainConfig &d) {
-  Box b;
-  b.lo[0] = d.x[0], b.hi[0] = d.x[1];
-  b.lo[1] = d.y[0], b.hi[1] = d.y[1];
-  b.lo[2] = d.z[0], b.hi[2] = d.z[1];
-  return b;
-}
-
-SimulationSetup setup_of(const RunConfig &cfg) {
-  SimulationSetup s;
-  s.box = box_of(cfg.domain);
-  s.material = cfg.material;
-  s.dt = cfg.time.dt;
-  s.gravity = cfg.gravity;
-  s.skin = cfg.neighbor.skin;
-  if (cfg.bottom_wall)
-    s.walls.push_back(
-        {cfg.bottom_wall->z, true, cfg.bottom_wall->velocity[0], cfg.bottom_wall->velocity[1]});
-  if (cfg.cylinder)
-    s.cylinder = Cylinder{cfg.cylinder->center[0], cfg.cylinder->center[1],
-                          0.5 * cfg.cylinder->diameter};
-  return s;
-}
-
 int cmd_run(const std::string &config_path, const std::string &out_dir,
             const std::vector<std::string> &overrides, bool resume, bool overwrite) {
   // A [study] section makes it the lift study of SPEC §3-4 (study/runner.hpp).
@@ -97,38 +47,10 @@ int cmd_run(const std::string &config_path, const std::string &out_dir,
     opt.overwrite = overwrite;
     return study::run_study_command(config_path, out_dir, overrides, opt);
   }
-  const RunConfig cfg = load_run_config(config_path, overrides);
-  Particles particles = read_particle_csv(cfg.particles_file);
-  SimulationSetup setup = setup_of(cfg);
-  check_particles_in_box(particles, setup.box);
-
-  const fs::path out = out_dir.empty() ? fs::path("out") : fs::path(out_dir);
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec) throw InputError(fmt::format("cannot create output folder '{}': {}", out.string(),
-                                       ec.message()));
-  write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
-
-  Simulation sim(std::move(setup), std::move(particles));
-  std::fprintf(stderr, "granlift run: %zu particles, %lld steps of %g s, %d threads\n",
-               sim.particles().size(), (long long)cfg.time.steps, cfg.time.dt,
-               omp_get_max_threads());
-  std::string series = std::string(kSeriesHeader) + "\n" + series_row(sim);
-  Progress progress(cfg.time.steps);
-  const auto t0 = std::chrono::steady_clock::now();
-  for (std::int64_t s = 1; s <= cfg.time.steps; ++s) {
-    sim.step();
-    if (s % cfg.output.every == 0 || s == cfg.time.steps) {
-      series += series_row(sim);
-      progress.update(s);
-    }
-  }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_file_atomic(out / "series.csv", series);
-  write_particle_csv(out / "final_state.csv", sim.particles());
-  std::fprintf(stderr, "done in %s: %.3g particle-steps/s; wrote %s\n", fmt_duration(wall).c_str(),
-               wall > 0 ? double(sim.particles().size()) * double(cfg.time.steps) / wall : 0.0,
-               out.string().c_str());
+  GenericRunOptions opt;
+  opt.resume = resume;
+  opt.overwrite = overwrite;
+  run_generic(load_run_config(config_path, overrides), out_dir.empty() ? fs::path("out") : fs::path(out_dir), opt);
   return 0;
 }
 
@@ -310,11 +232,11 @@ int main(int argc, char **argv) {
     }
     if (*check) return cmd_check(check_config, overrides);
     if (*bench) return cmd_bench(state, bench_steps, record, profile, scale);
-  } catch (const study::Interrupted &e) {
+  } catch (const Interrupted &e) {
     std::fprintf(stderr, "granlift: stopped by signal %d; checkpoint written, continue with "
                          "--resume\n", e.signal);
     return 128 + e.signal;
-  } catch (const study::BlowUp &e) {
+  } catch (const BlowUp &e) {
     std::fprintf(stderr, "granlift: %s\n", e.what());
     return kExitBlowUp;
   } catch (const InputError &e) {

@@ -241,3 +241,58 @@ TEST_F(StudyResume, ABlowUpStopsTheRunWithADiagnosticAndExitStatus3) {
 }
 
 } // namespace
+
+namespace {
+
+// The generic run (no [study]): 400 grains on a lattice falling onto a cylinder and the moving
+// bottom wall; SIGTERM then SIGKILL, resumed twice: final_state.csv and series.csv bitwise.
+TEST_F(StudyResume, GenericRunKilledAndResumedIsBitwiseTheUninterruptedRun) {
+  {
+    std::ofstream csv(dir / "state.csv");
+    csv << "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n";
+    int id = 0;
+    for (int k = 0; k < 4; ++k)
+      for (int j = 0; j < 5; ++j)
+        for (int i = 0; i < 20; ++i, ++id)
+          csv << id << "," << (i + 0.5) * 1.8e-3 << "," << (j + 0.5) * 1.8e-3 << ","
+              << 9.5e-3 + k * 1.8e-3 << "," << 0.01 * ((id * 7) % 5 - 2) << ",0,0,0,"
+              << 0.5 * ((id * 3) % 7 - 3) << ",0,1.5e-3,2500\n";
+  }
+  std::ofstream(dir / "run.toml")
+      << "[domain]\nx = [0.0, 0.036]\ny = [0.0, 0.009]\nz = [0.0, 0.02]\n"
+         "[time]\ndt = 1e-5\nsteps = 12000\n[particles]\nfile = \"state.csv\"\n"
+         "[bottom_wall]\nz = 0.0\nvelocity = [0.02, 0.0, 0.0]\n"
+         "[cylinder]\ncenter = [0.018, 0.005]\ndiameter = 0.004\n"
+         "[output]\nevery = 100\n[checkpoint]\nevery = 500\n";
+  const auto gargs = [&](const fs::path &out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> a = {"run", (dir / "run.toml").string(), "--out", out.string(),
+                                  "--threads", "1"};
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  const fs::path straight = dir / "g_straight", broken = dir / "g_broken", log = dir / "g.log";
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_EQ(run(gargs(straight), log), 0) << read(log);
+  const double straight_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  // SIGTERM after the first checkpoint: exit 143.
+  pid_t pid = spawn(gargs(broken), log);
+  ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(broken / "checkpoint.h5"); })) << read(log);
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
+  // SIGKILL at a random moment of the resumed run.
+  std::mt19937 rng(std::random_device{}());
+  const double fraction = std::uniform_real_distribution<double>(0.1, 0.5)(rng);
+  pid = spawn(gargs(broken, {"--resume"}), log);
+  std::this_thread::sleep_for(std::chrono::duration<double>(fraction * straight_s));
+  if (running(pid)) kill(pid, SIGKILL);
+  wait_for(pid);
+  if (!fs::exists(broken / "final_state.csv"))
+    ASSERT_EQ(run(gargs(broken, {"--resume"}), log), 0) << read(log);
+  EXPECT_TRUE(read(straight / "final_state.csv") == read(broken / "final_state.csv"));
+  EXPECT_TRUE(read(straight / "series.csv") == read(broken / "series.csv"));
+  EXPECT_FALSE(fs::exists(broken / "checkpoint.h5"));
+  EXPECT_EQ(run(gargs(broken), log), 2) << "a finished run is not overwritten by mistake";
+}
+
+} // namespace

@@ -204,7 +204,7 @@ TEST_F(CliTest, UnusableOutputFolderIsStatus2NamingIt) {
   if (fs::is_directory("/proc/self")) { // a folder that exists but takes no files, even for root
     r = run_granlift("run " + (dir / "run.toml").string() + " --out /proc");
     EXPECT_EQ(r.status, 2) << r.output;
-    EXPECT_NE(r.output.find("cannot write '/proc/config.resolved.toml'"), std::string::npos)
+    EXPECT_NE(r.output.find("output folder '/proc' is not writable"), std::string::npos)
         << r.output;
   }
 }

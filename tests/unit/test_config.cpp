@@ -198,7 +198,7 @@ TEST(RunConfigErrors, UnknownKeySuggestsTheNearestKey) {
 
 TEST(RunConfigErrors, UnknownKeyFarFromAnyListsTheValidKeys) {
   EXPECT_EQ(error_of(minimal + "[output]\nzzzzzz = 5\n"),
-            "unknown key 'output.zzzzzz' (valid keys in [output]: every)");
+            "unknown key 'output.zzzzzz' (valid keys in [output]: every, snapshot_every)");
 }
 
 TEST(RunConfigErrors, KeyInTheWrongSectionPointsToItsSection) {

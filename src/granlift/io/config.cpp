@@ -16,6 +16,10 @@ namespace {
 
 namespace fs = std::filesystem;
 using detail::ConfigSchema;
+using detail::kCheckpointSchema;
+using detail::kChecksSchema;
+using detail::read_run_control;
+using detail::run_control_toml;
 using detail::format_array;
 using detail::format_double;
 using detail::format_string;
@@ -35,7 +39,9 @@ const ConfigSchema &schema() {
       {"bottom_wall", {"z", "velocity"}},
       {"cylinder", {"center", "diameter"}},
       {"neighbor", {"skin"}},
-      {"output", {"every"}},
+      {"output", {"every", "snapshot_every"}},
+      kCheckpointSchema,
+      kChecksSchema,
   };
   return s;
 }
@@ -55,6 +61,9 @@ void validate(const RunConfig &c) {
   require(c.neighbor.skin >= 0,
           fmt::format("'neighbor.skin' must be >= 0, got {}", c.neighbor.skin));
   require(c.output.every > 0, fmt::format("'output.every' must be > 0, got {}", c.output.every));
+  require(c.output.snapshot_every >= 0,
+          fmt::format("'output.snapshot_every' must be >= 0 (0: no snapshots), got {}",
+                      c.output.snapshot_every));
 
   if (c.bottom_wall) {
     const BottomWallConfig &w = *c.bottom_wall;
@@ -130,7 +139,10 @@ RunConfig convert(const toml::table &root, const fs::path &base_dir) {
   }
 
   c.neighbor.skin = SectionReader(root, "neighbor").number("skin", 0.0);
-  c.output.every = SectionReader(root, "output").integer("every", c.output.every);
+  const SectionReader out(root, "output");
+  c.output.every = out.integer("every", c.output.every);
+  c.output.snapshot_every = out.integer("snapshot_every", c.output.snapshot_every);
+  read_run_control(root, c.checkpoint, c.checks);
 
   validate(c);
   if (c.neighbor.skin == 0) c.neighbor.skin = 0.1 * c.material.diameter;
@@ -173,7 +185,9 @@ std::string to_toml(const RunConfig &c) {
     fmt::format_to(out, "\n[cylinder]\ncenter = {}\ndiameter = {}\n",
                    format_array(c.cylinder->center), format_double(c.cylinder->diameter));
   fmt::format_to(out, "\n[neighbor]\nskin = {}\n", format_double(c.neighbor.skin));
-  fmt::format_to(out, "\n[output]\nevery = {}\n", c.output.every);
+  fmt::format_to(out, "\n[output]\nevery = {}\nsnapshot_every = {}\n", c.output.every,
+                 c.output.snapshot_every);
+  s += run_control_toml(c.checkpoint, c.checks);
   return s;
 }
 

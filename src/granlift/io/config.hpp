@@ -51,8 +51,24 @@ struct NeighborConfig {
 };
 
 struct OutputConfig {
-  std::int64_t every = 1000;  // steps between rows of series.csv
+  std::int64_t every = 1000;       // steps between rows of series.csv
+  std::int64_t snapshot_every = 0; // steps between particle snapshots (io/snapshot.hpp); 0: none
 };
+
+// Checkpoints of a run (generic or study): checkpoint.h5 in the run folder, rewritten
+// atomically ([checkpoint] in both configs).
+struct CheckpointSection {
+  std::int64_t every = 20000; // steps between checkpoints; 0: none (SIGINT/SIGTERM still write one)
+  bool keep = false;          // keep checkpoint.h5 after the run has finished
+};
+
+// Blow-up detection (Simulation::find_blow_up; [checks] in both configs): the run stops with a
+// diagnostic and keeps its last good checkpoint.
+struct ChecksSection {
+  std::int64_t every = 200;   // steps between checks
+  double max_overlap_d = 0.1; // largest overlap, as a fraction of the smaller diameter
+};
+
 
 struct RunConfig {
   DomainConfig domain;
@@ -64,6 +80,8 @@ struct RunConfig {
   std::optional<CylinderConfig> cylinder;
   NeighborConfig neighbor;
   OutputConfig output;
+  CheckpointSection checkpoint;
+  ChecksSection checks;
 };
 
 // Parse and validate a run config. `overrides` are "section.key=value" strings applied before

@@ -15,6 +15,10 @@ namespace {
 
 namespace fs = std::filesystem;
 using detail::ConfigSchema;
+using detail::kCheckpointSchema;
+using detail::kChecksSchema;
+using detail::read_run_control;
+using detail::run_control_toml;
 using detail::format_array;
 using detail::format_double;
 using detail::format_string;
@@ -54,8 +58,8 @@ const ConfigSchema &schema() {
       {"neighbor", {"skin"}},
       {"fields", {"enabled", "grid", "window_d", "every"}},
       {"output", {"series_every", "plots", "angular_stress", "angular_every", "snapshot_every"}},
-      {"checkpoint", {"every", "keep"}},
-      {"checks", {"every", "max_overlap_d"}},
+      kCheckpointSchema,
+      kChecksSchema,
   };
   return s;
 }
@@ -298,17 +302,7 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
           fmt::format("'output.snapshot_every' must be >= 0 (0: no snapshots), got {}",
                       c.output.snapshot_every));
 
-  const SectionReader ck(root, "checkpoint");
-  c.checkpoint.every = ck.integer("every", c.checkpoint.every);
-  require(c.checkpoint.every >= 0,
-          fmt::format("'checkpoint.every' must be >= 0 (0: no periodic checkpoints), got {}",
-                      c.checkpoint.every));
-  c.checkpoint.keep = ck.boolean("keep", c.checkpoint.keep);
-  const SectionReader checks(root, "checks");
-  c.checks.every = positive_integer(checks, "every", c.checks.every);
-  c.checks.max_overlap_d = checks.number("max_overlap_d", c.checks.max_overlap_d);
-  require(c.checks.max_overlap_d > 0 && c.checks.max_overlap_d < 1,
-          fmt::format("'checks.max_overlap_d' must lie in (0, 1), got {}", c.checks.max_overlap_d));
+  read_run_control(root, c.checkpoint, c.checks);
 
   validate(c);
   if (c.skin == 0)
@@ -403,10 +397,7 @@ std::string to_toml(const StudyConfig &c) {
                  "angular_every = {}\nsnapshot_every = {}\n",
                  c.output.series_every, c.output.plots, c.output.angular_stress,
                  c.output.angular_every, c.output.snapshot_every);
-  fmt::format_to(out, "\n[checkpoint]\nevery = {}\nkeep = {}\n", c.checkpoint.every,
-                 c.checkpoint.keep);
-  fmt::format_to(out, "\n[checks]\nevery = {}\nmax_overlap_d = {}\n", c.checks.every,
-                 format_double(c.checks.max_overlap_d));
+  s += run_control_toml(c.checkpoint, c.checks);
   return s;
 }
 

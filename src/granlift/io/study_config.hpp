@@ -77,19 +77,6 @@ struct StudyOutputSection {
   std::int64_t snapshot_every = 0;
 };
 
-// Checkpoints (study/checkpoint.hpp): checkpoint.h5 in the run folder, rewritten atomically.
-struct CheckpointSection {
-  std::int64_t every = 20000; // steps between checkpoints; 0: none (SIGINT/SIGTERM still write one)
-  bool keep = false;          // keep checkpoint.h5 after the run has finished
-};
-
-// Blow-up detection (Simulation::find_blow_up): the run stops with a diagnostic and keeps its
-// last good checkpoint.
-struct ChecksSection {
-  std::int64_t every = 200;   // steps between checks
-  double max_overlap_d = 0.1; // largest overlap, as a fraction of the smaller diameter
-};
-
 struct StudyConfig {
   StudySection study;
   Material material;

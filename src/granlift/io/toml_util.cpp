@@ -495,4 +495,25 @@ std::string material_toml(const Material &m) {
                      format_double(m.friction));
 }
 
+void read_run_control(const toml::table &root, CheckpointSection &ck, ChecksSection &checks) {
+  const SectionReader c(root, "checkpoint");
+  ck.every = c.integer("every", ck.every);
+  require(ck.every >= 0,
+          fmt::format("'checkpoint.every' must be >= 0 (0: no periodic checkpoints), got {}",
+                      ck.every));
+  ck.keep = c.boolean("keep", ck.keep);
+  const SectionReader k(root, "checks");
+  checks.every = k.integer("every", checks.every);
+  require(checks.every > 0, fmt::format("'checks.every' must be > 0, got {}", checks.every));
+  checks.max_overlap_d = k.number("max_overlap_d", checks.max_overlap_d);
+  require(checks.max_overlap_d > 0 && checks.max_overlap_d < 1,
+          fmt::format("'checks.max_overlap_d' must lie in (0, 1), got {}", checks.max_overlap_d));
+}
+
+std::string run_control_toml(const CheckpointSection &ck, const ChecksSection &checks) {
+  return fmt::format("\n[checkpoint]\nevery = {}\nkeep = {}\n\n[checks]\nevery = {}\n"
+                     "max_overlap_d = {}\n",
+                     ck.every, ck.keep, checks.every, format_double(checks.max_overlap_d));
+}
+
 } // namespace granlift::detail

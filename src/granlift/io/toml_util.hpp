@@ -125,4 +125,11 @@ Material read_material(const toml::table &root);   // [material], SPEC defaults
 void validate_material_and_dt(const Material &m, double dt);
 std::string material_toml(const Material &m); // "\n[material]\n..." with every key
 
+// [checkpoint] and [checks], the same in both configs.
+inline const SectionSchema kCheckpointSchema{"checkpoint", {"every", "keep"}};
+inline const SectionSchema kChecksSchema{"checks", {"every", "max_overlap_d"}};
+void read_run_control(const toml::table &root, CheckpointSection &checkpoint,
+                      ChecksSection &checks);
+std::string run_control_toml(const CheckpointSection &checkpoint, const ChecksSection &checks);
+
 } // namespace granlift::detail

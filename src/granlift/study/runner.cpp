@@ -1,10 +1,8 @@
 #include "granlift/study/runner.hpp"
 
 #include <omp.h>
-#include <signal.h>
 #include <sys/wait.h>
 
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -21,6 +19,7 @@
 #include "granlift/io/snapshot.hpp"
 #include "granlift/measure/angular_stress.hpp"
 #include "granlift/measure/coarse_grain.hpp"
+#include "granlift/run_control.hpp"
 #include "granlift/study/checkpoint.hpp"
 #include "granlift/study/protocol.hpp"
 
@@ -161,40 +160,6 @@ void make_figures(StudyLog &log, const StudyConfig &cfg, const fs::path &out,
 }
 
 
-// SIGINT / SIGTERM: noted by the handler, acted upon at the next check point (a checkpoint,
-// then Interrupted). The handler resets itself, so a second signal ends the process at once.
-std::atomic<int> g_signal{0};
-extern "C" void note_signal(int sig) { g_signal.store(sig); }
-
-class SignalGuard {
-public:
-  SignalGuard() {
-    g_signal.store(0);
-    struct sigaction sa {};
-    sa.sa_handler = note_signal;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESETHAND;
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~SignalGuard() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalGuard(const SignalGuard &) = delete;
-  SignalGuard &operator=(const SignalGuard &) = delete;
-
-private:
-  struct sigaction old_int_ {}, old_term_ {};
-};
-
-// What a run writes into its folder (a previous run's are replaced only with --overwrite).
-constexpr const char *kRunFiles[] = {
-    "config.resolved.toml", "log.txt",      "packing.csv",        "packing.json",
-    "forces.csv",           "summary.json", "stress_angular.csv", "fields.h5",
-    "fields.xdmf",          "series.csv",   "final_state.csv",    "checkpoint.h5",
-    "snapshots.xdmf"};
-
 std::string read_text(const fs::path &p) {
   std::ifstream f(p);
   std::stringstream s;
@@ -202,57 +167,17 @@ std::string read_text(const fs::path &p) {
   return s.str();
 }
 
-// The output folder: created, and checked against the options (a previous run in it is an
-// error unless resuming or overwriting).
-void prepare_output_folder(const fs::path &out, const StudyRunOptions &opt) {
-  std::error_code ec;
-  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
-    throw InputError(fmt::format("output folder '{}' is a file", out.string()));
-  std::vector<std::string> previous;
-  for (const char *name : kRunFiles)
-    if (fs::exists(out / name, ec))
-      previous.push_back(name);
-  if (opt.resume) {
-    // A checkpoint being written when the run was killed leaves its temporary file.
-    for (const auto &e : fs::directory_iterator(out, ec))
-      if (e.path().filename().string().rfind("checkpoint.h5.tmp", 0) == 0)
-        fs::remove(e.path(), ec);
-    if (!fs::exists(out / "checkpoint.h5", ec))
-      throw InputError(fmt::format("--resume: no checkpoint.h5 in '{}' to resume from{}",
-                                   out.string(),
-                                   fs::exists(out / "summary.json", ec)
-                                       ? " (the run there has finished: summary.json)"
-                                       : ""));
-    return;
-  }
-  if (!previous.empty() && !opt.overwrite)
-    throw InputError(fmt::format("output folder '{}' holds a previous run ({}); give --overwrite to "
-                                 "replace it, --resume to continue it, or another --out",
-                                 out.string(), previous.front()));
-  for (const std::string &name : previous)
-    fs::remove(out / name, ec);
-  fs::remove_all(out / "figures", ec);
-  fs::remove_all(out / "snapshots", ec);
-  fs::create_directories(out, ec);
-  if (ec)
-    throw InputError(
-        fmt::format("cannot create output folder '{}': {}", out.string(), ec.message()));
-  // Writable? (a read-only folder is an input error, found now rather than hours later)
-  const fs::path probe = out / ".granlift-write-test";
-  {
-    std::ofstream f(probe);
-    if (!f || !(f << "ok") || !(f.flush()))
-      throw InputError(fmt::format("output folder '{}' is not writable", out.string()));
-  }
-  fs::remove(probe, ec);
-}
-
 } // namespace
 
 nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &out,
                          const StudyRunOptions &opt) {
   const auto t_start = clock_type::now();
-  prepare_output_folder(out, opt);
+  prepare_run_folder(out, opt.resume, opt.overwrite,
+                     {"config.resolved.toml", "log.txt", "packing.csv", "packing.json",
+                      "forces.csv", "summary.json", "stress_angular.csv", "fields.h5",
+                      "fields.xdmf", "series.csv", "final_state.csv", "checkpoint.h5",
+                      "snapshots.xdmf"},
+                     {"figures", "snapshots"});
   const StudyGeometry geo = study_geometry(cfg);
   const StudySection &s = cfg.study;
   const fs::path checkpoint_file = out / "checkpoint.h5";
@@ -333,14 +258,14 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       health(bed);
       last_check = step;
     }
-    const int sig = g_signal.load();
+    const int sig = pending_signal();
     if (sig != 0 || (cfg.checkpoint.every > 0 && step - last_checkpoint >= cfg.checkpoint.every)) {
       save(bed);
       last_checkpoint = step;
     }
     if (sig != 0) {
       log.print("stopped by {} at step {}; continue with: granlift run CONFIG --out {} --resume",
-                sig == SIGINT ? "SIGINT" : "SIGTERM", step, out.string());
+                signal_name(sig), step, out.string());
       log.flush();
       throw Interrupted(sig);
     }

@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "granlift/io/study_config.hpp"
+#include "granlift/run_control.hpp"
 
 namespace granlift::study {
 
@@ -30,20 +31,6 @@ struct StudyRunOptions {
   bool echo = true;       // print the log on stderr as well
   bool resume = false;    // continue from out_dir/checkpoint.h5 (the same config)
   bool overwrite = false; // replace a previous run's files in out_dir
-};
-
-// A run stopped by SIGINT or SIGTERM, after writing its checkpoint (exit status 128 + signal).
-struct Interrupted : std::runtime_error {
-  int signal;
-  explicit Interrupted(int sig)
-      : std::runtime_error("interrupted by signal " + std::to_string(sig)), signal(sig) {}
-};
-
-// The state stopped being physics (Simulation::find_blow_up: NaN, a grain through a wall, an
-// overlap above checks.max_overlap_d); the message holds the diagnostic. The last good
-// checkpoint is kept (exit status 3).
-struct BlowUp : std::runtime_error {
-  using std::runtime_error::runtime_error;
 };
 
 // Runs the study of `cfg` into `out_dir` (created if needed) and returns summary.json's

@@ -1,0 +1,99 @@
+#include "granlift/run_control.hpp"
+
+#include <signal.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "granlift/io/config.hpp"
+
+namespace granlift {
+
+namespace {
+namespace fs = std::filesystem;
+std::atomic<int> g_signal{0};
+extern "C" void note_signal(int sig) { g_signal.store(sig); }
+} // namespace
+
+struct SignalGuard::Saved {
+  struct sigaction old_int {}, old_term {};
+};
+
+SignalGuard::SignalGuard() : saved_(new Saved) {
+  g_signal.store(0);
+  struct sigaction sa {};
+  sa.sa_handler = note_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;
+  sigaction(SIGINT, &sa, &saved_->old_int);
+  sigaction(SIGTERM, &sa, &saved_->old_term);
+}
+
+SignalGuard::~SignalGuard() {
+  sigaction(SIGINT, &saved_->old_int, nullptr);
+  sigaction(SIGTERM, &saved_->old_term, nullptr);
+  delete saved_;
+}
+
+int pending_signal() { return g_signal.load(); }
+
+const char *signal_name(int sig) {
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
+}
+
+void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
+                        std::initializer_list<const char *> files,
+                        std::initializer_list<const char *> dirs) {
+  std::error_code ec;
+  if (fs::exists(out, ec) && !fs::is_directory(out, ec))
+    throw InputError(fmt::format("output folder '{}' is a file", out.string()));
+  if (resume) {
+    for (const auto &e : fs::directory_iterator(out, ec))
+      if (e.path().filename().string().rfind("checkpoint.h5.tmp", 0) == 0)
+        fs::remove(e.path(), ec);
+    if (!fs::exists(out / "checkpoint.h5", ec))
+      throw InputError(fmt::format("--resume: no checkpoint.h5 in '{}' to resume from{}",
+                                   out.string(),
+                                   fs::exists(out / "final_state.csv", ec)
+                                       ? " (the run there has finished)"
+                                       : ""));
+    return;
+  }
+  std::vector<std::string> previous;
+  for (const char *name : files)
+    if (fs::exists(out / name, ec))
+      previous.push_back(name);
+  for (const char *name : dirs)
+    if (fs::exists(out / name, ec))
+      previous.push_back(std::string(name) + "/");
+  if (!previous.empty() && !overwrite)
+    throw InputError(fmt::format("output folder '{}' holds a previous run ({}); give --overwrite "
+                                 "to replace it, --resume to continue it, or another --out",
+                                 out.string(), previous.front()));
+  for (const std::string &name : previous)
+    fs::remove_all(out / name, ec);
+  fs::create_directories(out, ec);
+  if (ec)
+    throw InputError(
+        fmt::format("cannot create output folder '{}': {}", out.string(), ec.message()));
+  // Writable? A read-only folder is an input error, found now rather than hours later.
+  const fs::path probe = out / ".granlift-write-test";
+  errno = 0;
+  {
+    std::ofstream f(probe);
+    if (!f || !(f << "ok") || !f.flush()) {
+      const std::string reason = errno != 0 ? std::strerror(errno) : "unknown reason";
+      throw InputError(fmt::format("output folder '{}' is not writable: cannot create a file "
+                                   "in it: {}",
+                                   out.string(), reason));
+    }
+  }
+  fs::remove(probe, ec);
+}
+
+} // namespace granlift
