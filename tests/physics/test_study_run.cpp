@@ -103,6 +103,7 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
   const nlohmann::json ret = run_study(cfg, out, opt);
 
   for (const char *name : {"config.resolved.toml", "log.txt", "packing.csv", "packing.json",
+                           "packing.h5",
                            "forces.csv", "summary.json", "final_state.csv", "series.csv",
                            "stress_angular.csv", "fields.h5", "fields.xdmf"})
     EXPECT_TRUE(fs::exists(out / name) && fs::file_size(out / name) > 0) << name;
@@ -197,6 +198,17 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
   EXPECT_EQ(j2.at("particles"), j.at("particles"));
   EXPECT_EQ(read(dir / "again" / "log.txt").find("pour to"), std::string::npos);
   EXPECT_NEAR(j2.at("phi_bulk").get<double>(), j.at("phi_bulk").get<double>(), 0.01);
+  EXPECT_NE(read(dir / "again" / "log.txt").find("restored exactly"), std::string::npos);
+
+  // The packing holds the whole state (packing.h5, contact history included): the same drive
+  // from it is bitwise the first run's drive.
+  const StudyConfig same = parse_study_config(
+      kConfig, dir, {"study.packing_file=\"" + (out / "packing.csv").string() + "\""});
+  run_study(same, dir / "same", opt);
+  EXPECT_TRUE(read(dir / "same" / "forces.csv") == read(out / "forces.csv"));
+  EXPECT_TRUE(read(dir / "same" / "final_state.csv") == read(out / "final_state.csv"));
+  EXPECT_EQ(read(dir / "same" / "log.txt").find("settled after"), std::string::npos)
+      << "no settling again";
 }
 
 // The other two modes through the runner (a very short drive): their summaries carry their

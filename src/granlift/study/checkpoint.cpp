@@ -107,7 +107,8 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
         {"rng", rng.str()},
         {"series_every", bed.series_every},
         {"particle_steps", bed.particle_steps},
-        {"settled", bed.settled}}},
+        {"settled", bed.settled},
+        {"exact_packing", bed.exact_packing}}},
       {"angular_samples", angular ? angular->samples() : 0},
       {"fields_samples", fields ? fields->samples() : 0},
   };
@@ -186,6 +187,7 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
     c.bed->series_every = b.at("series_every");
     c.bed->particle_steps = b.at("particle_steps");
     c.bed->settled = b.at("settled");
+    c.bed->exact_packing = b.at("exact_packing");
     c.bed->series = a.text("series");
     if (j.contains("angular")) {
       AngularStress::Sums s;

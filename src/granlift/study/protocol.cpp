@@ -9,7 +9,9 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "granlift/io/archive.hpp"
 #include "granlift/io/particle_csv.hpp"
+#include "granlift/io/state_archive.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/study/bed.hpp"
 
@@ -128,6 +130,20 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
     out.push_back(bed.info.next_id++, pos, zero, zero, diam, cfg.material.density, kBulk);
   }
   return out;
+}
+
+constexpr const char *kPackingStateFormat = "granlift-packing-state";
+constexpr std::uint64_t kPackingStateVersion = 1;
+
+fs::path state_file_of(const fs::path &csv) {
+  fs::path p = csv;
+  return p.replace_extension(".h5");
+}
+
+// What the contact history depends on besides the geometry that packing.json checks.
+std::vector<double> material_values(const StudyConfig &cfg) {
+  const Material &m = cfg.material;
+  return {m.diameter, m.density, m.young, m.poisson, m.restitution, m.friction, cfg.dt, cfg.skin};
 }
 
 // Remove the fraction c of every mobile grain's velocity and spin: a preparation aid that
@@ -530,11 +546,19 @@ void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeo
       next(4);
       break;
     case 4:
-      if (has_lid(cfg.study.mode) && !bed->info.has_lid())
+      if (has_lid(cfg.study.mode) && !bed->info.has_lid()) {
         place_lid(*bed, cfg, geo, log);
+        bed->exact_packing = false;
+      }
       next(5);
       break;
     case 5: {
+      if (bed->exact_packing) {
+        log.print("settle: not needed (the packing is the settled state itself)");
+        bed->settled = true;
+        next(6);
+        break;
+      }
       const char *label = from_packing ? "settle (loaded packing)" : "settle";
       bed->settled = settle(*bed, cfg, cfg.study.settle_energy, log, label, st.settle).settled;
       if (!from_packing) {
@@ -578,7 +602,14 @@ void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyC
        cyl ? nlohmann::json{{"cx_m", cyl->cx}, {"cz_m", cyl->cz}, {"diameter_m", 2 * cyl->radius}}
            : nlohmann::json(nullptr)},
       {"step", bed.sim.step_count()},
+      {"state_file", state_file_of(csv).filename().string()},
   };
+  // The whole engine state, contact history included: a drive from it starts from exactly this
+  // bed, with no settling again (load_packing).
+  Archive a;
+  put_state(a, "sim.", bed.sim.state());
+  a.put("material", material_values(cfg));
+  a.write(state_file_of(csv), kPackingStateFormat, kPackingStateVersion);
   fs::path meta = csv;
   meta.replace_extension(".json");
   write_file_atomic(meta, j.dump(2) + "\n");
@@ -651,6 +682,28 @@ Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log
                             j.at("lid_density_ratio").get<double>(), cfg.study.lid_density_ratio));
   }
 
+  // The exact state (packing.h5), when it is there and was made with this material and dt.
+  const fs::path state_file = state_file_of(csv);
+  if (fs::exists(state_file)) {
+    try {
+      const Archive a = Archive::read(state_file, kPackingStateFormat, kPackingStateVersion);
+      if (a.doubles("material") == material_values(cfg)) {
+        Simulation sim(study_setup(cfg, geo), get_state(a, "sim."));
+        Bed bed(std::move(sim), info, cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
+        bed.exact_packing = true;
+        bed.start_series(cfg.output.series_every);
+        log.print("packing: {} grains restored exactly (contact history included) from {}",
+                  bed.sim.particles().size(), state_file.string());
+        return bed;
+      }
+      log.print("packing: {} was made with another material, dt or skin: starting from the "
+                "particle file",
+                state_file.filename().string());
+    } catch (const std::exception &e) {
+      log.warn(fmt::format("packing: cannot use {} ({}); starting from the particle file",
+                           state_file.string(), e.what()));
+    }
+  }
   Particles p = read_particle_csv(csv);
   check_particles_in_box(p, geo.box);
   for (std::size_t i = 0; i < p.size(); ++i) {

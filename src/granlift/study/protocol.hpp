@@ -57,6 +57,7 @@ struct Bed {
   std::string series;            // rows of io/series.hpp, header included
   double particle_steps = 0;
   bool settled = false; // whether the last settle() of prepare_bed met its criterion
+  bool exact_packing = false; // restored from packing.h5: settled already, history included
 
   // Called by the protocol at every check of pouring and settling and by the runner after
   // every drive step, with the loop's state up to date: where the runner writes checkpoints
@@ -173,7 +174,9 @@ void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeo
 Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log);
 
 // The packing: particle CSV plus a JSON file beside it (same name, extension .json) with the
-// id ranges of the groups, the box, the material and the cylinder.
+// id ranges of the groups, the box, the material and the cylinder, and the whole engine state
+// (same name, extension .h5: contact history included) from which load_packing restarts
+// exactly, without settling again, when the material, dt and skin are the same.
 void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyConfig &cfg,
                   const StudyGeometry &geo);
 // Throws InputError naming 'study.packing_file' when a file is missing or the packing does not

@@ -173,7 +173,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
                          const StudyRunOptions &opt) {
   const auto t_start = clock_type::now();
   prepare_run_folder(out, opt.resume, opt.overwrite,
-                     {"config.resolved.toml", "log.txt", "packing.csv", "packing.json",
+                     {"config.resolved.toml", "log.txt", "packing.csv", "packing.json", "packing.h5",
                       "forces.csv", "summary.json", "stress_angular.csv", "fields.h5",
                       "fields.xdmf", "series.csv", "final_state.csv", "checkpoint.h5",
                       "snapshots.xdmf"},
@@ -280,7 +280,8 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       prepare_bed(bed_slot, cfg, geo, log, run.prepare, attach);
       Bed &bed = *bed_slot;
       save_packing(out / "packing.csv", bed, cfg, geo);
-      log.print("packing written to {} (+ packing.json)", (out / "packing.csv").string());
+      log.print("packing written to {} (+ packing.json, packing.h5)",
+                (out / "packing.csv").string());
       run.settled = bed.settled;
       if (s.mode == StudyMode::lid_no_gravity) {
         switch_off_bulk_gravity(bed.sim);
