@@ -50,16 +50,16 @@ SimulationSetup run_setup(const RunConfig &cfg) {
     s.walls.push_back(
         {cfg.bottom_wall->z, true, cfg.bottom_wall->velocity[0], cfg.bottom_wall->velocity[1]});
   if (cfg.cylinder)
-    s.cylinder = Cylinder{cfg.cylinder->center[0], cfg.cylinder->center[1],
-                          0.5 * cfg.cylinder->diameter};
+    s.cylinder =
+        Cylinder{cfg.cylinder->center[0], cfg.cylinder->center[1], 0.5 * cfg.cylinder->diameter};
   return s;
 }
 
 void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOptions &opt) {
-  prepare_run_folder(out, opt.resume, opt.overwrite,
-                     {"config.resolved.toml", "series.csv", "final_state.csv", "checkpoint.h5",
-                      "snapshots.xdmf"},
-                     {"snapshots"});
+  prepare_run_folder(
+      out, opt.resume, opt.overwrite,
+      {"config.resolved.toml", "series.csv", "final_state.csv", "checkpoint.h5", "snapshots.xdmf"},
+      {"snapshots"});
   const fs::path checkpoint = out / "checkpoint.h5";
   std::optional<Simulation> sim;
   std::string series;
@@ -156,7 +156,8 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
   if (opt.echo)
     std::fprintf(stderr, "done in %s: %.3g particle-steps/s; wrote %s\n",
                  study::format_duration(wall).c_str(),
-                 wall > 0 ? double(sim->particles().size()) * double(steps - first + 1) / wall : 0.0,
+                 wall > 0 ? double(sim->particles().size()) * double(steps - first + 1) / wall
+                          : 0.0,
                  out.string().c_str());
 }
 

@@ -21,7 +21,8 @@ extern "C" void note_signal(int sig) { g_signal.store(sig); }
 } // namespace
 
 struct SignalGuard::Saved {
-  struct sigaction old_int {}, old_term {};
+  struct sigaction old_int {
+  }, old_term{};
 };
 
 SignalGuard::SignalGuard() : saved_(new Saved) {
@@ -57,11 +58,9 @@ void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
       if (e.path().filename().string().rfind("checkpoint.h5.tmp", 0) == 0)
         fs::remove(e.path(), ec);
     if (!fs::exists(out / "checkpoint.h5", ec))
-      throw InputError(fmt::format("--resume: no checkpoint.h5 in '{}' to resume from{}",
-                                   out.string(),
-                                   fs::exists(out / "final_state.csv", ec)
-                                       ? " (the run there has finished)"
-                                       : ""));
+      throw InputError(fmt::format(
+          "--resume: no checkpoint.h5 in '{}' to resume from{}", out.string(),
+          fs::exists(out / "final_state.csv", ec) ? " (the run there has finished)" : ""));
     return;
   }
   std::vector<std::string> previous;

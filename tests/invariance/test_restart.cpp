@@ -6,8 +6,8 @@
 #include <unistd.h>
 
 #include <array>
-#include <fstream>
 #include <filesystem>
+#include <fstream>
 #include <vector>
 
 #include <gtest/gtest.h>

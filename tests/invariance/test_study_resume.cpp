@@ -63,7 +63,8 @@ pid_t spawn(const std::vector<std::string> &args, const fs::path &log) {
   std::vector<std::string> all = {GRANLIFT_BINARY};
   all.insert(all.end(), args.begin(), args.end());
   std::vector<char *> argv;
-  for (std::string &a : all) argv.push_back(a.data());
+  for (std::string &a : all)
+    argv.push_back(a.data());
   argv.push_back(nullptr);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
@@ -80,7 +81,8 @@ pid_t spawn(const std::vector<std::string> &args, const fs::path &log) {
 int wait_for(pid_t pid) {
   int st = 0;
   waitpid(pid, &st, 0);
-  if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
+  if (WIFSIGNALED(st))
+    return 128 + WTERMSIG(st);
   return WEXITSTATUS(st);
 }
 
@@ -98,8 +100,10 @@ bool running(pid_t pid) {
 template <class Pred> bool wait_until(pid_t pid, Pred &&pred) {
   const auto t0 = std::chrono::steady_clock::now();
   while (!pred()) {
-    if (!running(pid)) return false;
-    if (std::chrono::steady_clock::now() - t0 > std::chrono::minutes(5)) return false;
+    if (!running(pid))
+      return false;
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::minutes(5))
+      return false;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   return true;
@@ -108,16 +112,17 @@ template <class Pred> bool wait_until(pid_t pid, Pred &&pred) {
 class StudyResume : public ::testing::Test {
 protected:
   void SetUp() override {
-    dir = fs::temp_directory_path() /
-          ("granlift_resume_" + std::to_string(::getpid()) + "_" +
-           std::to_string(std::random_device{}()));
+    dir = fs::temp_directory_path() / ("granlift_resume_" + std::to_string(::getpid()) + "_" +
+                                       std::to_string(std::random_device{}()));
     fs::create_directories(dir);
     config = dir / "tiny.toml";
     std::ofstream(config) << kConfig;
   }
   void TearDown() override {
-    if (!HasFailure()) fs::remove_all(dir);
-    else std::fprintf(stderr, "run folders kept in %s\n", dir.c_str());
+    if (!HasFailure())
+      fs::remove_all(dir);
+    else
+      std::fprintf(stderr, "run folders kept in %s\n", dir.c_str());
   }
   std::vector<std::string> args(const fs::path &out, std::vector<std::string> extra = {}) const {
     std::vector<std::string> a = {"run", config.string(), "--out", out.string(), "--threads", "1"};
@@ -128,8 +133,8 @@ protected:
 };
 
 nlohmann::json without_timing(nlohmann::json j) {
-  for (const char *k : {"wall_s", "drive_wall_s", "particle_steps_per_s",
-                        "drive_particle_steps_per_s"})
+  for (const char *k :
+       {"wall_s", "drive_wall_s", "particle_steps_per_s", "drive_particle_steps_per_s"})
     j.erase(k);
   return j;
 }
@@ -154,13 +159,14 @@ TEST_F(StudyResume, KilledAndResumedRunIsBitwiseTheUninterruptedRun) {
                  std::to_string(seed) + ")");
     fs::remove_all(broken);
     pid_t pid = spawn(args(broken), log);
-    ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(broken / "checkpoint.h5"); }))
-        << read(log);
+    ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(broken / "checkpoint.h5"); })) << read(log);
     std::this_thread::sleep_for(std::chrono::duration<double>(fraction * straight_s));
     killed = running(pid);
-    if (killed) kill(pid, SIGKILL);
+    if (killed)
+      kill(pid, SIGKILL);
     const int rc = wait_for(pid);
-    if (killed) EXPECT_EQ(rc, 128 + SIGKILL);
+    if (killed)
+      EXPECT_EQ(rc, 128 + SIGKILL);
   }
   ASSERT_TRUE(killed) << "every run finished before its kill";
 
@@ -265,8 +271,8 @@ TEST_F(StudyResume, GenericRunKilledAndResumedIsBitwiseTheUninterruptedRun) {
          "[cylinder]\ncenter = [0.018, 0.005]\ndiameter = 0.004\n"
          "[output]\nevery = 100\n[checkpoint]\nevery = 500\n";
   const auto gargs = [&](const fs::path &out, std::vector<std::string> extra = {}) {
-    std::vector<std::string> a = {"run", (dir / "run.toml").string(), "--out", out.string(),
-                                  "--threads", "1"};
+    std::vector<std::string> a = {
+        "run", (dir / "run.toml").string(), "--out", out.string(), "--threads", "1"};
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   };
@@ -285,7 +291,8 @@ TEST_F(StudyResume, GenericRunKilledAndResumedIsBitwiseTheUninterruptedRun) {
   const double fraction = std::uniform_real_distribution<double>(0.1, 0.5)(rng);
   pid = spawn(gargs(broken, {"--resume"}), log);
   std::this_thread::sleep_for(std::chrono::duration<double>(fraction * straight_s));
-  if (running(pid)) kill(pid, SIGKILL);
+  if (running(pid))
+    kill(pid, SIGKILL);
   wait_for(pid);
   if (!fs::exists(broken / "final_state.csv"))
     ASSERT_EQ(run(gargs(broken, {"--resume"}), log), 0) << read(log);

@@ -26,7 +26,8 @@ std::string read(const fs::path &p) {
 
 std::size_t count(const std::string &text, const std::string &what) {
   std::size_t n = 0;
-  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
+    ++n;
   return n;
 }
 

@@ -15,7 +15,8 @@ constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ULL, kFnvPrime = 0x100000
 
 void fnv(std::uint64_t &h, const void *data, std::size_t n) {
   const auto *p = static_cast<const unsigned char *>(data);
-  for (std::size_t k = 0; k < n; ++k) h = (h ^ p[k]) * kFnvPrime;
+  for (std::size_t k = 0; k < n; ++k)
+    h = (h ^ p[k]) * kFnvPrime;
 }
 
 std::size_t type_size(char type) {
@@ -36,17 +37,20 @@ std::size_t type_size(char type) {
 template <class T>
 void Archive::put_raw(const std::string &name, char type, const std::vector<T> &v) {
   Entry e{type, std::vector<unsigned char>(v.size() * sizeof(T)), v.size()};
-  if (!v.empty()) std::memcpy(e.data.data(), v.data(), e.data.size());
+  if (!v.empty())
+    std::memcpy(e.data.data(), v.data(), e.data.size());
   entries_[name] = std::move(e);
 }
 
 template <class T> std::vector<T> Archive::get(const std::string &name, char type) const {
   const auto it = entries_.find(name);
-  if (it == entries_.end()) throw std::runtime_error("checkpoint entry '" + name + "' is missing");
+  if (it == entries_.end())
+    throw std::runtime_error("checkpoint entry '" + name + "' is missing");
   if (it->second.type != type)
     throw std::runtime_error("checkpoint entry '" + name + "' has another type");
   std::vector<T> v(it->second.count);
-  if (!v.empty()) std::memcpy(v.data(), it->second.data.data(), it->second.data.size());
+  if (!v.empty())
+    std::memcpy(v.data(), it->second.data.data(), it->second.data.size());
   return v;
 }
 
@@ -99,16 +103,16 @@ void Archive::write(const std::filesystem::path &file, const std::string &format
         h5::write<double>(f, name, {reinterpret_cast<const double *>(e.data.data()), e.count});
         break;
       case 'l':
-        h5::write<std::int64_t>(
-            f, name, {reinterpret_cast<const std::int64_t *>(e.data.data()), e.count});
+        h5::write<std::int64_t>(f, name,
+                                {reinterpret_cast<const std::int64_t *>(e.data.data()), e.count});
         break;
       case 'q':
-        h5::write<std::uint64_t>(
-            f, name, {reinterpret_cast<const std::uint64_t *>(e.data.data()), e.count});
+        h5::write<std::uint64_t>(f, name,
+                                 {reinterpret_cast<const std::uint64_t *>(e.data.data()), e.count});
         break;
       case 'u':
-        h5::write<std::uint32_t>(
-            f, name, {reinterpret_cast<const std::uint32_t *>(e.data.data()), e.count});
+        h5::write<std::uint32_t>(f, name,
+                                 {reinterpret_cast<const std::uint32_t *>(e.data.data()), e.count});
         break;
       default:
         h5::write<std::uint8_t>(f, name, {e.data.data(), e.count});

@@ -38,13 +38,15 @@ struct Handle {
   Handle(const Handle &) = delete;
   Handle &operator=(const Handle &) = delete;
   ~Handle() {
-    if (id >= 0) close(id);
+    if (id >= 0)
+      close(id);
   }
 };
 
 void fsync_path(const fs::path &p, int flags) {
   const int fd = ::open(p.c_str(), flags);
-  if (fd < 0) return;
+  if (fd < 0)
+    return;
   ::fsync(fd);
   ::close(fd);
 }
@@ -52,7 +54,8 @@ void fsync_path(const fs::path &p, int flags) {
 } // namespace
 
 File::~File() {
-  if (id_ >= 0) H5Fclose(id_);
+  if (id_ >= 0)
+    H5Fclose(id_);
 }
 
 File File::create(const fs::path &file) {
@@ -71,50 +74,63 @@ File File::open_read(const fs::path &file) {
   quiet();
   File f;
   f.path_ = file;
-  if (!fs::exists(file)) fail(file, "file not found");
-  if (H5Fis_hdf5(file.c_str()) <= 0) fail(file, "not an HDF5 file");
+  if (!fs::exists(file))
+    fail(file, "file not found");
+  if (H5Fis_hdf5(file.c_str()) <= 0)
+    fail(file, "not an HDF5 file");
   f.id_ = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f.id_ < 0) fail(file, "cannot open the HDF5 file");
+  if (f.id_ < 0)
+    fail(file, "cannot open the HDF5 file");
   return f;
 }
 
 void File::close() {
-  if (id_ < 0) return;
+  if (id_ < 0)
+    return;
   const herr_t flushed = H5Fflush(id_, H5F_SCOPE_GLOBAL);
   const herr_t closed = H5Fclose(id_);
   id_ = H5I_INVALID_HID;
-  if (flushed < 0 || closed < 0) fail_write(path_, "HDF5 could not flush the file (disk full?)");
+  if (flushed < 0 || closed < 0)
+    fail_write(path_, "HDF5 could not flush the file (disk full?)");
 }
 
 template <class T>
 void write(const File &f, const std::string &name, std::span<const T> data,
            std::vector<hsize_t> dims) {
-  if (dims.empty()) dims.push_back(data.size());
+  if (dims.empty())
+    dims.push_back(data.size());
   hsize_t count = 1;
-  for (hsize_t d : dims) count *= d;
+  for (hsize_t d : dims)
+    count *= d;
   if (count != data.size())
     throw std::logic_error(fmt::format("{}: dataset {} has {} values for a shape of {}",
                                        f.path().string(), name, data.size(), count));
   Handle space(H5Screate_simple(int(dims.size()), dims.data(), nullptr), H5Sclose);
-  if (space.id < 0) fail(f.path(), "cannot create a dataspace for " + name);
-  Handle set(H5Dcreate2(f.id(), name.c_str(), Type<T>::file(), space.id, H5P_DEFAULT,
-                        H5P_DEFAULT, H5P_DEFAULT),
+  if (space.id < 0)
+    fail(f.path(), "cannot create a dataspace for " + name);
+  Handle set(H5Dcreate2(f.id(), name.c_str(), Type<T>::file(), space.id, H5P_DEFAULT, H5P_DEFAULT,
+                        H5P_DEFAULT),
              H5Dclose);
-  if (set.id < 0) fail(f.path(), "cannot create dataset " + name);
+  if (set.id < 0)
+    fail(f.path(), "cannot create dataset " + name);
   if (count > 0 &&
       H5Dwrite(set.id, Type<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()) < 0)
     fail_write(f.path(), "dataset " + name);
 }
 
 template <class T> std::vector<T> read(const File &f, const std::string &name) {
-  if (H5Lexists(f.id(), name.c_str(), H5P_DEFAULT) <= 0) fail(f.path(), "no dataset " + name);
+  if (H5Lexists(f.id(), name.c_str(), H5P_DEFAULT) <= 0)
+    fail(f.path(), "no dataset " + name);
   Handle set(H5Dopen2(f.id(), name.c_str(), H5P_DEFAULT), H5Dclose);
-  if (set.id < 0) fail(f.path(), "cannot open dataset " + name);
+  if (set.id < 0)
+    fail(f.path(), "cannot open dataset " + name);
   Handle type(H5Dget_type(set.id), H5Tclose);
-  if (H5Tequal(type.id, Type<T>::file()) <= 0) fail(f.path(), "dataset " + name + " has another type");
+  if (H5Tequal(type.id, Type<T>::file()) <= 0)
+    fail(f.path(), "dataset " + name + " has another type");
   Handle space(H5Dget_space(set.id), H5Sclose);
   const hssize_t n = H5Sget_simple_extent_npoints(space.id);
-  if (n < 0) fail(f.path(), "cannot read the size of dataset " + name);
+  if (n < 0)
+    fail(f.path(), "cannot read the size of dataset " + name);
   std::vector<T> out(static_cast<std::size_t>(n));
   if (n > 0 && H5Dread(set.id, Type<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
     fail(f.path(), "cannot read dataset " + name);
@@ -125,7 +141,7 @@ template <class T> std::vector<T> read(const File &f, const std::string &name) {
   X(double)                                                                                        \
   X(std::int64_t) X(std::uint64_t) X(std::uint32_t) X(std::uint8_t)
 #define GRANLIFT_H5_INSTANTIATE(T)                                                                 \
-  template void write<T>(const File &, const std::string &, std::span<const T>,                  \
+  template void write<T>(const File &, const std::string &, std::span<const T>,                    \
                          std::vector<hsize_t>);                                                    \
   template std::vector<T> read<T>(const File &, const std::string &);
 GRANLIFT_H5_TYPES(GRANLIFT_H5_INSTANTIATE)
@@ -164,7 +180,8 @@ bool has_attribute(const File &f, const std::string &name) {
 }
 
 std::uint64_t read_u64_attribute(const File &f, const std::string &name) {
-  if (!has_attribute(f, name)) fail(f.path(), "no attribute " + name);
+  if (!has_attribute(f, name))
+    fail(f.path(), "no attribute " + name);
   Handle attr(H5Aopen(f.id(), name.c_str(), H5P_DEFAULT), H5Aclose);
   std::uint64_t v = 0;
   if (attr.id < 0 || H5Aread(attr.id, H5T_NATIVE_UINT64, &v) < 0)
@@ -173,7 +190,8 @@ std::uint64_t read_u64_attribute(const File &f, const std::string &name) {
 }
 
 double read_double_attribute(const File &f, const std::string &name) {
-  if (!has_attribute(f, name)) fail(f.path(), "no attribute " + name);
+  if (!has_attribute(f, name))
+    fail(f.path(), "no attribute " + name);
   Handle attr(H5Aopen(f.id(), name.c_str(), H5P_DEFAULT), H5Aclose);
   Handle space(H5Aget_space(attr.id), H5Sclose);
   std::vector<double> v(std::max<hssize_t>(1, H5Sget_simple_extent_npoints(space.id)));
@@ -183,14 +201,17 @@ double read_double_attribute(const File &f, const std::string &name) {
 }
 
 std::string read_text_attribute(const File &f, const std::string &name) {
-  if (!has_attribute(f, name)) fail(f.path(), "no attribute " + name);
+  if (!has_attribute(f, name))
+    fail(f.path(), "no attribute " + name);
   Handle attr(H5Aopen(f.id(), name.c_str(), H5P_DEFAULT), H5Aclose);
-  if (attr.id < 0) fail(f.path(), "cannot open attribute " + name);
+  if (attr.id < 0)
+    fail(f.path(), "cannot open attribute " + name);
   Handle type(H5Aget_type(attr.id), H5Tclose);
   if (H5Tget_class(type.id) != H5T_STRING || H5Tis_variable_str(type.id) > 0)
     fail(f.path(), "attribute " + name + " is not a fixed-length string");
   std::string s(H5Tget_size(type.id), '\0');
-  if (H5Aread(attr.id, type.id, s.data()) < 0) fail(f.path(), "cannot read attribute " + name);
+  if (H5Aread(attr.id, type.id, s.data()) < 0)
+    fail(f.path(), "cannot read attribute " + name);
   s.resize(std::strlen(s.c_str()));
   return s;
 }
@@ -200,16 +221,23 @@ std::vector<DatasetInfo> datasets(const File &f) {
   const auto visit = [](hid_t group, const char *name, const H5L_info_t *, void *data) -> herr_t {
     auto &list = *static_cast<std::vector<DatasetInfo> *>(data);
     H5O_info_t info;
-    if (H5Oget_info_by_name2(group, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) return -1;
-    if (info.type != H5O_TYPE_DATASET) return 0;
+    if (H5Oget_info_by_name2(group, name, &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0)
+      return -1;
+    if (info.type != H5O_TYPE_DATASET)
+      return 0;
     Handle set(H5Dopen2(group, name, H5P_DEFAULT), H5Dclose);
     Handle type(H5Dget_type(set.id), H5Tclose);
     char code = '?';
-    if (H5Tequal(type.id, H5T_IEEE_F64LE) > 0) code = 'd';
-    else if (H5Tequal(type.id, H5T_STD_I64LE) > 0) code = 'l';
-    else if (H5Tequal(type.id, H5T_STD_U64LE) > 0) code = 'q';
-    else if (H5Tequal(type.id, H5T_STD_U32LE) > 0) code = 'u';
-    else if (H5Tequal(type.id, H5T_STD_U8LE) > 0) code = 'b';
+    if (H5Tequal(type.id, H5T_IEEE_F64LE) > 0)
+      code = 'd';
+    else if (H5Tequal(type.id, H5T_STD_I64LE) > 0)
+      code = 'l';
+    else if (H5Tequal(type.id, H5T_STD_U64LE) > 0)
+      code = 'q';
+    else if (H5Tequal(type.id, H5T_STD_U32LE) > 0)
+      code = 'u';
+    else if (H5Tequal(type.id, H5T_STD_U8LE) > 0)
+      code = 'b';
     list.push_back({name, code});
     return 0;
   };

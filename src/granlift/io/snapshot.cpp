@@ -20,10 +20,12 @@ std::string snapshot_name(std::int64_t step) { return fmt::format("particles_{:0
 
 // Step of a snapshot file name, or -1.
 std::int64_t step_of(const std::string &name) {
-  if (name.size() != 23 || name.rfind("particles_", 0) != 0 || name.substr(20) != ".h5") return -1;
+  if (name.size() != 23 || name.rfind("particles_", 0) != 0 || name.substr(20) != ".h5")
+    return -1;
   std::int64_t s = 0;
   for (char c : name.substr(10, 10)) {
-    if (c < '0' || c > '9') return -1;
+    if (c < '0' || c > '9')
+      return -1;
     s = 10 * s + (c - '0');
   }
   return s;
@@ -36,14 +38,15 @@ struct Entry {
 };
 
 std::string xdmf_index(const std::vector<Entry> &entries) {
-  std::string t = "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-                  "<Xdmf Version=\"2.0\">\n <Domain>\n"
-                  "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  std::string t =
+      "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+      "<Xdmf Version=\"2.0\">\n <Domain>\n"
+      "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
   for (const Entry &e : entries) {
     const std::string h5 = "snapshots/" + snapshot_name(e.step);
     const auto item = [&](const char *set, int components, const char *type, int precision) {
-      const std::string dims = components > 1 ? fmt::format("{} {}", e.n, components)
-                                              : std::to_string(e.n);
+      const std::string dims =
+          components > 1 ? fmt::format("{} {}", e.n, components) : std::to_string(e.n);
       return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"{}\" "
                          "Format=\"HDF\">{}:/{}</DataItem>",
                          dims, type, precision, h5, set);
@@ -79,11 +82,13 @@ void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::i
   const fs::path dir = run_dir / "snapshots";
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec) throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
+  if (ec)
+    throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
   const std::size_t n = p.size();
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t(0));
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
   const auto triple = [&](const std::vector<double> &a, const std::vector<double> &b,
                           const std::vector<double> &c) {
     std::vector<double> out(3 * n);
@@ -118,15 +123,16 @@ void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::i
   std::vector<Entry> entries;
   for (const auto &e : fs::directory_iterator(dir, ec)) {
     const std::int64_t s = step_of(e.path().filename().string());
-    if (s < 0 || s > step) continue;
+    if (s < 0 || s > step)
+      continue;
     if (s == step) {
       entries.push_back({s, time, n});
       continue;
     }
     try {
       const h5::File f = h5::File::open_read(e.path());
-      entries.push_back({s, h5::read_double_attribute(f, "time_s"),
-                         h5::read<double>(f, "diameter").size()});
+      entries.push_back(
+          {s, h5::read_double_attribute(f, "time_s"), h5::read<double>(f, "diameter").size()});
     } catch (const std::exception &) {
       // not a snapshot of this writer: left out of the index
     }

@@ -28,7 +28,9 @@ template <class L, class Visit> void for_each_pair_array(L &l, Visit &&visit) {
 }
 
 template <class T> std::vector<T> get_as(const Archive &a, const std::string &name);
-template <> std::vector<double> get_as(const Archive &a, const std::string &n) { return a.doubles(n); }
+template <> std::vector<double> get_as(const Archive &a, const std::string &n) {
+  return a.doubles(n);
+}
 template <> std::vector<std::int64_t> get_as(const Archive &a, const std::string &n) {
   return a.int64s(n);
 }
@@ -41,7 +43,8 @@ template <> std::vector<std::uint8_t> get_as(const Archive &a, const std::string
 
 std::vector<double> get_fixed(const Archive &a, const std::string &name, std::size_t n) {
   std::vector<double> v = a.doubles(name);
-  if (v.size() != n) throw std::runtime_error("checkpoint entry '" + name + "' has the wrong length");
+  if (v.size() != n)
+    throw std::runtime_error("checkpoint entry '" + name + "' has the wrong length");
   return v;
 }
 
@@ -60,11 +63,12 @@ void put_state(Archive &a, const std::string &prefix, const SimulationState &s) 
   a.put(prefix + "group.gravity", gravity);
   a.put(prefix + "group.velocity", velocity);
   std::vector<double> wall;
-  for (const PlaneWall &w : s.walls) wall.insert(wall.end(), {w.height, w.up ? 1.0 : 0.0, w.vx, w.vy});
+  for (const PlaneWall &w : s.walls)
+    wall.insert(wall.end(), {w.height, w.up ? 1.0 : 0.0, w.vx, w.vy});
   a.put(prefix + "walls", wall);
-  a.put(prefix + "cylinder", s.cylinder ? std::vector<double>{s.cylinder->cx, s.cylinder->cz,
-                                                              s.cylinder->radius}
-                                        : std::vector<double>{});
+  a.put(prefix + "cylinder",
+        s.cylinder ? std::vector<double>{s.cylinder->cx, s.cylinder->cz, s.cylinder->radius}
+                   : std::vector<double>{});
   for_each_particle_array(s.particles,
                           [&](const char *name, const auto &v) { a.put(prefix + "p." + name, v); });
   for (std::size_t k = 0; k < s.body_history.size(); ++k) {
@@ -82,9 +86,8 @@ void put_state(Archive &a, const std::string &prefix, const SimulationState &s) 
   }
   a.put(prefix + "body_force", force);
   a.put(prefix + "body_contacts", contacts);
-  for_each_pair_array(s.pairs, [&](const char *name, const auto &v) {
-    a.put(prefix + "pairs." + name, v);
-  });
+  for_each_pair_array(s.pairs,
+                      [&](const char *name, const auto &v) { a.put(prefix + "pairs." + name, v); });
   a.put(prefix + "pairs.shift_x", std::vector<double>(s.pairs.shift_x, s.pairs.shift_x + 9));
   a.put(prefix + "pairs.shift_y", std::vector<double>(s.pairs.shift_y, s.pairs.shift_y + 9));
   a.put(prefix + "ref_x", s.ref_x), a.put(prefix + "ref_y", s.ref_y);
@@ -94,28 +97,34 @@ void put_state(Archive &a, const std::string &prefix, const SimulationState &s) 
 SimulationState get_state(const Archive &a, const std::string &prefix) {
   SimulationState s;
   const auto counters = a.int64s(prefix + "counters");
-  if (counters.size() != 3) throw std::runtime_error("checkpoint entry 'counters' is malformed");
+  if (counters.size() != 3)
+    throw std::runtime_error("checkpoint entry 'counters' is malformed");
   s.step = counters[0], s.rebuilds = counters[1], s.pair_contacts = counters[2];
   const auto motion = a.bytes(prefix + "group.motion");
   const auto gravity = a.bytes(prefix + "group.gravity");
   const auto velocity = get_fixed(a, prefix + "group.velocity", 3 * motion.size());
-  if (gravity.size() != motion.size()) throw std::runtime_error("checkpoint groups are malformed");
+  if (gravity.size() != motion.size())
+    throw std::runtime_error("checkpoint groups are malformed");
   for (std::size_t g = 0; g < motion.size(); ++g) {
     if (motion[g] > std::uint8_t(Motion::lid))
       throw std::runtime_error("checkpoint group has an unknown motion");
     Group grp;
     grp.motion = Motion(motion[g]);
     grp.gravity = gravity[g] != 0;
-    for (int c = 0; c < 3; ++c) grp.velocity[c] = velocity[3 * g + c];
+    for (int c = 0; c < 3; ++c)
+      grp.velocity[c] = velocity[3 * g + c];
     s.groups.push_back(grp);
   }
   const auto wall = a.doubles(prefix + "walls");
-  if (wall.size() % 4 != 0) throw std::runtime_error("checkpoint walls are malformed");
+  if (wall.size() % 4 != 0)
+    throw std::runtime_error("checkpoint walls are malformed");
   for (std::size_t k = 0; k < wall.size(); k += 4)
     s.walls.push_back(PlaneWall{wall[k], wall[k + 1] != 0.0, wall[k + 2], wall[k + 3]});
   const auto cyl = a.doubles(prefix + "cylinder");
-  if (cyl.size() == 3) s.cylinder = Cylinder{cyl[0], cyl[1], cyl[2]};
-  else if (!cyl.empty()) throw std::runtime_error("checkpoint cylinder is malformed");
+  if (cyl.size() == 3)
+    s.cylinder = Cylinder{cyl[0], cyl[1], cyl[2]};
+  else if (!cyl.empty())
+    throw std::runtime_error("checkpoint cylinder is malformed");
   for_each_particle_array(s.particles, [&](const char *name, auto &v) {
     using T = typename std::decay_t<decltype(v)>::value_type;
     v = get_as<T>(a, prefix + "p." + name);
@@ -138,9 +147,11 @@ SimulationState get_state(const Archive &a, const std::string &prefix) {
   }
   const auto force = get_fixed(a, prefix + "body_force", 3 * kMaxBodies);
   const auto contacts = a.int64s(prefix + "body_contacts");
-  if (contacts.size() != kMaxBodies) throw std::runtime_error("checkpoint body contacts malformed");
+  if (contacts.size() != kMaxBodies)
+    throw std::runtime_error("checkpoint body contacts malformed");
   for (std::size_t k = 0; k < kMaxBodies; ++k) {
-    for (int c = 0; c < 3; ++c) s.body_forces.force[k][c] = force[3 * k + c];
+    for (int c = 0; c < 3; ++c)
+      s.body_forces.force[k][c] = force[3 * k + c];
     s.body_forces.contacts[k] = contacts[k];
   }
   for_each_pair_array(s.pairs, [&](const char *name, auto &v) {
@@ -149,7 +160,8 @@ SimulationState get_state(const Archive &a, const std::string &prefix) {
   });
   const auto sx = get_fixed(a, prefix + "pairs.shift_x", 9);
   const auto sy = get_fixed(a, prefix + "pairs.shift_y", 9);
-  for (int k = 0; k < 9; ++k) s.pairs.shift_x[k] = sx[k], s.pairs.shift_y[k] = sy[k];
+  for (int k = 0; k < 9; ++k)
+    s.pairs.shift_x[k] = sx[k], s.pairs.shift_y[k] = sy[k];
   s.ref_x = a.doubles(prefix + "ref_x"), s.ref_y = a.doubles(prefix + "ref_y");
   s.ref_z = a.doubles(prefix + "ref_z");
   return s;

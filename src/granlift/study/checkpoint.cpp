@@ -18,10 +18,17 @@ using nlohmann::json;
 // Doubles go through JSON exactly: nlohmann writes the shortest text that reads back to the
 // same double.
 json pour_json(const PourState &p) {
-  return {{"pass", p.pass},       {"in_pass", p.in_pass},   {"phi_est", p.phi_est},
-          {"steps", p.steps},     {"fall_steps", p.fall_steps}, {"below", p.below},
-          {"inserted", p.inserted}, {"wanted", p.wanted},   {"z_lo", p.z_lo},
-          {"z_hi", p.z_hi},       {"surface_before", p.surface_before}};
+  return {{"pass", p.pass},
+          {"in_pass", p.in_pass},
+          {"phi_est", p.phi_est},
+          {"steps", p.steps},
+          {"fall_steps", p.fall_steps},
+          {"below", p.below},
+          {"inserted", p.inserted},
+          {"wanted", p.wanted},
+          {"z_lo", p.z_lo},
+          {"z_hi", p.z_hi},
+          {"surface_before", p.surface_before}};
 }
 PourState pour_from(const json &j) {
   PourState p;
@@ -39,10 +46,17 @@ SettleState settle_from(const json &j) {
   return s;
 }
 json measure_json(const BedMeasure &m) {
-  return {{"surface", m.surface}, {"phi_bulk", m.phi_bulk}, {"rho_bulk", m.rho_bulk},
-          {"h", m.h},             {"lid_load", m.lid_load}, {"h_tilde", m.h_tilde},
-          {"P0", m.P0},           {"inertial_number", m.inertial_number},
-          {"bulk", m.bulk},       {"bottom", m.bottom},     {"lid", m.lid}};
+  return {{"surface", m.surface},
+          {"phi_bulk", m.phi_bulk},
+          {"rho_bulk", m.rho_bulk},
+          {"h", m.h},
+          {"lid_load", m.lid_load},
+          {"h_tilde", m.h_tilde},
+          {"P0", m.P0},
+          {"inertial_number", m.inertial_number},
+          {"bulk", m.bulk},
+          {"bottom", m.bottom},
+          {"lid", m.lid}};
 }
 BedMeasure measure_from(const json &j) {
   BedMeasure m;
@@ -68,10 +82,14 @@ std::string first_difference(const std::string &a, const std::string &b) {
   std::string la, lb;
   while (true) {
     const bool ga = bool(std::getline(sa, la)), gb = bool(std::getline(sb, lb));
-    if (!ga && !gb) return "";
-    if (!ga) la = "(nothing)";
-    if (!gb) lb = "(nothing)";
-    if (la != lb || !ga || !gb) return fmt::format("checkpoint has '{}', this config '{}'", la, lb);
+    if (!ga && !gb)
+      return "";
+    if (!ga)
+      la = "(nothing)";
+    if (!gb)
+      lb = "(nothing)";
+    if (la != lb || !ga || !gb)
+      return fmt::format("checkpoint has '{}', this config '{}'", la, lb);
   }
 }
 
@@ -87,9 +105,10 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
   const PackingInfo &info = bed.info;
   json j = {
       {"phase", run.phase},
-      {"prepare", {{"stage", run.prepare.stage},
-                   {"pour", pour_json(run.prepare.pour)},
-                   {"settle", settle_json(run.prepare.settle)}}},
+      {"prepare",
+       {{"stage", run.prepare.stage},
+        {"pour", pour_json(run.prepare.pour)},
+        {"settle", settle_json(run.prepare.settle)}}},
       {"settle_no_gravity", settle_json(run.settle_no_gravity)},
       {"settled", run.settled},
       {"measure", measure_json(run.measure)},
@@ -117,7 +136,8 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
     j["angular"] = {{"length", s.length}, {"diameter", s.diameter}};
     a.put("angular.fx", s.fx), a.put("angular.fy", s.fy), a.put("angular.fz", s.fz);
   }
-  if (fields) a.put("fields.sums", fields->sums());
+  if (fields)
+    a.put("fields.sums", fields->sums());
   a.put_text("run", j.dump());
   a.put_text("series", bed.series);
   std::vector<std::int64_t> step, contacts;
@@ -183,7 +203,8 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
     c.bed.emplace(std::move(sim), info, 0);
     std::istringstream rng(b.at("rng").get<std::string>());
     rng >> c.bed->rng;
-    if (rng.fail()) throw bad("the random-number state is malformed");
+    if (rng.fail())
+      throw bad("the random-number state is malformed");
     c.bed->series_every = b.at("series_every");
     c.bed->particle_steps = b.at("particle_steps");
     c.bed->settled = b.at("settled");

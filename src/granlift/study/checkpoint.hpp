@@ -38,7 +38,7 @@ struct RunState {
   PrepareState prepare;
   SettleState settle_no_gravity;
   bool settled = true;
-  BedMeasure measure; // of the bed before the drive
+  BedMeasure measure;                         // of the bed before the drive
   std::int64_t n_drive = 0, step0 = 0, k = 0; // drive length, its first step, steps done
   std::vector<ForceRow> rows;
   double particle_steps_drive0 = 0;

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
-#include <numbers>
 #include <fstream>
+#include <numbers>
 #include <optional>
 #include <sstream>
 
@@ -159,7 +159,6 @@ void make_figures(StudyLog &log, const StudyConfig &cfg, const fs::path &out,
     log.warn(fmt::format("figures: {} exited with status {}", opt.plot_script.string(), rc));
 }
 
-
 std::string read_text(const fs::path &p) {
   std::ifstream f(p);
   std::stringstream s;
@@ -173,8 +172,8 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
                          const StudyRunOptions &opt) {
   const auto t_start = clock_type::now();
   prepare_run_folder(out, opt.resume, opt.overwrite,
-                     {"config.resolved.toml", "log.txt", "packing.csv", "packing.json", "packing.h5",
-                      "forces.csv", "summary.json", "stress_angular.csv", "fields.h5",
+                     {"config.resolved.toml", "log.txt", "packing.csv", "packing.json",
+                      "packing.h5", "forces.csv", "summary.json", "stress_angular.csv", "fields.h5",
                       "fields.xdmf", "series.csv", "final_state.csv", "checkpoint.h5",
                       "snapshots.xdmf"},
                      {"figures", "snapshots"});
