@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "granlift/io/archive.hpp"
+#include "granlift/io/h5.hpp"
 #include "granlift/io/state_archive.hpp"
 #include "invariance/invariance_util.hpp"
 
@@ -123,6 +124,28 @@ TEST(Restart, ADamagedOrForeignCheckpointIsRefused) {
   EXPECT_THROW(Archive::read(file, "granlift-test", 1), std::runtime_error);
   std::filesystem::remove(file);
   EXPECT_THROW(Archive::read(file, "granlift-test", 1), std::runtime_error) << "missing file";
+}
+
+TEST(Restart, ACheckpointWriteThatFailsHalfwayLeavesThePreviousOneIntact) {
+  Simulation sim(setup(), slab());
+  const auto file = temp_file("atomic.h5");
+  Archive a;
+  put_state(a, "sim.", sim.state());
+  a.write(file, "granlift-test", 1);
+  const std::uint64_t before = Archive::read(file, "granlift-test", 1).checksum();
+  // A write that dies after its first datasets (a full disk, a crash inside HDF5).
+  EXPECT_THROW(h5::write_atomic(file,
+                                [&](const h5::File &f) {
+                                  h5::write<double>(f, "x", sim.particles().x);
+                                  throw std::runtime_error("disk full");
+                                }),
+               std::runtime_error);
+  EXPECT_EQ(Archive::read(file, "granlift-test", 1).checksum(), before);
+  for (const auto &e : std::filesystem::directory_iterator(file.parent_path()))
+    EXPECT_EQ(e.path().filename().string().find(file.filename().string() + ".tmp"),
+              std::string::npos)
+        << "temporary file left: " << e.path();
+  std::filesystem::remove(file);
 }
 
 TEST(Restart, AStateThatDoesNotFitTogetherIsRefused) {
