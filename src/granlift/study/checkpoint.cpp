@@ -11,61 +11,17 @@
 
 namespace granlift::study {
 
-namespace {
-
 using nlohmann::json;
 
-// Doubles go through JSON exactly: nlohmann writes the shortest text that reads back to the
-// same double.
-json pour_json(const PourState &p) {
-  return {{"pass", p.pass},
-          {"in_pass", p.in_pass},
-          {"phi_est", p.phi_est},
-          {"steps", p.steps},
-          {"fall_steps", p.fall_steps},
-          {"below", p.below},
-          {"inserted", p.inserted},
-          {"wanted", p.wanted},
-          {"z_lo", p.z_lo},
-          {"z_hi", p.z_hi},
-          {"surface_before", p.surface_before}};
-}
-PourState pour_from(const json &j) {
-  PourState p;
-  p.pass = j.at("pass"), p.in_pass = j.at("in_pass"), p.phi_est = j.at("phi_est");
-  p.steps = j.at("steps"), p.fall_steps = j.at("fall_steps"), p.below = j.at("below");
-  p.inserted = j.at("inserted"), p.wanted = j.at("wanted");
-  p.z_lo = j.at("z_lo"), p.z_hi = j.at("z_hi"), p.surface_before = j.at("surface_before");
-  return p;
-}
-json settle_json(const SettleState &s) { return {{"steps", s.steps}, {"recent", s.recent}}; }
-SettleState settle_from(const json &j) {
-  SettleState s;
-  s.steps = j.at("steps");
-  s.recent = j.at("recent").get<std::vector<double>>();
-  return s;
-}
-json measure_json(const BedMeasure &m) {
-  return {{"surface", m.surface},
-          {"phi_bulk", m.phi_bulk},
-          {"rho_bulk", m.rho_bulk},
-          {"h", m.h},
-          {"lid_load", m.lid_load},
-          {"h_tilde", m.h_tilde},
-          {"P0", m.P0},
-          {"inertial_number", m.inertial_number},
-          {"bulk", m.bulk},
-          {"bottom", m.bottom},
-          {"lid", m.lid}};
-}
-BedMeasure measure_from(const json &j) {
-  BedMeasure m;
-  m.surface = j.at("surface"), m.phi_bulk = j.at("phi_bulk"), m.rho_bulk = j.at("rho_bulk");
-  m.h = j.at("h"), m.lid_load = j.at("lid_load"), m.h_tilde = j.at("h_tilde");
-  m.P0 = j.at("P0"), m.inertial_number = j.at("inertial_number");
-  m.bulk = j.at("bulk"), m.bottom = j.at("bottom"), m.lid = j.at("lid");
-  return m;
-}
+// The loop states and the bed measure, field by field (names as in protocol.hpp). Doubles go
+// through JSON exactly: nlohmann writes the shortest text that reads back to the same double.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(PourState, pass, in_pass, phi_est, steps, fall_steps, below,
+                                   inserted, wanted, z_lo, z_hi, surface_before)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SettleState, steps, recent)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(BedMeasure, surface, phi_bulk, rho_bulk, h, lid_load, h_tilde,
+                                   P0, inertial_number, bulk, bottom, lid)
+
+namespace {
 
 // The config as far as it decides the results: checkpoint and check intervals and plotting may
 // differ between the sessions of one run.
@@ -106,12 +62,10 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
   json j = {
       {"phase", run.phase},
       {"prepare",
-       {{"stage", run.prepare.stage},
-        {"pour", pour_json(run.prepare.pour)},
-        {"settle", settle_json(run.prepare.settle)}}},
-      {"settle_no_gravity", settle_json(run.settle_no_gravity)},
+       {{"stage", run.prepare.stage}, {"pour", run.prepare.pour}, {"settle", run.prepare.settle}}},
+      {"settle_no_gravity", run.settle_no_gravity},
       {"settled", run.settled},
-      {"measure", measure_json(run.measure)},
+      {"measure", run.measure},
       {"n_drive", run.n_drive},
       {"step0", run.step0},
       {"k", run.k},
@@ -175,11 +129,11 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
     RunState &r = c.run;
     r.phase = j.at("phase");
     r.prepare.stage = j.at("prepare").at("stage");
-    r.prepare.pour = pour_from(j.at("prepare").at("pour"));
-    r.prepare.settle = settle_from(j.at("prepare").at("settle"));
-    r.settle_no_gravity = settle_from(j.at("settle_no_gravity"));
+    r.prepare.pour = j.at("prepare").at("pour").get<PourState>();
+    r.prepare.settle = j.at("prepare").at("settle").get<SettleState>();
+    r.settle_no_gravity = j.at("settle_no_gravity").get<SettleState>();
     r.settled = j.at("settled");
-    r.measure = measure_from(j.at("measure"));
+    r.measure = j.at("measure").get<BedMeasure>();
     r.n_drive = j.at("n_drive"), r.step0 = j.at("step0"), r.k = j.at("k");
     r.particle_steps_drive0 = j.at("particle_steps_drive0");
     r.wall_before = j.at("wall_before"), r.drive_wall_before = j.at("drive_wall_before");
