@@ -98,12 +98,7 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
   if (first == 1 && cfg.output.snapshot_every > 0)
     write_particle_snapshot(out, sim->particles(), 0, 0.0);
 
-  const auto health = [&] {
-    if (const auto what = sim->find_blow_up(cfg.checks.max_overlap_d))
-      throw BlowUp(fmt::format("blow-up at {}; the last good checkpoint is {}", *what,
-                               fs::exists(checkpoint) ? checkpoint.string()
-                                                      : std::string("not written yet")));
-  };
+  const auto health = [&] { check_sound(*sim, cfg.checks.max_overlap_d, checkpoint); };
   const auto save = [&] {
     health();
     Archive a;

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "granlift/io/config.hpp"
+#include "granlift/simulation.hpp"
 
 namespace granlift {
 
@@ -42,6 +43,13 @@ SignalGuard::~SignalGuard() {
 }
 
 int pending_signal() { return g_signal.load(); }
+
+void check_sound(const Simulation &sim, double max_overlap_d, const fs::path &checkpoint) {
+  if (const auto what = sim.find_blow_up(max_overlap_d))
+    throw BlowUp(fmt::format("blow-up at {}; the last good checkpoint is {}", *what,
+                             fs::exists(checkpoint) ? checkpoint.string()
+                                                    : std::string("not written yet")));
+}
 
 const char *signal_name(int sig) {
   return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";

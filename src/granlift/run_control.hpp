@@ -37,6 +37,12 @@ private:
   Saved *saved_;
 };
 int pending_signal(); // 0, SIGINT or SIGTERM
+
+class Simulation;
+// Throws BlowUp with Simulation::find_blow_up's diagnostic when the state is no longer sound,
+// naming `checkpoint` (the last good one) if it exists.
+void check_sound(const Simulation &sim, double max_overlap_d,
+                 const std::filesystem::path &checkpoint);
 const char *signal_name(int sig);
 
 // The output folder of a run writing `files` and the folders `dirs`, with checkpoint.h5 among

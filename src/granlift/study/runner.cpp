@@ -234,10 +234,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
   std::int64_t last_checkpoint = bed_slot ? bed_slot->sim.step_count() : 0;
   std::int64_t last_check = last_checkpoint;
   const auto health = [&](const Bed &bed) {
-    if (const auto what = bed.sim.find_blow_up(cfg.checks.max_overlap_d))
-      throw BlowUp(fmt::format("blow-up at {}; the last good checkpoint is {}", *what,
-                               fs::exists(checkpoint_file) ? checkpoint_file.string()
-                                                           : std::string("not written yet")));
+    check_sound(bed.sim, cfg.checks.max_overlap_d, checkpoint_file);
   };
   const auto save = [&](const Bed &bed) {
     health(bed);
