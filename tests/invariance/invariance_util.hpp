@@ -238,4 +238,25 @@ template <class Keep> Particles select(const Particles &p, Keep &&keep) {
   return out;
 }
 
+// The bed of the thread and restart tests: the benchmark bed below z = 4.5 mm (3 layers, about
+// 1300 grains), dragged by the bottom wall at 0.01 m/s in x past a cylinder (axis along y at
+// x = 30 mm, z = 2.4 mm, radius 1.5 mm), without the grains that overlap the cylinder by more
+// than 10 um; the ones left overlapping less start in contact with it. The cut bed springs up
+// at first (its bottom was compressed by the overburden): many rebuilds and re-sorts.
+inline SimulationSetup dragged_slab_setup() {
+  SimulationSetup s;
+  s.box = bench_box();
+  s.walls = {PlaneWall{0.0, true, 0.01, 0.0}};
+  s.cylinder = Cylinder{0.03, 2.4e-3, 1.5e-3};
+  return s;
+}
+inline Particles dragged_slab() {
+  const Particles all = bench_bed();
+  const Cylinder c = *dragged_slab_setup().cylinder;
+  return select(all, [&](std::size_t i) {
+    const double reach = c.radius + all.radius[i];
+    return all.z[i] < 4.5e-3 && std::hypot(all.x[i] - c.cx, all.z[i] - c.cz) > reach - 1e-5;
+  });
+}
+
 } // namespace granlift::test

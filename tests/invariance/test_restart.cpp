@@ -22,22 +22,8 @@ namespace {
 
 using test::bitwise_equal;
 
-SimulationSetup setup() {
-  SimulationSetup s;
-  s.box = test::bench_box();
-  s.walls = {PlaneWall{0.0, true, 0.01, 0.0}};
-  s.cylinder = Cylinder{0.03, 2.4e-3, 1.5e-3};
-  return s;
-}
-
-Particles slab() {
-  const Particles all = test::bench_bed();
-  const Cylinder c = *setup().cylinder;
-  return test::select(all, [&](std::size_t i) {
-    const double reach = c.radius + all.radius[i];
-    return all.z[i] < 4.5e-3 && std::hypot(all.x[i] - c.cx, all.z[i] - c.cz) > reach - 1e-5;
-  });
-}
+SimulationSetup setup() { return test::dragged_slab_setup(); }
+Particles slab() { return test::dragged_slab(); }
 
 struct Trace {
   std::vector<std::array<double, 3>> cylinder, wall;

@@ -28,28 +28,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char *const kConfig = R"([study]
-mode = "lid"
-D_over_d = 3.3
-box_d = [10, 4, 20]
-depth_over_D = 2
-axis_height_over_D = 1.6
-lid_density_ratio = 60
-U0 = 0.05
-displacement_D = 0.4
-steady_after_D = 0.1
-seed = 3
-sample_every = 20
-[fields]
-grid = [10, 2, 20]
-every = 50
-[output]
-series_every = 500
-plots = false
-angular_every = 5
-[checkpoint]
-every = 700
-)";
+// The tiny study of the tests, with a checkpoint every 700 steps (set in args()).
+const char *const kConfig = GRANLIFT_SOURCE_DIR "/tests/data/tiny_lid_study.toml";
 
 std::string read(const fs::path &p) {
   std::ifstream f(p, std::ios::binary);
@@ -115,8 +95,7 @@ protected:
     dir = fs::temp_directory_path() / ("granlift_resume_" + std::to_string(::getpid()) + "_" +
                                        std::to_string(std::random_device{}()));
     fs::create_directories(dir);
-    config = dir / "tiny.toml";
-    std::ofstream(config) << kConfig;
+    config = kConfig;
   }
   void TearDown() override {
     if (!HasFailure())
@@ -125,7 +104,9 @@ protected:
       std::fprintf(stderr, "run folders kept in %s\n", dir.c_str());
   }
   std::vector<std::string> args(const fs::path &out, std::vector<std::string> extra = {}) const {
-    std::vector<std::string> a = {"run", config.string(), "--out", out.string(), "--threads", "1"};
+    std::vector<std::string> a = {"run",        config.string(),       "--out",
+                                  out.string(), "--threads",           "1",
+                                  "--set",      "checkpoint.every=700"};
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   }

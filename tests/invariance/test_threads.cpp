@@ -17,11 +17,7 @@ namespace {
 
 using test::bitwise_equal;
 
-// The benchmark bed below z = 4.5 mm (3 layers, about 1300 grains), without the grains that
-// overlap the cylinder (axis along y at x = 30 mm, z = 2.4 mm, radius 1.5 mm) by more than
-// 10 um; the ones left overlapping less start in contact with it. The cut bed springs up at
-// first (its bottom was compressed by the overburden), which makes for many rebuilds and
-// re-sorts in the run.
+// The bed: test::dragged_slab (invariance_util.hpp).
 struct Record {
   std::vector<test::GrainState> state;
   std::vector<std::int64_t> order;                   // id by array index
@@ -34,22 +30,8 @@ struct Record {
 
 constexpr int kSteps = 300;
 
-SimulationSetup setup() {
-  SimulationSetup s;
-  s.box = test::bench_box();
-  s.walls = {PlaneWall{0.0, true, 0.01, 0.0}}; // bottom, dragging the bed at 0.01 m/s in x
-  s.cylinder = Cylinder{0.03, 2.4e-3, 1.5e-3};
-  return s;
-}
-
-Particles slab() {
-  const Particles all = test::bench_bed();
-  const Cylinder c = *setup().cylinder;
-  return test::select(all, [&](std::size_t i) {
-    const double reach = c.radius + all.radius[i];
-    return all.z[i] < 4.5e-3 && std::hypot(all.x[i] - c.cx, all.z[i] - c.cz) > reach - 1e-5;
-  });
-}
+SimulationSetup setup() { return test::dragged_slab_setup(); }
+Particles slab() { return test::dragged_slab(); }
 
 Record run_with(int threads, const Particles &grains) {
   const int before = omp_get_max_threads();

@@ -14,27 +14,9 @@ import sys
 import tempfile
 import unittest
 
-CONFIG = """[study]
-mode = "lid"
-D_over_d = 3.3
-box_d = [10, 4, 20]
-depth_over_D = 2
-axis_height_over_D = 1.6
-lid_density_ratio = 60
-U0 = 0.05
-displacement_D = 0.4
-steady_after_D = 0.1
-seed = 3
-sample_every = 20
-[fields]
-grid = [10, 2, 20]
-every = 50
-[output]
-series_every = 500
-plots = false
-angular_every = 5
-snapshot_every = 1000
-"""
+HERE = os.path.dirname(os.path.abspath(__file__))
+# The tiny study of the tests, with a snapshot every 1000 drive steps (set on the command line).
+CONFIG = os.path.normpath(os.path.join(HERE, '..', 'data', 'tiny_lid_study.toml'))
 
 # Run inside ParaView's Python: prints a JSON line with what the readers see, renders a PNG.
 PROBE = r"""
@@ -111,11 +93,9 @@ class ParaViewOpensStudyOutput(unittest.TestCase):
         if not cls.binary or not os.path.exists(cls.binary):
             raise unittest.SkipTest('GRANLIFT_BINARY not set')
         cls.tmp = tempfile.mkdtemp(prefix='granlift_paraview_')
-        config = os.path.join(cls.tmp, 'tiny.toml')
-        with open(config, 'w') as f:
-            f.write(CONFIG)
         cls.run_dir = os.path.join(cls.tmp, 'run')
-        done = subprocess.run([cls.binary, 'run', config, '--out', cls.run_dir, '--threads', '1'],
+        done = subprocess.run([cls.binary, 'run', CONFIG, '--out', cls.run_dir, '--threads', '1',
+                               '--set', 'output.snapshot_every=1000'],
                               capture_output=True, text=True, timeout=600)
         if done.returncode != 0:
             raise RuntimeError('granlift failed: ' + done.stderr[-2000:])

@@ -1,6 +1,6 @@
 // A quick-like lift study end to end (study/runner.hpp) on a tiny box and a short drive: every
 // output file is written and well formed, and a second run from the saved packing works.
-// Box 10 x 4 x 20 d, D/d = 3.3, lid mode, drive 0.4 D: about 700 grains, ~10 s on one core.
+// tests/data/tiny_lid_study.toml: box 10 x 4 x 20 d, D/d = 3.3, lid mode, drive 0.4 D.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -24,26 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char *const kConfig = R"([study]
-mode = "lid"
-D_over_d = 3.3
-box_d = [10, 4, 20]
-depth_over_D = 2
-axis_height_over_D = 1.6
-lid_density_ratio = 60
-U0 = 0.05
-displacement_D = 0.4
-steady_after_D = 0.1
-seed = 3
-sample_every = 20
-[fields]
-grid = [10, 2, 20]
-every = 50
-[output]
-series_every = 500
-plots = false
-angular_every = 5
-)";
+// The tiny study of the tests (tests/data/tiny_lid_study.toml).
+const fs::path kConfig = GRANLIFT_SOURCE_DIR "/tests/data/tiny_lid_study.toml";
 
 std::string read(const fs::path &p) {
   std::ifstream f(p);
@@ -96,16 +78,15 @@ protected:
 };
 
 TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
-  const StudyConfig cfg = parse_study_config(kConfig, dir);
+  const StudyConfig cfg = load_study_config(kConfig);
   StudyRunOptions opt;
   opt.echo = false;
   const fs::path out = dir / "run";
   const nlohmann::json ret = run_study(cfg, out, opt);
 
   for (const char *name : {"config.resolved.toml", "log.txt", "packing.csv", "packing.json",
-                           "packing.h5",
-                           "forces.csv", "summary.json", "final_state.csv", "series.csv",
-                           "stress_angular.csv", "fields.h5", "fields.xdmf"})
+                           "packing.h5", "forces.csv", "summary.json", "final_state.csv",
+                           "series.csv", "stress_angular.csv", "fields.h5", "fields.xdmf"})
     EXPECT_TRUE(fs::exists(out / name) && fs::file_size(out / name) > 0) << name;
   for (const auto &e : fs::directory_iterator(out))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos)
@@ -170,7 +151,9 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
 
   // The resolved config reads back to the same values.
   const StudyConfig back = parse_study_config(read(out / "config.resolved.toml"), dir);
-  EXPECT_EQ(to_toml(back), to_toml(cfg));
+  StudyConfig text_of_cfg = cfg;
+  text_of_cfg.source.clear(); // its header names the file it came from
+  EXPECT_EQ(to_toml(back), to_toml(text_of_cfg));
 
   // The states are particle files; the angular stress has M = 64 rows.
   const Particles final_state = read_particle_csv(out / "final_state.csv");
@@ -191,9 +174,8 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
 
   // A second drive from the saved packing: same grains, no pouring.
   const StudyConfig again =
-      parse_study_config(kConfig, dir,
-                         {"study.packing_file=\"" + (out / "packing.csv").string() + "\"",
-                          "study.U0=0.025", "study.displacement_D=0.2"});
+      load_study_config(kConfig, {"study.packing_file=\"" + (out / "packing.csv").string() + "\"",
+                                  "study.U0=0.025", "study.displacement_D=0.2"});
   const nlohmann::json j2 = run_study(again, dir / "again", opt);
   EXPECT_EQ(j2.at("particles"), j.at("particles"));
   EXPECT_EQ(read(dir / "again" / "log.txt").find("pour to"), std::string::npos);
@@ -202,8 +184,8 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
 
   // The packing holds the whole state (packing.h5, contact history included): the same drive
   // from it is bitwise the first run's drive.
-  const StudyConfig same = parse_study_config(
-      kConfig, dir, {"study.packing_file=\"" + (out / "packing.csv").string() + "\""});
+  const StudyConfig same =
+      load_study_config(kConfig, {"study.packing_file=\"" + (out / "packing.csv").string() + "\""});
   run_study(same, dir / "same", opt);
   EXPECT_TRUE(read(dir / "same" / "forces.csv") == read(out / "forces.csv"));
   EXPECT_TRUE(read(dir / "same" / "final_state.csv") == read(out / "final_state.csv"));
@@ -217,11 +199,10 @@ TEST_F(StudyRun, FreeSurfaceAndNoGravityModesRunThrough) {
   StudyRunOptions opt;
   opt.echo = false;
   for (const char *mode : {"free_surface", "lid_no_gravity"}) {
-    const StudyConfig cfg =
-        parse_study_config(kConfig, dir,
-                           {fmt::format("study.mode=\"{}\"", mode), "study.displacement_D=0.1",
-                            "study.steady_after_D=0.05", "study.polydispersity=0.1",
-                            "study.box_d=[10, 5, 20]", "fields.enabled=false"});
+    const StudyConfig cfg = load_study_config(
+        kConfig, {fmt::format("study.mode=\"{}\"", mode), "study.displacement_D=0.1",
+                  "study.steady_after_D=0.05", "study.polydispersity=0.1",
+                  "study.box_d=[10, 5, 20]", "fields.enabled=false"});
     const nlohmann::json j = run_study(cfg, dir / mode, opt);
     EXPECT_EQ(j.at("mode"), mode);
     const double h = j.at("h_over_D").get<double>(), ht = j.at("h_tilde_over_D").get<double>();
@@ -252,7 +233,8 @@ TEST_F(StudyRun, PackingThatDoesNotMatchTheConfigIsRefused) {
              "grain_diameter_m": 0.0015, "grain_density": 2500.0, "bottom_ids": [0, 0],
              "lid_ids": [0, 0], "next_id": 0, "lid_density_ratio": 0.0,
              "cylinder": {"cx_m": 0.0075, "cz_m": 0.00792, "diameter_m": 0.00495}})";
-  const StudyConfig cfg = parse_study_config(kConfig, dir, {"study.packing_file=\"packing.csv\""});
+  const StudyConfig cfg =
+      load_study_config(kConfig, {"study.packing_file=\"" + (dir / "packing.csv").string() + "\""});
   StudyRunOptions opt;
   opt.echo = false;
   try {
