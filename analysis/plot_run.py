@@ -30,7 +30,10 @@ import json
 import math
 import os
 import sys
-import tempfile
+
+# The atomic writer shared with compare_runs.py (same folder, standard library only).
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from compare_runs import atomic_write  # noqa: E402
 
 try:
     import numpy as np
@@ -237,20 +240,8 @@ def read_fields(path):
 # --------------------------------------------------------------------------------------------
 
 def save_atomic(fig, path, dpi):
-    folder = os.path.dirname(path)
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(path) + ".", suffix=".tmp",
-                               dir=folder)
     try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=dpi)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+        atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=dpi))
     finally:
         plt.close(fig)
 
