@@ -162,13 +162,13 @@ int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, 
   fmt::print("pair kernel            {}\n", pair_forces_use_avx512() ? "AVX-512" : "baseline");
   if (profile) {
     const StageTimes &t = sim.stage_times();
-    const double total = t.pair_forces + t.reduce + t.integrate + t.rebuild;
+    const double total = t.pair_forces + t.bodies + t.integrate + t.rebuild;
     fmt::print("time breakdown (s, share of stepping):\n");
-    for (auto [name, v] : {std::pair{"pair forces", t.pair_forces}, {"reduction+walls", t.reduce},
+    for (auto [name, v] : {std::pair{"pair forces", t.pair_forces}, {"walls+gravity", t.bodies},
                            {"integration", t.integrate}, {"list build+sort", t.rebuild}})
       fmt::print("  {:<18} {:8.3f}  {:5.1f} %\n", name, v, 100.0 * v / total);
     j["profile_s"] = {{"pair_forces", t.pair_forces},
-                      {"reduce", t.reduce},
+                      {"bodies", t.bodies},
                       {"integrate", t.integrate},
                       {"rebuild", t.rebuild}};
   }

@@ -62,21 +62,22 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   const std::size_t m = l.j.size();
   if (l.offset.size() != n + 1 || l.offset.front() != 0 || l.offset.back() != m ||
       l.i.size() != m || l.image.size() != m || l.hx.size() != m || l.hy.size() != m ||
-      l.hz.size() != m || l.rev_offset.size() != n + 1 || l.rev_pair.size() != m ||
+      l.hz.size() != m ||
       l.fx.size() != m || l.fy.size() != m || l.fz.size() != m || l.cx.size() != m ||
       l.cy.size() != m || l.cz.size() != m)
     throw bad("pair list arrays of the wrong length");
   for (std::size_t q = 0; q < m; ++q)
-    if (l.i[q] >= n || l.j[q] >= n || l.image[q] >= 9 || l.rev_pair[q] >= m)
+    if (l.i[q] >= n || l.j[q] >= n || l.image[q] >= 9)
       throw bad("pair list index out of range");
   for (std::size_t i = 0; i < n; ++i)
-    if (l.offset[i] > l.offset[i + 1] || l.rev_offset[i] > l.rev_offset[i + 1])
+    if (l.offset[i] > l.offset[i + 1])
       throw bad("pair list offsets not ascending");
   if (state.ref_x.size() != n || state.ref_y.size() != n || state.ref_z.size() != n)
     throw bad("reference positions of the wrong length");
   body_hist_ = std::move(state.body_history);
   body_forces_ = state.body_forces;
   list_ = std::move(state.pairs);
+  list_.make_blocks();
   ref_x_ = std::move(state.ref_x);
   ref_y_ = std::move(state.ref_y);
   ref_z_ = std::move(state.ref_z);
@@ -195,12 +196,12 @@ void Simulation::compute_forces(bool advance_history) {
   for (std::size_t k = 0; k < bodies_.walls.size(); ++k) bodies_.walls[k] = setup_.walls[k];
   with_coefficients([&](const auto &coef) {
     {
-      Timer t{times_.pair_forces};
-      pair_contacts_ = pair_forces(p_, list_, coef, history_dt);
+      Timer t{times_.bodies};
+      body_forces_ = body_forces(p_, setup_.box, bodies_, body_hist_, setup_.groups,
+                                 setup_.gravity.data(), coef, history_dt, load_, block_forces_);
     }
-    Timer t{times_.reduce};
-    body_forces_ = reduce_forces(p_, list_, setup_.box, bodies_, body_hist_, setup_.groups,
-                                 setup_.gravity.data(), coef, history_dt, block_forces_);
+    Timer t{times_.pair_forces};
+    pair_contacts_ = pair_forces(p_, list_, coef, history_dt, load_);
   });
 }
 

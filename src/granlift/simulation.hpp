@@ -49,7 +49,9 @@ struct SimulationState {
 
 // Wall-clock seconds spent in each stage since construction.
 struct StageTimes {
-  double pair_forces = 0, reduce = 0, integrate = 0, rebuild = 0;
+  double pair_forces = 0;  // contact law over the pair list, added to both grains
+  double bodies = 0;       // walls, cylinder and gravity
+  double integrate = 0, rebuild = 0;
 };
 
 class Simulation {
@@ -167,7 +169,8 @@ private:
   mutable std::unordered_map<std::int64_t, std::size_t> index_;
   mutable bool index_valid_ = false;
   BodyForces body_forces_;
-  std::vector<BodyForces> block_forces_;  // scratch of reduce_forces
+  std::vector<BodyForces> block_forces_;  // scratch of body_forces
+  std::vector<GrainLoad> load_;           // scratch of the force stages
   std::int64_t step_ = 0, rebuilds_ = 0, pair_contacts_ = 0;
   double max_radius_ = 0;
   StageTimes times_;

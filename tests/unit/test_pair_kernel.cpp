@@ -1,6 +1,10 @@
-// The AVX-512 build of the pair pass gives the same bits as the baseline build (ARCHITECTURE.md,
-// "Determinism"): same IEEE operations lane by lane, no FMA contraction.
+// The pair pass: its AVX-512 build gives the same bits as the baseline build (ARCHITECTURE.md,
+// "Determinism": same IEEE operations lane by lane, no FMA contraction); the blocks of the list
+// let the pass run in parallel without two threads writing one grain; every pair reaches both
+// of its grains.
 #include <gtest/gtest.h>
+
+#include <omp.h>
 
 #include <random>
 
@@ -10,36 +14,46 @@
 namespace granlift {
 namespace {
 
-TEST(PairKernel, DispatchedBuildMatchesBaselineBitwise) {
-  if (!pair_forces_use_avx512()) GTEST_SKIP() << "no AVX-512 on this machine: one build only";
-  // A dense random cloud with random velocities and spins and non-zero springs.
+// A dense random cloud with random velocities and spins, its pair list and non-zero springs.
+// With `two_kinds`, every third grain is larger and heavier.
+struct Cloud {
   Box box;
-  for (int a = 0; a < 3; ++a) box.hi[a] = 0.012;
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> pos(0.0, 0.012), vel(-0.1, 0.1), spin(-50, 50);
   Particles p;
-  for (int k = 0; k < 1500; ++k) {
-    const double x[3] = {pos(rng), pos(rng), pos(rng)}, v[3] = {vel(rng), vel(rng), vel(rng)},
-                 w[3] = {spin(rng), spin(rng), spin(rng)};
-    p.push_back(k, x, v, w, 1.5e-3, 2500);
+  PairList list;
+  SpeciesTable table;
+
+  Cloud(bool two_kinds, bool sorted) {
+    for (int a = 0; a < 3; ++a) box.hi[a] = 0.012;
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> pos(0.0, 0.012), vel(-0.1, 0.1), spin(-50, 50);
+    for (int k = 0; k < 1500; ++k) {
+      const double x[3] = {pos(rng), pos(rng), pos(rng)}, v[3] = {vel(rng), vel(rng), vel(rng)},
+                   w[3] = {spin(rng), spin(rng), spin(rng)};
+      const bool big = two_kinds && k % 3 == 0;
+      p.push_back(k, x, v, w, big ? 1.8e-3 : 1.5e-3, big ? 4000 : 2500);
+    }
+    table = assign_species(p, Material{});
+    const CellGrid grid = CellGrid::make(box, 2.1e-3);
+    CellList cells;
+    cells.build(grid, p.x.data(), p.y.data(), p.z.data(), p.size());
+    if (sorted) {
+      p.permute(cells.order);
+      cells.build(grid, p.x.data(), p.y.data(), p.z.data(), p.size());
+    }
+    list.build(box, grid, cells, p.x.data(), p.y.data(), p.z.data(), p.radius.data(), p.size(),
+               1.5e-4);
+    std::uniform_real_distribution<double> spring(-2e-5, 2e-5);
+    for (std::size_t q = 0; q < list.size(); ++q)
+      list.hx[q] = spring(rng), list.hy[q] = spring(rng), list.hz[q] = spring(rng);
   }
-  const Material mat;
-  const SpeciesTable table = assign_species(p, mat);
-  const CellGrid grid = CellGrid::make(box, 1.65e-3);
-  CellList cells;
-  cells.build(grid, p.x.data(), p.y.data(), p.z.data(), p.size());
-  PairList base;
-  base.build(box, grid, cells, p.x.data(), p.y.data(), p.z.data(), p.radius.data(), p.size(),
-             1.5e-4);
-  std::uniform_real_distribution<double> spring(-2e-5, 2e-5);
-  for (std::size_t q = 0; q < base.size(); ++q)
-    base.hx[q] = spring(rng), base.hy[q] = spring(rng), base.hz[q] = spring(rng);
-  PairList fast = base;
-  const UniformCoefficients coef{table.grain[0], table.wall[0]};
+};
+
+template <class Coef> void expect_same_bits(const Cloud &cloud, const Coef &coef) {
+  PairList base = cloud.list, fast = cloud.list;
   std::int64_t touching = 0;
   for (int step = 0; step < 3; ++step) {
-    touching = detail::pair_forces_parallel(p, base, coef, 1e-5);
-    EXPECT_EQ(pair_forces(p, fast, coef, 1e-5), touching);
+    touching = compute_pair_forces(cloud.p, base, coef, 1e-5, 0, base.size());
+    EXPECT_EQ(detail::pair_range_avx512(cloud.p, fast, coef, 1e-5, 0, fast.size()), touching);
   }
   ASSERT_GT(touching, 1000);
   for (std::size_t q = 0; q < base.size(); ++q) {
@@ -47,6 +61,106 @@ TEST(PairKernel, DispatchedBuildMatchesBaselineBitwise) {
                         &PairList::cz, &PairList::hx, &PairList::hy, &PairList::hz})
       ASSERT_EQ((base.*member)[q], (fast.*member)[q]) << "pair " << q;
   }
+}
+
+TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
+  if (!pair_forces_use_avx512()) GTEST_SKIP() << "no AVX-512 on this machine: one build only";
+  const Cloud one(false, true);
+  expect_same_bits(one, UniformCoefficients{one.table.grain[0], one.table.wall[0]});
+  const Cloud two(true, true);
+  ASSERT_EQ(two.table.count(), 2);
+  expect_same_bits(two, SpeciesCoefficients{two.table.grain.data(), two.table.wall.data(),
+                                            two.p.species.data(), two.table.count()});
+  expect_same_bits(two, PairwiseCoefficients{Material{}, two.p.radius.data(),
+                                             two.p.inv_mass.data()});
+}
+
+TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
+  if (!pair_forces_use_avx512()) GTEST_SKIP() << "no AVX-512 on this machine: one build only";
+  const Cloud c(true, true);
+  const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
+                                 c.table.count()};
+  Particles pb = c.p, pf = c.p;
+  PairList lb = c.list, lf = c.list;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> start(-1e-3, 1e-3);
+  std::vector<GrainLoad> load_b(pb.size()), load_f(pb.size());
+  for (int step = 0; step < 3; ++step) {
+    for (std::size_t i = 0; i < pb.size(); ++i)
+      for (int a = 0; a < 3; ++a) load_b[i].f[a] = load_b[i].t[a] = start(rng);
+    load_f = load_b;
+    const std::int64_t touching = detail::pair_forces_baseline(pb, lb, coef, 1e-5, load_b);
+    EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, load_f), touching);
+    for (std::size_t i = 0; i < pb.size(); ++i)
+      for (auto member : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::tx,
+                          &Particles::ty, &Particles::tz})
+        ASSERT_EQ((pb.*member)[i], (pf.*member)[i]) << "grain " << i << " step " << step;
+  }
+}
+
+TEST(PairList, BlocksOfOneParityNeverNameTheSameGrain) {
+  for (bool sorted : {true, false}) {
+    const Cloud c(false, sorted);
+    const auto &b = c.list.blocks;
+    const std::size_t n = c.p.size();
+    ASSERT_GE(b.size(), 2u);
+    EXPECT_EQ(b.front(), 0u);
+    EXPECT_EQ(b.back(), n);
+    for (std::size_t k = 0; k + 1 < b.size(); ++k) {
+      ASSERT_LT(b[k], b[k + 1]);
+      const std::size_t hi = k + 2 < b.size() ? b[k + 2] : n;
+      for (std::uint32_t q = c.list.offset[b[k]]; q < c.list.offset[b[k + 1]]; ++q) {
+        ASSERT_GE(c.list.j[q], b[k]) << "block " << k << " pair " << q;
+        ASSERT_LT(c.list.j[q], hi) << "block " << k << " pair " << q;
+      }
+    }
+    // Sorted by cell, the list splits into enough blocks for two threads and more.
+    if (sorted) EXPECT_GE(b.size(), 5u);
+  }
+}
+
+TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
+  const Cloud c(true, true);
+  const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
+                                 c.table.count()};
+  std::vector<Particles> results;
+  for (int threads : {1, 2, 3}) {
+    omp_set_num_threads(threads);
+    Particles p = c.p;
+    PairList list = c.list;
+    std::vector<GrainLoad> load(p.size());  // zero: no bodies, no gravity
+    const std::int64_t touching = pair_forces(p, list, coef, 1e-5, load);
+    EXPECT_GT(touching, 1000);
+    // The same sums, pair by pair in list order.
+    std::vector<double> f[6];
+    for (auto &a : f) a.assign(p.size(), 0.0);
+    for (std::size_t q = 0; q < list.size(); ++q) {
+      const std::uint32_t i = list.i[q], j = list.j[q];
+      const double pf[3] = {list.fx[q], list.fy[q], list.fz[q]};
+      const double pc[3] = {list.cx[q], list.cy[q], list.cz[q]};
+      for (int a = 0; a < 3; ++a) {
+        f[a][i] += pf[a];
+        f[a][j] -= pf[a];
+        f[3 + a][i] -= p.radius[i] * pc[a];
+        f[3 + a][j] -= p.radius[j] * pc[a];
+      }
+    }
+    double scale = 0;
+    for (double v : f[2]) scale = std::max(scale, std::abs(v));
+    ASSERT_GT(scale, 0.0);
+    const std::vector<double> *got[6] = {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz};
+    for (int a = 0; a < 6; ++a)
+      for (std::size_t i = 0; i < p.size(); ++i)
+        ASSERT_NEAR((*got[a])[i], f[a][i], 1e-12 * scale * (a < 3 ? 1.0 : 1e-3))
+            << "component " << a << " grain " << i;
+    results.push_back(p);
+  }
+  omp_set_num_threads(1);
+  for (std::size_t r = 1; r < results.size(); ++r)
+    for (std::size_t i = 0; i < c.p.size(); ++i) {
+      ASSERT_EQ(results[r].fx[i], results[0].fx[i]);
+      ASSERT_EQ(results[r].tz[i], results[0].tz[i]);
+    }
 }
 
 } // namespace

@@ -1,8 +1,9 @@
 #pragma once
-// The force stages of a step: per-pair contact forces into the pair list, then a per-particle
-// reduction in a fixed order (own pairs, then reverse pairs, then the rigid bodies, then
-// gravity). Every particle's force is a function of the state only, never of the thread
-// count or schedule; rigid-body totals are summed over fixed blocks in block order.
+// The force stages of a step: the rigid bodies and gravity set each grain's force (body_forces),
+// then the pair pass computes every pair into the pair list and adds it to both grains, block
+// by block in a fixed order (pair_forces). Every particle's force is a function of the state
+// only, never of the thread count or schedule; rigid-body totals are summed over fixed blocks
+// in block order.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -96,15 +97,26 @@ template <class Coef>
   return contacts;
 }
 
-// The pair pass for each coefficient source, compiled for the baseline x86-64 and, dispatched at
-// run time, for AVX-512 (x86-64-v4), where the flat loop above runs eight pairs at a time.
-// Without FMA contraction and fast-math both give the same bits (IEEE operations lane by lane).
-std::int64_t pair_forces(const Particles &p, PairList &list, const UniformCoefficients &c,
-                         double dt);
-std::int64_t pair_forces(const Particles &p, PairList &list, const SpeciesCoefficients &c,
-                         double dt);
-std::int64_t pair_forces(const Particles &p, PairList &list, const PairwiseCoefficients &c,
-                         double dt);
+// Force and torque on one grain while the force stages sum them: one cache line per grain, so
+// that adding a pair to a grain is one load and one store. pair_forces copies the totals into
+// the particle store.
+struct alignas(64) GrainLoad {
+  double f[3], t[3];
+  double pad[2];
+};
+
+// The pair pass for each coefficient source: computes every pair of the list into it (springs,
+// force on i, n x Ft) and adds the forces and torques to both grains (blocked_pair_pass in
+// pair_forces_kernel.hpp: fixed order per grain, no atomics). Call after body_forces, which
+// starts the grains' loads; the totals end in p.fx .. p.tz. Compiled for the baseline x86-64 and, dispatched at run time, for
+// AVX-512 (x86-64-v4), eight pairs at a time; both give the same bits. Returns the number of
+// pairs in contact.
+std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
+                         std::vector<GrainLoad> &load);
+std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
+                         std::vector<GrainLoad> &load);
+std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
+                         std::vector<GrainLoad> &load);
 // Whether pair_forces runs the AVX-512 build on this machine.
 bool pair_forces_use_avx512();
 
@@ -150,84 +162,79 @@ inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const 
   bh.fz[i] = on[2];
 }
 
-// Sum the pair forces onto the particles, add rigid-body contacts and gravity (per group).
-// `partial` is scratch for the per-block body totals (kept by the caller: no allocation per step).
-// Torques: both grains of a pair receive -r (n x Ft) (SPEC §2 lever arm r, as LAMMPS and
-// LIGGGHTS), so the pair stores n x Ft once.
+inline void clear_body(BodyHistory &bh, std::size_t i0, std::size_t i1) {
+  for (auto *a : bh.arrays()) std::fill(a->begin() + i0, a->begin() + i1, 0.0);
+}
+
+// Set each grain's load to the force and torque of the rigid bodies and gravity (per group);
+// pair_forces adds the grain-grain contacts afterwards. `partial` is scratch for the per-block
+// body totals (kept by the caller: no allocation per step), summed in block order. Each grain
+// adds its bodies in order (walls, then the cylinder), then gravity. A block of grains none
+// of which touches a body only clears that body's history (the same result as the
+// grain-by-grain path, without it): most blocks are away from every wall.
 template <class Coef>
-BodyForces reduce_forces(Particles &p, const PairList &list, const Box &box, const Bodies &bodies,
-                         std::vector<BodyHistory> &body_hist, const std::vector<Group> &groups,
-                         const double gravity[3], const Coef &coef, double dt,
-                         std::vector<BodyForces> &partial) {
+BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
+                       std::vector<BodyHistory> &body_hist, const std::vector<Group> &groups,
+                       const double gravity[3], const Coef &coef, double dt,
+                       std::vector<GrainLoad> &load, std::vector<BodyForces> &partial) {
   const std::size_t n = p.size();
+  load.resize(n);
   const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
   partial.assign(nblocks, BodyForces{});
   const std::size_t nw = bodies.walls.size();
+  const double *z = p.z.data(), *rad = p.radius.data();
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < nblocks; ++b) {
     BodyForces &acc = partial[b];
-    const std::size_t end = std::min(n, (b + 1) * kReductionBlock);
-    for (std::size_t i = b * kReductionBlock; i < end; ++i) {
-      double f[3] = {0, 0, 0}, c[3] = {0, 0, 0};
-      for (std::uint32_t q = list.offset[i]; q < list.offset[i + 1]; ++q) {
-        f[0] += list.fx[q];
-        f[1] += list.fy[q];
-        f[2] += list.fz[q];
-        c[0] += list.cx[q];
-        c[1] += list.cy[q];
-        c[2] += list.cz[q];
-      }
-      for (std::uint32_t r = list.rev_offset[i]; r < list.rev_offset[i + 1]; ++r) {
-        const std::uint32_t q = list.rev_pair[r];
-        f[0] -= list.fx[q];
-        f[1] -= list.fy[q];
-        f[2] -= list.fz[q];
-        c[0] += list.cx[q];
-        c[1] += list.cy[q];
-        c[2] += list.cz[q];
-      }
-      const double ri = p.radius[i];
-      double t[3] = {-ri * c[0], -ri * c[1], -ri * c[2]};
+    const std::size_t i0 = b * kReductionBlock, i1 = std::min(n, (b + 1) * kReductionBlock);
+    for (std::size_t i = i0; i < i1; ++i) load[i] = {{0, 0, 0}, {0, 0, 0}, {0, 0}};
+    const auto touch = [&](std::size_t i, std::size_t k, double *h, double delta, double nx,
+                           double nz, double bvx, double bvy) {
       const double v[3] = {p.vx[i], p.vy[i], p.vz[i]}, w[3] = {p.wx[i], p.wy[i], p.wz[i]};
-      for (std::size_t k = 0; k < nw; ++k) {
-        const PlaneWall &wall = bodies.walls[k];
-        const double gap = wall.up ? p.z[i] - wall.height : wall.height - p.z[i];
-        BodyHistory &bh = body_hist[k];
-        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]}, on[3];
-        if (body_contact(coef, std::uint32_t(i), ri - gap, 0.0, 0.0, wall.up ? 1.0 : -1.0,
-                         wall.vx, wall.vy, v, w, ri, h, dt, f, t, acc.force[k].data(), on))
-          ++acc.contacts[k];
-        store_body(bh, i, h, on);
+      double on[3];
+      if (body_contact(coef, std::uint32_t(i), delta, nx, 0.0, nz, bvx, bvy, v, w, rad[i], h, dt,
+                       load[i].f, load[i].t, acc.force[k].data(), on))
+        ++acc.contacts[k];
+      store_body(body_hist[k], i, h, on);
+    };
+    for (std::size_t k = 0; k < nw; ++k) {
+      const PlaneWall &wall = bodies.walls[k];
+      const double sign = wall.up ? 1.0 : -1.0;
+      bool none = true;  // no grain of the block overlaps the wall (false for a NaN)
+      for (std::size_t i = i0; i < i1; ++i) none &= rad[i] - sign * (z[i] - wall.height) <= 0.0;
+      if (none) {
+        clear_body(body_hist[k], i0, i1);
+        continue;
       }
-      if (bodies.has_cylinder) {
-        const Cylinder &cyl = bodies.cylinder;
-        const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = p.z[i] - cyl.cz;
-        const double rho2 = dx * dx + dz * dz, reach = cyl.radius + ri;
-        BodyHistory &bh = body_hist[nw];
-        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]}, on[3] = {0, 0, 0};
+      BodyHistory &bh = body_hist[k];
+      for (std::size_t i = i0; i < i1; ++i) {
+        const double gap = wall.up ? z[i] - wall.height : wall.height - z[i];
+        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
+        touch(i, k, h, rad[i] - gap, 0.0, sign, wall.vx, wall.vy);
+      }
+    }
+    if (bodies.has_cylinder) {
+      const Cylinder &cyl = bodies.cylinder;
+      BodyHistory &bh = body_hist[nw];
+      for (std::size_t i = i0; i < i1; ++i) {
+        const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
+        const double rho2 = dx * dx + dz * dz, reach = cyl.radius + rad[i];
+        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
         if (rho2 < reach * reach) {
           const double rho = std::sqrt(rho2);
-          if (body_contact(coef, std::uint32_t(i), reach - rho, dx / rho, 0.0, dz / rho, 0.0, 0.0,
-                           v, w, ri, h, dt, f, t, acc.force[nw].data(), on))
-            ++acc.contacts[nw];
+          touch(i, nw, h, reach - rho, dx / rho, dz / rho, 0.0, 0.0);
         } else {
-          h[0] = h[1] = h[2] = 0.0;
+          const double zero[3] = {0, 0, 0};
+          store_body(bh, i, zero, zero);
         }
-        store_body(bh, i, h, on);
       }
-      const Group &g = groups[p.group[i]];
-      if (g.gravity) {
-        const double m = 1.0 / p.inv_mass[i];
-        f[0] += m * gravity[0];
-        f[1] += m * gravity[1];
-        f[2] += m * gravity[2];
-      }
-      p.fx[i] = f[0];
-      p.fy[i] = f[1];
-      p.fz[i] = f[2];
-      p.tx[i] = t[0];
-      p.ty[i] = t[1];
-      p.tz[i] = t[2];
+    }
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (!groups[p.group[i]].gravity) continue;
+      const double m = 1.0 / p.inv_mass[i];
+      load[i].f[0] += m * gravity[0];
+      load[i].f[1] += m * gravity[1];
+      load[i].f[2] += m * gravity[2];
     }
   }
   BodyForces total;

@@ -13,27 +13,28 @@ constexpr bool kUseAvx512 = false;
 #endif
 
 template <class Coef>
-std::int64_t dispatch(const Particles &p, PairList &list, const Coef &c, double dt) {
+std::int64_t dispatch(Particles &p, PairList &list, const Coef &c, double dt,
+                      std::vector<GrainLoad> &load) {
 #if defined(GRANLIFT_AVX512_KERNEL)
-  if (kUseAvx512) return detail::pair_forces_avx512(p, list, c, dt);
+  if (kUseAvx512) return detail::pair_forces_avx512(p, list, c, dt, load);
 #endif
-  return detail::pair_forces_parallel(p, list, c, dt);
+  return detail::pair_forces_baseline(p, list, c, dt, load);
 }
 } // namespace
 
 bool pair_forces_use_avx512() { return kUseAvx512; }
 
-std::int64_t pair_forces(const Particles &p, PairList &list, const UniformCoefficients &c,
-                         double dt) {
-  return dispatch(p, list, c, dt);
+std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
+                         std::vector<GrainLoad> &load) {
+  return dispatch(p, list, c, dt, load);
 }
-std::int64_t pair_forces(const Particles &p, PairList &list, const SpeciesCoefficients &c,
-                         double dt) {
-  return dispatch(p, list, c, dt);
+std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
+                         std::vector<GrainLoad> &load) {
+  return dispatch(p, list, c, dt, load);
 }
-std::int64_t pair_forces(const Particles &p, PairList &list, const PairwiseCoefficients &c,
-                         double dt) {
-  return dispatch(p, list, c, dt);
+std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
+                         std::vector<GrainLoad> &load) {
+  return dispatch(p, list, c, dt, load);
 }
 
 } // namespace granlift

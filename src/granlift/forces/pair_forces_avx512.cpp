@@ -1,21 +1,293 @@
-// The pair pass compiled for x86-64-v4 with 512-bit vectors (CMake sets the flags on this file
-// only); pair_forces.cpp calls it when the CPU has AVX-512. Everything it uses from headers is
-// always_inline, so no AVX-512 copy of a shared inline function can reach the baseline code.
+// The pair pass compiled for x86-64-v4 (CMake sets the flags on this file only); pair_forces.cpp
+// calls it when the CPU has AVX-512. Everything it uses from headers is always_inline, so no
+// AVX-512 copy of a shared inline function can reach the baseline code.
+//
+// For one or a few grain kinds the contact law is written out with AVX-512 intrinsics, eight
+// pairs per iteration with hardware gathers: the compiler's own vectorisation of the generic
+// loop spilled most of its registers and built every gather from scalar loads. The operations
+// are those of compute_pair_forces and hertz_mindlin, in the same order, each an IEEE operation
+// per lane (no FMA: -ffp-contract=off), so both builds give the same bits
+// (tests/unit/test_pair_kernel.cpp).
+// GCC 12 warns about its own _mm512_undefined_* placeholders inside the intrinsics headers.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+
 #include "granlift/forces/pair_forces_kernel.hpp"
 
 namespace granlift::detail {
 
-std::int64_t pair_forces_avx512(const Particles &p, PairList &list, const UniformCoefficients &c,
-                                double dt) {
-  return pair_forces_parallel(p, list, c, dt);
+namespace {
+
+struct Law8 {
+  __m512d kn, kt, gn, gt, mu;
+};
+
+[[gnu::always_inline]] inline Law8 law8(const UniformCoefficients &c, std::size_t,
+                                        const std::uint32_t *, const std::uint32_t *) {
+  return {_mm512_set1_pd(c.grain.kn_star), _mm512_set1_pd(c.grain.kt_star),
+          _mm512_set1_pd(c.grain.gn_star), _mm512_set1_pd(c.grain.gt_star),
+          _mm512_set1_pd(c.grain.mu)};
 }
-std::int64_t pair_forces_avx512(const Particles &p, PairList &list, const SpeciesCoefficients &c,
-                                double dt) {
-  return pair_forces_parallel(p, list, c, dt);
+
+[[gnu::always_inline]] inline Law8 law8(const SpeciesCoefficients &c, std::size_t q,
+                                        const std::uint32_t *il, const std::uint32_t *jl) {
+  static_assert(sizeof(ContactCoefficients) == 5 * sizeof(double));
+  alignas(32) std::int32_t k[8];
+  for (int l = 0; l < 8; ++l)
+    k[l] = 5 * (int(c.species[il[q + l]]) * c.ns + int(c.species[jl[q + l]]));
+  const __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i *>(k));
+  const double *base = &c.grain[0].kn_star;
+  return {_mm512_i32gather_pd(idx, base + 0, 8), _mm512_i32gather_pd(idx, base + 1, 8),
+          _mm512_i32gather_pd(idx, base + 2, 8), _mm512_i32gather_pd(idx, base + 3, 8),
+          _mm512_i32gather_pd(idx, base + 4, 8)};
 }
-std::int64_t pair_forces_avx512(const Particles &p, PairList &list,
-                                const PairwiseCoefficients &c, double dt) {
-  return pair_forces_parallel(p, list, c, dt);
+
+[[gnu::always_inline]] inline __m512d neg(__m512d a) {
+  return _mm512_xor_pd(a, _mm512_set1_pd(-0.0));
+}
+[[gnu::always_inline]] inline __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
+[[gnu::always_inline]] inline __m512d sub(__m512d a, __m512d b) { return _mm512_sub_pd(a, b); }
+[[gnu::always_inline]] inline __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
+// (a b + c d) + e f, rounded after every operation as the scalar code is.
+[[gnu::always_inline]] inline __m512d dot(__m512d a, __m512d b, __m512d c, __m512d d, __m512d e,
+                                          __m512d f) {
+  return add(add(mul(a, b), mul(c, d)), mul(e, f));
+}
+
+// Eight records (a0[l], .., a5[l], 0, 0), l = 0..7, from six vectors of eight lanes.
+[[gnu::always_inline]] inline void transpose6(__m512d a0, __m512d a1, __m512d a2, __m512d a3,
+                                              __m512d a4, __m512d a5, GrainLoad *out) {
+  const __m512d z = _mm512_setzero_pd();
+  const __m512d t0 = _mm512_unpacklo_pd(a0, a1), t1 = _mm512_unpackhi_pd(a0, a1);
+  const __m512d t2 = _mm512_unpacklo_pd(a2, a3), t3 = _mm512_unpackhi_pd(a2, a3);
+  const __m512d t4 = _mm512_unpacklo_pd(a4, a5), t5 = _mm512_unpackhi_pd(a4, a5);
+  const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x88), u1 = _mm512_shuffle_f64x2(t0, t2, 0xdd);
+  const __m512d u2 = _mm512_shuffle_f64x2(t1, t3, 0x88), u3 = _mm512_shuffle_f64x2(t1, t3, 0xdd);
+  const __m512d u4 = _mm512_shuffle_f64x2(t4, z, 0x88), u5 = _mm512_shuffle_f64x2(t4, z, 0xdd);
+  const __m512d u6 = _mm512_shuffle_f64x2(t5, z, 0x88), u7 = _mm512_shuffle_f64x2(t5, z, 0xdd);
+  double *o = out[0].f;
+  _mm512_store_pd(o + 0, _mm512_shuffle_f64x2(u0, u4, 0x88));
+  _mm512_store_pd(o + 8, _mm512_shuffle_f64x2(u2, u6, 0x88));
+  _mm512_store_pd(o + 16, _mm512_shuffle_f64x2(u1, u5, 0x88));
+  _mm512_store_pd(o + 24, _mm512_shuffle_f64x2(u3, u7, 0x88));
+  _mm512_store_pd(o + 32, _mm512_shuffle_f64x2(u0, u4, 0xdd));
+  _mm512_store_pd(o + 40, _mm512_shuffle_f64x2(u2, u6, 0xdd));
+  _mm512_store_pd(o + 48, _mm512_shuffle_f64x2(u1, u5, 0xdd));
+  _mm512_store_pd(o + 56, _mm512_shuffle_f64x2(u3, u7, 0xdd));
+}
+
+// Pairs [q0, q1) with q1 - q0 a multiple of 8; returns how many touch. With `rec`, the force on
+// i and n x Ft of pair q also go to rec[q - q0] as one record.
+template <class Coef>
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &coef, double dt,
+                               std::size_t q0, std::size_t q1, GrainLoad *rec = nullptr) {
+  const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
+  const double *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
+  const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
+  const double *rad = p.radius.data();
+  const std::uint32_t n = std::uint32_t(p.size());
+  const std::uint32_t *il = list.i.data(), *jl = list.j.data();
+  const std::uint8_t *img = list.image.data();
+  double *hx = list.hx.data(), *hy = list.hy.data(), *hz = list.hz.data();
+  double *fx = list.fx.data(), *fy = list.fy.data(), *fz = list.fz.data();
+  double *cx = list.cx.data(), *cy = list.cy.data(), *cz = list.cz.data();
+  // The nine periodic shifts as a 16-entry permutation table.
+  const __m512d shx_lo = _mm512_loadu_pd(list.shift_x), shy_lo = _mm512_loadu_pd(list.shift_y);
+  const __m512d shx_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.shift_x[8]);
+  const __m512d shy_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.shift_y[8]);
+  const __m512d vdt = _mm512_set1_pd(dt), zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
+  std::int64_t contacts = 0;
+  for (std::size_t q = q0; q < q1; q += 8) {
+    const __m256i vi = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(il + q));
+    const __m256i vj = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(jl + q));
+    const __m512i code = _mm512_cvtepu8_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i *>(img + q)));
+    // The list is sorted by i: the eight pairs almost always belong to rows i0 .. i0+7, whose
+    // data is then one contiguous load and a permutation instead of a gather.
+    const std::uint32_t i0 = il[q];
+    const bool near = il[q + 7] - i0 < 8;
+    const __mmask8 in_store = n - i0 >= 8 ? __mmask8(0xff) : __mmask8((1u << (n - i0)) - 1);
+    const __m512i lane = _mm512_cvtepu32_epi64(_mm256_sub_epi32(vi, _mm256_set1_epi32(int(i0))));
+    const auto gi = [&](const double *a) {
+      return near ? _mm512_permutexvar_pd(lane, _mm512_maskz_loadu_pd(in_store, a + i0))
+                  : _mm512_i32gather_pd(vi, a, 8);
+    };
+    alignas(32) std::uint32_t jj[8];
+    _mm256_store_si256(reinterpret_cast<__m256i *>(jj), vj);
+    const auto gj = [&](const double *a) {
+      return _mm512_set_pd(a[jj[7]], a[jj[6]], a[jj[5]], a[jj[4]], a[jj[3]], a[jj[2]], a[jj[1]],
+                           a[jj[0]]);
+    };
+    const __m512d ri = gi(rad), rj = gj(rad);
+    const __m512d dx = add(sub(gi(x), gj(x)),
+                           _mm512_permutex2var_pd(shx_lo, code, shx_hi));
+    const __m512d dy = add(sub(gi(y), gj(y)),
+                           _mm512_permutex2var_pd(shy_lo, code, shy_hi));
+    const __m512d dz = sub(gi(z), gj(z));
+    const __m512d r2 = dot(dx, dx, dy, dy, dz, dz);
+    const __m512d rsum = add(ri, rj);
+    const __mmask8 touch = _mm512_cmp_pd_mask(r2, mul(rsum, rsum), _CMP_LT_OQ);
+    contacts += __builtin_popcount(unsigned(touch));
+    if (touch == 0) {
+      // No pair of the eight touches: springs and outputs are zero.
+      for (double *a : {hx, hy, hz, fx, fy, fz, cx, cy, cz}) _mm512_storeu_pd(a + q, zero);
+      if (rec)
+        for (std::size_t l = 0; l < 8; ++l) _mm512_store_pd(rec[q - q0 + l].f, zero);
+      continue;
+    }
+    const __m512d r = _mm512_sqrt_pd(r2), inv_r = _mm512_div_pd(one, r);
+    const __m512d nx = mul(dx, inv_r), ny = mul(dy, inv_r), nz = mul(dz, inv_r);
+    const __m512d ox = add(mul(ri, gi(wx)),
+                           mul(rj, gj(wx)));
+    const __m512d oy = add(mul(ri, gi(wy)),
+                           mul(rj, gj(wy)));
+    const __m512d oz = add(mul(ri, gi(wz)),
+                           mul(rj, gj(wz)));
+    const __m512d vrx = sub(sub(gi(vx), gj(vx)),
+                            sub(mul(oy, nz), mul(oz, ny)));
+    const __m512d vry = sub(sub(gi(vy), gj(vy)),
+                            sub(mul(oz, nx), mul(ox, nz)));
+    const __m512d vrz = sub(sub(gi(vz), gj(vz)),
+                            sub(mul(ox, ny), mul(oy, nx)));
+    const __m512d sx = _mm512_loadu_pd(hx + q), sy = _mm512_loadu_pd(hy + q),
+                  sz = _mm512_loadu_pd(hz + q);
+    const Law8 c = law8(coef, q, il, jl);
+    const __m512d delta = _mm512_maskz_mov_pd(touch, sub(rsum, r));
+
+    // hertz_mindlin, lane by lane.
+    const __m512d sqrt_d = _mm512_sqrt_pd(delta), quart_d = _mm512_sqrt_pd(sqrt_d);
+    const __m512d kn = mul(c.kn, sqrt_d), kt = mul(c.kt, sqrt_d);
+    const __m512d gn = mul(c.gn, quart_d), gt = mul(c.gt, quart_d);
+    const __m512d vn = dot(vrx, nx, vry, ny, vrz, nz);
+    const __m512d vtx = sub(vrx, mul(vn, nx)), vty = sub(vry, mul(vn, ny)),
+                  vtz = sub(vrz, mul(vn, nz));
+    const __m512d fn = sub(mul(kn, delta), mul(gn, vn));
+    const __m512d s_dot_n = dot(sx, nx, sy, ny, sz, nz);
+    const __m512d s2_old = dot(sx, sx, sy, sy, sz, sz);
+    __m512d px = sub(sx, mul(s_dot_n, nx)), py = sub(sy, mul(s_dot_n, ny)),
+            pz = sub(sz, mul(s_dot_n, nz));
+    const __m512d s2_new = dot(px, px, py, py, pz, pz);
+    const __mmask8 turned = _mm512_cmp_pd_mask(s2_new, zero, _CMP_GT_OQ);
+    const __m512d keep = _mm512_mask_mov_pd(one, turned, _mm512_sqrt_pd(_mm512_div_pd(s2_old, s2_new)));
+    px = add(mul(px, keep), mul(vtx, vdt));
+    py = add(mul(py, keep), mul(vty, vdt));
+    pz = add(mul(pz, keep), mul(vtz, vdt));
+    __m512d ftx = neg(add(mul(kt, px), mul(gt, vtx)));
+    __m512d fty = neg(add(mul(kt, py), mul(gt, vty)));
+    __m512d ftz = neg(add(mul(kt, pz), mul(gt, vtz)));
+    const __m512d ft2 = dot(ftx, ftx, fty, fty, ftz, ftz);
+    const __m512d fmax = mul(c.mu, _mm512_abs_pd(fn));
+    const __mmask8 slide = _mm512_cmp_pd_mask(ft2, mul(fmax, fmax), _CMP_GT_OQ);
+    if (slide) {
+      const __m512d scale = _mm512_div_pd(fmax, _mm512_sqrt_pd(ft2));
+      ftx = _mm512_mask_mul_pd(ftx, slide, ftx, scale);
+      fty = _mm512_mask_mul_pd(fty, slide, fty, scale);
+      ftz = _mm512_mask_mul_pd(ftz, slide, ftz, scale);
+      const __m512d inv_kt = _mm512_div_pd(one, kt);
+      px = _mm512_mask_mul_pd(px, slide, neg(ftx), inv_kt);
+      py = _mm512_mask_mul_pd(py, slide, neg(fty), inv_kt);
+      pz = _mm512_mask_mul_pd(pz, slide, neg(ftz), inv_kt);
+    }
+    _mm512_storeu_pd(hx + q, _mm512_maskz_mov_pd(touch, px));
+    _mm512_storeu_pd(hy + q, _mm512_maskz_mov_pd(touch, py));
+    _mm512_storeu_pd(hz + q, _mm512_maskz_mov_pd(touch, pz));
+    const __m512d ofx = _mm512_maskz_mov_pd(touch, add(mul(fn, nx), ftx));
+    const __m512d ofy = _mm512_maskz_mov_pd(touch, add(mul(fn, ny), fty));
+    const __m512d ofz = _mm512_maskz_mov_pd(touch, add(mul(fn, nz), ftz));
+    const __m512d ocx = _mm512_maskz_mov_pd(touch, sub(mul(ny, ftz), mul(nz, fty)));
+    const __m512d ocy = _mm512_maskz_mov_pd(touch, sub(mul(nz, ftx), mul(nx, ftz)));
+    const __m512d ocz = _mm512_maskz_mov_pd(touch, sub(mul(nx, fty), mul(ny, ftx)));
+    _mm512_storeu_pd(fx + q, ofx);
+    _mm512_storeu_pd(fy + q, ofy);
+    _mm512_storeu_pd(fz + q, ofz);
+    _mm512_storeu_pd(cx + q, ocx);
+    _mm512_storeu_pd(cy + q, ocy);
+    _mm512_storeu_pd(cz + q, ocz);
+    if (rec) transpose6(ofx, ofy, ofz, ocx, ocy, ocz, rec + (q - q0));
+  }
+  return contacts;
+}
+
+// add_pair_forces (pair_forces_kernel.hpp) on whole records: the same operations in the same
+// order, six lanes at a time. rec[q - q0] holds pair q.
+[[gnu::always_inline]] inline void add_pair_records(GrainLoad *load, const double *rad,
+                                                    const PairList &list, std::size_t q0,
+                                                    std::size_t q1, const GrainLoad *rec) {
+  const std::uint32_t *jl = list.j.data();
+  const __m512d minus = _mm512_set1_pd(-1.0);
+  constexpr __mmask8 kTorque = 0x38;  // lanes 3..5
+  std::size_t q = q0;
+  while (q < q1) {
+    const std::uint32_t i = list.i[q];
+    const std::size_t row_end = std::min<std::size_t>(q1, list.offset[i + 1]);
+    __m512d sum = _mm512_setzero_pd();
+    for (; q < row_end; ++q) {
+      const std::uint32_t j = jl[q];
+      const __m512d r = _mm512_load_pd(rec[q - q0].f);
+      sum = add(sum, r);
+      // f_j - f and t_j + (-r_j) c: r times (-1, -1, -1, -r_j, -r_j, -r_j, -1, -1).
+      const __m512d scale = _mm512_mask_mov_pd(minus, kTorque, _mm512_set1_pd(-rad[j]));
+      _mm512_store_pd(load[j].f, add(_mm512_load_pd(load[j].f), mul(r, scale)));
+    }
+    const __m512d scale = _mm512_mask_mov_pd(_mm512_set1_pd(1.0), kTorque, _mm512_set1_pd(-rad[i]));
+    _mm512_store_pd(load[i].f, add(_mm512_load_pd(load[i].f), mul(sum, scale)));
+  }
+}
+
+template <class Coef>
+std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef &c, double dt,
+                                 std::size_t q0, std::size_t q1, GrainLoad *rec = nullptr) {
+  std::size_t q8 = q0;
+  std::int64_t touching = 0;
+  if constexpr (!std::is_same_v<Coef, PairwiseCoefficients>) {
+    q8 = q0 + (q1 - q0) / 8 * 8;
+    touching = pair_range_avx512(p, list, c, dt, q0, q8, rec);
+  }
+  touching += compute_pair_forces(p, list, c, dt, q8, q1);
+  if (rec)
+    for (std::size_t q = q8; q < q1; ++q)
+      rec[q - q0] = {{list.fx[q], list.fy[q], list.fz[q]},
+                     {list.cx[q], list.cy[q], list.cz[q]},
+                     {0.0, 0.0}};
+  return touching;
+}
+
+template <class Coef>
+std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt,
+                  std::vector<GrainLoad> &load) {
+  return blocked_pair_pass(p, list, load, [&](std::size_t q0, std::size_t q1) {
+    alignas(64) GrainLoad rec[kPairPiece];
+    const std::int64_t touching = pair_range_dispatch(p, list, c, dt, q0, q1, rec);
+    add_pair_records(load.data(), p.radius.data(), list, q0, q1, rec);
+    return touching;
+  });
+}
+
+} // namespace
+
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const UniformCoefficients &c,
+                               double dt, std::size_t q0, std::size_t q1) {
+  return pair_range_dispatch(p, list, c, dt, q0, q1);
+}
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const SpeciesCoefficients &c,
+                               double dt, std::size_t q0, std::size_t q1) {
+  return pair_range_dispatch(p, list, c, dt, q0, q1);
+}
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const PairwiseCoefficients &c,
+                               double dt, std::size_t q0, std::size_t q1) {
+  return pair_range_dispatch(p, list, c, dt, q0, q1);
+}
+
+std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
+                                double dt, std::vector<GrainLoad> &load) {
+  return pass(p, list, c, dt, load);
+}
+std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,
+                                double dt, std::vector<GrainLoad> &load) {
+  return pass(p, list, c, dt, load);
+}
+std::int64_t pair_forces_avx512(Particles &p, PairList &list, const PairwiseCoefficients &c,
+                                double dt, std::vector<GrainLoad> &load) {
+  return pass(p, list, c, dt, load);
 }
 
 } // namespace granlift::detail

@@ -1,32 +1,117 @@
 #pragma once
-// The parallel pair pass, instantiated once per instruction set (pair_forces.cpp for the
-// baseline, pair_forces_avx512.cpp compiled for x86-64-v4). Include only from those files.
+// The pair pass, instantiated once per instruction set (pair_forces.cpp for the baseline,
+// pair_forces_avx512.cpp compiled for x86-64-v4). Include only from those files and tests.
 #include <algorithm>
 
 #include "granlift/forces/contact_forces.hpp"
 
 namespace granlift::detail {
 
-inline constexpr std::size_t kPairChunk = 2048;
+// Pairs per piece of a block: computed into the pair list, then added to the grains while the
+// piece is still in L1 (9 arrays x 256 x 8 B = 18 KB). A multiple of 8 (the AVX-512 width).
+inline constexpr std::size_t kPairPiece = 256;
 
-template <class Coef>
-[[gnu::always_inline]] inline std::int64_t pair_forces_parallel(const Particles &p,
-                                                                PairList &list, const Coef &c,
-                                                                double dt) {
-  const std::size_t np = list.size(), chunks = (np + kPairChunk - 1) / kPairChunk;
+// Add the per-pair forces of pairs [q0, q1) to both grains' loads: f_i += f, f_j -= f, and
+// each grain the torque -r (n x Ft), written as (-r) (n x Ft) (the same bits). The pairs of
+// one row are summed in registers and added to grain i once (a chain of stores and reloads of
+// the same grain would serialise the loop). pair_forces_avx512.cpp does the same operations
+// in the same order on whole cache lines.
+[[gnu::always_inline]] inline void add_pair_forces(GrainLoad *load, const double *rad,
+                                                   const PairList &list, std::size_t q0,
+                                                   std::size_t q1) {
+  const double *pfx = list.fx.data(), *pfy = list.fy.data(), *pfz = list.fz.data();
+  const double *pcx = list.cx.data(), *pcy = list.cy.data(), *pcz = list.cz.data();
+  const std::uint32_t *jl = list.j.data();
+  std::size_t q = q0;
+  while (q < q1) {
+    const std::uint32_t i = list.i[q];
+    const std::size_t row_end = std::min<std::size_t>(q1, list.offset[i + 1]);
+    double f[3] = {0, 0, 0}, c[3] = {0, 0, 0};
+    for (; q < row_end; ++q) {
+      GrainLoad &lj = load[jl[q]];
+      const double mrj = -rad[jl[q]];
+      f[0] += pfx[q];
+      f[1] += pfy[q];
+      f[2] += pfz[q];
+      c[0] += pcx[q];
+      c[1] += pcy[q];
+      c[2] += pcz[q];
+      lj.f[0] -= pfx[q];
+      lj.f[1] -= pfy[q];
+      lj.f[2] -= pfz[q];
+      lj.t[0] += mrj * pcx[q];
+      lj.t[1] += mrj * pcy[q];
+      lj.t[2] += mrj * pcz[q];
+    }
+    GrainLoad &li = load[i];
+    const double mri = -rad[i];
+    for (int a = 0; a < 3; ++a) {
+      li.f[a] += f[a];
+      li.t[a] += mri * c[a];
+    }
+  }
+}
+
+// The blocked pass (ARCHITECTURE.md "Determinism"): block k of the list names only grains of
+// rows [blocks[k], blocks[k+2]), so the even blocks run in parallel, then the odd ones. Each
+// grain receives its pair forces in an order fixed by the list alone (its blocks in phase
+// order, each block in pair order): the same bits for any thread count or schedule.
+// `piece(q0, q1)` computes pairs [q0, q1) into the list, adds them to the loads and returns
+// how many touch. The loads' totals are copied into p.fx .. p.tz.
+template <class Piece>
+[[gnu::always_inline]] inline std::int64_t blocked_pair_pass(Particles &p, const PairList &list,
+                                                             const std::vector<GrainLoad> &load,
+                                                             Piece &&piece) {
+  const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
   std::int64_t contacts = 0;
-#pragma omp parallel for schedule(static) reduction(+ : contacts)
-  for (std::size_t k = 0; k < chunks; ++k)
-    contacts +=
-        compute_pair_forces(p, list, c, dt, k * kPairChunk, std::min(np, (k + 1) * kPairChunk));
+  for (std::size_t phase = 0; phase < 2; ++phase) {
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : contacts)
+    for (std::size_t k = phase; k < nb; k += 2) {
+      const std::size_t end = list.offset[list.blocks[k + 1]];
+      for (std::size_t q0 = list.offset[list.blocks[k]]; q0 < end; q0 += kPairPiece)
+        contacts += piece(q0, std::min(end, q0 + kPairPiece));
+    }
+  }
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    p.fx[i] = load[i].f[0];
+    p.fy[i] = load[i].f[1];
+    p.fz[i] = load[i].f[2];
+    p.tx[i] = load[i].t[0];
+    p.ty[i] = load[i].t[1];
+    p.tz[i] = load[i].t[2];
+  }
   return contacts;
 }
 
-std::int64_t pair_forces_avx512(const Particles &p, PairList &list, const UniformCoefficients &c,
-                                double dt);
-std::int64_t pair_forces_avx512(const Particles &p, PairList &list, const SpeciesCoefficients &c,
-                                double dt);
-std::int64_t pair_forces_avx512(const Particles &p, PairList &list,
-                                const PairwiseCoefficients &c, double dt);
+// The baseline pass: compute_pair_forces and add_pair_forces piece by piece.
+template <class Coef>
+[[gnu::always_inline]] inline std::int64_t pair_forces_baseline(Particles &p, PairList &list,
+                                                                const Coef &c, double dt,
+                                                                std::vector<GrainLoad> &load) {
+  return blocked_pair_pass(p, list, load, [&](std::size_t q0, std::size_t q1) {
+    const std::int64_t touching = compute_pair_forces(p, list, c, dt, q0, q1);
+    add_pair_forces(load.data(), p.radius.data(), list, q0, q1);
+    return touching;
+  });
+}
+
+// The AVX-512 build (pair_forces.cpp calls it when the CPU has AVX-512): pairs [q0, q1) into
+// the list, the same bits as compute_pair_forces; and the whole pass, the same bits as
+// pair_forces_baseline.
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const UniformCoefficients &c,
+                               double dt, std::size_t q0, std::size_t q1);
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const SpeciesCoefficients &c,
+                               double dt, std::size_t q0, std::size_t q1);
+std::int64_t pair_range_avx512(const Particles &p, PairList &list,
+                               const PairwiseCoefficients &c, double dt, std::size_t q0,
+                               std::size_t q1);
+std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
+                                double dt, std::vector<GrainLoad> &load);
+std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,
+                                double dt, std::vector<GrainLoad> &load);
+std::int64_t pair_forces_avx512(Particles &p, PairList &list, const PairwiseCoefficients &c,
+                                double dt, std::vector<GrainLoad> &load);
 
 } // namespace granlift::detail

@@ -1,20 +1,26 @@
 #include "granlift/integrate/verlet.hpp"
 
 #include <algorithm>
+#include <vector>
 
 namespace granlift {
 
 namespace {
-[[gnu::always_inline]] inline void kick_one(Particles &p, const Group &g, std::size_t i, double h) {
+[[gnu::always_inline]] inline void kick_one_free(Particles &p, std::size_t i, double h) {
   const double hm = h * p.inv_mass[i], hi = h * p.inv_inertia[i];
+  p.vx[i] += hm * p.fx[i];
+  p.vy[i] += hm * p.fy[i];
+  p.vz[i] += hm * p.fz[i];
+  p.wx[i] += hi * p.tx[i];
+  p.wy[i] += hi * p.ty[i];
+  p.wz[i] += hi * p.tz[i];
+}
+
+[[gnu::always_inline]] inline void kick_one(Particles &p, const Group &g, std::size_t i, double h) {
+  const double hm = h * p.inv_mass[i];
   switch (g.motion) {
   case Motion::free:
-    p.vx[i] += hm * p.fx[i];
-    p.vy[i] += hm * p.fy[i];
-    p.vz[i] += hm * p.fz[i];
-    p.wx[i] += hi * p.tx[i];
-    p.wy[i] += hi * p.ty[i];
-    p.wz[i] += hi * p.tz[i];
+    kick_one_free(p, i, h);
     break;
   case Motion::prescribed:
     p.vx[i] = g.velocity[0];
@@ -30,29 +36,59 @@ namespace {
     break;
   }
 }
+
+// Grains are integrated in blocks; a block whose grains all belong to one group runs a loop
+// without the per-grain switch on the motion (the same operations, so the same bits).
+constexpr std::size_t kBlock = 512;
+
+// The group shared by every grain of [i0, i1), or -1.
+int block_group(const Particles &p, std::size_t i0, std::size_t i1) {
+  const std::uint8_t g = p.group[i0];
+  bool same = true;
+  for (std::size_t i = i0; i < i1; ++i) same &= p.group[i] == g;
+  return same ? int(g) : -1;
+}
+
+template <class F> void for_blocks(Particles &p, const std::vector<Group> &groups, F &&body) {
+  const std::size_t n = p.size(), nb = (n + kBlock - 1) / kBlock;
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::size_t i0 = b * kBlock, i1 = std::min(n, i0 + kBlock);
+    const int g = block_group(p, i0, i1);
+    if (g >= 0 && groups[g].motion == Motion::free) {
+      body(i0, i1, [](Particles &q, std::size_t i, double h) { kick_one_free(q, i, h); });
+    } else {
+      body(i0, i1, [&](Particles &q, std::size_t i, double h) {
+        kick_one(q, groups[q.group[i]], i, h);
+      });
+    }
+  }
+}
 } // namespace
 
 void kick(Particles &p, const std::vector<Group> &groups, double h) {
-  const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i)
-    kick_one(p, groups[p.group[i]], i, h);
+  for_blocks(p, groups, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
+    for (std::size_t i = i0; i < i1; ++i) kick_i(p, i, h);
+  });
 }
 
 double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                   const double *ref_x, const double *ref_y, const double *ref_z) {
-  const std::size_t n = p.size();
-  double worst = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : worst)
-  for (std::size_t i = 0; i < n; ++i) {
-    kick_one(p, groups[p.group[i]], i, h);
-    p.x[i] += dt * p.vx[i];
-    p.y[i] += dt * p.vy[i];
-    p.z[i] += dt * p.vz[i];
-    const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
-    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-  }
-  return worst;
+  const std::size_t nb = (p.size() + kBlock - 1) / kBlock;
+  std::vector<double> worst(nb, 0.0);
+  for_blocks(p, groups, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
+    double w = 0.0;
+    for (std::size_t i = i0; i < i1; ++i) {
+      kick_i(p, i, h);
+      p.x[i] += dt * p.vx[i];
+      p.y[i] += dt * p.vy[i];
+      p.z[i] += dt * p.vz[i];
+      const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
+      w = std::max(w, dx * dx + dy * dy + dz * dz);
+    }
+    worst[i0 / kBlock] = w;
+  });
+  return nb ? *std::max_element(worst.begin(), worst.end()) : 0.0;
 }
 
 } // namespace granlift

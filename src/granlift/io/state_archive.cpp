@@ -21,7 +21,6 @@ template <class P, class Visit> void for_each_particle_array(P &p, Visit &&visit
 
 template <class L, class Visit> void for_each_pair_array(L &l, Visit &&visit) {
   visit("offset", l.offset), visit("i", l.i), visit("j", l.j), visit("image", l.image);
-  visit("rev_offset", l.rev_offset), visit("rev_pair", l.rev_pair);
   visit("hx", l.hx), visit("hy", l.hy), visit("hz", l.hz);
   visit("fx", l.fx), visit("fy", l.fy), visit("fz", l.fz);
   visit("cx", l.cx), visit("cy", l.cy), visit("cz", l.cz);

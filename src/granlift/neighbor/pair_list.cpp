@@ -73,14 +73,36 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
                        ++p;
                      });
   }
-  rev_offset.assign(n + 1, 0);
-  for (std::size_t p = 0; p < np; ++p) ++rev_offset[j[p] + 1];
-  for (std::size_t k = 0; k < n; ++k) rev_offset[k + 1] += rev_offset[k];
-  rev_pair.resize(np);
-  std::vector<std::uint32_t> fill(rev_offset.begin(), rev_offset.end() - 1);
-  for (std::size_t p = 0; p < np; ++p) rev_pair[fill[j[p]]++] = std::uint32_t(p);
   for (auto *a : {&hx, &hy, &hz}) a->assign(np, 0.0);
   for (auto *a : {&fx, &fy, &fz, &cx, &cy, &cz}) a->assign(np, 0.0);
+  make_blocks();
+}
+
+void PairList::make_blocks(std::size_t min_rows) {
+  const std::size_t n = offset.empty() ? 0 : offset.size() - 1;
+  // low[s]: the lowest row named by the pairs of rows s and after. A block may start at s only
+  // if low[s] >= s: no later pair reaches back across the boundary.
+  std::vector<std::uint32_t> low(n + 1, std::uint32_t(n));
+  for (std::size_t r = n; r-- > 0;) {
+    std::uint32_t m = std::uint32_t(r);
+    for (std::uint32_t q = offset[r]; q < offset[r + 1]; ++q) m = std::min(m, j[q]);
+    low[r] = std::min(low[r + 1], m);
+  }
+  blocks.assign(1, 0);
+  std::size_t start = 0, reach_prev = 0;  // reach: one past the highest row a block names
+  while (start < n) {
+    // The block must reach past what the previous one writes (so that block k-1 writes only
+    // rows below blocks[k+1]) and end where no later pair reaches back.
+    std::size_t end = std::max(start + min_rows, reach_prev);
+    while (end < n && low[end] < end) ++end;
+    end = std::min(end, n);
+    std::size_t reach = end;
+    for (std::uint32_t q = offset[start]; q < offset[end]; ++q)
+      reach = std::max<std::size_t>(reach, j[q] + 1);
+    blocks.push_back(std::uint32_t(end));
+    reach_prev = reach;
+    start = end;
+  }
 }
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {

@@ -18,8 +18,10 @@ struct PairList {
   std::vector<std::uint8_t> image;
   double shift_x[9] = {}, shift_y[9] = {};
 
-  // Reverse CSR: the pairs in which particle k is the second member, ascending.
-  std::vector<std::uint32_t> rev_offset, rev_pair;
+  // Blocks of rows for the parallel pair pass, derived from i and j by make_blocks: the pairs
+  // of rows [blocks[k], blocks[k+1]) name only grains of rows [blocks[k], blocks[k+2]), so
+  // blocks of equal parity never write the same grain. blocks.front() = 0, back() = rows.
+  std::vector<std::uint32_t> blocks;
 
   // Tangential spring of each pair: displacement of i relative to j [m].
   std::vector<double> hx, hy, hz;
@@ -33,6 +35,10 @@ struct PairList {
   void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
              const double *y, const double *z, const double *radius, std::size_t n,
              double skin);
+  // Derive `blocks` from offset, i and j (build does it; call it after filling those by hand).
+  // Fewest rows a block gets when the pairs allow it: small enough to balance two threads over
+  // a thin bed, large enough that a block is more than its overhead.
+  void make_blocks(std::size_t min_rows = 128);
 };
 
 // Contact history keyed by global ids, independent of array order: (min id, max id) -> the

@@ -23,7 +23,7 @@
 namespace granlift::study {
 
 inline constexpr const char *kCheckpointFormat = "granlift-study-checkpoint";
-inline constexpr std::uint64_t kCheckpointVersion = 1;
+inline constexpr std::uint64_t kCheckpointVersion = 2;  // 2: no reverse pair index
 
 struct ForceRow {
   std::int64_t step;

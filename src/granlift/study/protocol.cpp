@@ -133,7 +133,7 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
 }
 
 constexpr const char *kPackingStateFormat = "granlift-packing-state";
-constexpr std::uint64_t kPackingStateVersion = 1;
+constexpr std::uint64_t kPackingStateVersion = 2;  // 2: no reverse pair index
 
 fs::path state_file_of(const fs::path &csv) {
   fs::path p = csv;
