@@ -90,6 +90,7 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
                                    cfg.particles_file.string(), *what));
     series = std::string(kSeriesHeader) + "\n" + series_row(*sim);
   }
+  sim->keep_pair_forces(false);  // a generic run measures no pair forces
   const std::int64_t first = sim->step_count() + 1, steps = cfg.time.steps;
   if (opt.echo)
     std::fprintf(stderr, "granlift run: %zu particles, %lld steps of %g s, %d threads%s\n",

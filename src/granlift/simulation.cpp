@@ -198,10 +198,12 @@ void Simulation::compute_forces(bool advance_history) {
     {
       Timer t{times_.bodies};
       body_forces_ = body_forces(p_, setup_.box, bodies_, body_hist_, setup_.groups,
-                                 setup_.gravity.data(), coef, history_dt, load_, block_forces_);
+                                 setup_.gravity.data(), coef, history_dt, scratch_.load, block_forces_);
     }
     Timer t{times_.pair_forces};
-    pair_contacts_ = pair_forces(p_, list_, coef, history_dt, load_);
+    pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_);
+    // compute_forces(true) runs inside step(), before the step count moves on.
+    pair_forces_step_ = scratch_.keep_pair_forces ? step_ + (advance_history ? 1 : 0) : -1;
   });
 }
 

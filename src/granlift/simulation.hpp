@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -121,9 +122,18 @@ public:
   Particles &edit_particles() { return p_; }
   void particles_changed();
 
+  // Whether the steps keep each pair's force for for_each_pair_contact (on by default). A run
+  // that measures only some steps switches it off and on again before each measured step:
+  // storing them costs about a tenth of the step.
+  void keep_pair_forces(bool on) { scratch_.keep_pair_forces = on; }
+
   // Every grain-grain pair in contact this step: visit(i, j, branch, force) with the array
-  // indices, branch = x_i - x_j (periodic image applied) and the force on i [N].
+  // indices, branch = x_i - x_j (periodic image applied) and the force on i [N]. Throws
+  // std::logic_error if this step did not keep them (keep_pair_forces).
   template <class Visit> void for_each_pair_contact(Visit &&visit) const {
+    if (pair_forces_step_ != step_)
+      throw std::logic_error("the pair forces of step " + std::to_string(step_) +
+                             " were not kept (Simulation::keep_pair_forces)");
     const std::size_t n = p_.size();
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t q = list_.offset[i]; q < list_.offset[i + 1]; ++q) {
@@ -170,8 +180,9 @@ private:
   mutable bool index_valid_ = false;
   BodyForces body_forces_;
   std::vector<BodyForces> block_forces_;  // scratch of body_forces
-  std::vector<GrainLoad> load_;           // scratch of the force stages
+  ForceScratch scratch_;                  // of the force stages
   std::int64_t step_ = 0, rebuilds_ = 0, pair_contacts_ = 0;
+  std::int64_t pair_forces_step_ = -1;  // the step whose pair forces the list holds
   double max_radius_ = 0;
   StageTimes times_;
 };

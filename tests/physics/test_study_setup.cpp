@@ -233,7 +233,10 @@ Levels stress_levels(Bed &bed, const StudyGeometry &geo, double z1, double z2, i
   o.window_radius = geo.d;
   FieldGrid grid(geo.box, o);
   for (int k = 0; k < samples; ++k) {
-    bed.run(every);
+    bed.run(every - 1);
+    bed.sim.keep_pair_forces(true);  // the sampled step keeps its pair forces
+    bed.step();
+    bed.sim.keep_pair_forces(false);
     grid.sample(bed.sim);
   }
   const FieldResults r = grid.results();

@@ -6,6 +6,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <random>
 
 #include "granlift/forces/pair_forces_kernel.hpp"
@@ -15,19 +16,23 @@ namespace granlift {
 namespace {
 
 // A dense random cloud with random velocities and spins, its pair list and non-zero springs.
-// With `two_kinds`, every third grain is larger and heavier.
+// With `two_kinds`, every third grain is larger and heavier. `long_x` stretches the box (and
+// the number of grains) threefold along x: x becomes the slowest axis of the cell order, so
+// the pairs across its periodic boundary are deferred.
 struct Cloud {
   Box box;
   Particles p;
   PairList list;
   SpeciesTable table;
 
-  Cloud(bool two_kinds, bool sorted) {
+  Cloud(bool two_kinds, bool sorted, bool long_x = false) {
     for (int a = 0; a < 3; ++a) box.hi[a] = 0.012;
+    if (long_x) box.hi[0] = 0.036;
     std::mt19937_64 rng(7);
     std::uniform_real_distribution<double> pos(0.0, 0.012), vel(-0.1, 0.1), spin(-50, 50);
-    for (int k = 0; k < 1500; ++k) {
-      const double x[3] = {pos(rng), pos(rng), pos(rng)}, v[3] = {vel(rng), vel(rng), vel(rng)},
+    std::uniform_real_distribution<double> pos_x(0.0, box.hi[0]);
+    for (int k = 0; k < (long_x ? 4500 : 1500); ++k) {
+      const double x[3] = {pos_x(rng), pos(rng), pos(rng)}, v[3] = {vel(rng), vel(rng), vel(rng)},
                    w[3] = {spin(rng), spin(rng), spin(rng)};
       const bool big = two_kinds && k % 3 == 0;
       p.push_back(k, x, v, w, big ? 1.8e-3 : 1.5e-3, big ? 4000 : 2500);
@@ -77,20 +82,22 @@ TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
 
 TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
   if (!pair_forces_use_avx512()) GTEST_SKIP() << "no AVX-512 on this machine: one build only";
-  const Cloud c(true, true);
+  const Cloud c(true, true, true);
   const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                  c.table.count()};
   Particles pb = c.p, pf = c.p;
   PairList lb = c.list, lf = c.list;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> start(-1e-3, 1e-3);
-  std::vector<GrainLoad> load_b(pb.size()), load_f(pb.size());
+  std::vector<GrainLoad> load_b(pb.size());
+  ForceScratch fast;
   for (int step = 0; step < 3; ++step) {
     for (std::size_t i = 0; i < pb.size(); ++i)
       for (int a = 0; a < 3; ++a) load_b[i].f[a] = load_b[i].t[a] = start(rng);
-    load_f = load_b;
+    fast.load = load_b;
+    fast.keep_pair_forces = step != 1;  // the forces on the grains do not depend on it
     const std::int64_t touching = detail::pair_forces_baseline(pb, lb, coef, 1e-5, load_b);
-    EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, load_f), touching);
+    EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, fast), touching);
     for (std::size_t i = 0; i < pb.size(); ++i)
       for (auto member : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::tx,
                           &Particles::ty, &Particles::tz})
@@ -99,8 +106,8 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
 }
 
 TEST(PairList, BlocksOfOneParityNeverNameTheSameGrain) {
-  for (bool sorted : {true, false}) {
-    const Cloud c(false, sorted);
+  for (auto [sorted, long_x] : {std::pair{true, false}, {false, false}, {true, true}}) {
+    const Cloud c(false, sorted, long_x);
     const auto &b = c.list.blocks;
     const std::size_t n = c.p.size();
     ASSERT_GE(b.size(), 2u);
@@ -110,17 +117,25 @@ TEST(PairList, BlocksOfOneParityNeverNameTheSameGrain) {
       ASSERT_LT(b[k], b[k + 1]);
       const std::size_t hi = k + 2 < b.size() ? b[k + 2] : n;
       for (std::uint32_t q = c.list.offset[b[k]]; q < c.list.offset[b[k + 1]]; ++q) {
-        ASSERT_GE(c.list.j[q], b[k]) << "block " << k << " pair " << q;
-        ASSERT_LT(c.list.j[q], hi) << "block " << k << " pair " << q;
+        const bool outside = c.list.j[q] < b[k] || c.list.j[q] >= hi;
+        const bool listed = std::binary_search(c.list.deferred.begin(), c.list.deferred.end(), q);
+        ASSERT_EQ(outside, listed) << "block " << k << " pair " << q;
       }
     }
-    // Sorted by cell, the list splits into enough blocks for two threads and more.
-    if (sorted) EXPECT_GE(b.size(), 5u);
+    ASSERT_TRUE(std::is_sorted(c.list.deferred.begin(), c.list.deferred.end()));
+    // Sorted by cell, the list splits into enough blocks for two threads and more, and only the
+    // pairs across the periodic boundary of the slowest axis are deferred.
+    if (sorted) {
+      EXPECT_GE(b.size(), 5u);
+      EXPECT_LT(c.list.deferred.size(), c.list.size() / 20);
+    }
+    if (long_x) EXPECT_GT(c.list.deferred.size(), 0u);
   }
 }
 
 TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
-  const Cloud c(true, true);
+  for (bool long_x : {false, true}) {
+  const Cloud c(true, true, long_x);
   const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                  c.table.count()};
   std::vector<Particles> results;
@@ -128,8 +143,9 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     omp_set_num_threads(threads);
     Particles p = c.p;
     PairList list = c.list;
-    std::vector<GrainLoad> load(p.size());  // zero: no bodies, no gravity
-    const std::int64_t touching = pair_forces(p, list, coef, 1e-5, load);
+    ForceScratch scratch;
+    scratch.load.resize(p.size());  // zero: no bodies, no gravity
+    const std::int64_t touching = pair_forces(p, list, coef, 1e-5, scratch);
     EXPECT_GT(touching, 1000);
     // The same sums, pair by pair in list order.
     std::vector<double> f[6];
@@ -161,6 +177,7 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       ASSERT_EQ(results[r].fx[i], results[0].fx[i]);
       ASSERT_EQ(results[r].tz[i], results[0].tz[i]);
     }
+  }
 }
 
 } // namespace

@@ -105,6 +105,23 @@ struct alignas(64) GrainLoad {
   double pad[2];
 };
 
+// What the pair pass reads of a grain j, packed in one record (the AVX-512 build gathers these
+// instead of ten separate arrays: two cache lines per grain instead of ten).
+struct alignas(32) GrainKinematics {
+  double x, y, z, r, vx, vy, vz, pad0;
+  double wx, wy, wz, pad1;
+};
+
+// Scratch of the force stages, kept by the caller (no allocation per step).
+struct ForceScratch {
+  std::vector<GrainLoad> load;
+  std::vector<GrainKinematics> kin;
+  // Whether the pass must leave each pair's force and n x Ft in the pair list (for the
+  // measurements). Without it the AVX-512 build skips those stores: they are most of what the
+  // pass writes to memory.
+  bool keep_pair_forces = true;
+};
+
 // The pair pass for each coefficient source: computes every pair of the list into it (springs,
 // force on i, n x Ft) and adds the forces and torques to both grains (blocked_pair_pass in
 // pair_forces_kernel.hpp: fixed order per grain, no atomics). Call after body_forces, which
@@ -112,11 +129,11 @@ struct alignas(64) GrainLoad {
 // AVX-512 (x86-64-v4), eight pairs at a time; both give the same bits. Returns the number of
 // pairs in contact.
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
-                         std::vector<GrainLoad> &load);
+                         ForceScratch &scratch);
 std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
-                         std::vector<GrainLoad> &load);
+                         ForceScratch &scratch);
 std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
-                         std::vector<GrainLoad> &load);
+                         ForceScratch &scratch);
 // Whether pair_forces runs the AVX-512 build on this machine.
 bool pair_forces_use_avx512();
 

@@ -14,27 +14,27 @@ constexpr bool kUseAvx512 = false;
 
 template <class Coef>
 std::int64_t dispatch(Particles &p, PairList &list, const Coef &c, double dt,
-                      std::vector<GrainLoad> &load) {
+                      ForceScratch &scratch) {
 #if defined(GRANLIFT_AVX512_KERNEL)
-  if (kUseAvx512) return detail::pair_forces_avx512(p, list, c, dt, load);
+  if (kUseAvx512) return detail::pair_forces_avx512(p, list, c, dt, scratch);
 #endif
-  return detail::pair_forces_baseline(p, list, c, dt, load);
+  return detail::pair_forces_baseline(p, list, c, dt, scratch.load);
 }
 } // namespace
 
 bool pair_forces_use_avx512() { return kUseAvx512; }
 
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
-                         std::vector<GrainLoad> &load) {
-  return dispatch(p, list, c, dt, load);
+                         ForceScratch &scratch) {
+  return dispatch(p, list, c, dt, scratch);
 }
 std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
-                         std::vector<GrainLoad> &load) {
-  return dispatch(p, list, c, dt, load);
+                         ForceScratch &scratch) {
+  return dispatch(p, list, c, dt, scratch);
 }
 std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
-                         std::vector<GrainLoad> &load) {
-  return dispatch(p, list, c, dt, load);
+                         ForceScratch &scratch) {
+  return dispatch(p, list, c, dt, scratch);
 }
 
 } // namespace granlift

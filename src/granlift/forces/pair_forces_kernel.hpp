@@ -15,10 +15,12 @@ inline constexpr std::size_t kPairPiece = 256;
 // each grain the torque -r (n x Ft), written as (-r) (n x Ft) (the same bits). The pairs of
 // one row are summed in registers and added to grain i once (a chain of stores and reloads of
 // the same grain would serialise the loop). pair_forces_avx512.cpp does the same operations
-// in the same order on whole cache lines.
+// in the same order on whole cache lines. Grain j is left out where it lies outside the
+// block's window [lo, hi) (a deferred pair: add_deferred_pairs adds it).
 [[gnu::always_inline]] inline void add_pair_forces(GrainLoad *load, const double *rad,
                                                    const PairList &list, std::size_t q0,
-                                                   std::size_t q1) {
+                                                   std::size_t q1, std::uint32_t lo,
+                                                   std::uint32_t hi) {
   const double *pfx = list.fx.data(), *pfy = list.fy.data(), *pfz = list.fz.data();
   const double *pcx = list.cx.data(), *pcy = list.cy.data(), *pcz = list.cz.data();
   const std::uint32_t *jl = list.j.data();
@@ -28,14 +30,15 @@ inline constexpr std::size_t kPairPiece = 256;
     const std::size_t row_end = std::min<std::size_t>(q1, list.offset[i + 1]);
     double f[3] = {0, 0, 0}, c[3] = {0, 0, 0};
     for (; q < row_end; ++q) {
-      GrainLoad &lj = load[jl[q]];
-      const double mrj = -rad[jl[q]];
       f[0] += pfx[q];
       f[1] += pfy[q];
       f[2] += pfz[q];
       c[0] += pcx[q];
       c[1] += pcy[q];
       c[2] += pcz[q];
+      if (jl[q] - lo >= hi - lo) continue;
+      GrainLoad &lj = load[jl[q]];
+      const double mrj = -rad[jl[q]];
       lj.f[0] -= pfx[q];
       lj.f[1] -= pfy[q];
       lj.f[2] -= pfz[q];
@@ -52,15 +55,31 @@ inline constexpr std::size_t kPairPiece = 256;
   }
 }
 
+// The j side of the deferred pairs, in list order, from the forces the pass left in the list.
+inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairList &list) {
+  for (const std::uint32_t q : list.deferred) {
+    GrainLoad &lj = load[list.j[q]];
+    const double mrj = -rad[list.j[q]];
+    lj.f[0] -= list.fx[q];
+    lj.f[1] -= list.fy[q];
+    lj.f[2] -= list.fz[q];
+    lj.t[0] += mrj * list.cx[q];
+    lj.t[1] += mrj * list.cy[q];
+    lj.t[2] += mrj * list.cz[q];
+  }
+}
+
 // The blocked pass (ARCHITECTURE.md "Determinism"): block k of the list names only grains of
 // rows [blocks[k], blocks[k+2]), so the even blocks run in parallel, then the odd ones. Each
 // grain receives its pair forces in an order fixed by the list alone (its blocks in phase
 // order, each block in pair order): the same bits for any thread count or schedule.
-// `piece(q0, q1)` computes pairs [q0, q1) into the list, adds them to the loads and returns
-// how many touch. The loads' totals are copied into p.fx .. p.tz.
+// `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j
+// only inside the window [lo, hi); the list must then hold the forces of the others) and
+// returns how many touch. Then the deferred pairs, in order; the loads' totals are copied
+// into p.fx .. p.tz.
 template <class Piece>
 [[gnu::always_inline]] inline std::int64_t blocked_pair_pass(Particles &p, const PairList &list,
-                                                             const std::vector<GrainLoad> &load,
+                                                             std::vector<GrainLoad> &load,
                                                              Piece &&piece) {
   const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
   std::int64_t contacts = 0;
@@ -68,10 +87,12 @@ template <class Piece>
 #pragma omp parallel for schedule(dynamic, 1) reduction(+ : contacts)
     for (std::size_t k = phase; k < nb; k += 2) {
       const std::size_t end = list.offset[list.blocks[k + 1]];
+      const std::uint32_t lo = list.blocks[k], hi = list.blocks[std::min(k + 2, nb)];
       for (std::size_t q0 = list.offset[list.blocks[k]]; q0 < end; q0 += kPairPiece)
-        contacts += piece(q0, std::min(end, q0 + kPairPiece));
+        contacts += piece(q0, std::min(end, q0 + kPairPiece), lo, hi);
     }
   }
+  add_deferred_pairs(load.data(), p.radius.data(), list);
   const std::size_t n = p.size();
 #pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
@@ -90,11 +111,12 @@ template <class Coef>
 [[gnu::always_inline]] inline std::int64_t pair_forces_baseline(Particles &p, PairList &list,
                                                                 const Coef &c, double dt,
                                                                 std::vector<GrainLoad> &load) {
-  return blocked_pair_pass(p, list, load, [&](std::size_t q0, std::size_t q1) {
-    const std::int64_t touching = compute_pair_forces(p, list, c, dt, q0, q1);
-    add_pair_forces(load.data(), p.radius.data(), list, q0, q1);
-    return touching;
-  });
+  return blocked_pair_pass(p, list, load,
+                           [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
+                             const std::int64_t touching = compute_pair_forces(p, list, c, dt, q0, q1);
+                             add_pair_forces(load.data(), p.radius.data(), list, q0, q1, lo, hi);
+                             return touching;
+                           });
 }
 
 // The AVX-512 build (pair_forces.cpp calls it when the CPU has AVX-512): pairs [q0, q1) into
@@ -108,10 +130,10 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list,
                                const PairwiseCoefficients &c, double dt, std::size_t q0,
                                std::size_t q1);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
-                                double dt, std::vector<GrainLoad> &load);
+                                double dt, ForceScratch &scratch);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,
-                                double dt, std::vector<GrainLoad> &load);
+                                double dt, ForceScratch &scratch);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const PairwiseCoefficients &c,
-                                double dt, std::vector<GrainLoad> &load);
+                                double dt, ForceScratch &scratch);
 
 } // namespace granlift::detail

@@ -18,6 +18,21 @@ CellGrid CellGrid::make(const Box &box, double range) {
   if (g.n[0] < 3 || g.n[1] < 3)
     throw std::invalid_argument("the periodic box must be at least 3 interaction ranges (" +
                                 std::to_string(range) + " m) wide in x and y");
+  // Fewest cells fastest, most cells slowest (ties keep x before y before z).
+  std::stable_sort(g.axis, g.axis + 3, [&](int a, int b) { return g.n[a] < g.n[b]; });
+  int k = 0;
+  for (int a = 0; a < 3; ++a) g.stencil[0][a] = 0;
+  for (int ox = -1; ox <= 1; ++ox)
+    for (int oy = -1; oy <= 1; ++oy)
+      for (int oz = -1; oz <= 1; ++oz) {
+        const int o[3] = {ox, oy, oz};
+        // Later in the numbering: the first non-zero offset, slowest axis first, is +1.
+        int lead = 0;
+        for (int r = 2; r >= 0 && lead == 0; --r) lead = o[g.axis[r]];
+        if (lead != 1) continue;
+        ++k;
+        for (int a = 0; a < 3; ++a) g.stencil[k][a] = o[a];
+      }
   return g;
 }
 
@@ -26,7 +41,7 @@ int CellGrid::cell_of(double x, double y, double z) const {
   int c[3];
   for (int a = 0; a < 3; ++a)
     c[a] = std::clamp(int(std::floor((p[a] - lo[a]) / size[a])), 0, n[a] - 1);
-  return (c[2] * n[1] + c[1]) * n[0] + c[0];
+  return int(index(c));
 }
 
 void CellList::build(const CellGrid &grid, const double *x, const double *y, const double *z,

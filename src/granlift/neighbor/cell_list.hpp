@@ -13,11 +13,29 @@ struct CellGrid {
   int n[3] = {1, 1, 1};
   double size[3] = {1, 1, 1};
   double lo[3] = {0, 0, 0};
+  // Cells are numbered with axis[0] fastest and axis[2] slowest; the slowest is the axis with
+  // the most cells, so that a cell's neighbours lie within one slab across the two shorter
+  // axes of the box (the particles are sorted in this order: what the pair pass reads of
+  // neighbours then stays in cache however long the box).
+  int axis[3] = {0, 1, 2};
+  // Own cell plus the 13 neighbours that come later in that order (offsets along x, y, z):
+  // each unordered pair of adjacent cells is visited once.
+  int stencil[14][3] = {};
 
   // Grid whose cells are at least `range` wide. Throws std::invalid_argument if x or y holds
   // fewer than 3 cells (the half stencil would then meet a cell twice).
   static CellGrid make(const Box &box, double range);
   int cell_of(double x, double y, double z) const;
+  // Index of the cell at integer coordinates c (x, y, z), and back.
+  std::uint32_t index(const int c[3]) const {
+    return std::uint32_t((c[axis[2]] * n[axis[1]] + c[axis[1]]) * n[axis[0]] + c[axis[0]]);
+  }
+  void coords(std::uint32_t cell, int c[3]) const {
+    c[axis[0]] = int(cell % std::uint32_t(n[axis[0]]));
+    cell /= std::uint32_t(n[axis[0]]);
+    c[axis[1]] = int(cell % std::uint32_t(n[axis[1]]));
+    c[axis[2]] = int(cell / std::uint32_t(n[axis[1]]));
+  }
   std::size_t count() const { return std::size_t(n[0]) * n[1] * n[2]; }
 };
 

@@ -5,19 +5,16 @@
 namespace granlift {
 
 namespace {
-// Own cell plus the 13 "forward" neighbours: each unordered pair of cells is visited once.
-constexpr int kStencil[14][3] = {{0, 0, 0},   {1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},
-                                 {-1, -1, 1}, {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},
-                                 {1, 0, 1},   {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-
 template <class Visit>
 void visit_neighbours(std::uint32_t i, const Box &box, const CellGrid &g, const CellList &cells,
                       const double *x, const double *y, const double *z, const double *radius,
                       double skin, Visit &&visit) {
   const std::uint32_t c = cells.cell[i];
-  const int cx = int(c % g.n[0]), cy = int((c / g.n[0]) % g.n[1]), cz = int(c / (g.n[0] * g.n[1]));
+  int own[3];
+  g.coords(c, own);
+  const int cx = own[0], cy = own[1], cz = own[2];
   const double lx = box.length(0), ly = box.length(1);
-  for (const auto &o : kStencil) {
+  for (const auto &o : g.stencil) {
     const int nz = cz + o[2];
     if (nz < 0 || nz >= g.n[2]) continue;
     int nx = cx + o[0], ny = cy + o[1];
@@ -28,7 +25,8 @@ void visit_neighbours(std::uint32_t i, const Box &box, const CellGrid &g, const 
     else if (ny >= g.n[1]) ny -= g.n[1], ky = 1;
     const std::uint8_t code = std::uint8_t((kx + 1) + 3 * (ky + 1));
     const double sx = -kx * lx, sy = -ky * ly;
-    const std::uint32_t nc = std::uint32_t((nz * g.n[1] + ny) * g.n[0] + nx);
+    const int at[3] = {nx, ny, nz};
+    const std::uint32_t nc = g.index(at);
     const bool same = (nc == c);
     for (std::uint32_t q = cells.start[nc]; q < cells.start[nc + 1]; ++q) {
       const std::uint32_t jj = cells.order[q];
@@ -80,12 +78,19 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
 
 void PairList::make_blocks(std::size_t min_rows) {
   const std::size_t n = offset.empty() ? 0 : offset.size() - 1;
-  // low[s]: the lowest row named by the pairs of rows s and after. A block may start at s only
-  // if low[s] >= s: no later pair reaches back across the boundary.
+  // Pairs reaching across more than half the rows close the periodic box along the slowest
+  // axis of the cell order (the last slab meets the first): they do not shape the blocks and
+  // are deferred below, like any pair that falls outside its block's window.
+  const auto near = [&](std::uint32_t r, std::uint32_t other) {
+    return (r > other ? r - other : other - r) <= n / 2;
+  };
+  // low[s]: the lowest row named by the near pairs of rows s and after. A block may start at s
+  // only if low[s] >= s: no later pair reaches back across the boundary.
   std::vector<std::uint32_t> low(n + 1, std::uint32_t(n));
   for (std::size_t r = n; r-- > 0;) {
     std::uint32_t m = std::uint32_t(r);
-    for (std::uint32_t q = offset[r]; q < offset[r + 1]; ++q) m = std::min(m, j[q]);
+    for (std::uint32_t q = offset[r]; q < offset[r + 1]; ++q)
+      if (near(std::uint32_t(r), j[q])) m = std::min(m, j[q]);
     low[r] = std::min(low[r + 1], m);
   }
   blocks.assign(1, 0);
@@ -98,10 +103,16 @@ void PairList::make_blocks(std::size_t min_rows) {
     end = std::min(end, n);
     std::size_t reach = end;
     for (std::uint32_t q = offset[start]; q < offset[end]; ++q)
-      reach = std::max<std::size_t>(reach, j[q] + 1);
+      if (near(i[q], j[q])) reach = std::max<std::size_t>(reach, j[q] + 1);
     blocks.push_back(std::uint32_t(end));
     reach_prev = reach;
     start = end;
+  }
+  deferred.clear();
+  for (std::size_t k = 0; k + 1 < blocks.size(); ++k) {
+    const std::uint32_t lo = blocks[k], hi = k + 2 < blocks.size() ? blocks[k + 2] : std::uint32_t(n);
+    for (std::uint32_t q = offset[blocks[k]]; q < offset[blocks[k + 1]]; ++q)
+      if (j[q] < lo || j[q] >= hi) deferred.push_back(q);
   }
 }
 

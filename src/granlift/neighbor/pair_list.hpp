@@ -20,8 +20,10 @@ struct PairList {
 
   // Blocks of rows for the parallel pair pass, derived from i and j by make_blocks: the pairs
   // of rows [blocks[k], blocks[k+1]) name only grains of rows [blocks[k], blocks[k+2]), so
-  // blocks of equal parity never write the same grain. blocks.front() = 0, back() = rows.
-  std::vector<std::uint32_t> blocks;
+  // blocks of equal parity never write the same grain; the few pairs whose j falls outside
+  // (across the periodic boundary of the slowest axis) are listed in `deferred` (ascending):
+  // the pass adds them to j after the blocks, in that order. blocks.front() = 0, back() = rows.
+  std::vector<std::uint32_t> blocks, deferred;
 
   // Tangential spring of each pair: displacement of i relative to j [m].
   std::vector<double> hx, hy, hz;

@@ -26,7 +26,9 @@ Simulation make_bed_benchmark(const Particles &bed, int tiles_x, int tiles_y, do
         const double w[3] = {bed.wx[i], bed.wy[i], bed.wz[i]};
         p.push_back(next_id++, pos, vel, w, 2.0 * bed.radius[i], bed.density[i]);
       }
-  return Simulation(std::move(s), std::move(p));
+  Simulation sim(std::move(s), std::move(p));
+  sim.keep_pair_forces(false);  // as in a study between its samples
+  return sim;
 }
 
 BenchResult run_benchmark(Simulation &sim, std::int64_t steps) {

@@ -180,7 +180,10 @@ StudyGeometry study_geometry(const StudyConfig &cfg) {
   return g;
 }
 
-Bed::Bed(Simulation s, PackingInfo i, std::uint64_t seed) : sim(std::move(s)), info(i), rng(seed) {}
+Bed::Bed(Simulation s, PackingInfo i, std::uint64_t seed) : sim(std::move(s)), info(i), rng(seed) {
+  // The study measures pair forces only at the field samples of the drive (its runner asks).
+  sim.keep_pair_forces(false);
+}
 
 void Bed::step() {
   sim.step();

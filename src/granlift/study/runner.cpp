@@ -328,15 +328,16 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
     const auto t_drive = clock_type::now();
     const double drive_wall_before = run.drive_wall_before;
     for (std::int64_t k = run.k + 1; k <= n_drive; ++k) {
-      bed.step();
       const double disp = s.U0 * double(k) * cfg.dt / geo.D;
+      const bool field_sample = fields && disp >= s.steady_after_D && k % cfg.fields.every == 0;
+      bed.sim.keep_pair_forces(field_sample);
+      bed.step();
       if (k % s.sample_every == 0 || k == n_drive)
         sample_row(k);
       if (disp >= s.steady_after_D) {
         if (angular && k % cfg.output.angular_every == 0)
           angular->sample(bed.sim);
-        if (fields && k % cfg.fields.every == 0)
-          fields->sample(bed.sim);
+        if (field_sample) fields->sample(bed.sim);
       }
       snapshot(k);
       if (k % 500 == 0 || k == n_drive)
