@@ -202,6 +202,8 @@ void Simulation::compute_forces(bool advance_history) {
     }
     Timer t{times_.pair_forces};
     pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_);
+    // Inside a step the closing kick copies the loads into the particles.
+    if (!advance_history) publish_loads(p_, scratch_.load);
     // compute_forces(true) runs inside step(), before the step count moves on.
     pair_forces_step_ = scratch_.keep_pair_forces ? step_ + (advance_history ? 1 : 0) : -1;
   });
@@ -220,7 +222,7 @@ void Simulation::step() {
   compute_forces(true);
   {
     Timer t{times_.integrate};
-    kick(p_, setup_.groups, 0.5 * setup_.dt);
+    kick(p_, setup_.groups, 0.5 * setup_.dt, scratch_.load);
   }
   ++step_;
 }
@@ -233,6 +235,7 @@ void Simulation::rebuild() { rebuild_with(save_history(list_, p_.id.data())); }
 
 void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
   Timer t{times_.rebuild};
+  for (auto &h : body_hist_) h.clear_blocks.clear();  // the grains are about to be reordered
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     p_.x[i] = setup_.box.wrap(0, p_.x[i]);

@@ -98,6 +98,8 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
     fast.keep_pair_forces = step != 1;  // the forces on the grains do not depend on it
     const std::int64_t touching = detail::pair_forces_baseline(pb, lb, coef, 1e-5, load_b);
     EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, fast), touching);
+    publish_loads(pb, load_b);
+    publish_loads(pf, fast.load);
     for (std::size_t i = 0; i < pb.size(); ++i)
       for (auto member : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::tx,
                           &Particles::ty, &Particles::tz})
@@ -146,6 +148,7 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     ForceScratch scratch;
     scratch.load.resize(p.size());  // zero: no bodies, no gravity
     const std::int64_t touching = pair_forces(p, list, coef, 1e-5, scratch);
+    publish_loads(p, scratch.load);
     EXPECT_GT(touching, 1000);
     // The same sums, pair by pair in list order.
     std::vector<double> f[6];

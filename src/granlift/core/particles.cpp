@@ -58,6 +58,19 @@ void Particles::append(const Particles &o) {
   cat(group, o.group), cat(species, o.species);
 }
 
+void publish_loads(Particles &p, const std::vector<GrainLoad> &load) {
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    p.fx[i] = load[i].f[0];
+    p.fy[i] = load[i].f[1];
+    p.fz[i] = load[i].f[2];
+    p.tx[i] = load[i].t[0];
+    p.ty[i] = load[i].t[1];
+    p.tz[i] = load[i].t[2];
+  }
+}
+
 void Particles::permute(const std::vector<std::uint32_t> &order) {
   std::vector<double> sd;
   for (auto *a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,

@@ -19,6 +19,13 @@ struct Group {
   bool gravity = true;
 };
 
+// Force and torque on one grain while the force stages sum them: one cache line per grain, so
+// that adding a contact to a grain is one load and one store.
+struct alignas(64) GrainLoad {
+  double f[3], t[3];
+  double pad[2];
+};
+
 struct Particles {
   std::vector<std::int64_t> id;
   std::vector<double> x, y, z;
@@ -42,5 +49,8 @@ struct Particles {
   // (`order` may be shorter than size(): the rest is dropped).
   void permute(const std::vector<std::uint32_t> &order);
 };
+
+// p.fx .. p.tz from the summed loads.
+void publish_loads(Particles &p, const std::vector<GrainLoad> &load);
 
 } // namespace granlift

@@ -24,6 +24,9 @@ namespace granlift {
 struct BodyHistory {
   std::vector<double> sx, sy, sz;
   std::vector<double> fx, fy, fz;
+  // Derived, not state: per block of kReductionBlock grains, 1 if all six arrays are zero
+  // there (body_forces then skips clearing them). Emptied whenever the grains are reordered.
+  std::vector<std::uint8_t> clear_blocks;
   auto arrays() { return std::array{&sx, &sy, &sz, &fx, &fy, &fz}; }
   void resize(std::size_t n) {
     for (auto *a : arrays()) a->resize(n, 0.0);
@@ -97,25 +100,9 @@ template <class Coef>
   return contacts;
 }
 
-// Force and torque on one grain while the force stages sum them: one cache line per grain, so
-// that adding a pair to a grain is one load and one store. pair_forces copies the totals into
-// the particle store.
-struct alignas(64) GrainLoad {
-  double f[3], t[3];
-  double pad[2];
-};
-
-// What the pair pass reads of a grain j, packed in one record (the AVX-512 build gathers these
-// instead of ten separate arrays: two cache lines per grain instead of ten).
-struct alignas(32) GrainKinematics {
-  double x, y, z, r, vx, vy, vz, pad0;
-  double wx, wy, wz, pad1;
-};
-
 // Scratch of the force stages, kept by the caller (no allocation per step).
 struct ForceScratch {
   std::vector<GrainLoad> load;
-  std::vector<GrainKinematics> kin;
   // Whether the pass must leave each pair's force and n x Ft in the pair list (for the
   // measurements). Without it the AVX-512 build skips those stores: they are most of what the
   // pass writes to memory.
@@ -125,7 +112,8 @@ struct ForceScratch {
 // The pair pass for each coefficient source: computes every pair of the list into it (springs,
 // force on i, n x Ft) and adds the forces and torques to both grains (blocked_pair_pass in
 // pair_forces_kernel.hpp: fixed order per grain, no atomics). Call after body_forces, which
-// starts the grains' loads; the totals end in p.fx .. p.tz. Compiled for the baseline x86-64 and, dispatched at run time, for
+// starts the grains' loads; the totals are left in scratch.load (publish_loads or the closing
+// kick of the step copies them into p.fx .. p.tz). Compiled for the baseline x86-64 and, dispatched at run time, for
 // AVX-512 (x86-64-v4), eight pairs at a time; both give the same bits. Returns the number of
 // pairs in contact.
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
@@ -200,6 +188,7 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
   partial.assign(nblocks, BodyForces{});
   const std::size_t nw = bodies.walls.size();
   const double *z = p.z.data(), *rad = p.radius.data();
+  for (BodyHistory &bh : body_hist) bh.clear_blocks.resize(nblocks, 0);
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < nblocks; ++b) {
     BodyForces &acc = partial[b];
@@ -217,13 +206,15 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
     for (std::size_t k = 0; k < nw; ++k) {
       const PlaneWall &wall = bodies.walls[k];
       const double sign = wall.up ? 1.0 : -1.0;
+      BodyHistory &bh = body_hist[k];
       bool none = true;  // no grain of the block overlaps the wall (false for a NaN)
       for (std::size_t i = i0; i < i1; ++i) none &= rad[i] - sign * (z[i] - wall.height) <= 0.0;
       if (none) {
-        clear_body(body_hist[k], i0, i1);
+        if (!bh.clear_blocks[b]) clear_body(bh, i0, i1);
+        bh.clear_blocks[b] = 1;
         continue;
       }
-      BodyHistory &bh = body_hist[k];
+      bh.clear_blocks[b] = 0;
       for (std::size_t i = i0; i < i1; ++i) {
         const double gap = wall.up ? z[i] - wall.height : wall.height - z[i];
         double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
@@ -233,7 +224,16 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
     if (bodies.has_cylinder) {
       const Cylinder &cyl = bodies.cylinder;
       BodyHistory &bh = body_hist[nw];
+      bool none = true;  // no grain of the block within reach of the cylinder
       for (std::size_t i = i0; i < i1; ++i) {
+        const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
+        const double reach = cyl.radius + rad[i];
+        none &= !(dx * dx + dz * dz < reach * reach);
+      }
+      // A clear block stays clear; otherwise grain by grain (which clears where none touch).
+      const bool skip = none && bh.clear_blocks[b];
+      bh.clear_blocks[b] = none ? 1 : 0;
+      for (std::size_t i = i0; i < (skip ? i0 : i1); ++i) {
         const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
         const double rho2 = dx * dx + dz * dz, reach = cyl.radius + rad[i];
         double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};

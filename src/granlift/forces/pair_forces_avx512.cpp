@@ -76,56 +76,12 @@ struct Law8 {
   _mm512_store_pd(o + 56, _mm512_shuffle_f64x2(u3, u7, 0xdd));
 }
 
-// The ten values of grains j[0..7] as vectors: an 8 x 8 transpose of the first halves of their
-// records (x, y, z, r, vx, vy, vz) and a 4 x 8 one of the second halves (wx, wy, wz).
-struct JSide {
-  __m512d x, y, z, r, vx, vy, vz, wx, wy, wz;
-};
-
-[[gnu::always_inline]] inline JSide load_j(const GrainKinematics *kin, const std::uint32_t *j) {
-  __m512d a[8];
-  for (int l = 0; l < 8; ++l) a[l] = _mm512_loadu_pd(&kin[j[l]].x);  // records are 96 B apart
-  const __m512d t0 = _mm512_unpacklo_pd(a[0], a[1]), t1 = _mm512_unpackhi_pd(a[0], a[1]);
-  const __m512d t2 = _mm512_unpacklo_pd(a[2], a[3]), t3 = _mm512_unpackhi_pd(a[2], a[3]);
-  const __m512d t4 = _mm512_unpacklo_pd(a[4], a[5]), t5 = _mm512_unpackhi_pd(a[4], a[5]);
-  const __m512d t6 = _mm512_unpacklo_pd(a[6], a[7]), t7 = _mm512_unpackhi_pd(a[6], a[7]);
-  // t0 = (x0 x1 | z0 z1 | vx0 vx1 | vz0 vz1), t1 = (y0 y1 | r0 r1 | vy0 vy1 | p p), ...
-  const __m512d u0 = _mm512_shuffle_f64x2(t0, t2, 0x88), u1 = _mm512_shuffle_f64x2(t0, t2, 0xdd);
-  const __m512d u2 = _mm512_shuffle_f64x2(t1, t3, 0x88), u3 = _mm512_shuffle_f64x2(t1, t3, 0xdd);
-  const __m512d u4 = _mm512_shuffle_f64x2(t4, t6, 0x88), u5 = _mm512_shuffle_f64x2(t4, t6, 0xdd);
-  const __m512d u6 = _mm512_shuffle_f64x2(t5, t7, 0x88), u7 = _mm512_shuffle_f64x2(t5, t7, 0xdd);
-  // u0 = (x01 | vx01 | x23 | vx23), u1 = (z01 | vz01 | z23 | vz23), u2 = (y.. | vy..), u3 = (r | p)
-  JSide s;
-  s.x = _mm512_shuffle_f64x2(u0, u4, 0x88);
-  s.vx = _mm512_shuffle_f64x2(u0, u4, 0xdd);
-  s.z = _mm512_shuffle_f64x2(u1, u5, 0x88);
-  s.vz = _mm512_shuffle_f64x2(u1, u5, 0xdd);
-  s.y = _mm512_shuffle_f64x2(u2, u6, 0x88);
-  s.vy = _mm512_shuffle_f64x2(u2, u6, 0xdd);
-  s.r = _mm512_shuffle_f64x2(u3, u7, 0x88);
-  __m512d c[4];
-  for (int l = 0; l < 4; ++l)
-    c[l] = _mm512_insertf64x4(_mm512_castpd256_pd512(_mm256_load_pd(&kin[j[l]].wx)),
-                              _mm256_load_pd(&kin[j[l + 4]].wx), 1);
-  // c[l] = (wx_l wy_l wz_l p | wx_l+4 wy_l+4 wz_l+4 p)
-  const __m512d lo01 = _mm512_unpacklo_pd(c[0], c[1]), hi01 = _mm512_unpackhi_pd(c[0], c[1]);
-  const __m512d lo23 = _mm512_unpacklo_pd(c[2], c[3]), hi23 = _mm512_unpackhi_pd(c[2], c[3]);
-  // lo01 = (wx0 wx1 | wz0 wz1 | wx4 wx5 | wz4 wz5), hi01 = (wy0 wy1 | p p | wy4 wy5 | p p)
-  const __m512i first = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
-  const __m512i second = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
-  s.wx = _mm512_permutex2var_pd(lo01, first, lo23);
-  s.wz = _mm512_permutex2var_pd(lo01, second, lo23);
-  s.wy = _mm512_permutex2var_pd(hi01, first, hi23);
-  return s;
-}
-
 // Pairs [q0, q1) with q1 - q0 a multiple of 8; returns how many touch. The force on i and
-// n x Ft of pair q go to rec[q - q0] as one record, and with `keep_forces` to the pair list as well.
-// `kin` holds the grains packed.
+// n x Ft of pair q go to rec[q - q0] as one record, and with `keep_forces` to the pair list as
+// well.
 template <class Coef>
-std::int64_t pair_range_avx512(const Particles &p, const GrainKinematics *kin, PairList &list,
-                               const Coef &coef, double dt, std::size_t q0, std::size_t q1,
-                               GrainLoad *rec, bool keep_forces) {
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &coef, double dt,
+                               std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
   const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const double *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
@@ -156,14 +112,17 @@ std::int64_t pair_range_avx512(const Particles &p, const GrainKinematics *kin, P
       return near ? _mm512_permutexvar_pd(lane, _mm512_maskz_loadu_pd(in_store, a + i0))
                   : _mm512_i32gather_pd(vi, a, 8);
     };
-    // The j side: eight packed records, transposed into vectors.
+    // The j side: scalar loads into the lanes (faster here than the gather instruction).
     alignas(32) std::uint32_t jj[8];
     _mm256_store_si256(reinterpret_cast<__m256i *>(jj), vj);
-    const JSide js = load_j(kin, jj);
-    const __m512d ri = gi(rad), rj = js.r;
-    const __m512d dx = add(sub(gi(x), js.x), _mm512_permutex2var_pd(shx_lo, code, shx_hi));
-    const __m512d dy = add(sub(gi(y), js.y), _mm512_permutex2var_pd(shy_lo, code, shy_hi));
-    const __m512d dz = sub(gi(z), js.z);
+    const auto gj = [&](const double *a) {
+      return _mm512_set_pd(a[jj[7]], a[jj[6]], a[jj[5]], a[jj[4]], a[jj[3]], a[jj[2]], a[jj[1]],
+                           a[jj[0]]);
+    };
+    const __m512d ri = gi(rad), rj = gj(rad);
+    const __m512d dx = add(sub(gi(x), gj(x)), _mm512_permutex2var_pd(shx_lo, code, shx_hi));
+    const __m512d dy = add(sub(gi(y), gj(y)), _mm512_permutex2var_pd(shy_lo, code, shy_hi));
+    const __m512d dz = sub(gi(z), gj(z));
     const __m512d r2 = dot(dx, dx, dy, dy, dz, dz);
     const __m512d rsum = add(ri, rj);
     const __mmask8 touch = _mm512_cmp_pd_mask(r2, mul(rsum, rsum), _CMP_LT_OQ);
@@ -178,12 +137,12 @@ std::int64_t pair_range_avx512(const Particles &p, const GrainKinematics *kin, P
     }
     const __m512d r = _mm512_sqrt_pd(r2), inv_r = _mm512_div_pd(one, r);
     const __m512d nx = mul(dx, inv_r), ny = mul(dy, inv_r), nz = mul(dz, inv_r);
-    const __m512d ox = add(mul(ri, gi(wx)), mul(rj, js.wx));
-    const __m512d oy = add(mul(ri, gi(wy)), mul(rj, js.wy));
-    const __m512d oz = add(mul(ri, gi(wz)), mul(rj, js.wz));
-    const __m512d vrx = sub(sub(gi(vx), js.vx), sub(mul(oy, nz), mul(oz, ny)));
-    const __m512d vry = sub(sub(gi(vy), js.vy), sub(mul(oz, nx), mul(ox, nz)));
-    const __m512d vrz = sub(sub(gi(vz), js.vz), sub(mul(ox, ny), mul(oy, nx)));
+    const __m512d ox = add(mul(ri, gi(wx)), mul(rj, gj(wx)));
+    const __m512d oy = add(mul(ri, gi(wy)), mul(rj, gj(wy)));
+    const __m512d oz = add(mul(ri, gi(wz)), mul(rj, gj(wz)));
+    const __m512d vrx = sub(sub(gi(vx), gj(vx)), sub(mul(oy, nz), mul(oz, ny)));
+    const __m512d vry = sub(sub(gi(vy), gj(vy)), sub(mul(oz, nx), mul(ox, nz)));
+    const __m512d vrz = sub(sub(gi(vz), gj(vz)), sub(mul(ox, ny), mul(oy, nx)));
     const __m512d sx = _mm512_loadu_pd(hx + q), sy = _mm512_loadu_pd(hy + q),
                   sz = _mm512_loadu_pd(hz + q);
     const Law8 c = law8(coef, q, il, jl);
@@ -282,14 +241,14 @@ std::int64_t pair_range_avx512(const Particles &p, const GrainKinematics *kin, P
 // Pairs [q0, q1) into the list and rec[0 .. q1-q0): whole groups of eight by the intrinsics
 // (one or a few grain kinds), the rest by the generic loop.
 template <class Coef>
-std::int64_t pair_range_dispatch(const Particles &p, const GrainKinematics *kin, PairList &list,
-                                 const Coef &c, double dt, std::size_t q0, std::size_t q1,
-                                 GrainLoad *rec, bool keep_forces) {
+std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef &c, double dt,
+                                 std::size_t q0, std::size_t q1, GrainLoad *rec,
+                                 bool keep_forces) {
   std::size_t q8 = q0;
   std::int64_t touching = 0;
   if constexpr (!std::is_same_v<Coef, PairwiseCoefficients>) {
     q8 = q0 + (q1 - q0) / 8 * 8;
-    touching = pair_range_avx512(p, kin, list, c, dt, q0, q8, rec, keep_forces);
+    touching = pair_range_avx512(p, list, c, dt, q0, q8, rec, keep_forces);
   }
   touching += compute_pair_forces(p, list, c, dt, q8, q1);
   for (std::size_t q = q8; q < q1; ++q)
@@ -299,25 +258,14 @@ std::int64_t pair_range_dispatch(const Particles &p, const GrainKinematics *kin,
   return touching;
 }
 
-void pack_kinematics(const Particles &p, std::vector<GrainKinematics> &kin) {
-  const std::size_t n = p.size();
-  kin.resize(n);
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i)
-    kin[i] = {p.x[i],  p.y[i],  p.z[i],  p.radius[i], p.vx[i], p.vy[i], p.vz[i], 0.0,
-              p.wx[i], p.wy[i], p.wz[i], 0.0};
-}
-
 template <class Coef>
 std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch) {
-  if constexpr (!std::is_same_v<Coef, PairwiseCoefficients>) pack_kinematics(p, scratch.kin);
-  const GrainKinematics *kin = scratch.kin.data();
   std::vector<GrainLoad> &load = scratch.load;
   return blocked_pair_pass(
       p, list, load, [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
         alignas(64) GrainLoad rec[kPairPiece];
         const std::int64_t touching =
-            pair_range_dispatch(p, kin, list, c, dt, q0, q1, rec, scratch.keep_pair_forces);
+            pair_range_dispatch(p, list, c, dt, q0, q1, rec, scratch.keep_pair_forces);
         add_pair_records(load.data(), p.radius.data(), list, q0, q1, lo, hi, rec);
         return touching;
       });
@@ -325,14 +273,12 @@ std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceS
 
 } // namespace
 
-// One range with its own packed copy of the grains (for tests: the pass packs once per step).
+// One range alone (for tests; the pass runs pieces).
 template <class Coef>
 std::int64_t range_alone(const Particles &p, PairList &list, const Coef &c, double dt,
                          std::size_t q0, std::size_t q1) {
-  std::vector<GrainKinematics> kin;
-  pack_kinematics(p, kin);
   std::vector<GrainLoad> rec(q1 - q0);
-  return pair_range_dispatch(p, kin.data(), list, c, dt, q0, q1, rec.data(), true);
+  return pair_range_dispatch(p, list, c, dt, q0, q1, rec.data(), true);
 }
 
 std::int64_t pair_range_avx512(const Particles &p, PairList &list, const UniformCoefficients &c,

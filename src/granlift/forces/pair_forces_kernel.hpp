@@ -75,8 +75,7 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // order, each block in pair order): the same bits for any thread count or schedule.
 // `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j
 // only inside the window [lo, hi); the list must then hold the forces of the others) and
-// returns how many touch. Then the deferred pairs, in order; the loads' totals are copied
-// into p.fx .. p.tz.
+// returns how many touch. Then the deferred pairs, in order; the totals stay in `load`.
 template <class Piece>
 [[gnu::always_inline]] inline std::int64_t blocked_pair_pass(Particles &p, const PairList &list,
                                                              std::vector<GrainLoad> &load,
@@ -93,16 +92,6 @@ template <class Piece>
     }
   }
   add_deferred_pairs(load.data(), p.radius.data(), list);
-  const std::size_t n = p.size();
-#pragma omp parallel for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    p.fx[i] = load[i].f[0];
-    p.fy[i] = load[i].f[1];
-    p.fz[i] = load[i].f[2];
-    p.tx[i] = load[i].t[0];
-    p.ty[i] = load[i].t[1];
-    p.tz[i] = load[i].t[2];
-  }
   return contacts;
 }
 

@@ -11,6 +11,9 @@ namespace granlift {
 // v += h F/m, w += h T/I for the free degrees of freedom; imposed ones are set to their group's
 // values (prescribed: v = group velocity, w = 0; lid: vx, vy imposed, vz free, w = 0).
 void kick(Particles &p, const std::vector<Group> &groups, double h);
+// The same after setting p's forces and torques from the summed loads (one pass instead of two).
+void kick(Particles &p, const std::vector<Group> &groups, double h,
+          const std::vector<GrainLoad> &load);
 
 // The first half of a step in one pass: kick(h) then drift(dt); returns the largest squared
 // displacement from the reference positions (the skin test of the pair list).
