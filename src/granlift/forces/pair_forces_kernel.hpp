@@ -83,7 +83,9 @@ template <class Piece>
   const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
   std::int64_t contacts = 0;
   for (std::size_t phase = 0; phase < 2; ++phase) {
-#pragma omp parallel for schedule(dynamic, 1) reduction(+ : contacts)
+    // Static: each thread takes a contiguous half of the blocks, about the grains it owns in
+    // the static loops over grains (body forces, kicks), so loads stay in its cache.
+#pragma omp parallel for schedule(static) reduction(+ : contacts)
     for (std::size_t k = phase; k < nb; k += 2) {
       const std::size_t end = list.offset[list.blocks[k + 1]];
       const std::uint32_t lo = list.blocks[k], hi = list.blocks[std::min(k + 2, nb)];
