@@ -141,7 +141,7 @@ double peak_rss_bytes() {
 
 // The scaling curve: the same bed cut in z and tiled in x, y, from about 2,000 to 200,000
 // grains; cost per particle-step should stay flat.
-int cmd_bench_scale(const Particles &bed, std::int64_t steps) {
+int cmd_bench_scale(const Particles &bed, std::int64_t steps, bool profile) {
   struct Size {
     int tx, ty;
     double z_cut;
@@ -149,14 +149,26 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps) {
   const Size sizes[] = {{1, 1, 0.0070}, {1, 1, 0.0140}, {1, 1, 0.0280}, {1, 1, kBenchBoxZ},
                         {2, 1, kBenchBoxZ}, {2, 2, kBenchBoxZ}, {4, 2, kBenchBoxZ},
                         {4, 3, kBenchBoxZ}};
-  fmt::print("{:>9} {:>7} {:>10} {:>16} {:>14} {:>14}\n", "particles", "steps", "wall_s",
+  fmt::print("{:>9} {:>7} {:>10} {:>16} {:>14} {:>14}", "particles", "steps", "wall_s",
              "particle-steps/s", "ns/particle-step", "peak RSS B/part");
+  if (profile)  // the same split as bench --profile, in ns per particle-step
+    fmt::print(" {:>7} {:>7} {:>7} {:>7}", "pairs", "bodies", "integr", "rebuild");
+  fmt::print("\n");
   for (const Size &sz : sizes) {
     Simulation sim = make_bed_benchmark(bed, sz.tx, sz.ty, sz.z_cut);
+    const StageTimes t0 = sim.stage_times();
     const BenchResult r = run_benchmark(sim, steps);
-    fmt::print("{:>9} {:>7} {:>10.3f} {:>16.4g} {:>14.1f} {:>14.0f}\n", r.particles, r.steps,
+    fmt::print("{:>9} {:>7} {:>10.3f} {:>16.4g} {:>14.1f} {:>14.0f}", r.particles, r.steps,
                r.wall_s, r.particle_steps_per_s, 1e9 / r.particle_steps_per_s,
                peak_rss_bytes() / double(r.particles));
+    if (profile) {
+      const StageTimes &t = sim.stage_times();
+      const double per = 1e9 / (double(r.particles) * double(r.steps));
+      fmt::print(" {:>7.1f} {:>7.1f} {:>7.1f} {:>7.1f}", (t.pair_forces - t0.pair_forces) * per,
+                 (t.bodies - t0.bodies) * per, (t.integrate - t0.integrate) * per,
+                 (t.rebuild - t0.rebuild) * per);
+    }
+    fmt::print("\n");
   }
   return 0;
 }
@@ -164,7 +176,7 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps) {
 int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, bool scale) {
   if (state.empty()) state = default_bench_state();
   const Particles bed = read_particle_csv(state);
-  if (scale) return cmd_bench_scale(bed, steps);
+  if (scale) return cmd_bench_scale(bed, steps, profile);
   Simulation sim = make_bed_benchmark(bed);
   const BenchResult r = run_benchmark(sim, steps);
   const std::size_t n = r.particles;
