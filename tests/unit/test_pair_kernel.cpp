@@ -26,8 +26,10 @@ struct Cloud {
   SpeciesTable table;
 
   Cloud(bool two_kinds, bool sorted, bool long_x = false) {
-    for (int a = 0; a < 3; ++a) box.hi[a] = 0.012;
-    if (long_x) box.hi[0] = 0.036;
+    for (int a = 0; a < 3; ++a)
+      box.hi[a] = 0.012;
+    if (long_x)
+      box.hi[0] = 0.036;
     std::mt19937_64 rng(7);
     std::uniform_real_distribution<double> pos(0.0, 0.012), vel(-0.1, 0.1), spin(-50, 50);
     std::uniform_real_distribution<double> pos_x(0.0, box.hi[0]);
@@ -69,19 +71,21 @@ template <class Coef> void expect_same_bits(const Cloud &cloud, const Coef &coef
 }
 
 TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
-  if (!pair_forces_use_avx512()) GTEST_SKIP() << "no AVX-512 on this machine: one build only";
+  if (!pair_forces_use_avx512())
+    GTEST_SKIP() << "no AVX-512 on this machine: one build only";
   const Cloud one(false, true);
   expect_same_bits(one, UniformCoefficients{one.table.grain[0], one.table.wall[0]});
   const Cloud two(true, true);
   ASSERT_EQ(two.table.count(), 2);
   expect_same_bits(two, SpeciesCoefficients{two.table.grain.data(), two.table.wall.data(),
                                             two.p.species.data(), two.table.count()});
-  expect_same_bits(two, PairwiseCoefficients{Material{}, two.p.radius.data(),
-                                             two.p.inv_mass.data()});
+  expect_same_bits(two,
+                   PairwiseCoefficients{Material{}, two.p.radius.data(), two.p.inv_mass.data()});
 }
 
 TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
-  if (!pair_forces_use_avx512()) GTEST_SKIP() << "no AVX-512 on this machine: one build only";
+  if (!pair_forces_use_avx512())
+    GTEST_SKIP() << "no AVX-512 on this machine: one build only";
   const Cloud c(true, true, true);
   const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                  c.table.count()};
@@ -93,9 +97,10 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
   ForceScratch fast;
   for (int step = 0; step < 3; ++step) {
     for (std::size_t i = 0; i < pb.size(); ++i)
-      for (int a = 0; a < 3; ++a) load_b[i].f[a] = load_b[i].t[a] = start(rng);
+      for (int a = 0; a < 3; ++a)
+        load_b[i].f[a] = load_b[i].t[a] = start(rng);
     fast.load = load_b;
-    fast.keep_pair_forces = step != 1;  // the forces on the grains do not depend on it
+    fast.keep_pair_forces = step != 1; // the forces on the grains do not depend on it
     const std::int64_t touching = detail::pair_forces_baseline(pb, lb, coef, 1e-5, load_b);
     EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, fast), touching);
     publish_loads(pb, load_b);
@@ -131,55 +136,58 @@ TEST(PairList, BlocksOfOneParityNeverNameTheSameGrain) {
       EXPECT_GE(b.size(), 5u);
       EXPECT_LT(c.list.deferred.size(), c.list.size() / 20);
     }
-    if (long_x) EXPECT_GT(c.list.deferred.size(), 0u);
+    if (long_x)
+      EXPECT_GT(c.list.deferred.size(), 0u);
   }
 }
 
 TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
   for (bool long_x : {false, true}) {
-  const Cloud c(true, true, long_x);
-  const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
-                                 c.table.count()};
-  std::vector<Particles> results;
-  for (int threads : {1, 2, 3}) {
-    omp_set_num_threads(threads);
-    Particles p = c.p;
-    PairList list = c.list;
-    ForceScratch scratch;
-    scratch.load.resize(p.size());  // zero: no bodies, no gravity
-    const std::int64_t touching = pair_forces(p, list, coef, 1e-5, scratch);
-    publish_loads(p, scratch.load);
-    EXPECT_GT(touching, 1000);
-    // The same sums, pair by pair in list order.
-    std::vector<double> f[6];
-    for (auto &a : f) a.assign(p.size(), 0.0);
-    for (std::size_t q = 0; q < list.size(); ++q) {
-      const std::uint32_t i = list.i[q], j = list.j[q];
-      const double pf[3] = {list.fx[q], list.fy[q], list.fz[q]};
-      const double pc[3] = {list.cx[q], list.cy[q], list.cz[q]};
-      for (int a = 0; a < 3; ++a) {
-        f[a][i] += pf[a];
-        f[a][j] -= pf[a];
-        f[3 + a][i] -= p.radius[i] * pc[a];
-        f[3 + a][j] -= p.radius[j] * pc[a];
+    const Cloud c(true, true, long_x);
+    const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
+                                   c.table.count()};
+    std::vector<Particles> results;
+    for (int threads : {1, 2, 3}) {
+      omp_set_num_threads(threads);
+      Particles p = c.p;
+      PairList list = c.list;
+      ForceScratch scratch;
+      scratch.load.resize(p.size()); // zero: no bodies, no gravity
+      const std::int64_t touching = pair_forces(p, list, coef, 1e-5, scratch);
+      publish_loads(p, scratch.load);
+      EXPECT_GT(touching, 1000);
+      // The same sums, pair by pair in list order.
+      std::vector<double> f[6];
+      for (auto &a : f)
+        a.assign(p.size(), 0.0);
+      for (std::size_t q = 0; q < list.size(); ++q) {
+        const std::uint32_t i = list.i[q], j = list.j[q];
+        const double pf[3] = {list.fx[q], list.fy[q], list.fz[q]};
+        const double pc[3] = {list.cx[q], list.cy[q], list.cz[q]};
+        for (int a = 0; a < 3; ++a) {
+          f[a][i] += pf[a];
+          f[a][j] -= pf[a];
+          f[3 + a][i] -= p.radius[i] * pc[a];
+          f[3 + a][j] -= p.radius[j] * pc[a];
+        }
       }
+      double scale = 0;
+      for (double v : f[2])
+        scale = std::max(scale, std::abs(v));
+      ASSERT_GT(scale, 0.0);
+      const std::vector<double> *got[6] = {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz};
+      for (int a = 0; a < 6; ++a)
+        for (std::size_t i = 0; i < p.size(); ++i)
+          ASSERT_NEAR((*got[a])[i], f[a][i], 1e-12 * scale * (a < 3 ? 1.0 : 1e-3))
+              << "component " << a << " grain " << i;
+      results.push_back(p);
     }
-    double scale = 0;
-    for (double v : f[2]) scale = std::max(scale, std::abs(v));
-    ASSERT_GT(scale, 0.0);
-    const std::vector<double> *got[6] = {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz};
-    for (int a = 0; a < 6; ++a)
-      for (std::size_t i = 0; i < p.size(); ++i)
-        ASSERT_NEAR((*got[a])[i], f[a][i], 1e-12 * scale * (a < 3 ? 1.0 : 1e-3))
-            << "component " << a << " grain " << i;
-    results.push_back(p);
-  }
-  omp_set_num_threads(1);
-  for (std::size_t r = 1; r < results.size(); ++r)
-    for (std::size_t i = 0; i < c.p.size(); ++i) {
-      ASSERT_EQ(results[r].fx[i], results[0].fx[i]);
-      ASSERT_EQ(results[r].tz[i], results[0].tz[i]);
-    }
+    omp_set_num_threads(1);
+    for (std::size_t r = 1; r < results.size(); ++r)
+      for (std::size_t i = 0; i < c.p.size(); ++i) {
+        ASSERT_EQ(results[r].fx[i], results[0].fx[i]);
+        ASSERT_EQ(results[r].tz[i], results[0].tz[i]);
+      }
   }
 }
 

@@ -11,9 +11,9 @@
 #include <vector>
 
 #include "granlift/contact/hertz_mindlin.hpp"
-#include "granlift/forces/coefficients.hpp"
 #include "granlift/core/box.hpp"
 #include "granlift/core/particles.hpp"
+#include "granlift/forces/coefficients.hpp"
 #include "granlift/geometry/obstacles.hpp"
 #include "granlift/neighbor/pair_list.hpp"
 
@@ -29,7 +29,8 @@ struct BodyHistory {
   std::vector<std::uint8_t> clear_blocks;
   auto arrays() { return std::array{&sx, &sy, &sz, &fx, &fy, &fz}; }
   void resize(std::size_t n) {
-    for (auto *a : arrays()) a->resize(n, 0.0);
+    for (auto *a : arrays())
+      a->resize(n, 0.0);
   }
 };
 
@@ -45,7 +46,7 @@ inline constexpr std::size_t kMaxBodies = 4;
 inline constexpr std::size_t kReductionBlock = 512;
 
 struct BodyForces {
-  std::array<std::array<double, 3>, kMaxBodies> force{};  // force of the grains on each body
+  std::array<std::array<double, 3>, kMaxBodies> force{}; // force of the grains on each body
   std::int64_t contacts[kMaxBodies] = {};
 };
 
@@ -85,8 +86,8 @@ template <class Coef>
     const double vry = vy[i] - vy[j] - (oz * nx - ox * nz);
     const double vrz = vz[i] - vz[j] - (ox * ny - oy * nx);
     double sx = hx[q], sy = hy[q], sz = hz[q];
-    const ContactOutput f = hertz_mindlin(coef.pair(i, j), touch ? rsum - r : 0.0, nx, ny, nz,
-                                          vrx, vry, vrz, sx, sy, sz, dt);
+    const ContactOutput f = hertz_mindlin(coef.pair(i, j), touch ? rsum - r : 0.0, nx, ny, nz, vrx,
+                                          vry, vrz, sx, sy, sz, dt);
     hx[q] = touch ? sx : 0.0;
     hy[q] = touch ? sy : 0.0;
     hz[q] = touch ? sz : 0.0;
@@ -113,9 +114,9 @@ struct ForceScratch {
 // force on i, n x Ft) and adds the forces and torques to both grains (blocked_pair_pass in
 // pair_forces_kernel.hpp: fixed order per grain, no atomics). Call after body_forces, which
 // starts the grains' loads; the totals are left in scratch.load (publish_loads or the closing
-// kick of the step copies them into p.fx .. p.tz). Compiled for the baseline x86-64 and, dispatched at run time, for
-// AVX-512 (x86-64-v4), eight pairs at a time; both give the same bits. Returns the number of
-// pairs in contact.
+// kick of the step copies them into p.fx .. p.tz). Compiled for the baseline x86-64 and, dispatched
+// at run time, for AVX-512 (x86-64-v4), eight pairs at a time; both give the same bits. Returns the
+// number of pairs in contact.
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
                          ForceScratch &scratch);
 std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
@@ -168,7 +169,8 @@ inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const 
 }
 
 inline void clear_body(BodyHistory &bh, std::size_t i0, std::size_t i1) {
-  for (auto *a : bh.arrays()) std::fill(a->begin() + i0, a->begin() + i1, 0.0);
+  for (auto *a : bh.arrays())
+    std::fill(a->begin() + i0, a->begin() + i1, 0.0);
 }
 
 // Set each grain's load to the force and torque of the rigid bodies and gravity (per group);
@@ -188,12 +190,14 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
   partial.assign(nblocks, BodyForces{});
   const std::size_t nw = bodies.walls.size();
   const double *z = p.z.data(), *rad = p.radius.data();
-  for (BodyHistory &bh : body_hist) bh.clear_blocks.resize(nblocks, 0);
+  for (BodyHistory &bh : body_hist)
+    bh.clear_blocks.resize(nblocks, 0);
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < nblocks; ++b) {
     BodyForces &acc = partial[b];
     const std::size_t i0 = b * kReductionBlock, i1 = std::min(n, (b + 1) * kReductionBlock);
-    for (std::size_t i = i0; i < i1; ++i) load[i] = {{0, 0, 0}, {0, 0, 0}, {0, 0}};
+    for (std::size_t i = i0; i < i1; ++i)
+      load[i] = {{0, 0, 0}, {0, 0, 0}, {0, 0}};
     const auto touch = [&](std::size_t i, std::size_t k, double *h, double delta, double nx,
                            double nz, double bvx, double bvy) {
       const double v[3] = {p.vx[i], p.vy[i], p.vz[i]}, w[3] = {p.wx[i], p.wy[i], p.wz[i]};
@@ -207,10 +211,12 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
       const PlaneWall &wall = bodies.walls[k];
       const double sign = wall.up ? 1.0 : -1.0;
       BodyHistory &bh = body_hist[k];
-      bool none = true;  // no grain of the block overlaps the wall (false for a NaN)
-      for (std::size_t i = i0; i < i1; ++i) none &= rad[i] - sign * (z[i] - wall.height) <= 0.0;
+      bool none = true; // no grain of the block overlaps the wall (false for a NaN)
+      for (std::size_t i = i0; i < i1; ++i)
+        none &= rad[i] - sign * (z[i] - wall.height) <= 0.0;
       if (none) {
-        if (!bh.clear_blocks[b]) clear_body(bh, i0, i1);
+        if (!bh.clear_blocks[b])
+          clear_body(bh, i0, i1);
         bh.clear_blocks[b] = 1;
         continue;
       }
@@ -224,7 +230,7 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
     if (bodies.has_cylinder) {
       const Cylinder &cyl = bodies.cylinder;
       BodyHistory &bh = body_hist[nw];
-      bool none = true;  // no grain of the block within reach of the cylinder
+      bool none = true; // no grain of the block within reach of the cylinder
       for (std::size_t i = i0; i < i1; ++i) {
         const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
         const double reach = cyl.radius + rad[i];
@@ -247,7 +253,8 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
       }
     }
     for (std::size_t i = i0; i < i1; ++i) {
-      if (!groups[p.group[i]].gravity) continue;
+      if (!groups[p.group[i]].gravity)
+        continue;
       const double m = 1.0 / p.inv_mass[i];
       load[i].f[0] += m * gravity[0];
       load[i].f[1] += m * gravity[1];
@@ -257,7 +264,8 @@ BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
   BodyForces total;
   for (const BodyForces &part : partial)
     for (std::size_t k = 0; k < kMaxBodies; ++k) {
-      for (int a = 0; a < 3; ++a) total.force[k][a] += part.force[k][a];
+      for (int a = 0; a < 3; ++a)
+        total.force[k][a] += part.force[k][a];
       total.contacts[k] += part.contacts[k];
     }
   return total;

@@ -16,7 +16,8 @@ template <class Coef>
 std::int64_t dispatch(Particles &p, PairList &list, const Coef &c, double dt,
                       ForceScratch &scratch) {
 #if defined(GRANLIFT_AVX512_KERNEL)
-  if (kUseAvx512) return detail::pair_forces_avx512(p, list, c, dt, scratch);
+  if (kUseAvx512)
+    return detail::pair_forces_avx512(p, list, c, dt, scratch);
 #endif
   return detail::pair_forces_baseline(p, list, c, dt, scratch.load);
 }

@@ -3,11 +3,11 @@
 // AVX-512 copy of a shared inline function can reach the baseline code.
 //
 // For one or a few grain kinds the contact law is written out with AVX-512 intrinsics, eight
-// pairs per iteration with hardware gathers: the compiler's own vectorisation of the generic
-// loop spilled most of its registers and built every gather from scalar loads. The operations
-// are those of compute_pair_forces and hertz_mindlin, in the same order, each an IEEE operation
-// per lane (no FMA: -ffp-contract=off), so both builds give the same bits
-// (tests/unit/test_pair_kernel.cpp).
+// pairs per iteration: the compiler's own vectorisation of the generic loop spilled most of its
+// registers to the stack. The operations are those of compute_pair_forces and hertz_mindlin, in
+// the same order, each an IEEE operation per lane (no FMA: -ffp-contract=off), so both builds
+// give the same bits (tests/unit/test_pair_kernel.cpp). Each piece's pairs are then added to
+// both grains a whole cache line at a time (add_pair_records).
 // GCC 12 warns about its own _mm512_undefined_* placeholders inside the intrinsics headers.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
@@ -101,7 +101,8 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &c
   for (std::size_t q = q0; q < q1; q += 8) {
     const __m256i vi = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(il + q));
     const __m256i vj = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(jl + q));
-    const __m512i code = _mm512_cvtepu8_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i *>(img + q)));
+    const __m512i code =
+        _mm512_cvtepu8_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i *>(img + q)));
     // The list is sorted by i: the eight pairs almost always belong to rows i0 .. i0+7, whose
     // data is then one contiguous load and a permutation instead of a gather.
     const std::uint32_t i0 = il[q];
@@ -129,10 +130,13 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &c
     contacts += __builtin_popcount(unsigned(touch));
     if (touch == 0) {
       // No pair of the eight touches: springs and outputs are zero.
-      for (double *a : {hx, hy, hz}) _mm512_storeu_pd(a + q, zero);
+      for (double *a : {hx, hy, hz})
+        _mm512_storeu_pd(a + q, zero);
       if (keep_forces)
-        for (double *a : {fx, fy, fz, cx, cy, cz}) _mm512_storeu_pd(a + q, zero);
-      for (std::size_t l = 0; l < 8; ++l) _mm512_store_pd(rec[q - q0 + l].f, zero);
+        for (double *a : {fx, fy, fz, cx, cy, cz})
+          _mm512_storeu_pd(a + q, zero);
+      for (std::size_t l = 0; l < 8; ++l)
+        _mm512_store_pd(rec[q - q0 + l].f, zero);
       continue;
     }
     const __m512d r = _mm512_sqrt_pd(r2), inv_r = _mm512_div_pd(one, r);
@@ -162,7 +166,8 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &c
             pz = sub(sz, mul(s_dot_n, nz));
     const __m512d s2_new = dot(px, px, py, py, pz, pz);
     const __mmask8 turned = _mm512_cmp_pd_mask(s2_new, zero, _CMP_GT_OQ);
-    const __m512d keep = _mm512_mask_mov_pd(one, turned, _mm512_sqrt_pd(_mm512_div_pd(s2_old, s2_new)));
+    const __m512d keep =
+        _mm512_mask_mov_pd(one, turned, _mm512_sqrt_pd(_mm512_div_pd(s2_old, s2_new)));
     px = add(mul(px, keep), mul(vtx, vdt));
     py = add(mul(py, keep), mul(vty, vdt));
     pz = add(mul(pz, keep), mul(vtz, vdt));
@@ -207,12 +212,12 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &c
 // add_pair_forces (pair_forces_kernel.hpp) on whole records: the same operations in the same
 // order, six lanes at a time. rec[q - q0] holds pair q.
 [[gnu::always_inline]] inline void add_pair_records(GrainLoad *load, const double *rad,
-                                                    PairList &list, std::size_t q0,
-                                                    std::size_t q1, std::uint32_t lo,
-                                                    std::uint32_t hi, const GrainLoad *rec) {
+                                                    PairList &list, std::size_t q0, std::size_t q1,
+                                                    std::uint32_t lo, std::uint32_t hi,
+                                                    const GrainLoad *rec) {
   const std::uint32_t *jl = list.j.data();
   const __m512d minus = _mm512_set1_pd(-1.0);
-  constexpr __mmask8 kTorque = 0x38;  // lanes 3..5
+  constexpr __mmask8 kTorque = 0x38; // lanes 3..5
   std::size_t q = q0;
   while (q < q1) {
     const std::uint32_t i = list.i[q];
@@ -242,8 +247,7 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &c
 // (one or a few grain kinds), the rest by the generic loop.
 template <class Coef>
 std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef &c, double dt,
-                                 std::size_t q0, std::size_t q1, GrainLoad *rec,
-                                 bool keep_forces) {
+                                 std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
   std::size_t q8 = q0;
   std::int64_t touching = 0;
   if constexpr (!std::is_same_v<Coef, PairwiseCoefficients>) {
@@ -252,9 +256,8 @@ std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef 
   }
   touching += compute_pair_forces(p, list, c, dt, q8, q1);
   for (std::size_t q = q8; q < q1; ++q)
-    rec[q - q0] = {{list.fx[q], list.fy[q], list.fz[q]},
-                   {list.cx[q], list.cy[q], list.cz[q]},
-                   {0.0, 0.0}};
+    rec[q - q0] = {
+        {list.fx[q], list.fy[q], list.fz[q]}, {list.cx[q], list.cy[q], list.cz[q]}, {0.0, 0.0}};
   return touching;
 }
 

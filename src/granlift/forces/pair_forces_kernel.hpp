@@ -36,7 +36,8 @@ inline constexpr std::size_t kPairPiece = 256;
       c[0] += pcx[q];
       c[1] += pcy[q];
       c[2] += pcz[q];
-      if (jl[q] - lo >= hi - lo) continue;
+      if (jl[q] - lo >= hi - lo)
+        continue;
       GrainLoad &lj = load[jl[q]];
       const double mrj = -rad[jl[q]];
       lj.f[0] -= pfx[q];
@@ -77,9 +78,8 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // only inside the window [lo, hi); the list must then hold the forces of the others) and
 // returns how many touch. Then the deferred pairs, in order; the totals stay in `load`.
 template <class Piece>
-[[gnu::always_inline]] inline std::int64_t blocked_pair_pass(Particles &p, const PairList &list,
-                                                             std::vector<GrainLoad> &load,
-                                                             Piece &&piece) {
+[[gnu::always_inline]] inline std::int64_t
+blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load, Piece &&piece) {
   const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
   std::int64_t contacts = 0;
   for (std::size_t phase = 0; phase < 2; ++phase) {
@@ -102,12 +102,12 @@ template <class Coef>
 [[gnu::always_inline]] inline std::int64_t pair_forces_baseline(Particles &p, PairList &list,
                                                                 const Coef &c, double dt,
                                                                 std::vector<GrainLoad> &load) {
-  return blocked_pair_pass(p, list, load,
-                           [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
-                             const std::int64_t touching = compute_pair_forces(p, list, c, dt, q0, q1);
-                             add_pair_forces(load.data(), p.radius.data(), list, q0, q1, lo, hi);
-                             return touching;
-                           });
+  return blocked_pair_pass(
+      p, list, load, [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
+        const std::int64_t touching = compute_pair_forces(p, list, c, dt, q0, q1);
+        add_pair_forces(load.data(), p.radius.data(), list, q0, q1, lo, hi);
+        return touching;
+      });
 }
 
 // The AVX-512 build (pair_forces.cpp calls it when the CPU has AVX-512): pairs [q0, q1) into
@@ -117,9 +117,8 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Uniform
                                double dt, std::size_t q0, std::size_t q1);
 std::int64_t pair_range_avx512(const Particles &p, PairList &list, const SpeciesCoefficients &c,
                                double dt, std::size_t q0, std::size_t q1);
-std::int64_t pair_range_avx512(const Particles &p, PairList &list,
-                               const PairwiseCoefficients &c, double dt, std::size_t q0,
-                               std::size_t q1);
+std::int64_t pair_range_avx512(const Particles &p, PairList &list, const PairwiseCoefficients &c,
+                               double dt, std::size_t q0, std::size_t q1);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
                                 double dt, ForceScratch &scratch);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,

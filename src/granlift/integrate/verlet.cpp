@@ -45,7 +45,8 @@ constexpr std::size_t kBlock = 512;
 int block_group(const Particles &p, std::size_t i0, std::size_t i1) {
   const std::uint8_t g = p.group[i0];
   bool same = true;
-  for (std::size_t i = i0; i < i1; ++i) same &= p.group[i] == g;
+  for (std::size_t i = i0; i < i1; ++i)
+    same &= p.group[i] == g;
   return same ? int(g) : -1;
 }
 
@@ -58,9 +59,8 @@ template <class F> void for_blocks(Particles &p, const std::vector<Group> &group
     if (g >= 0 && groups[g].motion == Motion::free) {
       body(i0, i1, [](Particles &q, std::size_t i, double h) { kick_one_free(q, i, h); });
     } else {
-      body(i0, i1, [&](Particles &q, std::size_t i, double h) {
-        kick_one(q, groups[q.group[i]], i, h);
-      });
+      body(i0, i1,
+           [&](Particles &q, std::size_t i, double h) { kick_one(q, groups[q.group[i]], i, h); });
     }
   }
 }
@@ -68,7 +68,8 @@ template <class F> void for_blocks(Particles &p, const std::vector<Group> &group
 
 void kick(Particles &p, const std::vector<Group> &groups, double h) {
   for_blocks(p, groups, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
-    for (std::size_t i = i0; i < i1; ++i) kick_i(p, i, h);
+    for (std::size_t i = i0; i < i1; ++i)
+      kick_i(p, i, h);
   });
 }
 

@@ -21,17 +21,21 @@ CellGrid CellGrid::make(const Box &box, double range) {
   // Fewest cells fastest, most cells slowest (ties keep x before y before z).
   std::stable_sort(g.axis, g.axis + 3, [&](int a, int b) { return g.n[a] < g.n[b]; });
   int k = 0;
-  for (int a = 0; a < 3; ++a) g.stencil[0][a] = 0;
+  for (int a = 0; a < 3; ++a)
+    g.stencil[0][a] = 0;
   for (int ox = -1; ox <= 1; ++ox)
     for (int oy = -1; oy <= 1; ++oy)
       for (int oz = -1; oz <= 1; ++oz) {
         const int o[3] = {ox, oy, oz};
         // Later in the numbering: the first non-zero offset, slowest axis first, is +1.
         int lead = 0;
-        for (int r = 2; r >= 0 && lead == 0; --r) lead = o[g.axis[r]];
-        if (lead != 1) continue;
+        for (int r = 2; r >= 0 && lead == 0; --r)
+          lead = o[g.axis[r]];
+        if (lead != 1)
+          continue;
         ++k;
-        for (int a = 0; a < 3; ++a) g.stencil[k][a] = o[a];
+        for (int a = 0; a < 3; ++a)
+          g.stencil[k][a] = o[a];
       }
   return g;
 }
@@ -53,10 +57,12 @@ void CellList::build(const CellGrid &grid, const double *x, const double *y, con
     cell[i] = std::uint32_t(grid.cell_of(x[i], y[i], z[i]));
     ++start[cell[i] + 1];
   }
-  for (std::size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+  for (std::size_t c = 0; c < nc; ++c)
+    start[c + 1] += start[c];
   order.resize(n);
   std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) order[fill[cell[i]]++] = std::uint32_t(i);
+  for (std::size_t i = 0; i < n; ++i)
+    order[fill[cell[i]]++] = std::uint32_t(i);
 }
 
 } // namespace granlift

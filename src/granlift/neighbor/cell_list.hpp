@@ -40,9 +40,9 @@ struct CellGrid {
 };
 
 struct CellList {
-  std::vector<std::uint32_t> start;  // count() + 1 offsets into `order`
-  std::vector<std::uint32_t> order;  // particle indices grouped by cell, ascending within a cell
-  std::vector<std::uint32_t> cell;   // cell of each particle
+  std::vector<std::uint32_t> start; // count() + 1 offsets into `order`
+  std::vector<std::uint32_t> order; // particle indices grouped by cell, ascending within a cell
+  std::vector<std::uint32_t> cell;  // cell of each particle
 
   void build(const CellGrid &grid, const double *x, const double *y, const double *z,
              std::size_t n);

@@ -16,13 +16,18 @@ void visit_neighbours(std::uint32_t i, const Box &box, const CellGrid &g, const 
   const double lx = box.length(0), ly = box.length(1);
   for (const auto &o : g.stencil) {
     const int nz = cz + o[2];
-    if (nz < 0 || nz >= g.n[2]) continue;
+    if (nz < 0 || nz >= g.n[2])
+      continue;
     int nx = cx + o[0], ny = cy + o[1];
-    int kx = 0, ky = 0;  // image of the neighbour cell: -1, 0, +1 box lengths
-    if (nx < 0) nx += g.n[0], kx = -1;
-    else if (nx >= g.n[0]) nx -= g.n[0], kx = 1;
-    if (ny < 0) ny += g.n[1], ky = -1;
-    else if (ny >= g.n[1]) ny -= g.n[1], ky = 1;
+    int kx = 0, ky = 0; // image of the neighbour cell: -1, 0, +1 box lengths
+    if (nx < 0)
+      nx += g.n[0], kx = -1;
+    else if (nx >= g.n[0])
+      nx -= g.n[0], kx = 1;
+    if (ny < 0)
+      ny += g.n[1], ky = -1;
+    else if (ny >= g.n[1])
+      ny -= g.n[1], ky = 1;
     const std::uint8_t code = std::uint8_t((kx + 1) + 3 * (ky + 1));
     const double sx = -kx * lx, sy = -ky * ly;
     const int at[3] = {nx, ny, nz};
@@ -30,10 +35,12 @@ void visit_neighbours(std::uint32_t i, const Box &box, const CellGrid &g, const 
     const bool same = (nc == c);
     for (std::uint32_t q = cells.start[nc]; q < cells.start[nc + 1]; ++q) {
       const std::uint32_t jj = cells.order[q];
-      if (same && jj <= i) continue;
+      if (same && jj <= i)
+        continue;
       const double dx = x[i] - x[jj] + sx, dy = y[i] - y[jj] + sy, dz = z[i] - z[jj];
       const double cut = radius[i] + radius[jj] + skin;
-      if (dx * dx + dy * dy + dz * dz < cut * cut) visit(jj, code);
+      if (dx * dx + dy * dy + dz * dz < cut * cut)
+        visit(jj, code);
     }
   }
 }
@@ -55,7 +62,8 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
                      [&](std::uint32_t, std::uint8_t) { ++count; });
     offset[i + 1] = count;
   }
-  for (std::size_t i = 0; i < n; ++i) offset[i + 1] += offset[i];
+  for (std::size_t i = 0; i < n; ++i)
+    offset[i + 1] += offset[i];
   const std::size_t np = offset[n];
   this->i.resize(np);
   j.resize(np);
@@ -71,8 +79,10 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
                        ++p;
                      });
   }
-  for (auto *a : {&hx, &hy, &hz}) a->assign(np, 0.0);
-  for (auto *a : {&fx, &fy, &fz, &cx, &cy, &cz}) a->assign(np, 0.0);
+  for (auto *a : {&hx, &hy, &hz})
+    a->assign(np, 0.0);
+  for (auto *a : {&fx, &fy, &fz, &cx, &cy, &cz})
+    a->assign(np, 0.0);
   make_blocks();
 }
 
@@ -90,29 +100,34 @@ void PairList::make_blocks(std::size_t min_rows) {
   for (std::size_t r = n; r-- > 0;) {
     std::uint32_t m = std::uint32_t(r);
     for (std::uint32_t q = offset[r]; q < offset[r + 1]; ++q)
-      if (near(std::uint32_t(r), j[q])) m = std::min(m, j[q]);
+      if (near(std::uint32_t(r), j[q]))
+        m = std::min(m, j[q]);
     low[r] = std::min(low[r + 1], m);
   }
   blocks.assign(1, 0);
-  std::size_t start = 0, reach_prev = 0;  // reach: one past the highest row a block names
+  std::size_t start = 0, reach_prev = 0; // reach: one past the highest row a block names
   while (start < n) {
     // The block must reach past what the previous one writes (so that block k-1 writes only
     // rows below blocks[k+1]) and end where no later pair reaches back.
     std::size_t end = std::max(start + min_rows, reach_prev);
-    while (end < n && low[end] < end) ++end;
+    while (end < n && low[end] < end)
+      ++end;
     end = std::min(end, n);
     std::size_t reach = end;
     for (std::uint32_t q = offset[start]; q < offset[end]; ++q)
-      if (near(i[q], j[q])) reach = std::max<std::size_t>(reach, j[q] + 1);
+      if (near(i[q], j[q]))
+        reach = std::max<std::size_t>(reach, j[q] + 1);
     blocks.push_back(std::uint32_t(end));
     reach_prev = reach;
     start = end;
   }
   deferred.clear();
   for (std::size_t k = 0; k + 1 < blocks.size(); ++k) {
-    const std::uint32_t lo = blocks[k], hi = k + 2 < blocks.size() ? blocks[k + 2] : std::uint32_t(n);
+    const std::uint32_t lo = blocks[k],
+                        hi = k + 2 < blocks.size() ? blocks[k + 2] : std::uint32_t(n);
     for (std::uint32_t q = offset[blocks[k]]; q < offset[blocks[k + 1]]; ++q)
-      if (j[q] < lo || j[q] >= hi) deferred.push_back(q);
+      if (j[q] < lo || j[q] >= hi)
+        deferred.push_back(q);
   }
 }
 
@@ -126,7 +141,8 @@ std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t 
   const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1;
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
-      if (list.hx[p] == 0.0 && list.hy[p] == 0.0 && list.hz[p] == 0.0) continue;
+      if (list.hx[p] == 0.0 && list.hy[p] == 0.0 && list.hz[p] == 0.0)
+        continue;
       const std::int64_t a = id[i], b = id[list.j[p]];
       const double sign = a < b ? 1.0 : -1.0;
       out.push_back({pair_key(a, b), sign * list.hx[p], sign * list.hy[p], sign * list.hz[p]});
@@ -138,7 +154,8 @@ std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t 
 
 void restore_history(PairList &list, const std::int64_t *id,
                      const std::vector<HistoryEntry> &saved) {
-  if (saved.empty()) return;
+  if (saved.empty())
+    return;
   const std::size_t n = list.offset.size() - 1;
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::size_t i = 0; i < n; ++i)
@@ -147,7 +164,8 @@ void restore_history(PairList &list, const std::int64_t *id,
       const std::uint64_t key = pair_key(a, b);
       auto it = std::lower_bound(saved.begin(), saved.end(), key,
                                  [](const HistoryEntry &e, std::uint64_t k) { return e.key < k; });
-      if (it == saved.end() || it->key != key) continue;
+      if (it == saved.end() || it->key != key)
+        continue;
       const double sign = a < b ? 1.0 : -1.0;
       list.hx[p] = sign * it->sx;
       list.hy[p] = sign * it->sy;
