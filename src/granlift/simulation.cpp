@@ -195,13 +195,25 @@ void Simulation::compute_forces(bool advance_history) {
   // Walls may have been given new velocities between steps.
   for (std::size_t k = 0; k < bodies_.walls.size(); ++k) bodies_.walls[k] = setup_.walls[k];
   with_coefficients([&](const auto &coef) {
-    {
-      Timer t{times_.bodies};
-      body_forces_ = body_forces(p_, setup_.box, bodies_, body_hist_, setup_.groups,
-                                 setup_.gravity.data(), coef, history_dt, scratch_.load, block_forces_);
-    }
-    Timer t{times_.pair_forces};
-    pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_);
+    // The bodies and gravity start each block's loads inside the pair pass (while its rows are
+    // in cache); their totals are summed per block of the list, then in block order.
+    const std::size_t nb = list_.blocks.empty() ? 0 : list_.blocks.size() - 1;
+    block_forces_.assign(nb, BodyForces{});
+    for (BodyHistory &bh : body_hist_)
+      bh.clear_blocks.resize(nb, 0);
+    double bodies_s = 0;  // thread 0's time in the bodies (the profile's split)
+    const StartRows start = [&](std::size_t i0, std::size_t i1, std::size_t block) {
+      const double t0 = omp_get_thread_num() == 0 ? omp_get_wtime() : 0.0;
+      body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
+                history_dt, scratch_.load.data(), i0, i1, block, block_forces_[block]);
+      if (omp_get_thread_num() == 0)
+        bodies_s += omp_get_wtime() - t0;
+    };
+    const double t0 = omp_get_wtime();
+    pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_, start);
+    body_forces_ = sum_body_forces(block_forces_);
+    times_.bodies += bodies_s;
+    times_.pair_forces += omp_get_wtime() - t0 - bodies_s;
     // Inside a step the closing kick copies the loads into the particles.
     if (!advance_history) publish_loads(p_, scratch_.load);
     // compute_forces(true) runs inside step(), before the step count moves on.

@@ -93,16 +93,30 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
   PairList lb = c.list, lf = c.list;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> start(-1e-3, 1e-3);
-  std::vector<GrainLoad> load_b(pb.size());
+  // Each block's loads start from random body forces (the same for both builds), and every
+  // row must be started exactly once per pass.
+  std::vector<GrainLoad> initial(pb.size()), load_b;
   ForceScratch fast;
+  std::vector<int> started(pb.size());
+  const auto starter = [&](std::vector<GrainLoad> &load) {
+    return [&](std::size_t i0, std::size_t i1, std::size_t) {
+      for (std::size_t i = i0; i < i1; ++i) {
+        load[i] = initial[i];
+        ++started[i];
+      }
+    };
+  };
   for (int step = 0; step < 3; ++step) {
     for (std::size_t i = 0; i < pb.size(); ++i)
       for (int a = 0; a < 3; ++a)
-        load_b[i].f[a] = load_b[i].t[a] = start(rng);
-    fast.load = load_b;
+        initial[i].f[a] = initial[i].t[a] = start(rng);
     fast.keep_pair_forces = step != 1; // the forces on the grains do not depend on it
-    const std::int64_t touching = detail::pair_forces_baseline(pb, lb, coef, 1e-5, load_b);
-    EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, fast), touching);
+    std::fill(started.begin(), started.end(), 0);
+    const std::int64_t touching =
+        detail::pair_forces_baseline(pb, lb, coef, 1e-5, load_b, starter(load_b));
+    EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, fast, starter(fast.load)), touching);
+    for (int k : started)
+      ASSERT_EQ(k, 2) << "each build starts each row once";
     publish_loads(pb, load_b);
     publish_loads(pf, fast.load);
     for (std::size_t i = 0; i < pb.size(); ++i)
@@ -152,8 +166,11 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       Particles p = c.p;
       PairList list = c.list;
       ForceScratch scratch;
-      scratch.load.resize(p.size()); // zero: no bodies, no gravity
-      const std::int64_t touching = pair_forces(p, list, coef, 1e-5, scratch);
+      const std::int64_t touching = pair_forces(p, list, coef, 1e-5, scratch,
+                                                [&](std::size_t i0, std::size_t i1, std::size_t) {
+                                                  for (std::size_t i = i0; i < i1; ++i)
+                                                    scratch.load[i] = {}; // no bodies, no gravity
+                                                });
       publish_loads(p, scratch.load);
       EXPECT_GT(touching, 1000);
       // The same sums, pair by pair in list order.

@@ -6,7 +6,8 @@ SpeciesTable assign_species(Particles &p, const Material &mat, int max_species) 
   SpeciesTable t;
   for (std::size_t i = 0; i < p.size(); ++i) {
     int s = 0;
-    while (s < t.count() && !(t.radius[s] == p.radius[i] && t.density[s] == p.density[i])) ++s;
+    while (s < t.count() && !(t.radius[s] == p.radius[i] && t.density[s] == p.density[i]))
+      ++s;
     if (s == t.count()) {
       if (s == max_species) {
         std::fill(p.species.begin(), p.species.end(), 0);

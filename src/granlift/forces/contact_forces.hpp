@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "granlift/contact/hertz_mindlin.hpp"
@@ -24,7 +25,7 @@ namespace granlift {
 struct BodyHistory {
   std::vector<double> sx, sy, sz;
   std::vector<double> fx, fy, fz;
-  // Derived, not state: per block of kReductionBlock grains, 1 if all six arrays are zero
+  // Derived, not state: per block of the pair list, 1 if all six arrays are zero
   // there (body_forces then skips clearing them). Emptied whenever the grains are reordered.
   std::vector<std::uint8_t> clear_blocks;
   auto arrays() { return std::array{&sx, &sy, &sz, &fx, &fy, &fz}; }
@@ -101,6 +102,10 @@ template <class Coef>
   return contacts;
 }
 
+// Starts the loads of rows [i0, i1), block `block` of the pair list (the bodies and gravity:
+// body_rows). Called by the pair pass for every block before any pair reaches those rows.
+using StartRows = std::function<void(std::size_t i0, std::size_t i1, std::size_t block)>;
+
 // Scratch of the force stages, kept by the caller (no allocation per step).
 struct ForceScratch {
   std::vector<GrainLoad> load;
@@ -112,17 +117,18 @@ struct ForceScratch {
 
 // The pair pass for each coefficient source: computes every pair of the list into it (springs,
 // force on i, n x Ft) and adds the forces and torques to both grains (blocked_pair_pass in
-// pair_forces_kernel.hpp: fixed order per grain, no atomics). Call after body_forces, which
-// starts the grains' loads; the totals are left in scratch.load (publish_loads or the closing
-// kick of the step copies them into p.fx .. p.tz). Compiled for the baseline x86-64 and, dispatched
-// at run time, for AVX-512 (x86-64-v4), eight pairs at a time; both give the same bits. Returns the
-// number of pairs in contact.
+// pair_forces_kernel.hpp: fixed order per grain, no atomics). `start` starts each block's
+// loads first (in the parallel phase of the even blocks: each starts its own and the next
+// block's rows, just before its pairs reach them). The totals are left in scratch.load
+// (publish_loads or the closing kick of the step copies them into p.fx .. p.tz). Compiled for the
+// baseline x86-64 and, dispatched at run time, for AVX-512 (x86-64-v4), eight pairs at a time; both
+// give the same bits. Returns the number of pairs in contact.
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
-                         ForceScratch &scratch);
+                         ForceScratch &scratch, const StartRows &start);
 std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
-                         ForceScratch &scratch);
+                         ForceScratch &scratch, const StartRows &start);
 std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
-                         ForceScratch &scratch);
+                         ForceScratch &scratch, const StartRows &start);
 // Whether pair_forces runs the AVX-512 build on this machine.
 bool pair_forces_use_avx512();
 
@@ -173,94 +179,86 @@ inline void clear_body(BodyHistory &bh, std::size_t i0, std::size_t i1) {
     std::fill(a->begin() + i0, a->begin() + i1, 0.0);
 }
 
-// Set each grain's load to the force and torque of the rigid bodies and gravity (per group);
-// pair_forces adds the grain-grain contacts afterwards. `partial` is scratch for the per-block
-// body totals (kept by the caller: no allocation per step), summed in block order. Each grain
-// adds its bodies in order (walls, then the cylinder), then gravity. A block of grains none
-// of which touches a body only clears that body's history (the same result as the
-// grain-by-grain path, without it): most blocks are away from every wall.
+// Start the loads of rows [i0, i1) (block `block` of the pair list) with the force and torque
+// of the rigid bodies and gravity (per group), adding to `acc` the grains' forces on the
+// bodies; the pair pass adds the grain-grain contacts afterwards. Each grain adds its bodies
+// in order (walls, then the cylinder), then gravity. A block none of whose grains touches a
+// body only clears that body's history, once (the same result as the grain-by-grain path).
 template <class Coef>
-BodyForces body_forces(const Particles &p, const Box &box, const Bodies &bodies,
-                       std::vector<BodyHistory> &body_hist, const std::vector<Group> &groups,
-                       const double gravity[3], const Coef &coef, double dt,
-                       std::vector<GrainLoad> &load, std::vector<BodyForces> &partial) {
-  const std::size_t n = p.size();
-  load.resize(n);
-  const std::size_t nblocks = (n + kReductionBlock - 1) / kReductionBlock;
-  partial.assign(nblocks, BodyForces{});
+void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
+               std::vector<BodyHistory> &body_hist, const std::vector<Group> &groups,
+               const double gravity[3], const Coef &coef, double dt, GrainLoad *load,
+               std::size_t i0, std::size_t i1, std::size_t block, BodyForces &acc) {
   const std::size_t nw = bodies.walls.size();
   const double *z = p.z.data(), *rad = p.radius.data();
-  for (BodyHistory &bh : body_hist)
-    bh.clear_blocks.resize(nblocks, 0);
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nblocks; ++b) {
-    BodyForces &acc = partial[b];
-    const std::size_t i0 = b * kReductionBlock, i1 = std::min(n, (b + 1) * kReductionBlock);
+  for (std::size_t i = i0; i < i1; ++i)
+    load[i] = {{0, 0, 0}, {0, 0, 0}, {0, 0}};
+  const auto touch = [&](std::size_t i, std::size_t k, double *h, double delta, double nx,
+                         double nz, double bvx, double bvy) {
+    const double v[3] = {p.vx[i], p.vy[i], p.vz[i]}, w[3] = {p.wx[i], p.wy[i], p.wz[i]};
+    double on[3];
+    if (body_contact(coef, std::uint32_t(i), delta, nx, 0.0, nz, bvx, bvy, v, w, rad[i], h, dt,
+                     load[i].f, load[i].t, acc.force[k].data(), on))
+      ++acc.contacts[k];
+    store_body(body_hist[k], i, h, on);
+  };
+  for (std::size_t k = 0; k < nw; ++k) {
+    const PlaneWall &wall = bodies.walls[k];
+    const double sign = wall.up ? 1.0 : -1.0;
+    BodyHistory &bh = body_hist[k];
+    bool none = true; // no grain of the block overlaps the wall (false for a NaN)
     for (std::size_t i = i0; i < i1; ++i)
-      load[i] = {{0, 0, 0}, {0, 0, 0}, {0, 0}};
-    const auto touch = [&](std::size_t i, std::size_t k, double *h, double delta, double nx,
-                           double nz, double bvx, double bvy) {
-      const double v[3] = {p.vx[i], p.vy[i], p.vz[i]}, w[3] = {p.wx[i], p.wy[i], p.wz[i]};
-      double on[3];
-      if (body_contact(coef, std::uint32_t(i), delta, nx, 0.0, nz, bvx, bvy, v, w, rad[i], h, dt,
-                       load[i].f, load[i].t, acc.force[k].data(), on))
-        ++acc.contacts[k];
-      store_body(body_hist[k], i, h, on);
-    };
-    for (std::size_t k = 0; k < nw; ++k) {
-      const PlaneWall &wall = bodies.walls[k];
-      const double sign = wall.up ? 1.0 : -1.0;
-      BodyHistory &bh = body_hist[k];
-      bool none = true; // no grain of the block overlaps the wall (false for a NaN)
-      for (std::size_t i = i0; i < i1; ++i)
-        none &= rad[i] - sign * (z[i] - wall.height) <= 0.0;
-      if (none) {
-        if (!bh.clear_blocks[b])
-          clear_body(bh, i0, i1);
-        bh.clear_blocks[b] = 1;
-        continue;
-      }
-      bh.clear_blocks[b] = 0;
-      for (std::size_t i = i0; i < i1; ++i) {
-        const double gap = wall.up ? z[i] - wall.height : wall.height - z[i];
-        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
-        touch(i, k, h, rad[i] - gap, 0.0, sign, wall.vx, wall.vy);
-      }
+      none &= rad[i] - sign * (z[i] - wall.height) <= 0.0;
+    if (none) {
+      if (!bh.clear_blocks[block])
+        clear_body(bh, i0, i1);
+      bh.clear_blocks[block] = 1;
+      continue;
     }
-    if (bodies.has_cylinder) {
-      const Cylinder &cyl = bodies.cylinder;
-      BodyHistory &bh = body_hist[nw];
-      bool none = true; // no grain of the block within reach of the cylinder
-      for (std::size_t i = i0; i < i1; ++i) {
-        const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
-        const double reach = cyl.radius + rad[i];
-        none &= !(dx * dx + dz * dz < reach * reach);
-      }
-      // A clear block stays clear; otherwise grain by grain (which clears where none touch).
-      const bool skip = none && bh.clear_blocks[b];
-      bh.clear_blocks[b] = none ? 1 : 0;
-      for (std::size_t i = i0; i < (skip ? i0 : i1); ++i) {
-        const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
-        const double rho2 = dx * dx + dz * dz, reach = cyl.radius + rad[i];
-        double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
-        if (rho2 < reach * reach) {
-          const double rho = std::sqrt(rho2);
-          touch(i, nw, h, reach - rho, dx / rho, dz / rho, 0.0, 0.0);
-        } else {
-          const double zero[3] = {0, 0, 0};
-          store_body(bh, i, zero, zero);
-        }
-      }
-    }
+    bh.clear_blocks[block] = 0;
     for (std::size_t i = i0; i < i1; ++i) {
-      if (!groups[p.group[i]].gravity)
-        continue;
-      const double m = 1.0 / p.inv_mass[i];
-      load[i].f[0] += m * gravity[0];
-      load[i].f[1] += m * gravity[1];
-      load[i].f[2] += m * gravity[2];
+      const double gap = wall.up ? z[i] - wall.height : wall.height - z[i];
+      double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
+      touch(i, k, h, rad[i] - gap, 0.0, sign, wall.vx, wall.vy);
     }
   }
+  if (bodies.has_cylinder) {
+    const Cylinder &cyl = bodies.cylinder;
+    BodyHistory &bh = body_hist[nw];
+    bool none = true; // no grain of the block within reach of the cylinder
+    for (std::size_t i = i0; i < i1; ++i) {
+      const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
+      const double reach = cyl.radius + rad[i];
+      none &= !(dx * dx + dz * dz < reach * reach);
+    }
+    // A clear block stays clear; otherwise grain by grain (which clears where none touch).
+    const bool skip = none && bh.clear_blocks[block];
+    bh.clear_blocks[block] = none ? 1 : 0;
+    for (std::size_t i = i0; i < (skip ? i0 : i1); ++i) {
+      const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
+      const double rho2 = dx * dx + dz * dz, reach = cyl.radius + rad[i];
+      double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
+      if (rho2 < reach * reach) {
+        const double rho = std::sqrt(rho2);
+        touch(i, nw, h, reach - rho, dx / rho, dz / rho, 0.0, 0.0);
+      } else {
+        const double zero[3] = {0, 0, 0};
+        store_body(bh, i, zero, zero);
+      }
+    }
+  }
+  for (std::size_t i = i0; i < i1; ++i) {
+    if (!groups[p.group[i]].gravity)
+      continue;
+    const double m = 1.0 / p.inv_mass[i];
+    load[i].f[0] += m * gravity[0];
+    load[i].f[1] += m * gravity[1];
+    load[i].f[2] += m * gravity[2];
+  }
+}
+
+// The sum of the per-block body totals, in block order.
+inline BodyForces sum_body_forces(const std::vector<BodyForces> &partial) {
   BodyForces total;
   for (const BodyForces &part : partial)
     for (std::size_t k = 0; k < kMaxBodies; ++k) {

@@ -13,29 +13,29 @@ constexpr bool kUseAvx512 = false;
 #endif
 
 template <class Coef>
-std::int64_t dispatch(Particles &p, PairList &list, const Coef &c, double dt,
-                      ForceScratch &scratch) {
+std::int64_t dispatch(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch,
+                      const StartRows &start) {
 #if defined(GRANLIFT_AVX512_KERNEL)
   if (kUseAvx512)
-    return detail::pair_forces_avx512(p, list, c, dt, scratch);
+    return detail::pair_forces_avx512(p, list, c, dt, scratch, start);
 #endif
-  return detail::pair_forces_baseline(p, list, c, dt, scratch.load);
+  return detail::pair_forces_baseline(p, list, c, dt, scratch.load, start);
 }
 } // namespace
 
 bool pair_forces_use_avx512() { return kUseAvx512; }
 
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
-                         ForceScratch &scratch) {
-  return dispatch(p, list, c, dt, scratch);
+                         ForceScratch &scratch, const StartRows &start) {
+  return dispatch(p, list, c, dt, scratch, start);
 }
 std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
-                         ForceScratch &scratch) {
-  return dispatch(p, list, c, dt, scratch);
+                         ForceScratch &scratch, const StartRows &start) {
+  return dispatch(p, list, c, dt, scratch, start);
 }
 std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
-                         ForceScratch &scratch) {
-  return dispatch(p, list, c, dt, scratch);
+                         ForceScratch &scratch, const StartRows &start) {
+  return dispatch(p, list, c, dt, scratch, start);
 }
 
 } // namespace granlift

@@ -262,10 +262,12 @@ std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef 
 }
 
 template <class Coef>
-std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch) {
+std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch,
+                  const StartRows &start) {
   std::vector<GrainLoad> &load = scratch.load;
   return blocked_pair_pass(
-      p, list, load, [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
+      p, list, load, start,
+      [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
         alignas(64) GrainLoad rec[kPairPiece];
         const std::int64_t touching =
             pair_range_dispatch(p, list, c, dt, q0, q1, rec, scratch.keep_pair_forces);
@@ -298,16 +300,16 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Pairwis
 }
 
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
-                                double dt, ForceScratch &scratch) {
-  return pass(p, list, c, dt, scratch);
+                                double dt, ForceScratch &scratch, const StartRows &start) {
+  return pass(p, list, c, dt, scratch, start);
 }
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,
-                                double dt, ForceScratch &scratch) {
-  return pass(p, list, c, dt, scratch);
+                                double dt, ForceScratch &scratch, const StartRows &start) {
+  return pass(p, list, c, dt, scratch, start);
 }
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const PairwiseCoefficients &c,
-                                double dt, ForceScratch &scratch) {
-  return pass(p, list, c, dt, scratch);
+                                double dt, ForceScratch &scratch, const StartRows &start) {
+  return pass(p, list, c, dt, scratch, start);
 }
 
 } // namespace granlift::detail

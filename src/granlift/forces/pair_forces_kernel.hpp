@@ -74,19 +74,26 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // rows [blocks[k], blocks[k+2]), so the even blocks run in parallel, then the odd ones. Each
 // grain receives its pair forces in an order fixed by the list alone (its blocks in phase
 // order, each block in pair order): the same bits for any thread count or schedule.
-// `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j
-// only inside the window [lo, hi); the list must then hold the forces of the others) and
-// returns how many touch. Then the deferred pairs, in order; the totals stay in `load`.
+// `start` starts the loads of each block (phase 0: an even block its own rows and the next
+// block's). `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads
+// (j only inside the window [lo, hi); the list must then hold the forces of the others) and returns
+// how many touch. Then the deferred pairs, in order; the totals stay in `load`.
 template <class Piece>
 [[gnu::always_inline]] inline std::int64_t
-blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load, Piece &&piece) {
+blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load,
+                  const StartRows &start, Piece &&piece) {
   const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
+  load.resize(p.size());
   std::int64_t contacts = 0;
   for (std::size_t phase = 0; phase < 2; ++phase) {
     // Static: each thread takes a contiguous half of the blocks, about the grains it owns in
-    // the static loops over grains (body forces, kicks), so loads stay in its cache.
+    // the static loops over grains (the kicks), so loads stay in its cache.
 #pragma omp parallel for schedule(static) reduction(+ : contacts)
     for (std::size_t k = phase; k < nb; k += 2) {
+      // An even block starts its own rows and the next block's: no pair has reached them yet.
+      if (phase == 0)
+        for (std::size_t b = k; b < std::min(k + 2, nb); ++b)
+          start(list.blocks[b], list.blocks[b + 1], b);
       const std::size_t end = list.offset[list.blocks[k + 1]];
       const std::uint32_t lo = list.blocks[k], hi = list.blocks[std::min(k + 2, nb)];
       for (std::size_t q0 = list.offset[list.blocks[k]]; q0 < end; q0 += kPairPiece)
@@ -99,15 +106,16 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
 
 // The baseline pass: compute_pair_forces and add_pair_forces piece by piece.
 template <class Coef>
-[[gnu::always_inline]] inline std::int64_t pair_forces_baseline(Particles &p, PairList &list,
-                                                                const Coef &c, double dt,
-                                                                std::vector<GrainLoad> &load) {
-  return blocked_pair_pass(
-      p, list, load, [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
-        const std::int64_t touching = compute_pair_forces(p, list, c, dt, q0, q1);
-        add_pair_forces(load.data(), p.radius.data(), list, q0, q1, lo, hi);
-        return touching;
-      });
+[[gnu::always_inline]] inline std::int64_t
+pair_forces_baseline(Particles &p, PairList &list, const Coef &c, double dt,
+                     std::vector<GrainLoad> &load, const StartRows &start) {
+  return blocked_pair_pass(p, list, load, start,
+                           [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
+                             const std::int64_t touching =
+                                 compute_pair_forces(p, list, c, dt, q0, q1);
+                             add_pair_forces(load.data(), p.radius.data(), list, q0, q1, lo, hi);
+                             return touching;
+                           });
 }
 
 // The AVX-512 build (pair_forces.cpp calls it when the CPU has AVX-512): pairs [q0, q1) into
@@ -120,10 +128,10 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Species
 std::int64_t pair_range_avx512(const Particles &p, PairList &list, const PairwiseCoefficients &c,
                                double dt, std::size_t q0, std::size_t q1);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
-                                double dt, ForceScratch &scratch);
+                                double dt, ForceScratch &scratch, const StartRows &start);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,
-                                double dt, ForceScratch &scratch);
+                                double dt, ForceScratch &scratch, const StartRows &start);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const PairwiseCoefficients &c,
-                                double dt, ForceScratch &scratch);
+                                double dt, ForceScratch &scratch, const StartRows &start);
 
 } // namespace granlift::detail
