@@ -179,7 +179,7 @@ private:
   mutable std::unordered_map<std::int64_t, std::size_t> index_;
   mutable bool index_valid_ = false;
   BodyForces body_forces_;
-  std::vector<BodyForces> block_forces_;  // scratch of body_forces
+  std::vector<BodyForces> block_forces_;  // body totals per block of the pair list
   ForceScratch scratch_;                  // of the force stages
   std::int64_t step_ = 0, rebuilds_ = 0, pair_contacts_ = 0;
   std::int64_t pair_forces_step_ = -1;  // the step whose pair forces the list holds

@@ -1,9 +1,9 @@
 #pragma once
-// The force stages of a step: the rigid bodies and gravity set each grain's force (body_forces),
-// then the pair pass computes every pair into the pair list and adds it to both grains, block
-// by block in a fixed order (pair_forces). Every particle's force is a function of the state
-// only, never of the thread count or schedule; rigid-body totals are summed over fixed blocks
-// in block order.
+// The force stages of a step, all inside the pair pass (pair_forces): for each block of the
+// pair list the rigid bodies and gravity start its grains' loads (body_rows), then its pairs
+// are computed into the pair list and added to both grains, block by block in a fixed order.
+// Every particle's force is a function of the state only, never of the thread count or
+// schedule; rigid-body totals are summed per block of the list, in block order.
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -26,7 +26,7 @@ struct BodyHistory {
   std::vector<double> sx, sy, sz;
   std::vector<double> fx, fy, fz;
   // Derived, not state: per block of the pair list, 1 if all six arrays are zero
-  // there (body_forces then skips clearing them). Emptied whenever the grains are reordered.
+  // there (body_rows then skips clearing them). Emptied whenever the grains are reordered.
   std::vector<std::uint8_t> clear_blocks;
   auto arrays() { return std::array{&sx, &sy, &sz, &fx, &fy, &fz}; }
   void resize(std::size_t n) {
