@@ -87,7 +87,15 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   refresh_particle_kinds();
 }
 
+void Simulation::settle() const {
+  if (!kick_pending_)
+    return;
+  kick(p_, setup_.groups, 0.5 * setup_.dt, scratch_.load);
+  kick_pending_ = false;
+}
+
 SimulationState Simulation::state() const {
+  settle();
   SimulationState s;
   s.step = step_;
   s.rebuilds = rebuilds_;
@@ -125,6 +133,7 @@ void Simulation::refresh_particle_kinds() {
 }
 
 void Simulation::add_particles(const Particles &more) {
+  settle();
   check_particles(more);
   for (std::size_t k = 0; k < more.size(); ++k)
     if (index_of_or_none(more.id[k]))
@@ -138,6 +147,7 @@ void Simulation::add_particles(const Particles &more) {
 }
 
 void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
+  settle();
   if (ids.empty()) return;
   const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
   std::vector<char> drop(p_.size(), 0);
@@ -159,6 +169,7 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
 }
 
 void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
+  settle();
   setup_.cylinder = cylinder;
   bodies_.has_cylinder = cylinder.has_value();
   if (cylinder) bodies_.cylinder = *cylinder;
@@ -171,6 +182,7 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
 }
 
 void Simulation::particles_changed() {
+  settle();
   check_particles(p_);
   refresh_particle_kinds();
   rebuild();
@@ -224,18 +236,21 @@ void Simulation::compute_forces(bool advance_history) {
 void Simulation::step() {
   double moved2;
   {
+    // The previous step's closing half-kick, if pending, goes with this one's opening half.
     Timer t{times_.integrate};
-    moved2 = kick_drift(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, ref_x_.data(),
-                        ref_y_.data(), ref_z_.data());
+    const double h = 0.5 * setup_.dt;
+    moved2 = kick_pending_ ? kick_kick_drift(p_, setup_.groups, h, setup_.dt, ref_x_.data(),
+                                             ref_y_.data(), ref_z_.data(), scratch_.load)
+                           : kick_drift(p_, setup_.groups, h, setup_.dt, ref_x_.data(),
+                                        ref_y_.data(), ref_z_.data());
+    kick_pending_ = false;
   }
   // The list holds every pair closer than r_i + r_j + skin at its build: valid while no grain
   // has moved more than skin/2.
-  if (moved2 > 0.25 * setup_.skin * setup_.skin) rebuild();
+  if (moved2 > 0.25 * setup_.skin * setup_.skin)
+    rebuild_with(save_history(list_, p_.id.data()));
   compute_forces(true);
-  {
-    Timer t{times_.integrate};
-    kick(p_, setup_.groups, 0.5 * setup_.dt, scratch_.load);
-  }
+  kick_pending_ = true;  // the closing half-kick: settle() or the next step
   ++step_;
 }
 
@@ -243,7 +258,10 @@ void Simulation::run(std::int64_t steps) {
   for (std::int64_t s = 0; s < steps; ++s) step();
 }
 
-void Simulation::rebuild() { rebuild_with(save_history(list_, p_.id.data())); }
+void Simulation::rebuild() {
+  settle();
+  rebuild_with(save_history(list_, p_.id.data()));
+}
 
 void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
   Timer t{times_.rebuild};
@@ -305,6 +323,7 @@ template <class F> double block_sum(std::size_t n, F &&term) {
 } // namespace
 
 std::optional<std::string> Simulation::find_blow_up(double max_overlap_fraction) const {
+  settle();
   const std::size_t n = p_.size();
   const auto where = [&](std::size_t i) {
     return fmt::format("grain {} at ({:.6g}, {:.6g}, {:.6g}) m", p_.id[i], p_.x[i], p_.y[i],
@@ -364,6 +383,7 @@ std::optional<std::string> Simulation::find_blow_up(double max_overlap_fraction)
 }
 
 double Simulation::kinetic_energy() const {
+  settle();
   return block_sum(p_.size(), [&](std::size_t i) {
     return 0.5 * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) /
            p_.inv_mass[i];
@@ -371,6 +391,7 @@ double Simulation::kinetic_energy() const {
 }
 
 double Simulation::rotational_energy() const {
+  settle();
   return block_sum(p_.size(), [&](std::size_t i) {
     return 0.5 * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]) /
            p_.inv_inertia[i];

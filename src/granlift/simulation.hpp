@@ -72,10 +72,21 @@ public:
   // A copy of the whole dynamic state (for a checkpoint).
   SimulationState state() const;
 
-  const Particles &particles() const { return p_; }
+  // The state at the end of the last step. A step leaves its closing half-kick pending (the
+  // next step does it in the same pass as its opening one); every accessor of the state does
+  // it first (settle), so what they return is the full-step state, and the trajectory is the
+  // same whenever that happens.
+  const Particles &particles() const {
+    settle();
+    return p_;
+  }
+  std::size_t particle_count() const { return p_.size(); }  // without settling
   const SimulationSetup &setup() const { return setup_; }
   // Groups may be changed between steps (switch gravity off, set the drive velocity).
-  std::vector<Group> &groups() { return setup_.groups; }
+  std::vector<Group> &groups() {
+    settle();  // the pending kick uses the groups of its step
+    return setup_.groups;
+  }
   // Wall velocities may be changed between steps (start the drive).
   std::vector<PlaneWall> &walls() { return setup_.walls; }
 
@@ -119,7 +130,10 @@ public:
   void set_cylinder(std::optional<Cylinder> cylinder);
   // Direct access for edits of velocities, groups, positions, sizes; call particles_changed()
   // afterwards (it re-derives species and cells, rebuilds and recomputes forces).
-  Particles &edit_particles() { return p_; }
+  Particles &edit_particles() {
+    settle();
+    return p_;
+  }
   void particles_changed();
 
   // Whether the steps keep each pair's force for for_each_pair_contact (on by default). A run
@@ -168,7 +182,11 @@ private:
   template <class F> void with_coefficients(F &&f);
 
   SimulationSetup setup_;
-  Particles p_;
+  // The closing half-kick of the last step, if not done yet (see particles()).
+  void settle() const;
+
+  mutable Particles p_;  // mutable: settle() completes a pending kick in const accessors
+  mutable bool kick_pending_ = false;
   Bodies bodies_;
   std::vector<BodyHistory> body_hist_;
   SpeciesTable species_;

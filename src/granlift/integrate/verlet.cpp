@@ -6,21 +6,38 @@
 namespace granlift {
 
 namespace {
-[[gnu::always_inline]] inline void kick_one_free(Particles &p, std::size_t i, double h) {
+// Forces and torque of grain i as the kick reads them: from the particle store, or from the
+// summed loads.
+struct FromStore {
+  const Particles &p;
+  double f(std::size_t i, int a) const { return a == 0 ? p.fx[i] : a == 1 ? p.fy[i] : p.fz[i]; }
+  double t(std::size_t i, int a) const { return a == 0 ? p.tx[i] : a == 1 ? p.ty[i] : p.tz[i]; }
+};
+struct FromLoads {
+  const GrainLoad *load;
+  double f(std::size_t i, int a) const { return load[i].f[a]; }
+  double t(std::size_t i, int a) const { return load[i].t[a]; }
+};
+
+template <class F>
+[[gnu::always_inline]] inline void kick_one_free(Particles &p, std::size_t i, double h,
+                                                 const F &src) {
   const double hm = h * p.inv_mass[i], hi = h * p.inv_inertia[i];
-  p.vx[i] += hm * p.fx[i];
-  p.vy[i] += hm * p.fy[i];
-  p.vz[i] += hm * p.fz[i];
-  p.wx[i] += hi * p.tx[i];
-  p.wy[i] += hi * p.ty[i];
-  p.wz[i] += hi * p.tz[i];
+  p.vx[i] += hm * src.f(i, 0);
+  p.vy[i] += hm * src.f(i, 1);
+  p.vz[i] += hm * src.f(i, 2);
+  p.wx[i] += hi * src.t(i, 0);
+  p.wy[i] += hi * src.t(i, 1);
+  p.wz[i] += hi * src.t(i, 2);
 }
 
-[[gnu::always_inline]] inline void kick_one(Particles &p, const Group &g, std::size_t i, double h) {
+template <class F>
+[[gnu::always_inline]] inline void kick_one(Particles &p, const Group &g, std::size_t i, double h,
+                                            const F &src) {
   const double hm = h * p.inv_mass[i];
   switch (g.motion) {
   case Motion::free:
-    kick_one_free(p, i, h);
+    kick_one_free(p, i, h, src);
     break;
   case Motion::prescribed:
     p.vx[i] = g.velocity[0];
@@ -31,7 +48,7 @@ namespace {
   case Motion::lid:
     p.vx[i] = g.velocity[0];
     p.vy[i] = g.velocity[1];
-    p.vz[i] += hm * p.fz[i];
+    p.vz[i] += hm * src.f(i, 2);
     p.wx[i] = p.wy[i] = p.wz[i] = 0.0;
     break;
   }
@@ -50,24 +67,50 @@ int block_group(const Particles &p, std::size_t i0, std::size_t i1) {
   return same ? int(g) : -1;
 }
 
-template <class F> void for_blocks(Particles &p, const std::vector<Group> &groups, F &&body) {
+template <class F, class Src>
+void for_blocks(Particles &p, const std::vector<Group> &groups, const Src &src, F &&body) {
   const std::size_t n = p.size(), nb = (n + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < nb; ++b) {
     const std::size_t i0 = b * kBlock, i1 = std::min(n, i0 + kBlock);
     const int g = block_group(p, i0, i1);
     if (g >= 0 && groups[g].motion == Motion::free) {
-      body(i0, i1, [](Particles &q, std::size_t i, double h) { kick_one_free(q, i, h); });
+      body(i0, i1, [&](Particles &q, std::size_t i, double h) { kick_one_free(q, i, h, src); });
     } else {
-      body(i0, i1,
-           [&](Particles &q, std::size_t i, double h) { kick_one(q, groups[q.group[i]], i, h); });
+      body(i0, i1, [&](Particles &q, std::size_t i, double h) {
+        kick_one(q, groups[q.group[i]], i, h, src);
+      });
     }
   }
+}
+
+// kick_drift after the optional closing kick of the previous step (`closing`).
+template <class Src>
+double drift_pass(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                  const double *ref_x, const double *ref_y, const double *ref_z, const Src &src,
+                  bool closing) {
+  const std::size_t nb = (p.size() + kBlock - 1) / kBlock;
+  std::vector<double> worst(nb, 0.0);
+  for_blocks(p, groups, src, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
+    double w = 0.0;
+    for (std::size_t i = i0; i < i1; ++i) {
+      if (closing)
+        kick_i(p, i, h);
+      kick_i(p, i, h);
+      p.x[i] += dt * p.vx[i];
+      p.y[i] += dt * p.vy[i];
+      p.z[i] += dt * p.vz[i];
+      const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
+      w = std::max(w, dx * dx + dy * dy + dz * dz);
+    }
+    worst[i0 / kBlock] = w;
+  });
+  return nb ? *std::max_element(worst.begin(), worst.end()) : 0.0;
 }
 } // namespace
 
 void kick(Particles &p, const std::vector<Group> &groups, double h) {
-  for_blocks(p, groups, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
+  for_blocks(p, groups, FromStore{p}, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
     for (std::size_t i = i0; i < i1; ++i)
       kick_i(p, i, h);
   });
@@ -75,7 +118,7 @@ void kick(Particles &p, const std::vector<Group> &groups, double h) {
 
 void kick(Particles &p, const std::vector<Group> &groups, double h,
           const std::vector<GrainLoad> &load) {
-  for_blocks(p, groups, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
+  for_blocks(p, groups, FromLoads{load.data()}, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
     for (std::size_t i = i0; i < i1; ++i) {
       p.fx[i] = load[i].f[0];
       p.fy[i] = load[i].f[1];
@@ -90,21 +133,13 @@ void kick(Particles &p, const std::vector<Group> &groups, double h,
 
 double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                   const double *ref_x, const double *ref_y, const double *ref_z) {
-  const std::size_t nb = (p.size() + kBlock - 1) / kBlock;
-  std::vector<double> worst(nb, 0.0);
-  for_blocks(p, groups, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
-    double w = 0.0;
-    for (std::size_t i = i0; i < i1; ++i) {
-      kick_i(p, i, h);
-      p.x[i] += dt * p.vx[i];
-      p.y[i] += dt * p.vy[i];
-      p.z[i] += dt * p.vz[i];
-      const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
-      w = std::max(w, dx * dx + dy * dy + dz * dz);
-    }
-    worst[i0 / kBlock] = w;
-  });
-  return nb ? *std::max_element(worst.begin(), worst.end()) : 0.0;
+  return drift_pass(p, groups, h, dt, ref_x, ref_y, ref_z, FromStore{p}, false);
+}
+
+double kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                       const double *ref_x, const double *ref_y, const double *ref_z,
+                       const std::vector<GrainLoad> &load) {
+  return drift_pass(p, groups, h, dt, ref_x, ref_y, ref_z, FromLoads{load.data()}, true);
 }
 
 } // namespace granlift

@@ -19,5 +19,11 @@ void kick(Particles &p, const std::vector<Group> &groups, double h,
 // displacement from the reference positions (the skin test of the pair list).
 double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                   const double *ref_x, const double *ref_y, const double *ref_z);
+// The closing kick(h) of the previous step with the forces in `load`, then kick_drift with
+// the same forces, in one pass: the same bits as kick(p, groups, h, load) then kick_drift.
+// p.fx .. p.tz are left as they were.
+double kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                       const double *ref_x, const double *ref_y, const double *ref_z,
+                       const std::vector<GrainLoad> &load);
 
 } // namespace granlift

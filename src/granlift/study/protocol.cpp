@@ -187,7 +187,7 @@ Bed::Bed(Simulation s, PackingInfo i, std::uint64_t seed) : sim(std::move(s)), i
 
 void Bed::step() {
   sim.step();
-  particle_steps += double(sim.particles().size());
+  particle_steps += double(sim.particle_count());
   if (series_every > 0 && sim.step_count() % series_every == 0)
     series += series_row(sim);
 }
