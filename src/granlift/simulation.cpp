@@ -90,7 +90,8 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
 void Simulation::settle() const {
   if (!kick_pending_)
     return;
-  kick(p_, setup_.groups, 0.5 * setup_.dt, scratch_.load);
+  publish_loads(p_, scratch_.load);
+  kick(p_, setup_.groups, 0.5 * setup_.dt);
   kick_pending_ = false;
 }
 
@@ -306,13 +307,14 @@ std::int64_t Simulation::cylinder_contacts() const {
 
 namespace {
 // Sum over fixed blocks in block order: the same bits whatever the thread count.
+constexpr std::size_t kSumBlock = 512;
 template <class F> double block_sum(std::size_t n, F &&term) {
-  const std::size_t nb = (n + kReductionBlock - 1) / kReductionBlock;
+  const std::size_t nb = (n + kSumBlock - 1) / kSumBlock;
   std::vector<double> part(nb, 0.0);
 #pragma omp parallel for schedule(static)
   for (std::size_t b = 0; b < nb; ++b) {
     double s = 0.0;
-    for (std::size_t i = b * kReductionBlock; i < std::min(n, (b + 1) * kReductionBlock); ++i)
+    for (std::size_t i = b * kSumBlock; i < std::min(n, (b + 1) * kSumBlock); ++i)
       s += term(i);
     part[b] = s;
   }

@@ -44,7 +44,6 @@ struct Bodies {
 };
 
 inline constexpr std::size_t kMaxBodies = 4;
-inline constexpr std::size_t kReductionBlock = 512;
 
 struct BodyForces {
   std::array<std::array<double, 3>, kMaxBodies> force{}; // force of the grains on each body

@@ -116,21 +116,6 @@ void kick(Particles &p, const std::vector<Group> &groups, double h) {
   });
 }
 
-void kick(Particles &p, const std::vector<Group> &groups, double h,
-          const std::vector<GrainLoad> &load) {
-  for_blocks(p, groups, FromLoads{load.data()}, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
-    for (std::size_t i = i0; i < i1; ++i) {
-      p.fx[i] = load[i].f[0];
-      p.fy[i] = load[i].f[1];
-      p.fz[i] = load[i].f[2];
-      p.tx[i] = load[i].t[0];
-      p.ty[i] = load[i].t[1];
-      p.tz[i] = load[i].t[2];
-      kick_i(p, i, h);
-    }
-  });
-}
-
 double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                   const double *ref_x, const double *ref_y, const double *ref_z) {
   return drift_pass(p, groups, h, dt, ref_x, ref_y, ref_z, FromStore{p}, false);

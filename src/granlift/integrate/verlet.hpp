@@ -11,16 +11,13 @@ namespace granlift {
 // v += h F/m, w += h T/I for the free degrees of freedom; imposed ones are set to their group's
 // values (prescribed: v = group velocity, w = 0; lid: vx, vy imposed, vz free, w = 0).
 void kick(Particles &p, const std::vector<Group> &groups, double h);
-// The same after setting p's forces and torques from the summed loads (one pass instead of two).
-void kick(Particles &p, const std::vector<Group> &groups, double h,
-          const std::vector<GrainLoad> &load);
 
 // The first half of a step in one pass: kick(h) then drift(dt); returns the largest squared
 // displacement from the reference positions (the skin test of the pair list).
 double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                   const double *ref_x, const double *ref_y, const double *ref_z);
 // The closing kick(h) of the previous step with the forces in `load`, then kick_drift with
-// the same forces, in one pass: the same bits as kick(p, groups, h, load) then kick_drift.
+// the same forces, in one pass: the same bits as publish_loads, kick(h), then kick_drift.
 // p.fx .. p.tz are left as they were.
 double kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                        const double *ref_x, const double *ref_y, const double *ref_z,
