@@ -1,0 +1,91 @@
+// A step leaves its closing half-kick pending and the next step does it with its opening one;
+// whoever reads the state in between settles it first (Simulation::settle). Looking, or
+// changing a group, must therefore not change the trajectory by a single bit. And the pair
+// forces of a step are there for the measurements only when that step was asked to keep them.
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "invariance/invariance_util.hpp"
+
+namespace granlift {
+namespace {
+
+constexpr std::int64_t kSteps = 400, kChange = 157;
+
+// The dragged slab with its highest tenth of grains in a lid group (x velocity imposed, no
+// spin), set free at step kChange through groups(): the closing half-kick of that step must
+// still treat them as lid grains.
+Simulation slab_with_lid() {
+  SimulationSetup s = test::dragged_slab_setup();
+  s.groups = {Group{}, test::kinematic_group(Motion::lid, 0.004)};
+  Particles p = test::dragged_slab();
+  double top = 0;
+  for (double z : p.z)
+    top = std::max(top, z);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.z[i] > 0.9 * top)
+      p.group[i] = 1;
+  return Simulation(s, std::move(p));
+}
+
+TEST(StepObservers, LookingBetweenStepsLeavesTheTrajectoryBitwiseTheSame) {
+  Simulation quiet = slab_with_lid(), watched = slab_with_lid();
+  double seen = 0; // keep the looks from being optimised away
+  for (std::int64_t k = 1; k <= kSteps; ++k) {
+    quiet.step();
+    watched.step();
+    if (k % 7 == 0)
+      seen += watched.particles().vx[0];
+    if (k % 11 == 0)
+      seen += watched.kinetic_energy() + watched.rotational_energy();
+    if (k % 13 == 0)
+      EXPECT_FALSE(watched.find_blow_up(0.1));
+    if (k % 17 == 0)
+      seen += double(watched.state().particles.size());
+    if (k == kChange) {
+      // One twin has settled just before (a look), the other settles inside groups(): the
+      // closing half-kick of this step must use this step's motion in both.
+      if (watched.particles().size() == 0)
+        seen += 1;
+      quiet.groups()[1].motion = Motion::free;
+      watched.groups()[1].motion = Motion::free;
+    }
+  }
+  EXPECT_TRUE(std::isfinite(seen));
+  EXPECT_TRUE(test::bitwise_equal(test::state_by_id(quiet), test::state_by_id(watched)));
+  EXPECT_TRUE(test::bitwise_equal(quiet.wall_force(0), watched.wall_force(0)));
+  EXPECT_TRUE(test::bitwise_equal(quiet.cylinder_force(), watched.cylinder_force()));
+  // And the former lid grains move freely after the change.
+  const Particles &p = quiet.particles();
+  std::size_t freed = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.group[i] == 1 && p.vx[i] != 0.004 && p.wy[i] != 0.0)
+      ++freed;
+  EXPECT_GT(freed, 0u);
+}
+
+TEST(StepObservers, PairForcesAreThereOnlyForStepsThatKeepThem) {
+  Simulation sim = slab_with_lid();
+  const auto count = [&] {
+    std::int64_t n = 0;
+    sim.for_each_pair_contact([&](std::size_t, std::size_t, const double *, const double *f) {
+      n += (f[0] != 0 || f[1] != 0 || f[2] != 0) ? 1 : 0;
+    });
+    return n;
+  };
+  EXPECT_EQ(count(), sim.pair_contacts()); // kept by default, also for the initial forces
+  sim.keep_pair_forces(false);
+  sim.step();
+  EXPECT_THROW(count(), std::logic_error);
+  sim.keep_pair_forces(true);
+  sim.step();
+  EXPECT_GT(sim.pair_contacts(), 0);
+  EXPECT_EQ(count(), sim.pair_contacts());
+  sim.keep_pair_forces(false);
+  sim.step();
+  EXPECT_THROW(count(), std::logic_error);
+}
+
+} // namespace
+} // namespace granlift
