@@ -8,15 +8,15 @@ import math
 import os
 import re
 import shutil
-import struct
 import subprocess
 import sys
 import tempfile
 import unittest
 
+from png_util import png_size  # tests/analysis is on sys.path
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.normpath(os.path.join(HERE, "..", "..", "analysis", "compare_runs.py"))
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 N_COLUMNS = 15  # label + 14 quantities
 
 # Three lid seeds, one lid_no_gravity run, one older run (few keys; the rest in its config).
@@ -87,13 +87,6 @@ def run_script(*args, env=None):
                           stderr=subprocess.PIPE, universal_newlines=True, timeout=300,
                           env=env)
 
-
-def png_size(path):
-    with open(path, "rb") as fh:
-        head = fh.read(24)
-    if head[:8] != PNG_MAGIC or head[12:16] != b"IHDR":
-        return None
-    return struct.unpack(">II", head[16:24])
 
 
 def markdown_tables(text):

@@ -7,11 +7,12 @@ import json
 import math
 import os
 import shutil
-import struct
 import subprocess
 import sys
 import tempfile
 import unittest
+
+from png_util import png_size  # tests/analysis is on sys.path
 
 import numpy as np
 
@@ -22,7 +23,6 @@ except ImportError:  # pragma: no cover
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.normpath(os.path.join(HERE, "..", "..", "analysis", "plot_run.py"))
-PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 FIGURES = ("forces.png", "stress_angular.png", "fields.png")
 
 # Paper-like numbers: d = 1.5 mm, D/d = 3.3, rho_g = 2500, phi = 0.6.
@@ -133,13 +133,6 @@ def run_script(*args):
     return subprocess.run([sys.executable, SCRIPT] + list(args), stdout=subprocess.PIPE,
                           stderr=subprocess.PIPE, universal_newlines=True, timeout=300)
 
-
-def png_size(path):
-    with open(path, "rb") as fh:
-        head = fh.read(24)
-    if head[:8] != PNG_MAGIC or head[12:16] != b"IHDR":
-        return None
-    return struct.unpack(">II", head[16:24])
 
 
 class PlotRunTest(unittest.TestCase):
