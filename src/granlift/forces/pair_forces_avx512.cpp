@@ -80,8 +80,8 @@ struct Law8 {
 // n x Ft of pair q go to rec[q - q0] as one record, and with `keep_forces` to the pair list as
 // well.
 template <class Coef>
-std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Coef &coef, double dt,
-                               std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
+std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, double dt,
+                          std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
   const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const double *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
@@ -252,7 +252,7 @@ std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef 
   std::int64_t touching = 0;
   if constexpr (!std::is_same_v<Coef, PairwiseCoefficients>) {
     q8 = q0 + (q1 - q0) / 8 * 8;
-    touching = pair_range_avx512(p, list, c, dt, q0, q8, rec, keep_forces);
+    touching = contact_law8(p, list, c, dt, q0, q8, rec, keep_forces);
   }
   touching += compute_pair_forces(p, list, c, dt, q8, q1);
   for (std::size_t q = q8; q < q1; ++q)
