@@ -52,7 +52,8 @@ struct BodyForces {
 
 // Force on i from pairs [q0, q1) of the list; returns the number of them in contact. One flat
 // loop over pairs (not nested over i) so that it vectorises: no branch, the non-touching pairs
-// are masked out by selects. The callers (pair_forces) split the list over threads.
+// are masked out by selects. The baseline pass runs it piece by piece (pair_forces_kernel.hpp);
+// the AVX-512 build has the same law written out with intrinsics and the same bits.
 template <class Coef>
 [[gnu::always_inline]] inline std::int64_t compute_pair_forces(const Particles &p, PairList &list,
                                                                const Coef &coef, double dt,
