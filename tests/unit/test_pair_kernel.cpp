@@ -126,7 +126,10 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
   }
 }
 
-TEST(PairList, BlocksOfOneParityNeverNameTheSameGrain) {
+// Blocks: the pairs of block k name only rows of blocks k and k+1 (or are deferred). Segments:
+// runs of at least two blocks, so that neither the segments' inner blocks nor their last blocks
+// (the two parallel phases of the pass) ever write one grain from two threads.
+TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
   for (auto [sorted, long_x] : {std::pair{true, false}, {false, false}, {true, true}}) {
     const Cloud c(false, sorted, long_x);
     const auto &b = c.list.blocks;
@@ -144,10 +147,19 @@ TEST(PairList, BlocksOfOneParityNeverNameTheSameGrain) {
       }
     }
     ASSERT_TRUE(std::is_sorted(c.list.deferred.begin(), c.list.deferred.end()));
+    const auto &seg = c.list.segments;
+    ASSERT_GE(seg.size(), 2u);
+    EXPECT_LE(seg.size() - 1, kMaxSegments);
+    EXPECT_EQ(seg.front(), 0u);
+    EXPECT_EQ(seg.back(), b.size() - 1);
+    for (std::size_t s = 0; s + 1 < seg.size(); ++s)
+      if (seg.size() > 2)
+        ASSERT_GE(seg[s + 1] - seg[s], 2u) << "segment " << s;
     // Sorted by cell, the list splits into enough blocks for two threads and more, and only the
     // pairs across the periodic boundary of the slowest axis are deferred.
     if (sorted) {
       EXPECT_GE(b.size(), 5u);
+      EXPECT_GE(c.list.segments.size(), 3u) << "two segments or more: work for two threads";
       EXPECT_LT(c.list.deferred.size(), c.list.size() / 20);
     }
     if (long_x)

@@ -71,35 +71,49 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 }
 
 // The blocked pass (ARCHITECTURE.md "Determinism"): block k of the list names only grains of
-// rows [blocks[k], blocks[k+2]), so the even blocks run in parallel, then the odd ones. Each
-// grain receives its pair forces in an order fixed by the list alone (its blocks in phase
-// order, each block in pair order): the same bits for any thread count or schedule.
-// `start` starts the loads of each block (phase 0: an even block its own rows and the next
-// block's). `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads
-// (j only inside the window [lo, hi); the list must then hold the forces of the others) and returns
-// how many touch. Then the deferred pairs, in order; the totals stay in `load`.
+// rows [blocks[k], blocks[k+2]). The segments (runs of at least two blocks) run in parallel,
+// each its blocks in order but the last; then the last blocks, in parallel (each also writes
+// the first rows of the next segment, which no other last block touches). Each grain receives
+// its pair forces in an order fixed by the list alone: the same bits for any thread count or
+// schedule. In a segment each block's rows are reached again by the next block while they are
+// in cache. `start` starts the loads of each block before any pair reaches its rows.
+// `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j only
+// inside the window [lo, hi); the list must then hold the forces of the others) and returns how
+// many touch. Then the deferred pairs, in order; the totals stay in `load`.
 template <class Piece>
 [[gnu::always_inline]] inline std::int64_t
 blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load,
                   const StartRows &start, Piece &&piece) {
   const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
+  const std::size_t ns = list.segments.empty() ? 0 : list.segments.size() - 1;
   load.resize(p.size());
+  const auto run_block = [&](std::size_t k) {
+    std::int64_t touching = 0;
+    const std::size_t end = list.offset[list.blocks[k + 1]];
+    const std::uint32_t lo = list.blocks[k], hi = list.blocks[std::min(k + 2, nb)];
+    for (std::size_t q0 = list.offset[list.blocks[k]]; q0 < end; q0 += kPairPiece)
+      touching += piece(q0, std::min(end, q0 + kPairPiece), lo, hi);
+    return touching;
+  };
+  const auto start_block = [&](std::size_t b) { start(list.blocks[b], list.blocks[b + 1], b); };
   std::int64_t contacts = 0;
-  for (std::size_t phase = 0; phase < 2; ++phase) {
-    // Static: each thread takes a contiguous half of the blocks, about the grains it owns in
-    // the static loops over grains (the kicks), so loads stay in its cache.
+  // Static: each thread takes a contiguous run of segments, about the grains it owns in the
+  // static loops over grains (the kicks), so loads stay in its cache.
 #pragma omp parallel for schedule(static) reduction(+ : contacts)
-    for (std::size_t k = phase; k < nb; k += 2) {
-      // An even block starts its own rows and the next block's: no pair has reached them yet.
-      if (phase == 0)
-        for (std::size_t b = k; b < std::min(k + 2, nb); ++b)
-          start(list.blocks[b], list.blocks[b + 1], b);
-      const std::size_t end = list.offset[list.blocks[k + 1]];
-      const std::uint32_t lo = list.blocks[k], hi = list.blocks[std::min(k + 2, nb)];
-      for (std::size_t q0 = list.offset[list.blocks[k]]; q0 < end; q0 += kPairPiece)
-        contacts += piece(q0, std::min(end, q0 + kPairPiece), lo, hi);
+  for (std::size_t s = 0; s < ns; ++s) {
+    const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
+    if (k0 == k1)
+      continue;
+    start_block(k0);
+    for (std::size_t k = k0; k + 1 < k1; ++k) {
+      start_block(k + 1);
+      contacts += run_block(k);
     }
   }
+#pragma omp parallel for schedule(static) reduction(+ : contacts)
+  for (std::size_t s = 0; s < ns; ++s)
+    if (list.segments[s] < list.segments[s + 1])
+      contacts += run_block(list.segments[s + 1] - 1);
   add_deferred_pairs(load.data(), p.radius.data(), list);
   return contacts;
 }

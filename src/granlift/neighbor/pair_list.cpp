@@ -121,6 +121,12 @@ void PairList::make_blocks(std::size_t min_rows) {
     reach_prev = reach;
     start = end;
   }
+  // At most kMaxSegments segments (what the threads can share), of at least two blocks each.
+  const std::size_t nb = blocks.size() - 1;
+  const std::size_t ns = std::max<std::size_t>(1, std::min(kMaxSegments, nb / 2));
+  segments.assign(1, 0);
+  for (std::size_t s = 1; s <= ns; ++s)
+    segments.push_back(std::uint32_t(s * nb / ns));
   deferred.clear();
   for (std::size_t k = 0; k + 1 < blocks.size(); ++k) {
     const std::uint32_t lo = blocks[k],

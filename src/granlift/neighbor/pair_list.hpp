@@ -10,6 +10,10 @@
 
 namespace granlift {
 
+// Most segments of the pair pass (PairList::segments): more threads than this share nothing
+// more of it. Fewer segments leave fewer blocks for the pass's second phase (see there).
+inline constexpr std::size_t kMaxSegments = 16;
+
 struct PairList {
   // Pairs of particle i are offset[i] .. offset[i+1]-1; each pair appears once (i first).
   std::vector<std::uint32_t> offset;
@@ -24,6 +28,10 @@ struct PairList {
   // (across the periodic boundary of the slowest axis) are listed in `deferred` (ascending):
   // the pass adds them to j after the blocks, in that order. blocks.front() = 0, back() = rows.
   std::vector<std::uint32_t> blocks, deferred;
+  // Runs of consecutive blocks for the threads: segment s is blocks [segments[s],
+  // segments[s+1]), at least two of them, so that the last blocks of two segments never write
+  // the same grain. Derived from the block count alone (not the thread count).
+  std::vector<std::uint32_t> segments;
 
   // Tangential spring of each pair: displacement of i relative to j [m].
   std::vector<double> hx, hy, hz;
