@@ -75,6 +75,7 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   if (state.ref_x.size() != n || state.ref_y.size() != n || state.ref_z.size() != n)
     throw bad("reference positions of the wrong length");
   body_hist_ = std::move(state.body_history);
+  for (auto &h : body_hist_) h.known_zero.clear();
   body_forces_ = state.body_forces;
   list_ = std::move(state.pairs);
   list_.make_blocks();
@@ -213,12 +214,12 @@ void Simulation::compute_forces(bool advance_history) {
     const std::size_t nb = list_.blocks.empty() ? 0 : list_.blocks.size() - 1;
     block_forces_.assign(nb, BodyForces{});
     for (BodyHistory &bh : body_hist_)
-      bh.clear_blocks.resize(nb, 0);
+      bh.known_zero.resize(p_.size(), 0);
     double bodies_s = 0;  // thread 0's time in the bodies (the profile's split)
     const StartRows start = [&](std::size_t i0, std::size_t i1, std::size_t block) {
       const double t0 = omp_get_thread_num() == 0 ? omp_get_wtime() : 0.0;
       body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
-                history_dt, scratch_.load.data(), i0, i1, block, block_forces_[block]);
+                history_dt, scratch_.load.data(), i0, i1, block_forces_[block]);
       if (omp_get_thread_num() == 0)
         bodies_s += omp_get_wtime() - t0;
     };
@@ -266,7 +267,7 @@ void Simulation::rebuild() {
 
 void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
   Timer t{times_.rebuild};
-  for (auto &h : body_hist_) h.clear_blocks.clear();  // the grains are about to be reordered
+  for (auto &h : body_hist_) h.known_zero.clear();  // the grains are about to be reordered
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     p_.x[i] = setup_.box.wrap(0, p_.x[i]);

@@ -25,9 +25,10 @@ namespace granlift {
 struct BodyHistory {
   std::vector<double> sx, sy, sz;
   std::vector<double> fx, fy, fz;
-  // Derived, not state: per block of the pair list, 1 if all six arrays are zero
-  // there (body_rows then skips clearing them). Emptied whenever the grains are reordered.
-  std::vector<std::uint8_t> clear_blocks;
+  // Derived, not state: per grain, 1 if its six entries are known to be zero (body_rows then
+  // leaves them alone while the grain does not touch the body). Emptied whenever the grains
+  // are reordered or the arrays replaced; 0 (unknown) for grains added since.
+  std::vector<std::uint8_t> known_zero;
   auto arrays() { return std::array{&sx, &sy, &sz, &fx, &fy, &fz}; }
   void resize(std::size_t n) {
     for (auto *a : arrays())
@@ -174,76 +175,88 @@ inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const 
   bh.fz[i] = on[2];
 }
 
-inline void clear_body(BodyHistory &bh, std::size_t i0, std::size_t i1) {
-  for (auto *a : bh.arrays())
-    std::fill(a->begin() + i0, a->begin() + i1, 0.0);
-}
-
-// Start the loads of rows [i0, i1) (block `block` of the pair list) with the force and torque
+// Start the loads of rows [i0, i1) with the force and torque
 // of the rigid bodies and gravity (per group), adding to `acc` the grains' forces on the
 // bodies; the pair pass adds the grain-grain contacts afterwards. Each grain adds its bodies
-// in order (walls, then the cylinder), then gravity. A block none of whose grains touches a
-// body only clears that body's history, once (the same result as the grain-by-grain path).
+// in order (walls, then the cylinder), then gravity. A grain away from a body whose history
+// is known to be zero reads and writes nothing of it.
 template <class Coef>
 void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
                std::vector<BodyHistory> &body_hist, const std::vector<Group> &groups,
                const double gravity[3], const Coef &coef, double dt, GrainLoad *load,
-               std::size_t i0, std::size_t i1, std::size_t block, BodyForces &acc) {
+               std::size_t i0, std::size_t i1, BodyForces &acc) {
   const std::size_t nw = bodies.walls.size();
   const double *z = p.z.data(), *rad = p.radius.data();
   for (std::size_t i = i0; i < i1; ++i)
     load[i] = {{0, 0, 0}, {0, 0, 0}, {0, 0}};
-  const auto touch = [&](std::size_t i, std::size_t k, double *h, double delta, double nx,
-                         double nz, double bvx, double bvy) {
+  // Grain i and body k with overlap delta (not > 0: apart, or NaN: through the contact law).
+  const auto contact = [&](std::size_t i, std::size_t k, double delta, double nx, double nz,
+                           double bvx, double bvy) {
+    BodyHistory &bh = body_hist[k];
+    if (delta <= 0.0) {
+      if (!bh.known_zero[i]) {
+        bh.sx[i] = bh.sy[i] = bh.sz[i] = bh.fx[i] = bh.fy[i] = bh.fz[i] = 0.0;
+        bh.known_zero[i] = 1;
+      }
+      return;
+    }
     const double v[3] = {p.vx[i], p.vy[i], p.vz[i]}, w[3] = {p.wx[i], p.wy[i], p.wz[i]};
-    double on[3];
+    double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]}, on[3];
     if (body_contact(coef, std::uint32_t(i), delta, nx, 0.0, nz, bvx, bvy, v, w, rad[i], h, dt,
                      load[i].f, load[i].t, acc.force[k].data(), on))
       ++acc.contacts[k];
-    store_body(body_hist[k], i, h, on);
+    store_body(bh, i, h, on);
+    bh.known_zero[i] = 0;
+  };
+  // Runs of kBodyRun grains away from body k, all with zero history, are skipped whole.
+  constexpr std::size_t kBodyRun = 32;
+  const auto all_known_zero = [&](std::size_t k, std::size_t a, std::size_t b) {
+    const std::uint8_t *kz = body_hist[k].known_zero.data();
+    bool all = true;
+    for (std::size_t i = a; i < b; ++i)
+      all &= kz[i] != 0;
+    return all;
   };
   for (std::size_t k = 0; k < nw; ++k) {
     const PlaneWall &wall = bodies.walls[k];
     const double sign = wall.up ? 1.0 : -1.0;
-    BodyHistory &bh = body_hist[k];
-    bool none = true; // no grain of the block overlaps the wall (false for a NaN)
-    for (std::size_t i = i0; i < i1; ++i)
-      none &= rad[i] - sign * (z[i] - wall.height) <= 0.0;
-    if (none) {
-      if (!bh.clear_blocks[block])
-        clear_body(bh, i0, i1);
-      bh.clear_blocks[block] = 1;
-      continue;
-    }
-    bh.clear_blocks[block] = 0;
-    for (std::size_t i = i0; i < i1; ++i) {
-      const double gap = wall.up ? z[i] - wall.height : wall.height - z[i];
-      double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
-      touch(i, k, h, rad[i] - gap, 0.0, sign, wall.vx, wall.vy);
+    const auto overlap = [&](std::size_t i) { return rad[i] - sign * (z[i] - wall.height); };
+    for (std::size_t a = i0; a < i1; a += kBodyRun) {
+      const std::size_t b = std::min(i1, a + kBodyRun);
+      bool apart = true; // false for a NaN
+      for (std::size_t i = a; i < b; ++i)
+        apart &= overlap(i) <= 0.0;
+      if (apart && all_known_zero(k, a, b))
+        continue;
+      for (std::size_t i = a; i < b; ++i)
+        contact(i, k, overlap(i), 0.0, sign, wall.vx, wall.vy);
     }
   }
   if (bodies.has_cylinder) {
     const Cylinder &cyl = bodies.cylinder;
-    BodyHistory &bh = body_hist[nw];
-    bool none = true; // no grain of the block within reach of the cylinder
-    for (std::size_t i = i0; i < i1; ++i) {
-      const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
-      const double reach = cyl.radius + rad[i];
-      none &= !(dx * dx + dz * dz < reach * reach);
-    }
-    // A clear block stays clear; otherwise grain by grain (which clears where none touch).
-    const bool skip = none && bh.clear_blocks[block];
-    bh.clear_blocks[block] = none ? 1 : 0;
-    for (std::size_t i = i0; i < (skip ? i0 : i1); ++i) {
-      const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
-      const double rho2 = dx * dx + dz * dz, reach = cyl.radius + rad[i];
-      double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]};
-      if (rho2 < reach * reach) {
-        const double rho = std::sqrt(rho2);
-        touch(i, nw, h, reach - rho, dx / rho, dz / rho, 0.0, 0.0);
-      } else {
-        const double zero[3] = {0, 0, 0};
-        store_body(bh, i, zero, zero);
+    const auto rho2_reach2 = [&](std::size_t i, double &rho2, double &reach, double &dx,
+                                 double &dz) {
+      dx = box.min_image(0, p.x[i] - cyl.cx);
+      dz = z[i] - cyl.cz;
+      rho2 = dx * dx + dz * dz;
+      reach = cyl.radius + rad[i];
+      return rho2 < reach * reach;
+    };
+    for (std::size_t a = i0; a < i1; a += kBodyRun) {
+      const std::size_t b = std::min(i1, a + kBodyRun);
+      bool apart = true; // a NaN position counts as apart, as below
+      double rho2, reach, dx, dz;
+      for (std::size_t i = a; i < b; ++i)
+        apart &= !rho2_reach2(i, rho2, reach, dx, dz);
+      if (apart && all_known_zero(nw, a, b))
+        continue;
+      for (std::size_t i = a; i < b; ++i) {
+        if (rho2_reach2(i, rho2, reach, dx, dz)) {
+          const double rho = std::sqrt(rho2);
+          contact(i, nw, reach - rho, dx / rho, dz / rho, 0.0, 0.0);
+        } else {
+          contact(i, nw, 0.0, 0.0, 0.0, 0.0, 0.0);
+        }
       }
     }
   }
