@@ -156,8 +156,12 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, bool profile) {
   fmt::print("\n");
   for (const Size &sz : sizes) {
     Simulation sim = make_bed_benchmark(bed, sz.tx, sz.ty, sz.z_cut);
+    // Each size runs at least `steps` steps and as many particle-steps as the whole bed does
+    // in `steps` (the small beds' runs are otherwise too short to time on a noisy machine).
+    const std::int64_t n = std::int64_t(sim.particle_count());
+    const std::int64_t size_steps = std::max(steps, (steps * std::int64_t(bed.size()) + n - 1) / n);
     const StageTimes t0 = sim.stage_times();
-    const BenchResult r = run_benchmark(sim, steps);
+    const BenchResult r = run_benchmark(sim, size_steps);
     fmt::print("{:>9} {:>7} {:>10.3f} {:>16.4g} {:>14.1f} {:>14.0f}", r.particles, r.steps,
                r.wall_s, r.particle_steps_per_s, 1e9 / r.particle_steps_per_s,
                peak_rss_bytes() / double(r.particles));
@@ -256,7 +260,8 @@ int main(int argc, char **argv) {
   bench->add_flag("--profile", profile, "print the time spent in each stage");
   bool scale = false;
   bench->add_flag("--scale", scale,
-                  "run the bed tiled and cut from ~2,000 to ~200,000 grains (use with --steps)");
+                  "run the bed tiled and cut from ~2,000 to ~200,000 grains; each size runs at least "
+                  "--steps steps and as many particle-steps as the whole bed in --steps");
 
   try {
     app.parse(argc, argv);
