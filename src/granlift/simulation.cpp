@@ -202,7 +202,7 @@ template <class F> void Simulation::with_coefficients(F &&f) {
   }
 }
 
-void Simulation::compute_forces(bool advance_history) {
+void Simulation::compute_forces(bool advance_history, bool drift) {
   // Between steps (a new particle set, edited velocities) the forces are refreshed for the new
   // state without advancing the springs a second time for the same step: history dt = 0.
   const double history_dt = advance_history ? setup_.dt : 0.0;
@@ -213,21 +213,49 @@ void Simulation::compute_forces(bool advance_history) {
     // in cache); their totals are summed per block of the list, then in block order.
     const std::size_t nb = list_.blocks.empty() ? 0 : list_.blocks.size() - 1;
     block_forces_.assign(nb, BodyForces{});
+    block_drift_.assign(nb, DriftStats{});
+    block_accel2_.assign(nb, 0.0);
     for (BodyHistory &bh : body_hist_)
       bh.known_zero.resize(p_.size(), 0);
-    double bodies_s = 0;  // thread 0's time in the bodies (the profile's split)
-    const StartRows start = [&](std::size_t i0, std::size_t i1, std::size_t block) {
-      const double t0 = omp_get_thread_num() == 0 ? omp_get_wtime() : 0.0;
+    double bodies_s = 0, drift_s = 0;  // thread 0's time in them (the profile's split)
+    BlockHooks hooks;
+    hooks.start = [&](std::size_t i0, std::size_t i1, std::size_t block) {
+      const bool timed = omp_get_thread_num() == 0;
+      const double t0 = timed ? omp_get_wtime() : 0.0;
+      if (drift)
+        block_drift_[block] =
+            kick_kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, ref_x_.data(),
+                                 ref_y_.data(), ref_z_.data(), scratch_.load.data(), i0, i1);
+      const double t1 = timed ? omp_get_wtime() : 0.0;
       body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
                 history_dt, scratch_.load.data(), i0, i1, block_forces_[block]);
-      if (omp_get_thread_num() == 0)
-        bodies_s += omp_get_wtime() - t0;
+      if (timed) {
+        drift_s += t1 - t0;
+        bodies_s += omp_get_wtime() - t1;
+      }
+    };
+    // The largest acceleration of the new forces, for the next step's skin test.
+    const auto accel2 = [&](std::size_t i) {
+      const GrainLoad &l = scratch_.load[i];
+      const double f2 = l.f[0] * l.f[0] + l.f[1] * l.f[1] + l.f[2] * l.f[2];
+      return f2 * p_.inv_mass[i] * p_.inv_mass[i];
+    };
+    hooks.finish = [&](std::size_t i0, std::size_t i1, std::size_t block) {
+      double a2 = 0.0;
+      for (std::size_t i = i0; i < i1; ++i)
+        a2 = std::max(a2, accel2(i));
+      block_accel2_[block] = a2;
     };
     const double t0 = omp_get_wtime();
-    pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_, start);
+    pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_, hooks);
     body_forces_ = sum_body_forces(block_forces_);
+    last_accel2_ = 0.0;
+    for (double a2 : block_accel2_) last_accel2_ = std::max(last_accel2_, a2);
+    for (std::uint32_t q : list_.deferred)  // their j side came after the blocks finished
+      last_accel2_ = std::max(last_accel2_, accel2(list_.j[q]));
     times_.bodies += bodies_s;
-    times_.pair_forces += omp_get_wtime() - t0 - bodies_s;
+    times_.integrate += drift_s;
+    times_.pair_forces += omp_get_wtime() - t0 - bodies_s - drift_s;
     // Inside a step the closing kick copies the loads into the particles.
     if (!advance_history) publish_loads(p_, scratch_.load);
     // compute_forces(true) runs inside step(), before the step count moves on.
@@ -236,22 +264,42 @@ void Simulation::compute_forces(bool advance_history) {
 }
 
 void Simulation::step() {
-  double moved2;
-  {
-    // The previous step's closing half-kick, if pending, goes with this one's opening half.
-    Timer t{times_.integrate};
-    const double h = 0.5 * setup_.dt;
-    moved2 = kick_pending_ ? kick_kick_drift(p_, setup_.groups, h, setup_.dt, ref_x_.data(),
-                                             ref_y_.data(), ref_z_.data(), scratch_.load)
-                           : kick_drift(p_, setup_.groups, h, setup_.dt, ref_x_.data(),
-                                        ref_y_.data(), ref_z_.data());
-    kick_pending_ = false;
-  }
+  const double dt = setup_.dt, h = 0.5 * dt, half_skin = 0.5 * setup_.skin;
   // The list holds every pair closer than r_i + r_j + skin at its build: valid while no grain
-  // has moved more than skin/2.
-  if (moved2 > 0.25 * setup_.skin * setup_.skin)
-    rebuild_with(save_history(list_, p_.id.data()));
-  compute_forces(true);
+  // has moved more than skin/2. This step drifts each grain by dt |v| with v = v_last + dt a
+  // (the pending closing half-kick and the opening one), so no grain can have moved more than
+  // the last largest displacement plus dt (|v_last| + dt |a|) at the fastest and most
+  // accelerated grains. Where that bound (with room for rounding) leaves the list valid, the
+  // pair pass kicks and drifts each block of grains just before its pairs reach them (one pass
+  // over the grains instead of two); otherwise the whole drift comes first, then the exact test.
+  // Both give the same bits and rebuild at the same steps.
+  const bool fuse = fuse_drift_ && kick_pending_ &&
+                    (std::sqrt(last_drift_.moved2) +
+                     dt * (std::sqrt(last_drift_.speed2) + dt * std::sqrt(last_accel2_))) *
+                            (1.0 + 1e-9) <
+                        half_skin;
+  if (fuse) {
+    compute_forces(true, true);
+    last_drift_ = max_of(block_drift_);
+    if (last_drift_.moved2 > half_skin * half_skin)
+      throw std::logic_error("a grain moved further than the skin test's bound allows");
+    ++fused_steps_;
+  } else {
+    {
+      // The previous step's closing half-kick, if pending, goes with this one's opening half.
+      Timer t{times_.integrate};
+      last_drift_ = kick_pending_ ? kick_kick_drift(p_, setup_.groups, h, dt, ref_x_.data(),
+                                                    ref_y_.data(), ref_z_.data(), scratch_.load)
+                                  : kick_drift(p_, setup_.groups, h, dt, ref_x_.data(),
+                                               ref_y_.data(), ref_z_.data());
+      kick_pending_ = false;
+    }
+    if (last_drift_.moved2 > half_skin * half_skin) {
+      rebuild_with(save_history(list_, p_.id.data()));
+      last_drift_.moved2 = 0.0;  // the list's reference positions are the current ones
+    }
+    compute_forces(true);
+  }
   kick_pending_ = true;  // the closing half-kick: settle() or the next step
   ++step_;
 }

@@ -16,6 +16,7 @@
 #include "granlift/forces/coefficients.hpp"
 #include "granlift/forces/contact_forces.hpp"
 #include "granlift/geometry/obstacles.hpp"
+#include "granlift/integrate/verlet.hpp"
 #include "granlift/neighbor/cell_list.hpp"
 #include "granlift/neighbor/pair_list.hpp"
 
@@ -141,6 +142,13 @@ public:
   // storing them costs about a tenth of the step.
   void keep_pair_forces(bool on) { scratch_.keep_pair_forces = on; }
 
+  // Whether a step may drift its grains inside the pair pass when the list is certain to stay
+  // valid (on by default; step()). Either way the trajectory has the same bits: for tests and
+  // benchmarks.
+  void fuse_drift(bool on) { fuse_drift_ = on; }
+  // Steps so far that drifted inside the pair pass.
+  std::int64_t fused_steps() const { return fused_steps_; }
+
   // Every grain-grain pair in contact this step: visit(i, j, branch, force) with the array
   // indices, branch = x_i - x_j (periodic image applied) and the force on i [N]. Throws
   // std::logic_error if this step did not keep them (keep_pair_forces).
@@ -178,7 +186,9 @@ private:
   void check_particles(const Particles &p) const;
   void refresh_particle_kinds();
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
-  void compute_forces(bool advance_history);
+  // Forces of the current positions. In a step (`advance_history`) the springs advance by dt;
+  // with `drift` the pair pass first kicks and drifts each block's grains (see step()).
+  void compute_forces(bool advance_history, bool drift = false);
   template <class F> void with_coefficients(F &&f);
 
   SimulationSetup setup_;
@@ -198,6 +208,15 @@ private:
   mutable bool index_valid_ = false;
   BodyForces body_forces_;
   std::vector<BodyForces> block_forces_;  // body totals per block of the pair list
+  // The last step's motion, for the next one's skin test (step()): its largest squared
+  // displacement since the list was built and squared drift speed, and the largest squared
+  // acceleration |F|/m of its forces; per block of the list while the pass runs.
+  DriftStats last_drift_;
+  double last_accel2_ = 0;
+  std::vector<DriftStats> block_drift_;
+  std::vector<double> block_accel2_;
+  bool fuse_drift_ = true;
+  std::int64_t fused_steps_ = 0;
   ForceScratch scratch_;                  // of the force stages
   std::int64_t step_ = 0, rebuilds_ = 0, pair_contacts_ = 0;
   std::int64_t pair_forces_step_ = -1;  // the step whose pair forces the list holds

@@ -87,5 +87,32 @@ TEST(StepObservers, PairForcesAreThereOnlyForStepsThatKeepThem) {
   EXPECT_THROW(count(), std::logic_error);
 }
 
+// A step drifts its grains inside the pair pass when the skin test's bound says the list stays
+// valid (Simulation::step); otherwise it drifts them all first. Both must give the same bits
+// and rebuild at the same steps, with lid grains and a wall fast enough to force rebuilds.
+TEST(StepObservers, DriftingInsideThePairPassChangesNothing) {
+  const auto make = [] {
+    Simulation sim = slab_with_lid();
+    sim.walls()[0].vx = 0.3;
+    return sim;
+  };
+  Simulation fused = make(), apart = make();
+  apart.fuse_drift(false);
+  for (std::int64_t k = 1; k <= kSteps; ++k) {
+    fused.step();
+    apart.step();
+    ASSERT_EQ(fused.rebuilds(), apart.rebuilds()) << "step " << k;
+  }
+  EXPECT_GT(fused.rebuilds(), 5);
+  EXPECT_EQ(apart.fused_steps(), 0);
+  EXPECT_GT(fused.fused_steps(), kSteps * 3 / 4);
+  // The first step (no pending kick) and every step that rebuilds drift first (rebuilds()
+  // counts the build at construction too).
+  EXPECT_LE(fused.fused_steps(), kSteps - 1 - (fused.rebuilds() - 1));
+  EXPECT_TRUE(test::bitwise_equal(test::state_by_id(fused), test::state_by_id(apart)));
+  EXPECT_TRUE(test::bitwise_equal(fused.wall_force(0), apart.wall_force(0)));
+  EXPECT_TRUE(test::bitwise_equal(fused.cylinder_force(), apart.cylinder_force()));
+}
+
 } // namespace
 } // namespace granlift

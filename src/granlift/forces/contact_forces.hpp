@@ -103,9 +103,13 @@ template <class Coef>
   return contacts;
 }
 
-// Starts the loads of rows [i0, i1), block `block` of the pair list (the bodies and gravity:
-// body_rows). Called by the pair pass for every block before any pair reaches those rows.
-using StartRows = std::function<void(std::size_t i0, std::size_t i1, std::size_t block)>;
+// What the pair pass calls for the rows [i0, i1) of block `block` of the list: `start` before
+// any pair reaches them (it starts their loads: body_rows; a step may drift them first), and,
+// if given, `finish` once every pair but the deferred ones has been added to them.
+using BlockRows = std::function<void(std::size_t i0, std::size_t i1, std::size_t block)>;
+struct BlockHooks {
+  BlockRows start, finish;
+};
 
 // Scratch of the force stages, kept by the caller (no allocation per step).
 struct ForceScratch {
@@ -118,18 +122,17 @@ struct ForceScratch {
 
 // The pair pass for each coefficient source: computes every pair of the list into it (springs,
 // force on i, n x Ft) and adds the forces and torques to both grains (blocked_pair_pass in
-// pair_forces_kernel.hpp: fixed order per grain, no atomics). `start` starts each block's
-// loads first (in the parallel phase of the even blocks: each starts its own and the next
-// block's rows, just before its pairs reach them). The totals are left in scratch.load
+// pair_forces_kernel.hpp: fixed order per grain, no atomics), calling the hooks for each block
+// (BlockHooks; `start` is required). The totals are left in scratch.load
 // (publish_loads or the closing kick of the step copies them into p.fx .. p.tz). Compiled for the
 // baseline x86-64 and, dispatched at run time, for AVX-512 (x86-64-v4), eight pairs at a time; both
 // give the same bits. Returns the number of pairs in contact.
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
-                         ForceScratch &scratch, const StartRows &start);
+                         ForceScratch &scratch, const BlockHooks &hooks);
 std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
-                         ForceScratch &scratch, const StartRows &start);
+                         ForceScratch &scratch, const BlockHooks &hooks);
 std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
-                         ForceScratch &scratch, const StartRows &start);
+                         ForceScratch &scratch, const BlockHooks &hooks);
 // Whether pair_forces runs the AVX-512 build on this machine.
 bool pair_forces_use_avx512();
 

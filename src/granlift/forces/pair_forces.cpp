@@ -14,28 +14,28 @@ constexpr bool kUseAvx512 = false;
 
 template <class Coef>
 std::int64_t dispatch(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch,
-                      const StartRows &start) {
+                      const BlockHooks &hooks) {
 #if defined(GRANLIFT_AVX512_KERNEL)
   if (kUseAvx512)
-    return detail::pair_forces_avx512(p, list, c, dt, scratch, start);
+    return detail::pair_forces_avx512(p, list, c, dt, scratch, hooks);
 #endif
-  return detail::pair_forces_baseline(p, list, c, dt, scratch.load, start);
+  return detail::pair_forces_baseline(p, list, c, dt, scratch.load, hooks);
 }
 } // namespace
 
 bool pair_forces_use_avx512() { return kUseAvx512; }
 
 std::int64_t pair_forces(Particles &p, PairList &list, const UniformCoefficients &c, double dt,
-                         ForceScratch &scratch, const StartRows &start) {
-  return dispatch(p, list, c, dt, scratch, start);
+                         ForceScratch &scratch, const BlockHooks &hooks) {
+  return dispatch(p, list, c, dt, scratch, hooks);
 }
 std::int64_t pair_forces(Particles &p, PairList &list, const SpeciesCoefficients &c, double dt,
-                         ForceScratch &scratch, const StartRows &start) {
-  return dispatch(p, list, c, dt, scratch, start);
+                         ForceScratch &scratch, const BlockHooks &hooks) {
+  return dispatch(p, list, c, dt, scratch, hooks);
 }
 std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficients &c, double dt,
-                         ForceScratch &scratch, const StartRows &start) {
-  return dispatch(p, list, c, dt, scratch, start);
+                         ForceScratch &scratch, const BlockHooks &hooks) {
+  return dispatch(p, list, c, dt, scratch, hooks);
 }
 
 } // namespace granlift

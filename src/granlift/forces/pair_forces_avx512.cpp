@@ -263,10 +263,10 @@ std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef 
 
 template <class Coef>
 std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch,
-                  const StartRows &start) {
+                  const BlockHooks &hooks) {
   std::vector<GrainLoad> &load = scratch.load;
   return blocked_pair_pass(
-      p, list, load, start,
+      p, list, load, hooks,
       [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
         alignas(64) GrainLoad rec[kPairPiece];
         const std::int64_t touching =
@@ -300,16 +300,16 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Pairwis
 }
 
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
-                                double dt, ForceScratch &scratch, const StartRows &start) {
-  return pass(p, list, c, dt, scratch, start);
+                                double dt, ForceScratch &scratch, const BlockHooks &hooks) {
+  return pass(p, list, c, dt, scratch, hooks);
 }
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,
-                                double dt, ForceScratch &scratch, const StartRows &start) {
-  return pass(p, list, c, dt, scratch, start);
+                                double dt, ForceScratch &scratch, const BlockHooks &hooks) {
+  return pass(p, list, c, dt, scratch, hooks);
 }
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const PairwiseCoefficients &c,
-                                double dt, ForceScratch &scratch, const StartRows &start) {
-  return pass(p, list, c, dt, scratch, start);
+                                double dt, ForceScratch &scratch, const BlockHooks &hooks) {
+  return pass(p, list, c, dt, scratch, hooks);
 }
 
 } // namespace granlift::detail

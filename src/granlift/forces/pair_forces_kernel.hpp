@@ -83,7 +83,7 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 template <class Piece>
 [[gnu::always_inline]] inline std::int64_t
 blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load,
-                  const StartRows &start, Piece &&piece) {
+                  const BlockHooks &hooks, Piece &&piece) {
   const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
   const std::size_t ns = list.segments.empty() ? 0 : list.segments.size() - 1;
   load.resize(p.size());
@@ -95,7 +95,13 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
       touching += piece(q0, std::min(end, q0 + kPairPiece), lo, hi);
     return touching;
   };
-  const auto start_block = [&](std::size_t b) { start(list.blocks[b], list.blocks[b + 1], b); };
+  const auto start_block = [&](std::size_t b) {
+    hooks.start(list.blocks[b], list.blocks[b + 1], b);
+  };
+  const auto finish_block = [&](std::size_t b) {
+    if (hooks.finish)
+      hooks.finish(list.blocks[b], list.blocks[b + 1], b);
+  };
   std::int64_t contacts = 0;
   // Static: each thread takes a contiguous run of segments, about the grains it owns in the
   // static loops over grains (the kicks), so loads stay in its cache.
@@ -108,12 +114,23 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
     for (std::size_t k = k0; k + 1 < k1; ++k) {
       start_block(k + 1);
       contacts += run_block(k);
+      // Block k has had its pairs and the block before's (the first block of a segment gets
+      // the previous segment's last block in the second phase; block 0 has none before it).
+      if (k > k0 || k == 0)
+        finish_block(k);
     }
   }
 #pragma omp parallel for schedule(static) reduction(+ : contacts)
-  for (std::size_t s = 0; s < ns; ++s)
-    if (list.segments[s] < list.segments[s + 1])
-      contacts += run_block(list.segments[s + 1] - 1);
+  for (std::size_t s = 0; s < ns; ++s) {
+    const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
+    if (k0 == k1)
+      continue;
+    contacts += run_block(k1 - 1);
+    if (k1 - 1 > k0 || k0 == 0) // not already finished as a segment's first block
+      finish_block(k1 - 1);
+    if (k1 < nb)
+      finish_block(k1);
+  }
   add_deferred_pairs(load.data(), p.radius.data(), list);
   return contacts;
 }
@@ -122,8 +139,8 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
 template <class Coef>
 [[gnu::always_inline]] inline std::int64_t
 pair_forces_baseline(Particles &p, PairList &list, const Coef &c, double dt,
-                     std::vector<GrainLoad> &load, const StartRows &start) {
-  return blocked_pair_pass(p, list, load, start,
+                     std::vector<GrainLoad> &load, const BlockHooks &hooks) {
+  return blocked_pair_pass(p, list, load, hooks,
                            [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
                              const std::int64_t touching =
                                  compute_pair_forces(p, list, c, dt, q0, q1);
@@ -142,10 +159,10 @@ std::int64_t pair_range_avx512(const Particles &p, PairList &list, const Species
 std::int64_t pair_range_avx512(const Particles &p, PairList &list, const PairwiseCoefficients &c,
                                double dt, std::size_t q0, std::size_t q1);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const UniformCoefficients &c,
-                                double dt, ForceScratch &scratch, const StartRows &start);
+                                double dt, ForceScratch &scratch, const BlockHooks &hooks);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const SpeciesCoefficients &c,
-                                double dt, ForceScratch &scratch, const StartRows &start);
+                                double dt, ForceScratch &scratch, const BlockHooks &hooks);
 std::int64_t pair_forces_avx512(Particles &p, PairList &list, const PairwiseCoefficients &c,
-                                double dt, ForceScratch &scratch, const StartRows &start);
+                                double dt, ForceScratch &scratch, const BlockHooks &hooks);
 
 } // namespace granlift::detail

@@ -84,28 +84,45 @@ void for_blocks(Particles &p, const std::vector<Group> &groups, const Src &src, 
   }
 }
 
-// kick_drift after the optional closing kick of the previous step (`closing`).
+// kick_drift of rows [i0, i1) after the optional closing kick of the previous step
+// (`closing`); the group test picks the loop without the motion switch where it can.
 template <class Src>
-double drift_pass(Particles &p, const std::vector<Group> &groups, double h, double dt,
-                  const double *ref_x, const double *ref_y, const double *ref_z, const Src &src,
-                  bool closing) {
-  const std::size_t nb = (p.size() + kBlock - 1) / kBlock;
-  std::vector<double> worst(nb, 0.0);
-  for_blocks(p, groups, src, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
-    double w = 0.0;
+DriftStats drift_rows(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                      const double *ref_x, const double *ref_y, const double *ref_z,
+                      const Src &src, bool closing, std::size_t i0, std::size_t i1) {
+  DriftStats st;
+  const auto run = [&](auto &&kick_i) {
     for (std::size_t i = i0; i < i1; ++i) {
       if (closing)
-        kick_i(p, i, h);
-      kick_i(p, i, h);
+        kick_i(i);
+      kick_i(i);
+      st.speed2 = std::max(st.speed2, p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
       p.x[i] += dt * p.vx[i];
       p.y[i] += dt * p.vy[i];
       p.z[i] += dt * p.vz[i];
       const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
-      w = std::max(w, dx * dx + dy * dy + dz * dz);
+      st.moved2 = std::max(st.moved2, dx * dx + dy * dy + dz * dz);
     }
-    worst[i0 / kBlock] = w;
-  });
-  return nb ? *std::max_element(worst.begin(), worst.end()) : 0.0;
+  };
+  const int g = i0 < i1 ? block_group(p, i0, i1) : -1;
+  if (g >= 0 && groups[g].motion == Motion::free)
+    run([&](std::size_t i) { kick_one_free(p, i, h, src); });
+  else
+    run([&](std::size_t i) { kick_one(p, groups[p.group[i]], i, h, src); });
+  return st;
+}
+
+template <class Src>
+DriftStats drift_pass(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                      const double *ref_x, const double *ref_y, const double *ref_z,
+                      const Src &src, bool closing) {
+  const std::size_t n = p.size(), nb = (n + kBlock - 1) / kBlock;
+  std::vector<DriftStats> part(nb);
+#pragma omp parallel for schedule(static)
+  for (std::size_t b = 0; b < nb; ++b)
+    part[b] = drift_rows(p, groups, h, dt, ref_x, ref_y, ref_z, src, closing, b * kBlock,
+                         std::min(n, (b + 1) * kBlock));
+  return max_of(part);
 }
 } // namespace
 
@@ -116,15 +133,31 @@ void kick(Particles &p, const std::vector<Group> &groups, double h) {
   });
 }
 
-double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
-                  const double *ref_x, const double *ref_y, const double *ref_z) {
+DriftStats kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                      const double *ref_x, const double *ref_y, const double *ref_z) {
   return drift_pass(p, groups, h, dt, ref_x, ref_y, ref_z, FromStore{p}, false);
 }
 
-double kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
-                       const double *ref_x, const double *ref_y, const double *ref_z,
-                       const std::vector<GrainLoad> &load) {
+DriftStats kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                           const double *ref_x, const double *ref_y, const double *ref_z,
+                           const std::vector<GrainLoad> &load) {
   return drift_pass(p, groups, h, dt, ref_x, ref_y, ref_z, FromLoads{load.data()}, true);
+}
+
+DriftStats kick_kick_drift_rows(Particles &p, const std::vector<Group> &groups, double h,
+                                double dt, const double *ref_x, const double *ref_y,
+                                const double *ref_z, const GrainLoad *load, std::size_t i0,
+                                std::size_t i1) {
+  return drift_rows(p, groups, h, dt, ref_x, ref_y, ref_z, FromLoads{load}, true, i0, i1);
+}
+
+DriftStats max_of(const std::vector<DriftStats> &parts) {
+  DriftStats m;
+  for (const DriftStats &s : parts) {
+    m.moved2 = std::max(m.moved2, s.moved2);
+    m.speed2 = std::max(m.speed2, s.speed2);
+  }
+  return m;
 }
 
 } // namespace granlift

@@ -12,15 +12,27 @@ namespace granlift {
 // values (prescribed: v = group velocity, w = 0; lid: vx, vy imposed, vz free, w = 0).
 void kick(Particles &p, const std::vector<Group> &groups, double h);
 
-// The first half of a step in one pass: kick(h) then drift(dt); returns the largest squared
-// displacement from the reference positions (the skin test of the pair list).
-double kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
+// What a drift reports: the largest squared displacement from the reference positions (the
+// skin test of the pair list) and the largest squared speed it drifted with.
+struct DriftStats {
+  double moved2 = 0, speed2 = 0;
+};
+DriftStats max_of(const std::vector<DriftStats> &parts);
+
+// The first half of a step in one pass: kick(h) then drift(dt).
+DriftStats kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                   const double *ref_x, const double *ref_y, const double *ref_z);
 // The closing kick(h) of the previous step with the forces in `load`, then kick_drift with
 // the same forces, in one pass: the same bits as publish_loads, kick(h), then kick_drift.
 // p.fx .. p.tz are left as they were.
-double kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
-                       const double *ref_x, const double *ref_y, const double *ref_z,
-                       const std::vector<GrainLoad> &load);
+DriftStats kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                           const double *ref_x, const double *ref_y, const double *ref_z,
+                           const std::vector<GrainLoad> &load);
+// kick_kick_drift of rows [i0, i1) alone (a step that drifts its grains inside the pair pass):
+// the same operations on each grain, so the same bits.
+DriftStats kick_kick_drift_rows(Particles &p, const std::vector<Group> &groups, double h,
+                                double dt, const double *ref_x, const double *ref_y,
+                                const double *ref_z, const GrainLoad *load, std::size_t i0,
+                                std::size_t i1);
 
 } // namespace granlift
