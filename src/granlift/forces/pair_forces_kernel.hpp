@@ -76,7 +76,8 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // the first rows of the next segment, which no other last block touches). Each grain receives
 // its pair forces in an order fixed by the list alone: the same bits for any thread count or
 // schedule. In a segment each block's rows are reached again by the next block while they are
-// in cache. `start` starts the loads of each block before any pair reaches its rows.
+// in cache. `hooks.start` runs for each block before any pair reaches its rows, `hooks.finish`
+// (if set) once all its pairs but the deferred ones are in.
 // `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j only
 // inside the window [lo, hi); the list must then hold the forces of the others) and returns how
 // many touch. Then the deferred pairs, in order; the totals stay in `load`.
@@ -126,7 +127,7 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
     if (k0 == k1)
       continue;
     contacts += run_block(k1 - 1);
-    if (k1 - 1 > k0 || k0 == 0) // not already finished as a segment's first block
+    if (k1 - 1 > k0 || k0 == 0) // a later segment's first block is finished by the one before
       finish_block(k1 - 1);
     if (k1 < nb)
       finish_block(k1);
