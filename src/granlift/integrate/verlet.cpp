@@ -67,31 +67,34 @@ int block_group(const Particles &p, std::size_t i0, std::size_t i1) {
   return same ? int(g) : -1;
 }
 
-template <class F, class Src>
-void for_blocks(Particles &p, const std::vector<Group> &groups, const Src &src, F &&body) {
-  const std::size_t n = p.size(), nb = (n + kBlock - 1) / kBlock;
+// body(kick_i) for rows [i0, i1), kick_i(i) kicking grain i: without the per-grain switch on
+// the motion when all the rows belong to one free group.
+template <class Src, class Body>
+void with_kick(Particles &p, const std::vector<Group> &groups, double h, const Src &src,
+               std::size_t i0, std::size_t i1, Body &&body) {
+  const int g = i0 < i1 ? block_group(p, i0, i1) : -1;
+  if (g >= 0 && groups[g].motion == Motion::free)
+    body([&](std::size_t i) { kick_one_free(p, i, h, src); });
+  else
+    body([&](std::size_t i) { kick_one(p, groups[p.group[i]], i, h, src); });
+}
+
+// f(i0, i1) over the rows [0, n) in blocks of kBlock, in parallel.
+template <class F> void for_blocks(std::size_t n, F &&f) {
+  const std::size_t nb = (n + kBlock - 1) / kBlock;
 #pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nb; ++b) {
-    const std::size_t i0 = b * kBlock, i1 = std::min(n, i0 + kBlock);
-    const int g = block_group(p, i0, i1);
-    if (g >= 0 && groups[g].motion == Motion::free) {
-      body(i0, i1, [&](Particles &q, std::size_t i, double h) { kick_one_free(q, i, h, src); });
-    } else {
-      body(i0, i1, [&](Particles &q, std::size_t i, double h) {
-        kick_one(q, groups[q.group[i]], i, h, src);
-      });
-    }
-  }
+  for (std::size_t b = 0; b < nb; ++b)
+    f(b * kBlock, std::min(n, (b + 1) * kBlock));
 }
 
 // kick_drift of rows [i0, i1) after the optional closing kick of the previous step
-// (`closing`); the group test picks the loop without the motion switch where it can.
+// (`closing`).
 template <class Src>
 DriftStats drift_rows(Particles &p, const std::vector<Group> &groups, double h, double dt,
                       const double *ref_x, const double *ref_y, const double *ref_z,
                       const Src &src, bool closing, std::size_t i0, std::size_t i1) {
   DriftStats st;
-  const auto run = [&](auto &&kick_i) {
+  with_kick(p, groups, h, src, i0, i1, [&](auto &&kick_i) {
     for (std::size_t i = i0; i < i1; ++i) {
       if (closing)
         kick_i(i);
@@ -103,12 +106,7 @@ DriftStats drift_rows(Particles &p, const std::vector<Group> &groups, double h, 
       const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
       st.moved2 = std::max(st.moved2, dx * dx + dy * dy + dz * dz);
     }
-  };
-  const int g = i0 < i1 ? block_group(p, i0, i1) : -1;
-  if (g >= 0 && groups[g].motion == Motion::free)
-    run([&](std::size_t i) { kick_one_free(p, i, h, src); });
-  else
-    run([&](std::size_t i) { kick_one(p, groups[p.group[i]], i, h, src); });
+  });
   return st;
 }
 
@@ -116,20 +114,20 @@ template <class Src>
 DriftStats drift_pass(Particles &p, const std::vector<Group> &groups, double h, double dt,
                       const double *ref_x, const double *ref_y, const double *ref_z,
                       const Src &src, bool closing) {
-  const std::size_t n = p.size(), nb = (n + kBlock - 1) / kBlock;
-  std::vector<DriftStats> part(nb);
-#pragma omp parallel for schedule(static)
-  for (std::size_t b = 0; b < nb; ++b)
-    part[b] = drift_rows(p, groups, h, dt, ref_x, ref_y, ref_z, src, closing, b * kBlock,
-                         std::min(n, (b + 1) * kBlock));
+  std::vector<DriftStats> part((p.size() + kBlock - 1) / kBlock);
+  for_blocks(p.size(), [&](std::size_t i0, std::size_t i1) {
+    part[i0 / kBlock] = drift_rows(p, groups, h, dt, ref_x, ref_y, ref_z, src, closing, i0, i1);
+  });
   return max_of(part);
 }
 } // namespace
 
 void kick(Particles &p, const std::vector<Group> &groups, double h) {
-  for_blocks(p, groups, FromStore{p}, [&](std::size_t i0, std::size_t i1, auto &&kick_i) {
-    for (std::size_t i = i0; i < i1; ++i)
-      kick_i(p, i, h);
+  for_blocks(p.size(), [&](std::size_t i0, std::size_t i1) {
+    with_kick(p, groups, h, FromStore{p}, i0, i1, [&](auto &&kick_i) {
+      for (std::size_t i = i0; i < i1; ++i)
+        kick_i(i);
+    });
   });
 }
 
