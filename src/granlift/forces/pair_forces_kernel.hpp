@@ -11,6 +11,19 @@ namespace granlift::detail {
 // piece is still in L1 (9 arrays x 256 x 8 B = 18 KB). A multiple of 8 (the AVX-512 width).
 inline constexpr std::size_t kPairPiece = 256;
 
+// Pair q's force and torque on its grain j: f_j -= f, t_j += (-r_j) (n x Ft).
+[[gnu::always_inline]] inline void add_to_j(GrainLoad *load, const double *rad,
+                                            const PairList &list, std::size_t q) {
+  GrainLoad &lj = load[list.j[q]];
+  const double mrj = -rad[list.j[q]];
+  lj.f[0] -= list.fx[q];
+  lj.f[1] -= list.fy[q];
+  lj.f[2] -= list.fz[q];
+  lj.t[0] += mrj * list.cx[q];
+  lj.t[1] += mrj * list.cy[q];
+  lj.t[2] += mrj * list.cz[q];
+}
+
 // Add the per-pair forces of pairs [q0, q1) to both grains' loads: f_i += f, f_j -= f, and
 // each grain the torque -r (n x Ft), written as (-r) (n x Ft) (the same bits). The pairs of
 // one row are summed in registers and added to grain i once (a chain of stores and reloads of
@@ -36,16 +49,8 @@ inline constexpr std::size_t kPairPiece = 256;
       c[0] += pcx[q];
       c[1] += pcy[q];
       c[2] += pcz[q];
-      if (jl[q] - lo >= hi - lo)
-        continue;
-      GrainLoad &lj = load[jl[q]];
-      const double mrj = -rad[jl[q]];
-      lj.f[0] -= pfx[q];
-      lj.f[1] -= pfy[q];
-      lj.f[2] -= pfz[q];
-      lj.t[0] += mrj * pcx[q];
-      lj.t[1] += mrj * pcy[q];
-      lj.t[2] += mrj * pcz[q];
+      if (jl[q] - lo < hi - lo)
+        add_to_j(load, rad, list, q);
     }
     GrainLoad &li = load[i];
     const double mri = -rad[i];
@@ -58,16 +63,8 @@ inline constexpr std::size_t kPairPiece = 256;
 
 // The j side of the deferred pairs, in list order, from the forces the pass left in the list.
 inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairList &list) {
-  for (const std::uint32_t q : list.deferred) {
-    GrainLoad &lj = load[list.j[q]];
-    const double mrj = -rad[list.j[q]];
-    lj.f[0] -= list.fx[q];
-    lj.f[1] -= list.fy[q];
-    lj.f[2] -= list.fz[q];
-    lj.t[0] += mrj * list.cx[q];
-    lj.t[1] += mrj * list.cy[q];
-    lj.t[2] += mrj * list.cz[q];
-  }
+  for (const std::uint32_t q : list.deferred)
+    add_to_j(load, rad, list, q);
 }
 
 // The blocked pass (ARCHITECTURE.md "Determinism"): block k of the list names only grains of
