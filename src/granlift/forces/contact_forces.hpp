@@ -178,11 +178,11 @@ inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const 
   bh.fz[i] = on[2];
 }
 
-// Start the loads of rows [i0, i1) with the force and torque
-// of the rigid bodies and gravity (per group), adding to `acc` the grains' forces on the
-// bodies; the pair pass adds the grain-grain contacts afterwards. Each grain adds its bodies
-// in order (walls, then the cylinder), then gravity. A grain away from a body whose history
-// is known to be zero reads and writes nothing of it.
+// Start the loads of rows [i0, i1) with the force and torque of the rigid bodies and gravity
+// (per group), adding to `acc` the grains' forces on the bodies; the pair pass adds the
+// grain-grain contacts afterwards. Each grain adds its bodies in order (walls, then the
+// cylinder), then gravity. A grain away from a body whose history with it is known to be zero
+// reads and writes nothing of it.
 template <class Coef>
 void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
                std::vector<BodyHistory> &body_hist, const std::vector<Group> &groups,
@@ -211,57 +211,49 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
     store_body(bh, i, h, on);
     bh.known_zero[i] = 0;
   };
-  // Runs of kBodyRun grains away from body k, all with zero history, are skipped whole.
+  // Body k over the rows in runs of kBodyRun: a run none of whose grains `reaches` the body
+  // (a cheap test, true for a NaN where the contact law must see it) and whose histories with
+  // it are all known to be zero is skipped whole; otherwise `each(i)` for every grain.
   constexpr std::size_t kBodyRun = 32;
-  const auto all_known_zero = [&](std::size_t k, std::size_t a, std::size_t b) {
+  const auto runs = [&](std::size_t k, auto &&reaches, auto &&each) {
     const std::uint8_t *kz = body_hist[k].known_zero.data();
-    bool all = true;
-    for (std::size_t i = a; i < b; ++i)
-      all &= kz[i] != 0;
-    return all;
+    for (std::size_t a = i0; a < i1; a += kBodyRun) {
+      const std::size_t b = std::min(i1, a + kBodyRun);
+      bool skip = true;
+      for (std::size_t i = a; i < b; ++i)
+        skip &= !reaches(i) & (kz[i] != 0);
+      if (!skip)
+        for (std::size_t i = a; i < b; ++i)
+          each(i);
+    }
   };
   for (std::size_t k = 0; k < nw; ++k) {
     const PlaneWall &wall = bodies.walls[k];
     const double sign = wall.up ? 1.0 : -1.0;
     const auto overlap = [&](std::size_t i) { return rad[i] - sign * (z[i] - wall.height); };
-    for (std::size_t a = i0; a < i1; a += kBodyRun) {
-      const std::size_t b = std::min(i1, a + kBodyRun);
-      bool apart = true; // false for a NaN
-      for (std::size_t i = a; i < b; ++i)
-        apart &= overlap(i) <= 0.0;
-      if (apart && all_known_zero(k, a, b))
-        continue;
-      for (std::size_t i = a; i < b; ++i)
-        contact(i, k, overlap(i), 0.0, sign, wall.vx, wall.vy);
-    }
+    runs(
+        k, [&](std::size_t i) { return !(overlap(i) <= 0.0); },
+        [&](std::size_t i) { contact(i, k, overlap(i), 0.0, sign, wall.vx, wall.vy); });
   }
   if (bodies.has_cylinder) {
     const Cylinder &cyl = bodies.cylinder;
-    const auto rho2_reach2 = [&](std::size_t i, double &rho2, double &reach, double &dx,
-                                 double &dz) {
-      dx = box.min_image(0, p.x[i] - cyl.cx);
-      dz = z[i] - cyl.cz;
-      rho2 = dx * dx + dz * dz;
-      reach = cyl.radius + rad[i];
-      return rho2 < reach * reach;
+    struct Axis {
+      double dx, dz, rho2, reach;
+      bool reaches() const { return rho2 < reach * reach; } // false for a NaN: apart
     };
-    for (std::size_t a = i0; a < i1; a += kBodyRun) {
-      const std::size_t b = std::min(i1, a + kBodyRun);
-      bool apart = true; // a NaN position counts as apart, as below
-      double rho2, reach, dx, dz;
-      for (std::size_t i = a; i < b; ++i)
-        apart &= !rho2_reach2(i, rho2, reach, dx, dz);
-      if (apart && all_known_zero(nw, a, b))
-        continue;
-      for (std::size_t i = a; i < b; ++i) {
-        if (rho2_reach2(i, rho2, reach, dx, dz)) {
-          const double rho = std::sqrt(rho2);
-          contact(i, nw, reach - rho, dx / rho, dz / rho, 0.0, 0.0);
-        } else {
-          contact(i, nw, 0.0, 0.0, 0.0, 0.0, 0.0);
-        }
-      }
-    }
+    const auto axis = [&](std::size_t i) {
+      const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
+      return Axis{dx, dz, dx * dx + dz * dz, cyl.radius + rad[i]};
+    };
+    runs(
+        nw, [&](std::size_t i) { return axis(i).reaches(); },
+        [&](std::size_t i) {
+          const Axis a = axis(i);
+          if (!a.reaches())
+            return contact(i, nw, 0.0, 0.0, 0.0, 0.0, 0.0);
+          const double rho = std::sqrt(a.rho2);
+          contact(i, nw, a.reach - rho, a.dx / rho, a.dz / rho, 0.0, 0.0);
+        });
   }
   for (std::size_t i = i0; i < i1; ++i) {
     if (!groups[p.group[i]].gravity)
