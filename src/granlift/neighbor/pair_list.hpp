@@ -24,7 +24,7 @@ struct PairList {
 
   // Blocks of rows for the parallel pair pass, derived from i and j by make_blocks: the pairs
   // of rows [blocks[k], blocks[k+1]) name only grains of rows [blocks[k], blocks[k+2]), so
-  // blocks of equal parity never write the same grain; the few pairs whose j falls outside
+  // blocks two apart never write the same grain; the few pairs whose j falls outside
   // (across the periodic boundary of the slowest axis) are listed in `deferred` (ascending):
   // the pass adds them to j after the blocks, in that order. blocks.front() = 0, back() = rows.
   std::vector<std::uint32_t> blocks, deferred;
@@ -45,7 +45,8 @@ struct PairList {
   void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
              const double *y, const double *z, const double *radius, std::size_t n,
              double skin);
-  // Derive `blocks` from offset, i and j (build does it; call it after filling those by hand).
+  // Derive `blocks`, `segments` and `deferred` from offset, i and j (build does it; call it
+  // after filling those by hand).
   // Fewest rows a block gets when the pairs allow it: small enough to balance two threads over
   // a thin bed, large enough that a block is more than its overhead.
   void make_blocks(std::size_t min_rows = 128);
