@@ -93,49 +93,23 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
   PairList lb = c.list, lf = c.list;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> start(-1e-3, 1e-3);
-  // Each block's loads start from random body forces (the same for both builds), and every
-  // row must be started exactly once per pass.
+  // Each block's loads start from random body forces (the same for both builds).
   std::vector<GrainLoad> initial(pb.size()), load_b;
   ForceScratch fast;
-  std::vector<int> started(pb.size()), finished(pb.size());
-  std::vector<GrainLoad> at_finish(pb.size());
   const auto hooks = [&](std::vector<GrainLoad> &load) {
     return BlockHooks{[&](std::size_t i0, std::size_t i1, std::size_t) {
-                        for (std::size_t i = i0; i < i1; ++i) {
-                          load[i] = initial[i];
-                          ++started[i];
-                        }
-                      },
-                      [&](std::size_t i0, std::size_t i1, std::size_t) {
-                        for (std::size_t i = i0; i < i1; ++i) {
-                          at_finish[i] = load[i];
-                          ++finished[i];
-                        }
-                      }};
+      for (std::size_t i = i0; i < i1; ++i)
+        load[i] = initial[i];
+    }};
   };
-  // Rows that are the j of a deferred pair get it after their block has finished.
-  std::vector<char> deferred_j(pb.size(), 0);
-  for (std::uint32_t q : lb.deferred)
-    deferred_j[lb.j[q]] = 1;
-  ASSERT_FALSE(lb.deferred.empty());
   for (int step = 0; step < 3; ++step) {
     for (std::size_t i = 0; i < pb.size(); ++i)
       for (int a = 0; a < 3; ++a)
         initial[i].f[a] = initial[i].t[a] = start(rng);
     fast.keep_pair_forces = step != 1; // the forces on the grains do not depend on it
-    std::fill(started.begin(), started.end(), 0);
-    std::fill(finished.begin(), finished.end(), 0);
     const std::int64_t touching =
         detail::pair_forces_baseline(pb, lb, coef, 1e-5, load_b, hooks(load_b));
-    for (std::size_t i = 0; i < pb.size(); ++i)
-      if (!deferred_j[i])
-        for (int a = 0; a < 3; ++a)
-          ASSERT_EQ(at_finish[i].f[a], load_b[i].f[a]) << "row " << i << " finished early";
     EXPECT_EQ(detail::pair_forces_avx512(pf, lf, coef, 1e-5, fast, hooks(fast.load)), touching);
-    for (int k : started)
-      ASSERT_EQ(k, 2) << "each build starts each row once";
-    for (int k : finished)
-      ASSERT_EQ(k, 2) << "each build finishes each row once";
     publish_loads(pb, load_b);
     publish_loads(pf, fast.load);
     for (std::size_t i = 0; i < pb.size(); ++i)
@@ -197,12 +171,37 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       Particles p = c.p;
       PairList list = c.list;
       ForceScratch scratch;
-      const std::int64_t touching =
-          pair_forces(p, list, coef, 1e-5, scratch,
-                      BlockHooks{[&](std::size_t i0, std::size_t i1, std::size_t) {
-                        for (std::size_t i = i0; i < i1; ++i)
-                          scratch.load[i] = {}; // no bodies, no gravity
-                      }});
+      // Every row is started once before any pair reaches it, and finished once with all its
+      // pairs in but the deferred ones (whose j side comes after the blocks).
+      std::vector<int> started(p.size(), 0), finished(p.size(), 0);
+      std::vector<GrainLoad> at_finish(p.size());
+      const std::int64_t touching = pair_forces(
+          p, list, coef, 1e-5, scratch,
+          BlockHooks{[&](std::size_t i0, std::size_t i1, std::size_t) {
+                       for (std::size_t i = i0; i < i1; ++i) {
+                         scratch.load[i] = {}; // no bodies, no gravity
+                         ++started[i];
+                       }
+                     },
+                     [&](std::size_t i0, std::size_t i1, std::size_t) {
+                       for (std::size_t i = i0; i < i1; ++i) {
+                         at_finish[i] = scratch.load[i];
+                         ++finished[i];
+                       }
+                     }});
+      std::vector<char> deferred_j(p.size(), 0);
+      for (std::uint32_t q : list.deferred)
+        deferred_j[list.j[q]] = 1;
+      EXPECT_EQ(list.deferred.empty(), !long_x);
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        ASSERT_EQ(started[i], 1) << "row " << i;
+        ASSERT_EQ(finished[i], 1) << "row " << i;
+        if (!deferred_j[i])
+          for (int a = 0; a < 3; ++a) {
+            ASSERT_EQ(at_finish[i].f[a], scratch.load[i].f[a]) << "row " << i << " finished early";
+            ASSERT_EQ(at_finish[i].t[a], scratch.load[i].t[a]) << "row " << i << " finished early";
+          }
+      }
       publish_loads(p, scratch.load);
       EXPECT_GT(touching, 1000);
       // The same sums, pair by pair in list order.
