@@ -235,15 +235,13 @@ void Simulation::compute_forces(bool advance_history, bool drift) {
       }
     };
     // The largest acceleration of the new forces, for the next step's skin test.
-    const auto accel2 = [&](std::size_t i) {
-      const GrainLoad &l = scratch_.load[i];
-      const double f2 = l.f[0] * l.f[0] + l.f[1] * l.f[1] + l.f[2] * l.f[2];
-      return f2 * p_.inv_mass[i] * p_.inv_mass[i];
-    };
     hooks.finish = [&](std::size_t i0, std::size_t i1, std::size_t block) {
       double a2 = 0.0;
-      for (std::size_t i = i0; i < i1; ++i)
-        a2 = std::max(a2, accel2(i));
+      for (std::size_t i = i0; i < i1; ++i) {
+        const GrainLoad &l = scratch_.load[i];
+        const double f2 = l.f[0] * l.f[0] + l.f[1] * l.f[1] + l.f[2] * l.f[2];
+        a2 = std::max(a2, f2 * p_.inv_mass[i] * p_.inv_mass[i]);
+      }
       block_accel2_[block] = a2;
     };
     const double t0 = omp_get_wtime();
@@ -251,8 +249,6 @@ void Simulation::compute_forces(bool advance_history, bool drift) {
     body_forces_ = sum_body_forces(block_forces_);
     last_accel2_ = 0.0;
     for (double a2 : block_accel2_) last_accel2_ = std::max(last_accel2_, a2);
-    for (std::uint32_t q : list_.deferred)  // their j side came after the blocks finished
-      last_accel2_ = std::max(last_accel2_, accel2(list_.j[q]));
     times_.bodies += bodies_s;
     times_.integrate += drift_s;
     times_.pair_forces += omp_get_wtime() - t0 - bodies_s - drift_s;

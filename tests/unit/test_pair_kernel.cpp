@@ -171,8 +171,9 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       Particles p = c.p;
       PairList list = c.list;
       ForceScratch scratch;
-      // Every row is started once before any pair reaches it, and finished once with all its
-      // pairs in but the deferred ones (whose j side comes after the blocks).
+      // Every row is started once before any pair reaches it, and finished once all its pairs
+      // are in: the last finish sees the final load; only blocks holding the j of a deferred
+      // pair (added after the blocks) are finished twice.
       std::vector<int> started(p.size(), 0), finished(p.size(), 0);
       std::vector<GrainLoad> at_finish(p.size());
       const std::int64_t touching = pair_forces(
@@ -189,18 +190,21 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                          ++finished[i];
                        }
                      }});
-      std::vector<char> deferred_j(p.size(), 0);
-      for (std::uint32_t q : list.deferred)
-        deferred_j[list.j[q]] = 1;
+      const auto &b = list.blocks;
+      std::vector<int> expected(p.size(), 1);
+      for (std::uint32_t q : list.deferred) {
+        const std::size_t k = std::size_t(std::upper_bound(b.begin(), b.end(), list.j[q]) -
+                                          b.begin()) - 1;
+        std::fill(expected.begin() + b[k], expected.begin() + b[k + 1], 2);
+      }
       EXPECT_EQ(list.deferred.empty(), !long_x);
       for (std::size_t i = 0; i < p.size(); ++i) {
         ASSERT_EQ(started[i], 1) << "row " << i;
-        ASSERT_EQ(finished[i], 1) << "row " << i;
-        if (!deferred_j[i])
-          for (int a = 0; a < 3; ++a) {
-            ASSERT_EQ(at_finish[i].f[a], scratch.load[i].f[a]) << "row " << i << " finished early";
-            ASSERT_EQ(at_finish[i].t[a], scratch.load[i].t[a]) << "row " << i << " finished early";
-          }
+        ASSERT_EQ(finished[i], expected[i]) << "row " << i;
+        for (int a = 0; a < 3; ++a) {
+          ASSERT_EQ(at_finish[i].f[a], scratch.load[i].f[a]) << "row " << i << " finished early";
+          ASSERT_EQ(at_finish[i].t[a], scratch.load[i].t[a]) << "row " << i << " finished early";
+        }
       }
       publish_loads(p, scratch.load);
       EXPECT_GT(touching, 1000);

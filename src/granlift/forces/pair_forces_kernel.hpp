@@ -74,7 +74,8 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // its pair forces in an order fixed by the list alone: the same bits for any thread count or
 // schedule. In a segment each block's rows are reached again by the next block while they are
 // in cache. `hooks.start` runs for each block before any pair reaches its rows, `hooks.finish`
-// (if set) once all its pairs but the deferred ones are in.
+// (if set) once all its pairs are in (a block holding the j of a deferred pair is finished
+// once more after the deferred pairs: its last finish sees its final loads).
 // `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j only
 // inside the window [lo, hi); the list must then hold the forces of the others) and returns how
 // many touch. Then the deferred pairs, in order; the totals stay in `load`.
@@ -130,6 +131,9 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
       finish_block(k1);
   }
   add_deferred_pairs(load.data(), p.radius.data(), list);
+  // The blocks holding a deferred pair's j are finished again, now with everything in.
+  for (const std::uint32_t b : list.deferred_blocks)
+    finish_block(b);
   return contacts;
 }
 

@@ -135,6 +135,13 @@ void PairList::make_blocks(std::size_t min_rows) {
       if (j[q] < lo || j[q] >= hi)
         deferred.push_back(q);
   }
+  deferred_blocks.clear();
+  for (const std::uint32_t q : deferred)
+    deferred_blocks.push_back(
+        std::uint32_t(std::upper_bound(blocks.begin(), blocks.end(), j[q]) - blocks.begin() - 1));
+  std::sort(deferred_blocks.begin(), deferred_blocks.end());
+  deferred_blocks.erase(std::unique(deferred_blocks.begin(), deferred_blocks.end()),
+                        deferred_blocks.end());
 }
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {

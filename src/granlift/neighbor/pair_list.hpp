@@ -28,6 +28,8 @@ struct PairList {
   // (across the periodic boundary of the slowest axis) are listed in `deferred` (ascending):
   // the pass adds them to j after the blocks, in that order. blocks.front() = 0, back() = rows.
   std::vector<std::uint32_t> blocks, deferred;
+  // The blocks holding the j of a deferred pair, ascending.
+  std::vector<std::uint32_t> deferred_blocks;
   // Runs of consecutive blocks for the threads: segment s is blocks [segments[s],
   // segments[s+1]), at least two of them, so that the last blocks of two segments never write
   // the same grain. Derived from the block count alone (not the thread count).
@@ -45,7 +47,7 @@ struct PairList {
   void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
              const double *y, const double *z, const double *radius, std::size_t n,
              double skin);
-  // Derive `blocks`, `segments` and `deferred` from offset, i and j (build does it; call it
+  // Derive `blocks`, `segments` and the deferred pairs from offset, i and j (build does it; call it
   // after filling those by hand).
   // Fewest rows a block gets when the pairs allow it: small enough to balance two threads over
   // a thin bed, large enough that a block is more than its overhead.
