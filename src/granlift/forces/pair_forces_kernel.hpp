@@ -3,6 +3,8 @@
 // pair_forces_avx512.cpp compiled for x86-64-v4). Include only from those files and tests.
 #include <algorithm>
 
+#include <omp.h>
+
 #include "granlift/forces/contact_forces.hpp"
 
 namespace granlift::detail {
@@ -68,14 +70,17 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 }
 
 // The blocked pass (ARCHITECTURE.md "Determinism"): block k of the list names only grains of
-// rows [blocks[k], blocks[k+2]). The segments (runs of at least two blocks) run in parallel,
-// each its blocks in order but the last; then the last blocks, in parallel (each also writes
-// the first rows of the next segment, which no other last block touches). Each grain receives
-// its pair forces in an order fixed by the list alone: the same bits for any thread count or
-// schedule. In a segment each block's rows are reached again by the next block while they are
-// in cache. `hooks.start` runs for each block before any pair reaches its rows, `hooks.finish`
-// (if set) once all its pairs are in (a block holding the j of a deferred pair is finished
-// once more after the deferred pairs: its last finish sees its final loads).
+// rows [blocks[k], blocks[k+2]). The segments (runs of at least two blocks) are shared out to
+// the threads in contiguous runs. A segment runs its blocks in order but the last; its last
+// block (which also writes the first rows of the next segment) runs once the next segment's
+// first block has: right after it when the same thread owns both segments, after a barrier
+// when not (no two last blocks touch the same grain). Each grain so receives its pair forces
+// in an order fixed by the list alone (a first block's rows get their own block's pairs, then
+// the previous block's): the same bits for any thread count or schedule. Each block's rows are
+// reached again by the next block to run while they are in cache. `hooks.start` runs for each
+// block before any pair reaches its rows, `hooks.finish` (if set) once all its pairs are in (a
+// block holding the j of a deferred pair is finished once more after the deferred pairs: its
+// last finish sees its final loads).
 // `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j only
 // inside the window [lo, hi); the list must then hold the forces of the others) and returns how
 // many touch. Then the deferred pairs, in order; the totals stay in `load`.
@@ -101,34 +106,48 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
     if (hooks.finish)
       hooks.finish(list.blocks[b], list.blocks[b + 1], b);
   };
-  std::int64_t contacts = 0;
-  // Static: each thread takes a contiguous run of segments, about the grains it owns in the
-  // static loops over grains (the kicks), so loads stay in its cache.
-#pragma omp parallel for schedule(static) reduction(+ : contacts)
-  for (std::size_t s = 0; s < ns; ++s) {
+  // Segment s's last block, once the next segment's first block has run.
+  const auto run_last = [&](std::size_t s) -> std::int64_t {
     const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
     if (k0 == k1)
-      continue;
-    start_block(k0);
-    for (std::size_t k = k0; k + 1 < k1; ++k) {
-      start_block(k + 1);
-      contacts += run_block(k);
-      // Block k has had its pairs and the block before's (the first block of a segment gets
-      // the previous segment's last block in the second phase; block 0 has none before it).
-      if (k > k0 || k == 0)
-        finish_block(k);
-    }
-  }
-#pragma omp parallel for schedule(static) reduction(+ : contacts)
-  for (std::size_t s = 0; s < ns; ++s) {
-    const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
-    if (k0 == k1)
-      continue;
-    contacts += run_block(k1 - 1);
+      return 0;
+    const std::int64_t touching = run_block(k1 - 1);
     if (k1 - 1 > k0 || k0 == 0) // a later segment's first block is finished by the one before
       finish_block(k1 - 1);
     if (k1 < nb)
       finish_block(k1);
+    return touching;
+  };
+  std::int64_t contacts = 0;
+#pragma omp parallel reduction(+ : contacts)
+  {
+    // Each thread takes a contiguous run of segments [sa, sb), about the grains it owns in the
+    // static loops over grains (the kicks), so loads stay in its cache.
+    const std::size_t nt = std::size_t(omp_get_num_threads());
+    const std::size_t t = std::size_t(omp_get_thread_num());
+    const std::size_t sa = t * ns / nt, sb = (t + 1) * ns / nt;
+    for (std::size_t s = sa; s < sb; ++s) {
+      const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
+      if (k0 == k1)
+        continue;
+      start_block(k0);
+      for (std::size_t k = k0; k + 1 < k1; ++k) {
+        start_block(k + 1);
+        contacts += run_block(k);
+        // Block k has had its pairs and the block before's (a segment's first block gets the
+        // previous segment's last block in run_last; block 0 has none before it).
+        if (k > k0 || k == 0)
+          finish_block(k);
+        // The previous segment is this thread's too: its last block runs now, while the rows
+        // it shares with this first block are in cache.
+        if (k == k0 && s > sa)
+          contacts += run_last(s - 1);
+      }
+    }
+    // The last block of the thread's last segment writes the first rows of the next thread's.
+#pragma omp barrier
+    if (sb > sa)
+      contacts += run_last(sb - 1);
   }
   add_deferred_pairs(load.data(), p.radius.data(), list);
   // The blocks holding a deferred pair's j are finished again, now with everything in.
