@@ -76,6 +76,18 @@ struct Law8 {
   _mm512_store_pd(o + 56, _mm512_shuffle_f64x2(u3, u7, 0xdd));
 }
 
+// How far ahead the pair loop fetches each of the list's streams (i, j, image, spring): once
+// the list outgrows the caches, the hardware prefetcher alone leaves the loop waiting on
+// memory (docs/performance.md, "Scaling in N").
+inline constexpr std::size_t kPrefetchBytes = 512;
+
+// Fetch a[q + kPrefetchBytes / sizeof(T)] (at most a[last]) into L1.
+template <class T>
+[[gnu::always_inline]] inline void prefetch_ahead(const T *a, std::size_t q, std::size_t last) {
+  _mm_prefetch(reinterpret_cast<const char *>(a + std::min(q + kPrefetchBytes / sizeof(T), last)),
+               _MM_HINT_T0);
+}
+
 // Pairs [q0, q1) with q1 - q0 a multiple of 8; returns how many touch. The force on i and
 // n x Ft of pair q go to rec[q - q0] as one record, and with `keep_forces` to the pair list as
 // well.
@@ -97,8 +109,15 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
   const __m512d shx_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.shift_x[8]);
   const __m512d shy_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.shift_y[8]);
   const __m512d vdt = _mm512_set1_pd(dt), zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
+  const std::size_t last = list.size() - 1;
   std::int64_t contacts = 0;
   for (std::size_t q = q0; q < q1; q += 8) {
+    prefetch_ahead(hx, q, last);
+    prefetch_ahead(hy, q, last);
+    prefetch_ahead(hz, q, last);
+    prefetch_ahead(il, q, last);
+    prefetch_ahead(jl, q, last);
+    prefetch_ahead(img, q, last);
     const __m256i vi = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(il + q));
     const __m256i vj = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(jl + q));
     const __m512i code =

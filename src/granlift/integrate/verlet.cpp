@@ -8,16 +8,39 @@ namespace granlift {
 namespace {
 // Forces and torque of grain i as the kick reads them: from the particle store, or from the
 // summed loads.
+// `prefetch(i, n)` asks for what grain i + kPrefetchGrains will need (drift_rows).
 struct FromStore {
   const Particles &p;
   double f(std::size_t i, int a) const { return a == 0 ? p.fx[i] : a == 1 ? p.fy[i] : p.fz[i]; }
   double t(std::size_t i, int a) const { return a == 0 ? p.tx[i] : a == 1 ? p.ty[i] : p.tz[i]; }
+  void prefetch(std::size_t, std::size_t) const {} // the first step and after a look only
 };
+// How far ahead the drift fetches the grain arrays and loads it streams: the drift inside the
+// pair pass is the first to touch a block's grains in a step, and the hardware prefetcher
+// alone does not keep up with its fifteen streams once they live in memory.
+constexpr std::size_t kPrefetchGrains = 32;
 struct FromLoads {
   const GrainLoad *load;
   double f(std::size_t i, int a) const { return load[i].f[a]; }
   double t(std::size_t i, int a) const { return load[i].t[a]; }
+  void prefetch(std::size_t i, std::size_t n) const {
+    // One line per grain: eight grains (512 B) ahead.
+    __builtin_prefetch(load + std::min(i + 8, n - 1), 1);
+  }
 };
+
+// The grain arrays drift_rows reads and writes, for grain i + kPrefetchGrains (at most n - 1),
+// once per cache line of each array.
+inline void prefetch_grains(const Particles &p, const double *ref_x, const double *ref_y,
+                            const double *ref_z, std::size_t i, std::size_t n) {
+  if (i % 8 != 0)
+    return;
+  const std::size_t k = std::min(i + kPrefetchGrains, n - 1);
+  for (const std::vector<double> *a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz})
+    __builtin_prefetch(a->data() + k, 1);
+  for (const double *a : {p.inv_mass.data(), p.inv_inertia.data(), ref_x, ref_y, ref_z})
+    __builtin_prefetch(a + k, 0);
+}
 
 template <class F>
 [[gnu::always_inline]] inline void kick_one_free(Particles &p, std::size_t i, double h,
@@ -94,8 +117,11 @@ DriftStats drift_rows(Particles &p, const std::vector<Group> &groups, double h, 
                       const double *ref_x, const double *ref_y, const double *ref_z,
                       const Src &src, bool closing, std::size_t i0, std::size_t i1) {
   DriftStats st;
+  const std::size_t n = p.size();
   with_kick(p, groups, h, src, i0, i1, [&](auto &&kick_i) {
     for (std::size_t i = i0; i < i1; ++i) {
+      prefetch_grains(p, ref_x, ref_y, ref_z, i, n);
+      src.prefetch(i, n);
       if (closing)
         kick_i(i);
       kick_i(i);
