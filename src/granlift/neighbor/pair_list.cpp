@@ -5,6 +5,18 @@
 namespace granlift {
 
 namespace {
+// v resized to n for overwriting (its contents are not kept). Grown with 1/8 headroom, so that
+// a list a little longer than the last one does not reallocate its arrays at every rebuild
+// (each reallocation leaves the old arrays' pages to the allocator, which seldom returns them).
+template <class V> void fit(V &v, std::size_t n) {
+  if (n > v.capacity()) {
+    V fresh;
+    fresh.reserve(n + n / 8);
+    v.swap(fresh);
+  }
+  v.resize(n);
+}
+
 template <class Visit>
 void visit_neighbours(std::uint32_t i, const Box &box, const CellGrid &g, const CellList &cells,
                       const double *x, const double *y, const double *z, const double *radius,
@@ -65,9 +77,9 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
   for (std::size_t i = 0; i < n; ++i)
     offset[i + 1] += offset[i];
   const std::size_t np = offset[n];
-  this->i.resize(np);
-  j.resize(np);
-  image.resize(np);
+  fit(this->i, np);
+  fit(j, np);
+  fit(image, np);
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t p = offset[i];
@@ -79,10 +91,10 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
                        ++p;
                      });
   }
-  for (auto *a : {&hx, &hy, &hz})
-    a->assign(np, 0.0);
-  for (auto *a : {&fx, &fy, &fz, &cx, &cy, &cz})
-    a->assign(np, 0.0);
+  for (auto *a : {&hx, &hy, &hz, &fx, &fy, &fz, &cx, &cy, &cz}) {
+    fit(*a, np);
+    std::fill(a->begin(), a->end(), 0.0);
+  }
   make_blocks();
 }
 
@@ -152,9 +164,17 @@ std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
 std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t *id) {
   std::vector<HistoryEntry> out;
   const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1;
+  const auto spring = [&](std::size_t p) {
+    return list.hx[p] != 0.0 || list.hy[p] != 0.0 || list.hz[p] != 0.0;
+  };
+  // Counted first: growing `out` by doubling would hold two copies at its peak.
+  std::size_t springs = 0;
+  for (std::size_t p = 0; p < list.size(); ++p)
+    springs += spring(p) ? 1 : 0;
+  out.reserve(springs);
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
-      if (list.hx[p] == 0.0 && list.hy[p] == 0.0 && list.hz[p] == 0.0)
+      if (!spring(p))
         continue;
       const std::int64_t a = id[i], b = id[list.j[p]];
       const double sign = a < b ? 1.0 : -1.0;
