@@ -202,7 +202,7 @@ template <class F> void Simulation::with_coefficients(F &&f) {
   }
 }
 
-void Simulation::compute_forces(bool advance_history, bool drift) {
+void Simulation::compute_forces(bool advance_history, bool drift, bool measure) {
   // Between steps (a new particle set, edited velocities) the forces are refreshed for the new
   // state without advancing the springs a second time for the same step: history dt = 0.
   const double history_dt = advance_history ? setup_.dt : 0.0;
@@ -223,9 +223,9 @@ void Simulation::compute_forces(bool advance_history, bool drift) {
       const bool timed = omp_get_thread_num() == 0;
       const double t0 = timed ? omp_get_wtime() : 0.0;
       if (drift)
-        block_drift_[block] =
-            kick_kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, ref_x_.data(),
-                                 ref_y_.data(), ref_z_.data(), scratch_.load.data(), i0, i1);
+        block_drift_[block] = kick_kick_drift_rows(
+            p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, measure ? ref_x_.data() : nullptr,
+            ref_y_.data(), ref_z_.data(), scratch_.load.data(), i0, i1);
       const double t1 = timed ? omp_get_wtime() : 0.0;
       body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
                 history_dt, scratch_.load.data(), i0, i1, block_forces_[block]);
@@ -263,22 +263,31 @@ void Simulation::step() {
   const double dt = setup_.dt, h = 0.5 * dt, half_skin = 0.5 * setup_.skin;
   // The list holds every pair closer than r_i + r_j + skin at its build: valid while no grain
   // has moved more than skin/2. This step drifts each grain by dt |v| with v = v_last + dt a
-  // (the pending closing half-kick and the opening one), so no grain can have moved more than
-  // the last largest displacement plus dt (|v_last| + dt |a|) at the fastest and most
-  // accelerated grains. Where that bound (with room for rounding) leaves the list valid, the
-  // pair pass kicks and drifts each block of grains just before its pairs reach them (one pass
-  // over the grains instead of two); otherwise the whole drift comes first, then the exact test.
-  // Both give the same bits and rebuild at the same steps.
-  const bool fuse = fuse_drift_ && kick_pending_ &&
-                    (std::sqrt(last_drift_.moved2) +
-                     dt * (std::sqrt(last_drift_.speed2) + dt * std::sqrt(last_accel2_))) *
-                            (1.0 + 1e-9) <
-                        half_skin;
+  // (the pending closing half-kick and the opening one), so the largest displacement grows by
+  // at most dt (|v_last| + dt |a|) at the fastest and most accelerated grains: `grow`, added to
+  // moved_bound_ (with room for rounding). Where that bound leaves the list valid, the pair pass
+  // kicks and drifts each block of grains just before its pairs reach them (one pass over the
+  // grains instead of two); otherwise (the first step, a step after someone looked at the
+  // state, the step before a rebuild) the whole drift comes first, then the exact test.
+  // A drifting step measures the exact displacements only every measure_every_ steps and
+  // whenever the bound might not let the next step drift (reading the reference positions is a
+  // stream of its own). Every path gives the same bits and rebuilds at the same steps.
+  const double grow = dt * (std::sqrt(last_drift_.speed2) + dt * std::sqrt(last_accel2_));
+  const auto within = [&](double moved) { return moved * (1.0 + 1e-9) < half_skin; };
+  const bool fuse = fuse_drift_ && kick_pending_ && within(moved_bound_ + grow);
   if (fuse) {
-    compute_forces(true, true);
+    const bool measure = unmeasured_ + 1 >= measure_every_ || !within(moved_bound_ + 2.0 * grow);
+    compute_forces(true, true, measure);
     last_drift_ = max_of(block_drift_);
-    if (last_drift_.moved2 > half_skin * half_skin)
-      throw std::logic_error("a grain moved further than the skin test's bound allows");
+    if (measure) {
+      if (last_drift_.moved2 > half_skin * half_skin)
+        throw std::logic_error("a grain moved further than the skin test's bound allows");
+      moved_bound_ = std::sqrt(last_drift_.moved2);
+      unmeasured_ = 0;
+    } else {
+      moved_bound_ = (moved_bound_ + grow) * (1.0 + 1e-9);
+      ++unmeasured_;
+    }
     ++fused_steps_;
   } else {
     {
@@ -294,6 +303,8 @@ void Simulation::step() {
       rebuild_with(save_history(list_, p_.id.data()));
       last_drift_.moved2 = 0.0;  // the list's reference positions are the current ones
     }
+    moved_bound_ = std::sqrt(last_drift_.moved2);
+    unmeasured_ = 0;
     compute_forces(true);
   }
   kick_pending_ = true;  // the closing half-kick: settle() or the next step

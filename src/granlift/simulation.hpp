@@ -146,6 +146,11 @@ public:
   // valid (on by default; step()). Either way the trajectory has the same bits: for tests and
   // benchmarks.
   void fuse_drift(bool on) { fuse_drift_ = on; }
+  // How often a drifting step inside the pair pass measures the displacements from the list's
+  // reference positions (at least every `steps` steps, and every step once the bound nears the
+  // skin; 8 by default). Steps in between trust the bound (step()); the trajectory has the same
+  // bits for any value: for tests and benchmarks.
+  void measure_drift_every(int steps) { measure_every_ = std::max(1, steps); }
   // Steps so far that drifted inside the pair pass.
   std::int64_t fused_steps() const { return fused_steps_; }
 
@@ -188,7 +193,9 @@ private:
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
   // Forces of the current positions. In a step (`advance_history`) the springs advance by dt;
   // with `drift` the pair pass first kicks and drifts each block's grains (see step()).
-  void compute_forces(bool advance_history, bool drift = false);
+  // With `drift`, the pass kicks and drifts each block first, and with `measure` it also
+  // measures the displacements since the list's build (block_drift_).
+  void compute_forces(bool advance_history, bool drift = false, bool measure = true);
   template <class F> void with_coefficients(F &&f);
 
   SimulationSetup setup_;
@@ -209,10 +216,13 @@ private:
   BodyForces body_forces_;
   std::vector<BodyForces> block_forces_;  // body totals per block of the pair list
   // The last step's motion, for the next one's skin test (step()): its largest squared
-  // displacement since the list was built and squared drift speed, and the largest squared
-  // acceleration |F|/m of its forces; per block of the list while the pass runs.
+  // displacement since the list was built (if measured) and squared drift speed, and the
+  // largest squared acceleration |F|/m of its forces; per block of the list while the pass
+  // runs. moved_bound_: an upper bound on the largest displacement since the list was built,
+  // exact in a step that measured it; unmeasured_: steps since one did.
   DriftStats last_drift_;
-  double last_accel2_ = 0;
+  double last_accel2_ = 0, moved_bound_ = 0;
+  int unmeasured_ = 0, measure_every_ = 8;
   std::vector<DriftStats> block_drift_;
   std::vector<double> block_accel2_;
   bool fuse_drift_ = true;

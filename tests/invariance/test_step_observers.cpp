@@ -96,22 +96,32 @@ TEST(StepObservers, DriftingInsideThePairPassChangesNothing) {
     sim.walls()[0].vx = 0.3;
     return sim;
   };
-  Simulation fused = make(), apart = make();
+  // `fused` measures the displacements every 8 steps (the default) and trusts the bound in
+  // between, `measured` every step, `apart` never drifts inside the pass.
+  Simulation fused = make(), measured = make(), apart = make();
+  measured.measure_drift_every(1);
   apart.fuse_drift(false);
   for (std::int64_t k = 1; k <= kSteps; ++k) {
     fused.step();
+    measured.step();
     apart.step();
     ASSERT_EQ(fused.rebuilds(), apart.rebuilds()) << "step " << k;
+    ASSERT_EQ(measured.rebuilds(), apart.rebuilds()) << "step " << k;
   }
   EXPECT_GT(fused.rebuilds(), 5);
   EXPECT_EQ(apart.fused_steps(), 0);
   EXPECT_GT(fused.fused_steps(), kSteps * 3 / 4);
   // The first step (no pending kick) and every step that rebuilds drift first (rebuilds()
   // counts the build at construction too).
-  EXPECT_LE(fused.fused_steps(), kSteps - 1 - (fused.rebuilds() - 1));
-  EXPECT_TRUE(test::bitwise_equal(test::state_by_id(fused), test::state_by_id(apart)));
-  EXPECT_TRUE(test::bitwise_equal(fused.wall_force(0), apart.wall_force(0)));
-  EXPECT_TRUE(test::bitwise_equal(fused.cylinder_force(), apart.cylinder_force()));
+  EXPECT_LE(measured.fused_steps(), kSteps - 1 - (measured.rebuilds() - 1));
+  // The looser bound between measurements costs few steps apart (here at most one a rebuild).
+  EXPECT_LE(fused.fused_steps(), measured.fused_steps());
+  EXPECT_GE(fused.fused_steps(), measured.fused_steps() - (fused.rebuilds() - 1));
+  for (const Simulation *twin : {&fused, &measured}) {
+    EXPECT_TRUE(test::bitwise_equal(test::state_by_id(*twin), test::state_by_id(apart)));
+    EXPECT_TRUE(test::bitwise_equal(twin->wall_force(0), apart.wall_force(0)));
+    EXPECT_TRUE(test::bitwise_equal(twin->cylinder_force(), apart.cylinder_force()));
+  }
 }
 
 } // namespace

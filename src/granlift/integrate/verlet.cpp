@@ -38,8 +38,12 @@ inline void prefetch_grains(const Particles &p, const double *ref_x, const doubl
   const std::size_t k = std::min(i + kPrefetchGrains, n - 1);
   for (const std::vector<double> *a : {&p.x, &p.y, &p.z, &p.vx, &p.vy, &p.vz, &p.wx, &p.wy, &p.wz})
     __builtin_prefetch(a->data() + k, 1);
-  for (const double *a : {p.inv_mass.data(), p.inv_inertia.data(), ref_x, ref_y, ref_z})
+  // The radius for body_rows, which follows the drift over the same rows.
+  for (const double *a : {p.inv_mass.data(), p.inv_inertia.data(), p.radius.data()})
     __builtin_prefetch(a + k, 0);
+  if (ref_x)
+    for (const double *a : {ref_x, ref_y, ref_z})
+      __builtin_prefetch(a + k, 0);
 }
 
 template <class F>
@@ -129,8 +133,10 @@ DriftStats drift_rows(Particles &p, const std::vector<Group> &groups, double h, 
       p.x[i] += dt * p.vx[i];
       p.y[i] += dt * p.vy[i];
       p.z[i] += dt * p.vz[i];
-      const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
-      st.moved2 = std::max(st.moved2, dx * dx + dy * dy + dz * dz);
+      if (ref_x) {
+        const double dx = p.x[i] - ref_x[i], dy = p.y[i] - ref_y[i], dz = p.z[i] - ref_z[i];
+        st.moved2 = std::max(st.moved2, dx * dx + dy * dy + dz * dz);
+      }
     }
   });
   return st;

@@ -29,7 +29,8 @@ DriftStats kick_kick_drift(Particles &p, const std::vector<Group> &groups, doubl
                            const double *ref_x, const double *ref_y, const double *ref_z,
                            const std::vector<GrainLoad> &load);
 // kick_kick_drift of rows [i0, i1) alone (a step that drifts its grains inside the pair pass):
-// the same operations on each grain, so the same bits.
+// the same operations on each grain, so the same bits. With ref_x null the displacements are
+// not measured (moved2 stays 0).
 DriftStats kick_kick_drift_rows(Particles &p, const std::vector<Group> &groups, double h,
                                 double dt, const double *ref_x, const double *ref_y,
                                 const double *ref_z, const GrainLoad *load, std::size_t i0,
