@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -140,8 +142,10 @@ double peak_rss_bytes() {
 }
 
 // The scaling curve: the same bed cut in z and tiled in x, y, from about 2,000 to 200,000
-// grains; cost per particle-step should stay flat.
-int cmd_bench_scale(const Particles &bed, std::int64_t steps, bool profile) {
+// grains; cost per particle-step should stay flat. With several rounds every size runs once per
+// round, the sizes in turn (so that a slow stretch of a noisy machine falls on all of them), and
+// the table gives each size's median; peak RSS is that of the first round.
+int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool profile) {
   struct Size {
     int tx, ty;
     double z_cut;
@@ -149,38 +153,74 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, bool profile) {
   const Size sizes[] = {{1, 1, 0.0070}, {1, 1, 0.0140}, {1, 1, 0.0280}, {1, 1, kBenchBoxZ},
                         {2, 1, kBenchBoxZ}, {2, 2, kBenchBoxZ}, {4, 2, kBenchBoxZ},
                         {4, 3, kBenchBoxZ}};
-  fmt::print("{:>9} {:>7} {:>10} {:>16} {:>14} {:>14}", "particles", "steps", "wall_s",
-             "particle-steps/s", "ns/particle-step", "peak RSS B/part");
+  constexpr std::size_t kSizes = std::size(sizes);
+  // Per size: ns per particle-step of each round, in total and per stage.
+  struct Timing {
+    std::size_t particles = 0;
+    std::int64_t steps = 0;
+    double rss_per_particle = 0;
+    std::vector<double> total, pairs, bodies, integrate, rebuild;
+  };
+  std::array<Timing, kSizes> timing;
+  for (int round = 1; round <= rounds; ++round)
+    for (std::size_t k = 0; k < kSizes; ++k) {
+      const Size &sz = sizes[k];
+      Simulation sim = make_bed_benchmark(bed, sz.tx, sz.ty, sz.z_cut);
+      // Each size runs at least `steps` steps and as many particle-steps as the whole bed does
+      // in `steps` (the small beds' runs are otherwise too short to time on a noisy machine).
+      const std::int64_t n = std::int64_t(sim.particle_count());
+      const std::int64_t size_steps =
+          std::max(steps, (steps * std::int64_t(bed.size()) + n - 1) / n);
+      const StageTimes t0 = sim.stage_times();
+      const BenchResult r = run_benchmark(sim, size_steps);
+      const StageTimes &t = sim.stage_times();
+      const double per = 1e9 / (double(r.particles) * double(r.steps));
+      Timing &tm = timing[k];
+      tm.particles = r.particles;
+      tm.steps = r.steps;
+      if (round == 1) tm.rss_per_particle = peak_rss_bytes() / double(r.particles);
+      tm.total.push_back(1e9 / r.particle_steps_per_s);
+      tm.pairs.push_back((t.pair_forces - t0.pair_forces) * per);
+      tm.bodies.push_back((t.bodies - t0.bodies) * per);
+      tm.integrate.push_back((t.integrate - t0.integrate) * per);
+      tm.rebuild.push_back((t.rebuild - t0.rebuild) * per);
+      if (rounds > 1)
+        fmt::print(stderr, "round {}/{}: {} grains, {:.1f} ns per particle-step\n", round, rounds,
+                   r.particles, tm.total.back());
+    }
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t m = v.size() / 2;
+    return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+  };
+  fmt::print("{:>9} {:>7} {:>16} {:>14} {:>15} {:>15}", "particles", "steps", "particle-steps/s",
+             "ns/particle-step", "(range)", "peak RSS B/part");
   if (profile)  // the same split as bench --profile, in ns per particle-step
     fmt::print(" {:>7} {:>7} {:>7} {:>7}", "pairs", "bodies", "integr", "rebuild");
   fmt::print("\n");
-  for (const Size &sz : sizes) {
-    Simulation sim = make_bed_benchmark(bed, sz.tx, sz.ty, sz.z_cut);
-    // Each size runs at least `steps` steps and as many particle-steps as the whole bed does
-    // in `steps` (the small beds' runs are otherwise too short to time on a noisy machine).
-    const std::int64_t n = std::int64_t(sim.particle_count());
-    const std::int64_t size_steps = std::max(steps, (steps * std::int64_t(bed.size()) + n - 1) / n);
-    const StageTimes t0 = sim.stage_times();
-    const BenchResult r = run_benchmark(sim, size_steps);
-    fmt::print("{:>9} {:>7} {:>10.3f} {:>16.4g} {:>14.1f} {:>14.0f}", r.particles, r.steps,
-               r.wall_s, r.particle_steps_per_s, 1e9 / r.particle_steps_per_s,
-               peak_rss_bytes() / double(r.particles));
-    if (profile) {
-      const StageTimes &t = sim.stage_times();
-      const double per = 1e9 / (double(r.particles) * double(r.steps));
-      fmt::print(" {:>7.1f} {:>7.1f} {:>7.1f} {:>7.1f}", (t.pair_forces - t0.pair_forces) * per,
-                 (t.bodies - t0.bodies) * per, (t.integrate - t0.integrate) * per,
-                 (t.rebuild - t0.rebuild) * per);
-    }
+  double lo = 0, hi = 0;
+  for (const Timing &tm : timing) {
+    const double ns = median(tm.total);
+    const auto [mn, mx] = std::minmax_element(tm.total.begin(), tm.total.end());
+    lo = lo == 0 ? ns : std::min(lo, ns);
+    hi = std::max(hi, ns);
+    fmt::print("{:>9} {:>7} {:>16.4g} {:>14.1f} {:>15} {:>15.0f}", tm.particles, tm.steps,
+               1e9 / ns, ns, fmt::format("{:.1f}-{:.1f}", *mn, *mx), tm.rss_per_particle);
+    if (profile)
+      fmt::print(" {:>7.1f} {:>7.1f} {:>7.1f} {:>7.1f}", median(tm.pairs), median(tm.bodies),
+                 median(tm.integrate), median(tm.rebuild));
     fmt::print("\n");
   }
+  fmt::print("largest / smallest cost per particle-step: {:.2f}{}\n", hi / lo,
+             rounds > 1 ? fmt::format(" (medians of {} rounds)", rounds) : "");
   return 0;
 }
 
-int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, bool scale) {
+int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, bool scale,
+              int rounds) {
   if (state.empty()) state = default_bench_state();
   const Particles bed = read_particle_csv(state);
-  if (scale) return cmd_bench_scale(bed, steps, profile);
+  if (scale) return cmd_bench_scale(bed, steps, rounds, profile);
   Simulation sim = make_bed_benchmark(bed);
   const BenchResult r = run_benchmark(sim, steps);
   const std::size_t n = r.particles;
@@ -253,15 +293,21 @@ int main(int argc, char **argv) {
   std::int64_t bench_steps = 20000;
   bool record = false, profile = false;
   std::string state;
-  bench->add_option("--steps", bench_steps, "steps to run")->check(CLI::PositiveNumber);
+  bench->add_option("--steps", bench_steps, "steps to run")->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
   bench->add_option("--threads", threads, "OpenMP threads");
   bench->add_option("--state", state, "state CSV (default: ../shared/bench/bed-16128.csv)");
   bench->add_flag("--record", record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", profile, "print the time spent in each stage");
   bool scale = false;
-  bench->add_flag("--scale", scale,
+  auto *scale_flag = bench->add_flag("--scale", scale,
                   "run the bed tiled and cut from ~2,000 to ~200,000 grains; each size runs at least "
                   "--steps steps and as many particle-steps as the whole bed in --steps");
+  int rounds = 1;
+  bench->add_option("--rounds", rounds,
+                    "with --scale: run every size this many times, the sizes in turn, and "
+                    "report each size's median")
+      ->check(CLI::Range(1, 1000))
+      ->needs(scale_flag);
 
   try {
     app.parse(argc, argv);
@@ -275,7 +321,7 @@ int main(int argc, char **argv) {
       return cmd_run(run_config, out_dir, overrides, resume, overwrite);
     }
     if (*check) return cmd_check(check_config, overrides);
-    if (*bench) return cmd_bench(state, bench_steps, record, profile, scale);
+    if (*bench) return cmd_bench(state, bench_steps, record, profile, scale, rounds);
   } catch (const Interrupted &e) {
     std::fprintf(stderr, "granlift: stopped by signal %d; checkpoint written, continue with "
                          "--resume\n", e.signal);
