@@ -215,17 +215,36 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
   // Body k over the rows in runs of kBodyRun: a run none of whose grains `reaches` the body
   // (a cheap test, true for a NaN where the contact law must see it) and whose histories with
   // it are all known to be zero is skipped whole; otherwise `each(i)` for every grain.
-  constexpr std::size_t kBodyRun = 32;
+  // The runs are taken 64 at a time: first which of them to visit, fetching their history
+  // lines, then the visits. A block's runs near a body are a few lines of each history array
+  // that the hardware prefetcher does not foresee; fetched together, they arrive together
+  // instead of one after the other.
+  constexpr std::size_t kBodyRun = 32, kRunGroup = 64;
   const auto runs = [&](std::size_t k, auto &&reaches, auto &&each) {
     const std::uint8_t *kz = body_hist[k].known_zero.data();
-    for (std::size_t a = i0; a < i1; a += kBodyRun) {
-      const std::size_t b = std::min(i1, a + kBodyRun);
-      bool skip = true;
-      for (std::size_t i = a; i < b; ++i)
-        skip &= !reaches(i) & (kz[i] != 0);
-      if (!skip)
+    const auto hist = body_hist[k].arrays();
+    for (std::size_t g = i0; g < i1; g += kBodyRun * kRunGroup) {
+      const std::size_t g1 = std::min(i1, g + kBodyRun * kRunGroup);
+      std::uint64_t visit = 0;
+      for (std::size_t a = g, r = 0; a < g1; a += kBodyRun, ++r) {
+        const std::size_t b = std::min(g1, a + kBodyRun);
+        bool skip = true;
         for (std::size_t i = a; i < b; ++i)
+          skip &= !reaches(i) & (kz[i] != 0);
+        if (skip)
+          continue;
+        visit |= std::uint64_t(1) << r;
+        for (const std::vector<double> *h : hist) {
+          for (std::size_t i = a; i < b; i += 8)
+            __builtin_prefetch(h->data() + i, 1);
+          __builtin_prefetch(h->data() + b - 1, 1);
+        }
+      }
+      for (; visit != 0; visit &= visit - 1) {
+        const std::size_t a = g + kBodyRun * std::size_t(__builtin_ctzll(visit));
+        for (std::size_t i = a, b = std::min(g1, a + kBodyRun); i < b; ++i)
           each(i);
+      }
     }
   };
   for (std::size_t k = 0; k < nw; ++k) {
