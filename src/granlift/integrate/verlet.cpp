@@ -6,19 +6,19 @@
 namespace granlift {
 
 namespace {
+// How far ahead the drift fetches the grain arrays and loads it streams: the drift inside the
+// pair pass is the first to touch a block's grains in a step, and the hardware prefetcher
+// alone does not keep up with its fifteen or so streams once they live in memory.
+constexpr std::size_t kPrefetchGrains = 32;
+
 // Forces and torque of grain i as the kick reads them: from the particle store, or from the
-// summed loads.
-// `prefetch(i, n)` asks for what grain i + kPrefetchGrains will need (drift_rows).
+// summed loads; `prefetch(i, n)` asks for what grain i + kPrefetchGrains will need.
 struct FromStore {
   const Particles &p;
   double f(std::size_t i, int a) const { return a == 0 ? p.fx[i] : a == 1 ? p.fy[i] : p.fz[i]; }
   double t(std::size_t i, int a) const { return a == 0 ? p.tx[i] : a == 1 ? p.ty[i] : p.tz[i]; }
   void prefetch(std::size_t, std::size_t) const {} // the first step and after a look only
 };
-// How far ahead the drift fetches the grain arrays and loads it streams: the drift inside the
-// pair pass is the first to touch a block's grains in a step, and the hardware prefetcher
-// alone does not keep up with its fifteen streams once they live in memory.
-constexpr std::size_t kPrefetchGrains = 32;
 struct FromLoads {
   const GrainLoad *load;
   double f(std::size_t i, int a) const { return load[i].f[a]; }
@@ -115,7 +115,7 @@ template <class F> void for_blocks(std::size_t n, F &&f) {
 }
 
 // kick_drift of rows [i0, i1) after the optional closing kick of the previous step
-// (`closing`).
+// (`closing`); the displacements from ref are measured only if ref_x is given.
 template <class Src>
 DriftStats drift_rows(Particles &p, const std::vector<Group> &groups, double h, double dt,
                       const double *ref_x, const double *ref_y, const double *ref_z,
