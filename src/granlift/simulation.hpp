@@ -192,9 +192,8 @@ private:
   void refresh_particle_kinds();
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
   // Forces of the current positions. In a step (`advance_history`) the springs advance by dt;
-  // with `drift` the pair pass first kicks and drifts each block's grains (see step()).
-  // With `drift`, the pass kicks and drifts each block first, and with `measure` it also
-  // measures the displacements since the list's build (block_drift_).
+  // with `drift` the pair pass first kicks and drifts each block's grains (see step()), and with
+  // `measure` also measures their displacements since the list's build (block_drift_).
   void compute_forces(bool advance_history, bool drift = false, bool measure = true);
   template <class F> void with_coefficients(F &&f);
 
