@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <random>
 
 #include "granlift/forces/pair_forces_kernel.hpp"
@@ -162,7 +163,13 @@ TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
 
 TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
   for (bool long_x : {false, true}) {
-    const Cloud c(true, true, long_x);
+    Cloud c(true, true, long_x);
+    if (long_x) {
+      // Besides the pairs across the periodic boundary, one pair of the first block reaching
+      // far ahead (to a row the pass reaches late): deferred too, its j must be started first.
+      c.list.j[c.list.offset[5]] = std::uint32_t(c.p.size() * 3 / 4);
+      c.list.make_blocks();
+    }
     const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                    c.table.count()};
     std::vector<Particles> results;
@@ -176,20 +183,33 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       // pair (added after the blocks) are finished twice.
       std::vector<int> started(p.size(), 0), finished(p.size(), 0);
       std::vector<GrainLoad> at_finish(p.size());
+      // When each row was started and each row first finished, in one sequence over threads.
+      std::atomic<int> clock{0};
+      std::vector<int> started_at(p.size(), -1), first_finished_at(p.size(), -1);
       const std::int64_t touching = pair_forces(
           p, list, coef, 1e-5, scratch,
           BlockHooks{[&](std::size_t i0, std::size_t i1, std::size_t) {
+                       const int now = clock++;
                        for (std::size_t i = i0; i < i1; ++i) {
                          scratch.load[i] = {}; // no bodies, no gravity
                          ++started[i];
+                         started_at[i] = now;
                        }
                      },
                      [&](std::size_t i0, std::size_t i1, std::size_t) {
+                       const int now = clock++;
                        for (std::size_t i = i0; i < i1; ++i) {
                          at_finish[i] = scratch.load[i];
-                         ++finished[i];
+                         if (finished[i]++ == 0)
+                           first_finished_at[i] = now;
                        }
                      }});
+      // A pair is computed between its row's start and first finish: the other grain's rows
+      // were started before that finish (for a deferred pair's j, before the pass).
+      for (std::size_t q = 0; q < list.size(); ++q)
+        ASSERT_LT(started_at[list.j[q]], first_finished_at[list.i[q]])
+            << "pair " << q << ": row " << list.j[q] << " started after row " << list.i[q]
+            << " was finished";
       const auto &b = list.blocks;
       std::vector<int> expected(p.size(), 1);
       for (std::uint32_t q : list.deferred) {

@@ -78,9 +78,10 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // in an order fixed by the list alone (a first block's rows get their own block's pairs, then
 // the previous block's): the same bits for any thread count or schedule. Each block's rows are
 // reached again by the next block to run while they are in cache. `hooks.start` runs for each
-// block before any pair reaches its rows, `hooks.finish` (if set) once all its pairs are in (a
-// block holding the j of a deferred pair is finished once more after the deferred pairs: its
-// last finish sees its final loads).
+// block before any pair reaches its rows (for the blocks holding a deferred pair's j, before
+// the threads start: a block of another segment reads them), `hooks.finish` (if set) once all
+// its pairs are in (a block holding the j of a deferred pair is finished once more after the
+// deferred pairs: its last finish sees its final loads).
 // `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j only
 // inside the window [lo, hi); the list must then hold the forces of the others) and returns how
 // many touch. Then the deferred pairs, in order; the totals stay in `load`.
@@ -99,8 +100,18 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
       touching += piece(q0, std::min(end, q0 + kPairPiece), lo, hi);
     return touching;
   };
-  const auto start_block = [&](std::size_t b) {
+  // The blocks holding a deferred pair's j are read by a block of another segment (across the
+  // periodic boundary of the slowest axis, or any pair reaching out of its window) at no fixed
+  // time: they are started before the threads, the others when the pass reaches them.
+  const auto early = [&](std::size_t b) {
+    return std::binary_search(list.deferred_blocks.begin(), list.deferred_blocks.end(),
+                              std::uint32_t(b));
+  };
+  for (const std::uint32_t b : list.deferred_blocks)
     hooks.start(list.blocks[b], list.blocks[b + 1], b);
+  const auto start_block = [&](std::size_t b) {
+    if (!early(b))
+      hooks.start(list.blocks[b], list.blocks[b + 1], b);
   };
   const auto finish_block = [&](std::size_t b) {
     if (hooks.finish)
