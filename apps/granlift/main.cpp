@@ -293,15 +293,17 @@ int main(int argc, char **argv) {
   std::int64_t bench_steps = 20000;
   bool record = false, profile = false;
   std::string state;
-  bench->add_option("--steps", bench_steps, "steps to run")->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
+  bench->add_option("--steps", bench_steps, "steps to run")
+      ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
   bench->add_option("--threads", threads, "OpenMP threads");
   bench->add_option("--state", state, "state CSV (default: ../shared/bench/bed-16128.csv)");
   bench->add_flag("--record", record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", profile, "print the time spent in each stage");
   bool scale = false;
-  auto *scale_flag = bench->add_flag("--scale", scale,
-                  "run the bed tiled and cut from ~2,000 to ~200,000 grains; each size runs at least "
-                  "--steps steps and as many particle-steps as the whole bed in --steps");
+  auto *scale_flag = bench->add_flag(
+      "--scale", scale,
+      "run the bed tiled and cut from ~2,000 to ~200,000 grains; each size runs at least --steps "
+      "steps and as many particle-steps as the whole bed in --steps");
   int rounds = 1;
   bench->add_option("--rounds", rounds,
                     "with --scale: run every size this many times, the sizes in turn, and "

@@ -11,7 +11,7 @@
 namespace granlift {
 
 // Most segments of the pair pass (PairList::segments): more threads than this share nothing
-// more of it. Fewer segments leave fewer blocks for the pass's second phase (see there).
+// more of it.
 inline constexpr std::size_t kMaxSegments = 16;
 
 struct PairList {
@@ -28,11 +28,13 @@ struct PairList {
   // (across the periodic boundary of the slowest axis) are listed in `deferred` (ascending):
   // the pass adds them to j after the blocks, in that order. blocks.front() = 0, back() = rows.
   std::vector<std::uint32_t> blocks, deferred;
-  // The blocks holding the j of a deferred pair, ascending.
+  // The blocks holding the j of a deferred pair, ascending: the pass starts them before the
+  // threads (blocks of other segments read their grains) and finishes them again at the end.
   std::vector<std::uint32_t> deferred_blocks;
   // Runs of consecutive blocks for the threads: segment s is blocks [segments[s],
-  // segments[s+1]), at least two of them, so that the last blocks of two segments never write
-  // the same grain. Derived from the block count alone (not the thread count).
+  // segments[s+1]), at least two of them (when there are two segments or more), so that the
+  // last blocks of two segments never write the same grain. Derived from the block count alone
+  // (not the thread count).
   std::vector<std::uint32_t> segments;
 
   // Tangential spring of each pair: displacement of i relative to j [m].
