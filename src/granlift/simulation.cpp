@@ -263,7 +263,8 @@ void Simulation::step() {
   const double dt = setup_.dt, h = 0.5 * dt, half_skin = 0.5 * setup_.skin;
   // The list holds every pair closer than r_i + r_j + skin at its build: valid while no grain
   // has moved more than skin/2. This step drifts each grain by dt |v| with v = v_last + dt a
-  // (the pending closing half-kick and the opening one), so the largest displacement grows by
+  // (the pending closing half-kick and the opening one; an imposed velocity is the one of the
+  // last drift, since groups() settles before any change), so the largest displacement grows by
   // at most dt (|v_last| + dt |a|) at the fastest and most accelerated grains: `grow`, added to
   // moved_bound_ (with room for rounding). Where that bound leaves the list valid, the pair pass
   // kicks and drifts each block of grains just before its pairs reach them (one pass over the

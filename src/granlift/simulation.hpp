@@ -83,7 +83,10 @@ public:
   }
   std::size_t particle_count() const { return p_.size(); }  // without settling
   const SimulationSetup &setup() const { return setup_; }
-  // Groups may be changed between steps (switch gravity off, set the drive velocity).
+  // Groups may be changed between steps (switch gravity off, set the drive velocity). Call it
+  // anew for each change: a reference kept across steps bypasses the settling, and both the
+  // pending half-kick and step()'s bound on the drift (imposed velocities unchanged since the
+  // last drift) assume the groups of their step.
   std::vector<Group> &groups() {
     settle();  // the pending kick uses the groups of its step
     return setup_.groups;
