@@ -144,7 +144,9 @@ double peak_rss_bytes() {
 // The scaling curve: the same bed cut in z and tiled in x, y, from about 2,000 to 200,000
 // grains; cost per particle-step should stay flat. With several rounds every size runs once per
 // round, the sizes in turn (so that a slow stretch of a noisy machine falls on all of them), and
-// the table gives each size's median; peak RSS is that of the first round.
+// the table gives each size's median; peak RSS is that of the first round. Contacts per particle
+// (mean over the run) show how much contact work a particle-step holds: the shallow cut beds,
+// lightly confined and dragged by the bottom, loosen and keep fewer contacts than the full bed.
 int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool profile) {
   struct Size {
     int tx, ty;
@@ -158,7 +160,7 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
   struct Timing {
     std::size_t particles = 0;
     std::int64_t steps = 0;
-    double rss_per_particle = 0;
+    double rss_per_particle = 0, contacts_per_particle = 0;
     std::vector<double> total, pairs, bodies, integrate, rebuild;
   };
   std::array<Timing, kSizes> timing;
@@ -179,6 +181,7 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
       tm.particles = r.particles;
       tm.steps = r.steps;
       if (round == 1) tm.rss_per_particle = peak_rss_bytes() / double(r.particles);
+      tm.contacts_per_particle = r.contacts_per_particle;
       tm.total.push_back(1e9 / r.particle_steps_per_s);
       tm.pairs.push_back((t.pair_forces - t0.pair_forces) * per);
       tm.bodies.push_back((t.bodies - t0.bodies) * per);
@@ -193,8 +196,8 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
     const std::size_t m = v.size() / 2;
     return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
   };
-  fmt::print("{:>9} {:>7} {:>16} {:>14} {:>15} {:>15}", "particles", "steps", "particle-steps/s",
-             "ns/particle-step", "(range)", "peak RSS B/part");
+  fmt::print("{:>9} {:>7} {:>16} {:>14} {:>15} {:>15} {:>13}", "particles", "steps",
+             "particle-steps/s", "ns/particle-step", "(range)", "peak RSS B/part", "contacts/part");
   if (profile)  // the same split as bench --profile, in ns per particle-step
     fmt::print(" {:>7} {:>7} {:>7} {:>7}", "pairs", "bodies", "integr", "rebuild");
   fmt::print("\n");
@@ -204,8 +207,9 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
     const auto [mn, mx] = std::minmax_element(tm.total.begin(), tm.total.end());
     lo = lo == 0 ? ns : std::min(lo, ns);
     hi = std::max(hi, ns);
-    fmt::print("{:>9} {:>7} {:>16.4g} {:>14.1f} {:>15} {:>15.0f}", tm.particles, tm.steps,
-               1e9 / ns, ns, fmt::format("{:.1f}-{:.1f}", *mn, *mx), tm.rss_per_particle);
+    fmt::print("{:>9} {:>7} {:>16.4g} {:>14.1f} {:>15} {:>15.0f} {:>13.2f}", tm.particles,
+               tm.steps, 1e9 / ns, ns, fmt::format("{:.1f}-{:.1f}", *mn, *mx),
+               tm.rss_per_particle, tm.contacts_per_particle);
     if (profile)
       fmt::print(" {:>7.1f} {:>7.1f} {:>7.1f} {:>7.1f}", median(tm.pairs), median(tm.bodies),
                  median(tm.integrate), median(tm.rebuild));
@@ -213,6 +217,7 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
   }
   fmt::print("largest / smallest cost per particle-step: {:.2f}{}\n", hi / lo,
              rounds > 1 ? fmt::format(" (medians of {} rounds)", rounds) : "");
+
   return 0;
 }
 

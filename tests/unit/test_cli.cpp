@@ -238,4 +238,35 @@ TEST_F(CliTest, CheckPrintsTableOne) {
     EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
 }
 
+// `bench --scale`: a row per size from about 2,000 to 194,000 grains, each with its cost and its
+// mean contacts per grain (a bed of spheres: between 0 and 12; the full-depth beds hold about 5),
+// then the ratio of the largest to the smallest cost.
+TEST_F(CliTest, BenchScaleGivesEverySizeWithItsContacts) {
+  const Result r = run_granlift("bench --scale --steps 1 --threads 1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream lines(r.output);
+  std::string line;
+  std::vector<long> sizes;
+  bool ratio = false;
+  while (std::getline(lines, line)) {
+    std::istringstream row(line);
+    long particles = 0, steps = 0;
+    double rate = 0, ns = 0, rss = 0, contacts = -1;
+    std::string range;
+    if (row >> particles >> steps >> rate >> ns >> range >> rss >> contacts) {
+      sizes.push_back(particles);
+      EXPECT_GT(ns, 0.0) << line;
+      EXPECT_GT(contacts, 0.0) << line;
+      EXPECT_LT(contacts, 12.0) << line;
+      if (particles >= 16128)
+        EXPECT_NEAR(contacts, 5.0, 0.5) << line;
+    }
+    ratio |= line.find("largest / smallest cost per particle-step") != std::string::npos;
+  }
+  ASSERT_EQ(sizes.size(), 8u) << r.output;
+  EXPECT_LT(sizes.front(), 2500);
+  EXPECT_GT(sizes.back(), 190000);
+  EXPECT_TRUE(ratio) << r.output;
+}
+
 } // namespace
