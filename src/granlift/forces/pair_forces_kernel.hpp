@@ -2,6 +2,9 @@
 // The pair pass, instantiated once per instruction set (pair_forces.cpp for the baseline,
 // pair_forces_avx512.cpp compiled for x86-64-v4). Include only from those files and tests.
 #include <algorithm>
+#include <array>
+#include <atomic>
+#include <thread>
 
 #include <omp.h>
 
@@ -73,8 +76,8 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // rows [blocks[k], blocks[k+2]). The segments (runs of at least two blocks) are shared out to
 // the threads in contiguous runs. A segment runs its blocks in order but the last; its last
 // block (which also writes the first rows of the next segment) runs once the next segment's
-// first block has: right after it when the same thread owns both segments, after a barrier
-// when not (no two last blocks touch the same grain). Each grain so receives its pair forces
+// first block has: right after it when the same thread owns both segments, else once the
+// other thread says so (a flag per segment; no two last blocks touch the same grain). Each grain so receives its pair forces
 // in an order fixed by the list alone (a first block's rows get their own block's pairs, then
 // the previous block's): the same bits for any thread count or schedule. Each block's rows are
 // reached again by the next block to run while they are in cache. `hooks.start` runs for each
@@ -129,6 +132,9 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
       finish_block(k1);
     return touching;
   };
+  // Whether each segment's first block has run (its owner sets it, the previous segment's
+  // owner waits for it before that segment's last block).
+  std::array<std::atomic<bool>, kMaxSegments> first_ran{};
   std::int64_t contacts = 0;
 #pragma omp parallel reduction(+ : contacts)
   {
@@ -145,6 +151,8 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
       for (std::size_t k = k0; k + 1 < k1; ++k) {
         start_block(k + 1);
         contacts += run_block(k);
+        if (k == k0)
+          first_ran[s].store(true, std::memory_order_release);
         // Block k has had its pairs and the block before's (a segment's first block gets the
         // previous segment's last block in run_last; block 0 has none before it).
         if (k > k0 || k == 0)
@@ -155,10 +163,14 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
           contacts += run_last(s - 1);
       }
     }
-    // The last block of the thread's last segment writes the first rows of the next thread's.
-#pragma omp barrier
-    if (sb > sa)
+    // The last block of the thread's last segment writes the first rows of the next thread's:
+    // it runs once that thread has run its first block (its first work: seldom a wait).
+    if (sb > sa) {
+      if (sb < ns)
+        while (!first_ran[sb].load(std::memory_order_acquire))
+          std::this_thread::yield();
       contacts += run_last(sb - 1);
+    }
   }
   add_deferred_pairs(load.data(), p.radius.data(), list);
   // The blocks holding a deferred pair's j are finished again, now with everything in.
