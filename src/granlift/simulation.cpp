@@ -136,6 +136,7 @@ void Simulation::refresh_particle_kinds() {
 
 void Simulation::add_particles(const Particles &more) {
   settle();
+  fusable_ = false;
   check_particles(more);
   for (std::size_t k = 0; k < more.size(); ++k)
     if (index_of_or_none(more.id[k]))
@@ -150,6 +151,7 @@ void Simulation::add_particles(const Particles &more) {
 
 void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
   settle();
+  fusable_ = false;
   if (ids.empty()) return;
   const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
   std::vector<char> drop(p_.size(), 0);
@@ -172,6 +174,7 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
 
 void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
   settle();
+  fusable_ = false;
   setup_.cylinder = cylinder;
   bodies_.has_cylinder = cylinder.has_value();
   if (cylinder) bodies_.cylinder = *cylinder;
@@ -185,6 +188,7 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
 
 void Simulation::particles_changed() {
   settle();
+  fusable_ = false;
   check_particles(p_);
   refresh_particle_kinds();
   rebuild();
@@ -222,10 +226,16 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
     hooks.start = [&](std::size_t i0, std::size_t i1, std::size_t block) {
       const bool timed = omp_get_thread_num() == 0;
       const double t0 = timed ? omp_get_wtime() : 0.0;
+      // The last step's closing half-kick with this one's opening half, or, if someone looked
+      // at the state in between (settle: the closing kick is done), the opening half alone.
+      const double *rx = measure ? ref_x_.data() : nullptr;
       if (drift)
-        block_drift_[block] = kick_kick_drift_rows(
-            p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, measure ? ref_x_.data() : nullptr,
-            ref_y_.data(), ref_z_.data(), scratch_.load.data(), i0, i1);
+        block_drift_[block] =
+            kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
+                                                 ref_y_.data(), ref_z_.data(),
+                                                 scratch_.load.data(), i0, i1)
+                          : kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
+                                            ref_y_.data(), ref_z_.data(), i0, i1);
       const double t1 = timed ? omp_get_wtime() : 0.0;
       body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
                 history_dt, scratch_.load.data(), i0, i1, block_forces_[block]);
@@ -268,14 +278,16 @@ void Simulation::step() {
   // at most dt (|v_last| + dt |a|) at the fastest and most accelerated grains: `grow`, added to
   // moved_bound_ (with room for rounding). Where that bound leaves the list valid, the pair pass
   // kicks and drifts each block of grains just before its pairs reach them (one pass over the
-  // grains instead of two); otherwise (the first step, a step after someone looked at the
-  // state, the step before a rebuild) the whole drift comes first, then the exact test.
+  // grains instead of two); otherwise (the first step, a step after a change of the grains,
+  // groups or bodies, the step before a rebuild) the whole drift comes first, then the exact
+  // test. A look at the state in between (settle) keeps the bound: the next step's drift then
+  // does the opening half-kick alone.
   // A drifting step measures the exact displacements only every measure_every_ steps and
   // whenever the bound might not let the next step drift (reading the reference positions is a
   // stream of its own). Every path gives the same bits and rebuilds at the same steps.
   const double grow = dt * (std::sqrt(last_drift_.speed2) + dt * std::sqrt(last_accel2_));
   const auto within = [&](double moved) { return moved * (1.0 + 1e-9) < half_skin; };
-  const bool fuse = fuse_drift_ && kick_pending_ && within(moved_bound_ + grow);
+  const bool fuse = fuse_drift_ && fusable_ && within(moved_bound_ + grow);
   if (fuse) {
     const bool measure = unmeasured_ + 1 >= measure_every_ || !within(moved_bound_ + 2.0 * grow);
     compute_forces(true, true, measure);
@@ -309,6 +321,7 @@ void Simulation::step() {
     compute_forces(true);
   }
   kick_pending_ = true;  // the closing half-kick: settle() or the next step
+  fusable_ = true;
   ++step_;
 }
 
@@ -318,6 +331,7 @@ void Simulation::run(std::int64_t steps) {
 
 void Simulation::rebuild() {
   settle();
+  fusable_ = false;
   rebuild_with(save_history(list_, p_.id.data()));
 }
 

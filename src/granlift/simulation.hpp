@@ -82,6 +82,12 @@ public:
     return p_;
   }
   std::size_t particle_count() const { return p_.size(); }  // without settling
+  // The grains' positions and radii, without settling (the pending half-kick changes only
+  // velocities and forces): for samplers that need no more, so that their looks cost nothing.
+  struct Positions {
+    const std::vector<double> &x, &y, &z, &radius;
+  };
+  Positions positions() const { return {p_.x, p_.y, p_.z, p_.radius}; }
   const SimulationSetup &setup() const { return setup_; }
   // Groups may be changed between steps (switch gravity off, set the drive velocity). Call it
   // anew for each change: a reference kept across steps bypasses the settling, and both the
@@ -89,6 +95,7 @@ public:
   // last drift) assume the groups of their step.
   std::vector<Group> &groups() {
     settle();  // the pending kick uses the groups of its step
+    fusable_ = false;
     return setup_.groups;
   }
   // Wall velocities may be changed between steps (start the drive).
@@ -136,6 +143,7 @@ public:
   // afterwards (it re-derives species and cells, rebuilds and recomputes forces).
   Particles &edit_particles() {
     settle();
+    fusable_ = false;
     return p_;
   }
   void particles_changed();
@@ -206,6 +214,9 @@ private:
 
   mutable Particles p_;  // mutable: settle() completes a pending kick in const accessors
   mutable bool kick_pending_ = false;
+  // Whether the last step's drift and forces bound the next drift (step()): false before the
+  // first step and after any change of the grains, groups or bodies; a look keeps it.
+  bool fusable_ = false;
   Bodies bodies_;
   std::vector<BodyHistory> body_hist_;
   SpeciesTable species_;

@@ -43,6 +43,13 @@ TEST(StepObservers, LookingBetweenStepsLeavesTheTrajectoryBitwiseTheSame) {
       EXPECT_FALSE(watched.find_blow_up(0.1));
     if (k % 17 == 0)
       seen += double(watched.state().particles.size());
+    if (k % 19 == 0) {
+      // The positions without settling are those of the settled state: settling moves no grain.
+      const std::vector<double> z = watched.positions().z;
+      EXPECT_EQ(z, watched.particles().z) << "step " << k;
+    }
+    if (k % 5 == 0)
+      seen += watched.positions().x[1];
     if (k == kChange) {
       // One twin has settled just before (a look), the other settles inside groups(): the
       // closing half-kick of this step must use this step's motion in both.
@@ -53,6 +60,9 @@ TEST(StepObservers, LookingBetweenStepsLeavesTheTrajectoryBitwiseTheSame) {
     }
   }
   EXPECT_TRUE(std::isfinite(seen));
+  // Nor what a step costs: the steps after a look drift inside the pair pass as the others do.
+  EXPECT_EQ(watched.fused_steps(), quiet.fused_steps());
+  EXPECT_GT(quiet.fused_steps(), kSteps / 2);
   EXPECT_TRUE(test::bitwise_equal(test::state_by_id(quiet), test::state_by_id(watched)));
   EXPECT_TRUE(test::bitwise_equal(quiet.wall_force(0), watched.wall_force(0)));
   EXPECT_TRUE(test::bitwise_equal(quiet.cylinder_force(), watched.cylinder_force()));

@@ -17,7 +17,11 @@ struct FromStore {
   const Particles &p;
   double f(std::size_t i, int a) const { return a == 0 ? p.fx[i] : a == 1 ? p.fy[i] : p.fz[i]; }
   double t(std::size_t i, int a) const { return a == 0 ? p.tx[i] : a == 1 ? p.ty[i] : p.tz[i]; }
-  void prefetch(std::size_t, std::size_t) const {} // the first step and after a look only
+  void prefetch(std::size_t i, std::size_t n) const {
+    if (i % 8 == 0)
+      for (const std::vector<double> *a : {&p.fx, &p.fy, &p.fz, &p.tx, &p.ty, &p.tz})
+        __builtin_prefetch(a->data() + std::min(i + kPrefetchGrains, n - 1), 0);
+  }
 };
 struct FromLoads {
   const GrainLoad *load;
@@ -172,6 +176,12 @@ DriftStats kick_kick_drift(Particles &p, const std::vector<Group> &groups, doubl
                            const double *ref_x, const double *ref_y, const double *ref_z,
                            const std::vector<GrainLoad> &load) {
   return drift_pass(p, groups, h, dt, ref_x, ref_y, ref_z, FromLoads{load.data()}, true);
+}
+
+DriftStats kick_drift_rows(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                           const double *ref_x, const double *ref_y, const double *ref_z,
+                           std::size_t i0, std::size_t i1) {
+  return drift_rows(p, groups, h, dt, ref_x, ref_y, ref_z, FromStore{p}, false, i0, i1);
 }
 
 DriftStats kick_kick_drift_rows(Particles &p, const std::vector<Group> &groups, double h,

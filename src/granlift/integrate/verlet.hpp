@@ -28,6 +28,12 @@ DriftStats kick_drift(Particles &p, const std::vector<Group> &groups, double h, 
 DriftStats kick_kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,
                            const double *ref_x, const double *ref_y, const double *ref_z,
                            const std::vector<GrainLoad> &load);
+// kick_drift of rows [i0, i1) alone (a step after a look at the state: the closing kick is
+// done), the same bits as kick_drift on those rows. With ref_x null the displacements are not
+// measured (moved2 stays 0).
+DriftStats kick_drift_rows(Particles &p, const std::vector<Group> &groups, double h, double dt,
+                           const double *ref_x, const double *ref_y, const double *ref_z,
+                           std::size_t i0, std::size_t i1);
 // kick_kick_drift of rows [i0, i1) alone (a step that drifts its grains inside the pair pass):
 // the same operations on each grain, so the same bits. With ref_x null the displacements are
 // not measured (moved2 stays 0).

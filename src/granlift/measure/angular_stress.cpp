@@ -115,7 +115,7 @@ void AngularStress::sample(const Simulation &sim) {
     throw std::logic_error("angular stress: the simulation has no cylinder");
   const Box &box = sim.setup().box;
   begin(box.length(1), 2.0 * cyl->radius);
-  const Particles &p = sim.particles();
+  const Simulation::Positions p = sim.positions();
   sim.for_each_body_contact(sim.cylinder_body(), [&](std::size_t i, const double *on_grain) {
     const double theta = angle_of(box.min_image(0, p.x[i] - cyl->cx), p.z[i] - cyl->cz);
     const double on_cylinder[3] = {-on_grain[0], -on_grain[1], -on_grain[2]};
