@@ -135,8 +135,7 @@ void Simulation::refresh_particle_kinds() {
 }
 
 void Simulation::add_particles(const Particles &more) {
-  settle();
-  fusable_ = false;
+  before_change();
   check_particles(more);
   for (std::size_t k = 0; k < more.size(); ++k)
     if (index_of_or_none(more.id[k]))
@@ -150,8 +149,7 @@ void Simulation::add_particles(const Particles &more) {
 }
 
 void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
-  settle();
-  fusable_ = false;
+  before_change();
   if (ids.empty()) return;
   const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
   std::vector<char> drop(p_.size(), 0);
@@ -173,8 +171,7 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
 }
 
 void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
-  settle();
-  fusable_ = false;
+  before_change();
   setup_.cylinder = cylinder;
   bodies_.has_cylinder = cylinder.has_value();
   if (cylinder) bodies_.cylinder = *cylinder;
@@ -187,8 +184,7 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
 }
 
 void Simulation::particles_changed() {
-  settle();
-  fusable_ = false;
+  before_change();
   check_particles(p_);
   refresh_particle_kinds();
   rebuild();
@@ -330,8 +326,7 @@ void Simulation::run(std::int64_t steps) {
 }
 
 void Simulation::rebuild() {
-  settle();
-  fusable_ = false;
+  before_change();
   rebuild_with(save_history(list_, p_.id.data()));
 }
 

@@ -94,8 +94,7 @@ public:
   // pending half-kick and step()'s bound on the drift (imposed velocities unchanged since the
   // last drift) assume the groups of their step.
   std::vector<Group> &groups() {
-    settle();  // the pending kick uses the groups of its step
-    fusable_ = false;
+    before_change();  // the pending kick uses the groups of its step
     return setup_.groups;
   }
   // Wall velocities may be changed between steps (start the drive).
@@ -142,8 +141,7 @@ public:
   // Direct access for edits of velocities, groups, positions, sizes; call particles_changed()
   // afterwards (it re-derives species and cells, rebuilds and recomputes forces).
   Particles &edit_particles() {
-    settle();
-    fusable_ = false;
+    before_change();
     return p_;
   }
   void particles_changed();
@@ -211,6 +209,12 @@ private:
   SimulationSetup setup_;
   // The closing half-kick of the last step, if not done yet (see particles()).
   void settle() const;
+  // Before a change of the grains, groups or bodies: settle, and let the next step not trust
+  // the last drift's bound (step()).
+  void before_change() {
+    settle();
+    fusable_ = false;
+  }
 
   mutable Particles p_;  // mutable: settle() completes a pending kick in const accessors
   mutable bool kick_pending_ = false;

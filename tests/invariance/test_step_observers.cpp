@@ -121,8 +121,8 @@ TEST(StepObservers, DriftingInsideThePairPassChangesNothing) {
   EXPECT_GT(fused.rebuilds(), 5);
   EXPECT_EQ(apart.fused_steps(), 0);
   EXPECT_GT(fused.fused_steps(), kSteps * 3 / 4);
-  // The first step (no pending kick) and every step that rebuilds drift first (rebuilds()
-  // counts the build at construction too).
+  // The first step (no last drift to bound the next one) and every step that rebuilds drift
+  // first (rebuilds() counts the build at construction too).
   EXPECT_LE(measured.fused_steps(), kSteps - 1 - (measured.rebuilds() - 1));
   // The looser bound between measurements costs few steps apart (here at most one a rebuild).
   EXPECT_LE(fused.fused_steps(), measured.fused_steps());

@@ -123,8 +123,7 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
 // Blocks: the pairs of block k name only rows of blocks k and k+1 (or are deferred). Segments:
 // runs of at least two blocks, so that neither the segments' inner blocks (run in parallel) nor
 // their last blocks (run once the next segment's first block has, which may be another
-// thread's) ever
-// write one grain from two threads.
+// thread's) ever write one grain from two threads.
 TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
   for (auto [sorted, long_x] : {std::pair{true, false}, {false, false}, {true, true}}) {
     const Cloud c(false, sorted, long_x);

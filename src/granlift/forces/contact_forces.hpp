@@ -221,6 +221,7 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
   // that the hardware prefetcher does not foresee; fetched together, they arrive together
   // instead of one after the other.
   constexpr std::size_t kBodyRun = 32, kRunGroup = 64;
+  static_assert(kRunGroup <= 64, "one bit of `visit` per run of the group");
   const auto runs = [&](std::size_t k, auto &&reaches, auto &&each) {
     const std::uint8_t *kz = body_hist[k].known_zero.data();
     const auto hist = body_hist[k].arrays();

@@ -77,9 +77,10 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // the threads in contiguous runs. A segment runs its blocks in order but the last; its last
 // block (which also writes the first rows of the next segment) runs once the next segment's
 // first block has: right after it when the same thread owns both segments, else once the
-// other thread says so (a flag per segment; no two last blocks touch the same grain). Each grain so receives its pair forces
-// in an order fixed by the list alone (a first block's rows get their own block's pairs, then
-// the previous block's): the same bits for any thread count or schedule. Each block's rows are
+// other thread says so (a flag per segment; no two last blocks touch the same grain). Each
+// grain so receives its pair forces in an order fixed by the list alone (a first block's rows
+// get their own block's pairs, then the previous block's): the same bits for any thread count
+// or schedule. Each block's rows are
 // reached again by the next block to run while they are in cache. `hooks.start` runs for each
 // block before any pair reaches its rows (for the blocks holding a deferred pair's j, before
 // the threads start: a block of another segment reads them), `hooks.finish` (if set) once all
