@@ -309,7 +309,7 @@ void Simulation::step() {
       kick_pending_ = false;
     }
     if (last_drift_.moved2 > half_skin * half_skin) {
-      rebuild_with(save_history(list_, p_.id.data()));
+      rebuild_same_grains();
       last_drift_.moved2 = 0.0;  // the list's reference positions are the current ones
     }
     moved_bound_ = std::sqrt(last_drift_.moved2);
@@ -327,11 +327,23 @@ void Simulation::run(std::int64_t steps) {
 
 void Simulation::rebuild() {
   before_change();
-  rebuild_with(save_history(list_, p_.id.data()));
+  rebuild_same_grains();
 }
 
 void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
   Timer t{times_.rebuild};
+  sort_and_list();
+  restore_history(list_, p_.id.data(), saved);
+}
+
+void Simulation::rebuild_same_grains() {
+  Timer t{times_.rebuild};
+  const RowSprings saved = save_row_springs(list_);
+  const std::vector<std::uint32_t> new_row = sort_and_list();
+  restore_row_springs(list_, saved, new_row.data());
+}
+
+std::vector<std::uint32_t> Simulation::sort_and_list() {
   for (auto &h : body_hist_) h.known_zero.clear();  // the grains are about to be reordered
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -339,6 +351,8 @@ void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
     p_.y[i] = setup_.box.wrap(1, p_.y[i]);
   }
   cells_.build(grid_, p_.x.data(), p_.y.data(), p_.z.data(), n);
+  std::vector<std::uint32_t> new_row(n);
+  for (std::size_t k = 0; k < n; ++k) new_row[k] = std::uint32_t(k);
   if (setup_.spatial_sort) {
     p_.permute(cells_.order);
     std::vector<double> scratch(n);
@@ -348,18 +362,21 @@ void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
         a->swap(scratch);
       }
     std::vector<std::uint32_t> cell(n);
-    for (std::size_t k = 0; k < n; ++k) cell[k] = cells_.cell[cells_.order[k]];
+    for (std::size_t k = 0; k < n; ++k) {
+      cell[k] = cells_.cell[cells_.order[k]];
+      new_row[cells_.order[k]] = std::uint32_t(k);
+    }
     cells_.cell.swap(cell);
     for (std::size_t k = 0; k < n; ++k) cells_.order[k] = std::uint32_t(k);
     index_valid_ = false;
   }
   list_.build(setup_.box, grid_, cells_, p_.x.data(), p_.y.data(), p_.z.data(),
               p_.radius.data(), n, setup_.skin);
-  restore_history(list_, p_.id.data(), saved);
   ref_x_ = p_.x;
   ref_y_ = p_.y;
   ref_z_ = p_.z;
   ++rebuilds_;
+  return new_row;
 }
 
 std::array<double, 3> Simulation::cylinder_force() const {

@@ -196,7 +196,13 @@ public:
   std::size_t cylinder_body() const { return setup_.walls.size(); }
 
 private:
+  // Rebuild the list after a change of the particle set, its springs found by id from `saved`.
   void rebuild_with(const std::vector<HistoryEntry> &saved);
+  // Rebuild the list for the same grains (the skin test, rebuild()), keeping their springs.
+  void rebuild_same_grains();
+  // Wrap, sort and list the grains (the rebuilds' common part; springs zero): returns the new
+  // row of each old row.
+  std::vector<std::uint32_t> sort_and_list();
   void check_particles(const Particles &p) const;
   void refresh_particle_kinds();
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;

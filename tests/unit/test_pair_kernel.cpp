@@ -7,6 +7,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <random>
 
@@ -160,6 +161,107 @@ TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
     if (long_x)
       EXPECT_GT(c.list.deferred.size(), 0u);
   }
+}
+
+// The list holds every pair closer than r_i + r_j + skin (nearest periodic image) once, with
+// the image that gives its separation, and no other pair; on 1 and 2 threads the same list.
+TEST(PairList, HoldsExactlyThePairsWithinTheSkinWhateverTheThreads) {
+  const Cloud c(true, true);
+  const double skin = 1.5e-4, lx = c.box.length(0), ly = c.box.length(1);
+  std::vector<std::vector<std::uint32_t>> expected(c.p.size());
+  std::size_t want = 0;
+  for (std::size_t i = 0; i < c.p.size(); ++i)
+    for (std::size_t j = i + 1; j < c.p.size(); ++j) {
+      double dx = c.p.x[i] - c.p.x[j], dy = c.p.y[i] - c.p.y[j];
+      const double dz = c.p.z[i] - c.p.z[j];
+      dx -= lx * std::round(dx / lx);
+      dy -= ly * std::round(dy / ly);
+      const double cut = c.p.radius[i] + c.p.radius[j] + skin;
+      if (dx * dx + dy * dy + dz * dz < cut * cut)
+        expected[i].push_back(std::uint32_t(j)), ++want;
+    }
+  ASSERT_GT(want, 3000u);
+  ASSERT_EQ(c.list.size(), want);
+  std::vector<std::vector<std::uint32_t>> listed(c.p.size());
+  for (std::size_t i = 0; i < c.p.size(); ++i)
+    for (std::uint32_t q = c.list.offset[i]; q < c.list.offset[i + 1]; ++q) {
+      ASSERT_EQ(c.list.i[q], i) << "pair " << q;
+      const std::uint32_t j = c.list.j[q];
+      const double dx = c.p.x[i] - c.p.x[j] + c.list.shift_x[c.list.image[q]];
+      const double dy = c.p.y[i] - c.p.y[j] + c.list.shift_y[c.list.image[q]];
+      const double dz = c.p.z[i] - c.p.z[j];
+      const double cut = c.p.radius[i] + c.p.radius[j] + skin;
+      ASSERT_LT(dx * dx + dy * dy + dz * dz, cut * cut) << "pair " << q;
+      listed[std::min<std::size_t>(i, j)].push_back(std::uint32_t(std::max<std::size_t>(i, j)));
+    }
+  for (std::size_t i = 0; i < c.p.size(); ++i) {
+    std::sort(listed[i].begin(), listed[i].end());
+    ASSERT_EQ(listed[i], expected[i]) << "grain " << i;
+  }
+  const CellGrid grid = CellGrid::make(c.box, 2.1e-3);
+  CellList cells;
+  cells.build(grid, c.p.x.data(), c.p.y.data(), c.p.z.data(), c.p.size());
+  for (int threads : {1, 2}) {
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    PairList again;
+    again.build(c.box, grid, cells, c.p.x.data(), c.p.y.data(), c.p.z.data(), c.p.radius.data(),
+                c.p.size(), skin);
+    omp_set_num_threads(before);
+    EXPECT_EQ(again.offset, c.list.offset);
+    EXPECT_EQ(again.j, c.list.j);
+    EXPECT_EQ(again.image, c.list.image);
+  }
+}
+
+// A rebuild of the same grains carries the springs by rows (save/restore_row_springs) exactly
+// as by id keys (save/restore_history): after the grains moved, were re-sorted and listed anew,
+// including the pairs now listed the other way round, the pairs new to the list and those whose
+// spring was zero.
+TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
+  Cloud c(false, false);
+  for (std::size_t q = 0; q < c.list.size(); q += 3)
+    c.list.hx[q] = c.list.hy[q] = c.list.hz[q] = 0.0;
+  const std::vector<HistoryEntry> by_id = save_history(c.list, c.p.id.data());
+  const RowSprings by_row = save_row_springs(c.list);
+  ASSERT_EQ(by_row.row.size(), by_id.size());
+  // Move the grains by up to a skin, then sort them by cell, as a rebuild does.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> move(-1.5e-4, 1.5e-4);
+  for (std::size_t i = 0; i < c.p.size(); ++i) {
+    c.p.x[i] = c.box.wrap(0, c.p.x[i] + move(rng));
+    c.p.y[i] = c.box.wrap(1, c.p.y[i] + move(rng));
+    c.p.z[i] = std::clamp(c.p.z[i] + move(rng), 0.0, c.box.hi[2]);
+  }
+  const CellGrid grid = CellGrid::make(c.box, 2.1e-3);
+  CellList cells;
+  cells.build(grid, c.p.x.data(), c.p.y.data(), c.p.z.data(), c.p.size());
+  std::vector<std::uint32_t> new_row(c.p.size());
+  for (std::size_t k = 0; k < c.p.size(); ++k)
+    new_row[cells.order[k]] = std::uint32_t(k);
+  c.p.permute(cells.order);
+  cells.build(grid, c.p.x.data(), c.p.y.data(), c.p.z.data(), c.p.size());
+  PairList ids, rows;
+  for (PairList *l : {&ids, &rows})
+    l->build(c.box, grid, cells, c.p.x.data(), c.p.y.data(), c.p.z.data(), c.p.radius.data(),
+             c.p.size(), 1.5e-4);
+  restore_history(ids, c.p.id.data(), by_id);
+  restore_row_springs(rows, by_row, new_row.data());
+  std::size_t carried = 0, flipped = 0;
+  for (std::size_t q = 0; q < ids.size(); ++q) {
+    ASSERT_EQ(rows.hx[q], ids.hx[q]) << "pair " << q;
+    ASSERT_EQ(rows.hy[q], ids.hy[q]) << "pair " << q;
+    ASSERT_EQ(rows.hz[q], ids.hz[q]) << "pair " << q;
+    if (ids.hx[q] != 0.0) {
+      ++carried;
+      // Listed the other way round from before: the old row of j was the pair's row.
+      const std::int64_t a = c.p.id[ids.i[q]], b = c.p.id[ids.j[q]];
+      flipped += a > b ? 1 : 0;
+    }
+  }
+  EXPECT_GT(carried, by_id.size() / 2) << "most springs are carried";
+  EXPECT_LT(carried, ids.size()) << "some pairs are new or had no spring";
+  EXPECT_GT(flipped, 100u) << "some pairs are listed the other way round";
 }
 
 TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {

@@ -17,42 +17,62 @@ template <class V> void fit(V &v, std::size_t n) {
   v.resize(n);
 }
 
+// The cells of one cell's half stencil that exist (z is not periodic), with the periodic
+// image under which each is seen; computed once for the consecutive grains of one cell.
+struct StencilCells {
+  std::uint32_t cell = ~0u;  // whose stencil this is
+  int count = 0;
+  std::uint32_t index[14];
+  std::uint8_t code[14];
+  double sx[14], sy[14];
+
+  void set(std::uint32_t c, const Box &box, const CellGrid &g) {
+    cell = c;
+    count = 0;
+    int own[3];
+    g.coords(c, own);
+    const double lx = box.length(0), ly = box.length(1);
+    for (const auto &o : g.stencil) {
+      const int nz = own[2] + o[2];
+      if (nz < 0 || nz >= g.n[2])
+        continue;
+      int nx = own[0] + o[0], ny = own[1] + o[1];
+      int kx = 0, ky = 0; // image of the neighbour cell: -1, 0, +1 box lengths
+      if (nx < 0)
+        nx += g.n[0], kx = -1;
+      else if (nx >= g.n[0])
+        nx -= g.n[0], kx = 1;
+      if (ny < 0)
+        ny += g.n[1], ky = -1;
+      else if (ny >= g.n[1])
+        ny -= g.n[1], ky = 1;
+      const int at[3] = {nx, ny, nz};
+      index[count] = g.index(at);
+      code[count] = std::uint8_t((kx + 1) + 3 * (ky + 1));
+      sx[count] = -kx * lx;
+      sy[count] = -ky * ly;
+      ++count;
+    }
+  }
+};
+
 template <class Visit>
-void visit_neighbours(std::uint32_t i, const Box &box, const CellGrid &g, const CellList &cells,
+void visit_neighbours(std::uint32_t i, const StencilCells &st, const CellList &cells,
                       const double *x, const double *y, const double *z, const double *radius,
                       double skin, Visit &&visit) {
-  const std::uint32_t c = cells.cell[i];
-  int own[3];
-  g.coords(c, own);
-  const int cx = own[0], cy = own[1], cz = own[2];
-  const double lx = box.length(0), ly = box.length(1);
-  for (const auto &o : g.stencil) {
-    const int nz = cz + o[2];
-    if (nz < 0 || nz >= g.n[2])
-      continue;
-    int nx = cx + o[0], ny = cy + o[1];
-    int kx = 0, ky = 0; // image of the neighbour cell: -1, 0, +1 box lengths
-    if (nx < 0)
-      nx += g.n[0], kx = -1;
-    else if (nx >= g.n[0])
-      nx -= g.n[0], kx = 1;
-    if (ny < 0)
-      ny += g.n[1], ky = -1;
-    else if (ny >= g.n[1])
-      ny -= g.n[1], ky = 1;
-    const std::uint8_t code = std::uint8_t((kx + 1) + 3 * (ky + 1));
-    const double sx = -kx * lx, sy = -ky * ly;
-    const int at[3] = {nx, ny, nz};
-    const std::uint32_t nc = g.index(at);
-    const bool same = (nc == c);
+  const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
+  for (int k = 0; k < st.count; ++k) {
+    const std::uint32_t nc = st.index[k];
+    const bool same = (nc == st.cell);
+    const double sx = st.sx[k], sy = st.sy[k];
     for (std::uint32_t q = cells.start[nc]; q < cells.start[nc + 1]; ++q) {
       const std::uint32_t jj = cells.order[q];
       if (same && jj <= i)
         continue;
-      const double dx = x[i] - x[jj] + sx, dy = y[i] - y[jj] + sy, dz = z[i] - z[jj];
-      const double cut = radius[i] + radius[jj] + skin;
+      const double dx = xi - x[jj] + sx, dy = yi - y[jj] + sy, dz = zi - z[jj];
+      const double cut = ri + radius[jj] + skin;
       if (dx * dx + dy * dy + dz * dz < cut * cut)
-        visit(jj, code);
+        visit(jj, st.code[k]);
     }
   }
 }
@@ -66,13 +86,35 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
       shift_x[(kx + 1) + 3 * (ky + 1)] = -kx * box.length(0);
       shift_y[(kx + 1) + 3 * (ky + 1)] = -ky * box.length(1);
     }
+  // One visit of each grain's neighbours: each chunk of rows lists its pairs on its own, then
+  // the chunks are copied into place (the same pairs in the same order as row by row).
+  constexpr std::size_t kChunkRows = 256;
+  const std::size_t chunks = (n + kChunkRows - 1) / kChunkRows;
+  std::vector<std::vector<std::uint32_t>> chunk_j(chunks);
+  std::vector<std::vector<std::uint8_t>> chunk_image(chunks);
   offset.assign(n + 1, 0);
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t count = 0;
-    visit_neighbours(std::uint32_t(i), box, grid, cells, x, y, z, radius, skin,
-                     [&](std::uint32_t, std::uint8_t) { ++count; });
-    offset[i + 1] = count;
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::size_t c = 0; c < chunks; ++c) {
+    // Filled here and moved out at the end: the chunks' vectors sit side by side, and two
+    // threads growing neighbouring ones in place would share their cache lines.
+    std::vector<std::uint32_t> cj;
+    std::vector<std::uint8_t> ci;
+    cj.reserve(8 * kChunkRows);
+    ci.reserve(8 * kChunkRows);
+    StencilCells st;
+    for (std::size_t i = c * kChunkRows; i < std::min(n, (c + 1) * kChunkRows); ++i) {
+      const std::size_t before = cj.size();
+      if (cells.cell[i] != st.cell)
+        st.set(cells.cell[i], box, grid);
+      visit_neighbours(std::uint32_t(i), st, cells, x, y, z, radius, skin,
+                       [&](std::uint32_t jj, std::uint8_t code) {
+                         cj.push_back(jj);
+                         ci.push_back(code);
+                       });
+      offset[i + 1] = std::uint32_t(cj.size() - before);
+    }
+    chunk_j[c] = std::move(cj);
+    chunk_image[c] = std::move(ci);
   }
   for (std::size_t i = 0; i < n; ++i)
     offset[i + 1] += offset[i];
@@ -80,16 +122,13 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
   fit(this->i, np);
   fit(j, np);
   fit(image, np);
-#pragma omp parallel for schedule(dynamic, 256)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t p = offset[i];
-    visit_neighbours(std::uint32_t(i), box, grid, cells, x, y, z, radius, skin,
-                     [&](std::uint32_t jj, std::uint8_t code) {
-                       this->i[p] = std::uint32_t(i);
-                       j[p] = jj;
-                       image[p] = code;
-                       ++p;
-                     });
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const std::size_t r0 = c * kChunkRows, r1 = std::min(n, (c + 1) * kChunkRows);
+    std::copy(chunk_j[c].begin(), chunk_j[c].end(), j.begin() + offset[r0]);
+    std::copy(chunk_image[c].begin(), chunk_image[c].end(), image.begin() + offset[r0]);
+    for (std::size_t r = r0; r < r1; ++r)
+      std::fill(this->i.begin() + offset[r], this->i.begin() + offset[r + 1], std::uint32_t(r));
   }
   for (auto *a : {&hx, &hy, &hz, &fx, &fy, &fz, &cx, &cy, &cz}) {
     fit(*a, np);
@@ -203,6 +242,86 @@ void restore_history(PairList &list, const std::int64_t *id,
       list.hx[p] = sign * it->sx;
       list.hy[p] = sign * it->sy;
       list.hz[p] = sign * it->sz;
+    }
+}
+
+RowSprings save_row_springs(const PairList &list) {
+  RowSprings out;
+  const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1;
+  const auto spring = [&](std::size_t p) {
+    return list.hx[p] != 0.0 || list.hy[p] != 0.0 || list.hz[p] != 0.0;
+  };
+  // Counted per chunk of rows, then each chunk fills its own span (the list's order).
+  constexpr std::size_t kChunkRows = 1024;
+  const std::size_t chunks = (n + kChunkRows - 1) / kChunkRows;
+  std::vector<std::size_t> at(chunks + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < chunks; ++c) {
+    std::size_t k = 0;
+    for (std::size_t p = list.offset[c * kChunkRows];
+         p < list.offset[std::min(n, (c + 1) * kChunkRows)]; ++p)
+      k += spring(p) ? 1 : 0;
+    at[c + 1] = k;
+  }
+  for (std::size_t c = 0; c < chunks; ++c)
+    at[c + 1] += at[c];
+  for (auto *a : {&out.row, &out.partner})
+    a->resize(at[chunks]);
+  for (auto *a : {&out.sx, &out.sy, &out.sz})
+    a->resize(at[chunks]);
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < chunks; ++c) {
+    std::size_t k = at[c];
+    for (std::size_t i = c * kChunkRows; i < std::min(n, (c + 1) * kChunkRows); ++i)
+      for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
+        if (!spring(p))
+          continue;
+        out.row[k] = std::uint32_t(i);
+        out.partner[k] = list.j[p];
+        out.sx[k] = list.hx[p];
+        out.sy[k] = list.hy[p];
+        out.sz[k] = list.hz[p];
+        ++k;
+      }
+  }
+  return out;
+}
+
+void restore_row_springs(PairList &list, const RowSprings &saved, const std::uint32_t *new_row) {
+  const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1, m = saved.row.size();
+  if (m == 0)
+    return;
+  // Each spring goes to the bucket of its lower new row, oriented from that row (a sign change,
+  // exact), in the saved order.
+  std::vector<std::uint32_t> start(n + 1, 0), higher(m);
+  std::vector<double> s(3 * m);
+  for (std::size_t e = 0; e < m; ++e)
+    ++start[std::min(new_row[saved.row[e]], new_row[saved.partner[e]]) + 1];
+  for (std::size_t r = 0; r < n; ++r)
+    start[r + 1] += start[r];
+  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+  for (std::size_t e = 0; e < m; ++e) {
+    const std::uint32_t a = new_row[saved.row[e]], b = new_row[saved.partner[e]];
+    const std::uint32_t k = fill[std::min(a, b)]++;
+    const double sign = a < b ? 1.0 : -1.0;
+    higher[k] = std::max(a, b);
+    s[3 * k] = sign * saved.sx[e];
+    s[3 * k + 1] = sign * saved.sy[e];
+    s[3 * k + 2] = sign * saved.sz[e];
+  }
+#pragma omp parallel for schedule(dynamic, 256)
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
+      const std::uint32_t j = list.j[p], lo = std::min(std::uint32_t(i), j),
+                          hi = std::max(std::uint32_t(i), j);
+      for (std::uint32_t k = start[lo]; k < start[lo + 1]; ++k)
+        if (higher[k] == hi) {
+          const double sign = i < j ? 1.0 : -1.0;
+          list.hx[p] = sign * s[3 * k];
+          list.hy[p] = sign * s[3 * k + 1];
+          list.hz[p] = sign * s[3 * k + 2];
+          break;
+        }
     }
 }
 

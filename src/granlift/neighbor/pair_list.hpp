@@ -71,4 +71,16 @@ std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t 
 void restore_history(PairList &list, const std::int64_t *id,
                      const std::vector<HistoryEntry> &saved);
 
+// The non-zero springs of a list by rows, for a rebuild that keeps the same grains and only
+// reorders them (the step's own rebuilds): restoring them needs no search by id keys, only a
+// scan of each grain's few springs, and gives the same springs as save/restore_history.
+struct RowSprings {
+  std::vector<std::uint32_t> row, partner;  // the pair's rows in the old order
+  std::vector<double> sx, sy, sz;           // spring of row relative to partner
+};
+RowSprings save_row_springs(const PairList &list);
+// Set each pair's spring from `saved`, whose old row r is now row new_row[r]; pairs not found
+// keep zero.
+void restore_row_springs(PairList &list, const RowSprings &saved, const std::uint32_t *new_row);
+
 } // namespace granlift
