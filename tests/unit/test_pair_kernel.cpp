@@ -7,9 +7,11 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
+#include <chrono>
 #include <random>
+#include <thread>
 
 #include "granlift/forces/pair_forces_kernel.hpp"
 #include "granlift/neighbor/cell_list.hpp"
@@ -276,7 +278,12 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                    c.table.count()};
     std::vector<Particles> results;
-    for (int threads : {1, 2, 3}) {
+    // With `slow_first`, thread 0 holds on at the first block it starts in the threads (at
+    // most 2 s) until the other thread has started one of thread 0's own segments: that one,
+    // done with its own, must take the rest of thread 0's from the back. (Over the long box
+    // thread 0 owns four segments, and the blocks before its first start are at most those of
+    // two: it stops with segments left to take.)
+    for (auto [threads, slow_first] : {std::pair{1, false}, {2, false}, {3, false}, {2, true}}) {
       omp_set_num_threads(threads);
       Particles p = c.p;
       PairList list = c.list;
@@ -289,10 +296,27 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       // When each row was started and each row first finished, in one sequence over threads.
       std::atomic<int> clock{0};
       std::vector<int> started_at(p.size(), -1), first_finished_at(p.size(), -1);
+      // Thread 0's own segments are the first 1/threads of them.
+      const std::size_t ns = list.segments.size() - 1;
+      const std::uint32_t own_end = list.blocks[list.segments[ns / std::size_t(threads)]];
+      std::vector<int> started_by(p.size(), -1);
+      std::atomic<bool> taken{false};
+      bool held = false;
       const std::int64_t touching = pair_forces(
           p, list, coef, 1e-5, scratch,
           BlockHooks{[&](std::size_t i0, std::size_t i1, std::size_t) {
+                       const int me = omp_get_thread_num();
+                       if (me > 0 && i0 < own_end)
+                         taken = true;
+                       if (slow_first && omp_in_parallel() && me == 0 && !held) {
+                         held = true;
+                         const auto until =
+                             std::chrono::steady_clock::now() + std::chrono::seconds(2);
+                         while (!taken && std::chrono::steady_clock::now() < until)
+                           std::this_thread::yield();
+                       }
                        const int now = clock++;
+                       std::fill(started_by.begin() + i0, started_by.begin() + i1, me);
                        for (std::size_t i = i0; i < i1; ++i) {
                          scratch.load[i] = {}; // no bodies, no gravity
                          ++started[i];
@@ -321,6 +345,14 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
         std::fill(expected.begin() + b[k], expected.begin() + b[k + 1], 2);
       }
       EXPECT_EQ(list.deferred.empty(), !long_x);
+      if (long_x)
+        ASSERT_GE(ns, 6u) << "enough segments for the others to take some of thread 0's";
+      if (slow_first && long_x)
+        EXPECT_GT(std::count_if(started_by.begin(), started_by.begin() + own_end,
+                                [](int t) { return t > 0; }),
+                  0)
+            << "no segment of thread 0 was taken by another thread";
+
       for (std::size_t i = 0; i < p.size(); ++i) {
         ASSERT_EQ(started[i], 1) << "row " << i;
         ASSERT_EQ(finished[i], expected[i]) << "row " << i;

@@ -133,22 +133,56 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
       finish_block(k1);
     return touching;
   };
-  // Whether each segment's first block has run (its owner sets it, the previous segment's
-  // owner waits for it before that segment's last block).
+  // Whether each segment's first block has run (its runner sets it; the runner of the previous
+  // segment waits for it before that segment's last block).
   std::array<std::atomic<bool>, kMaxSegments> first_ran{};
+  // The segments not yet taken. Thread t owns the run [t ns / nt, (t + 1) ns / nt) (about the
+  // grains it owns in the static loops over grains, the kicks, so that loads stay in its
+  // cache) and takes it from the front; a thread done with its own takes another's from the
+  // back. Run r is kept at todo[its first segment] as (next << 32) | end, changed by CAS.
+  const std::size_t nt = std::size_t(std::max(1, omp_get_max_threads()));
+  std::array<std::atomic<std::uint64_t>, kMaxSegments> todo{};
+  const auto run_of = [&](std::size_t t) {
+    return std::pair{t * ns / nt, (t + 1) * ns / nt};
+  };
+  for (std::size_t t = 0; t < nt; ++t)
+    if (const auto [sa, sb] = run_of(t); sa < sb)
+      todo[sa].store((std::uint64_t(sa) << 32) | sb, std::memory_order_relaxed);
+  // Segment of run `first` from its front or back, or ns if none is left.
+  const auto take = [&](std::size_t first, bool front) -> std::size_t {
+    std::atomic<std::uint64_t> &w = todo[first];
+    std::uint64_t v = w.load(std::memory_order_relaxed);
+    for (;;) {
+      const std::uint64_t next = v >> 32, end = v & 0xffffffffu;
+      if (next >= end)
+        return ns;
+      const std::uint64_t taken = front ? ((next + 1) << 32) | end : (next << 32) | (end - 1);
+      if (w.compare_exchange_weak(v, taken, std::memory_order_relaxed))
+        return front ? next : end - 1;
+    }
+  };
   std::int64_t contacts = 0;
-#pragma omp parallel reduction(+ : contacts)
+#pragma omp parallel num_threads(int(nt)) reduction(+ : contacts)
   {
-    // Each thread takes a contiguous run of segments [sa, sb), about the grains it owns in the
-    // static loops over grains (the kicks), so loads stay in its cache.
-    const std::size_t nt = std::size_t(omp_get_num_threads());
     const std::size_t t = std::size_t(omp_get_thread_num());
-    const std::size_t sa = t * ns / nt, sb = (t + 1) * ns / nt;
-    for (std::size_t s = sa; s < sb; ++s) {
+    // The segment whose last block waits for the next segment's first block (ns: none).
+    std::size_t pending = ns;
+    const auto run_pending = [&] {
+      if (pending == ns)
+        return;
+      if (pending + 1 < ns)
+        while (!first_ran[pending + 1].load(std::memory_order_acquire))
+          std::this_thread::yield();
+      contacts += run_last(pending);
+      pending = ns;
+    };
+    // Segment s, all but its last block, which is left pending. Its first block runs before
+    // any wait (the earlier pending block waits until then): no thread ever waits while a
+    // segment it has taken has not run its first block, so the waits cannot close a cycle.
+    const auto run_segment = [&](std::size_t s) {
       const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
-      if (k0 == k1)
-        continue;
-      start_block(k0);
+      if (k0 < k1)
+        start_block(k0);
       for (std::size_t k = k0; k + 1 < k1; ++k) {
         start_block(k + 1);
         contacts += run_block(k);
@@ -158,20 +192,31 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
         // previous segment's last block in run_last; block 0 has none before it).
         if (k > k0 || k == 0)
           finish_block(k);
-        // The previous segment is this thread's too: its last block runs now, while the rows
-        // it shares with this first block are in cache.
-        if (k == k0 && s > sa)
-          contacts += run_last(s - 1);
+        // The segment this thread ran before: its last block runs now (when it is the previous
+        // segment, right away, while the rows it shares with this first block are in cache).
+        if (k == k0)
+          run_pending();
       }
+      if (k1 - k0 < 2) // a lone block is its segment's last (only when there is one segment)
+        first_ran[s].store(true, std::memory_order_release);
+      run_pending();
+      pending = s;
+    };
+    const auto [sa, sb] = run_of(t);
+    if (sa < sb)
+      for (std::size_t s = take(sa, true); s < ns; s = take(sa, true))
+        run_segment(s);
+    // Then the others' runs from the back, the nearest thread's first.
+    for (std::size_t d = 1; d < nt; ++d) {
+      const std::size_t first = run_of((t + d) % nt).first;
+      if (run_of((t + d) % nt).second <= first)
+        continue;
+      for (std::size_t s = take(first, false); s < ns; s = take(first, false))
+        run_segment(s);
     }
-    // The last block of the thread's last segment writes the first rows of the next thread's:
-    // it runs once that thread has run its first block (its first work: seldom a wait).
-    if (sb > sa) {
-      if (sb < ns)
-        while (!first_ran[sb].load(std::memory_order_acquire))
-          std::this_thread::yield();
-      contacts += run_last(sb - 1);
-    }
+    // The last block of the last segment this thread ran writes the first rows of the next
+    // segment: it runs once that segment's first block has (seldom a wait).
+    run_pending();
   }
   add_deferred_pairs(load.data(), p.radius.data(), list);
   // The blocks holding a deferred pair's j are finished again, now with everything in.
