@@ -1,5 +1,7 @@
 #include "granlift/core/particles.hpp"
 
+#include <iterator>
+
 #include "granlift/core/material.hpp"
 
 namespace granlift {
@@ -72,10 +74,17 @@ void publish_loads(Particles &p, const std::vector<GrainLoad> &load) {
 }
 
 void Particles::permute(const std::vector<std::uint32_t> &order) {
-  std::vector<double> sd;
-  for (auto *a : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &radius,
-                  &density, &inv_mass, &inv_inertia})
-    permute_array(*a, order, sd);
+  std::vector<double> *const arrays[] = {&x,  &y,  &z,  &vx, &vy,     &vz,      &wx,
+                                         &wy, &wz, &fx, &fy, &fz,     &tx,      &ty,
+                                         &tz, &radius, &density, &inv_mass, &inv_inertia};
+  // The arrays shared out to the threads, each with its own scratch.
+#pragma omp parallel
+  {
+    std::vector<double> sd;
+#pragma omp for schedule(static)
+    for (std::size_t k = 0; k < std::size(arrays); ++k)
+      permute_array(*arrays[k], order, sd);
+  }
   std::vector<std::int64_t> si;
   permute_array(id, order, si);
   std::vector<std::uint8_t> su;

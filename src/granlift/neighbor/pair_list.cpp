@@ -1,6 +1,7 @@
 #include "granlift/neighbor/pair_list.hpp"
 
 #include <algorithm>
+#include <iterator>
 
 namespace granlift {
 
@@ -130,10 +131,12 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
     for (std::size_t r = r0; r < r1; ++r)
       std::fill(this->i.begin() + offset[r], this->i.begin() + offset[r + 1], std::uint32_t(r));
   }
-  for (auto *a : {&hx, &hy, &hz, &fx, &fy, &fz, &cx, &cy, &cz}) {
+  std::vector<double> *const zeroed[] = {&hx, &hy, &hz, &fx, &fy, &fz, &cx, &cy, &cz};
+  for (std::vector<double> *a : zeroed)
     fit(*a, np);
-    std::fill(a->begin(), a->end(), 0.0);
-  }
+#pragma omp parallel for schedule(static)
+  for (std::size_t k = 0; k < std::size(zeroed); ++k)
+    std::fill(zeroed[k]->begin(), zeroed[k]->end(), 0.0);
   make_blocks();
 }
 
