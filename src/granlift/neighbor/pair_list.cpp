@@ -93,6 +93,10 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
   const std::size_t chunks = (n + kChunkRows - 1) / kChunkRows;
   std::vector<std::vector<std::uint32_t>> chunk_j(chunks);
   std::vector<std::vector<std::uint8_t>> chunk_image(chunks);
+  // Room for a chunk's pairs: the last list's pairs per row and one more (a first list: 8).
+  const std::size_t last_rows = offset.empty() ? 0 : offset.size() - 1;
+  const std::size_t per_row = last_rows > 0 ? j.size() / last_rows + 1 : 8;
+  const std::size_t reserve = per_row * kChunkRows;
   offset.assign(n + 1, 0);
 #pragma omp parallel for schedule(dynamic, 1)
   for (std::size_t c = 0; c < chunks; ++c) {
@@ -100,8 +104,8 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
     // threads growing neighbouring ones in place would share their cache lines.
     std::vector<std::uint32_t> cj;
     std::vector<std::uint8_t> ci;
-    cj.reserve(8 * kChunkRows);
-    ci.reserve(8 * kChunkRows);
+    cj.reserve(reserve);
+    ci.reserve(reserve);
     StencilCells st;
     for (std::size_t i = c * kChunkRows; i < std::min(n, (c + 1) * kChunkRows); ++i) {
       const std::size_t before = cj.size();
@@ -294,23 +298,21 @@ void restore_row_springs(PairList &list, const RowSprings &saved, const std::uin
   const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1, m = saved.row.size();
   if (m == 0)
     return;
-  // Each spring goes to the bucket of its lower new row, oriented from that row (a sign change,
-  // exact), in the saved order.
-  std::vector<std::uint32_t> start(n + 1, 0), higher(m);
-  std::vector<double> s(3 * m);
+  // Each saved spring goes to the bucket of its lower new row (in the saved order), as its
+  // index and its higher new row: 8 bytes a spring beside the saved ones, not a copy.
+  std::vector<std::uint32_t> start(n + 1, 0), entry(m), higher(m);
   for (std::size_t e = 0; e < m; ++e)
     ++start[std::min(new_row[saved.row[e]], new_row[saved.partner[e]]) + 1];
   for (std::size_t r = 0; r < n; ++r)
     start[r + 1] += start[r];
-  std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-  for (std::size_t e = 0; e < m; ++e) {
-    const std::uint32_t a = new_row[saved.row[e]], b = new_row[saved.partner[e]];
-    const std::uint32_t k = fill[std::min(a, b)]++;
-    const double sign = a < b ? 1.0 : -1.0;
-    higher[k] = std::max(a, b);
-    s[3 * k] = sign * saved.sx[e];
-    s[3 * k + 1] = sign * saved.sy[e];
-    s[3 * k + 2] = sign * saved.sz[e];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t e = 0; e < m; ++e) {
+      const std::uint32_t a = new_row[saved.row[e]], b = new_row[saved.partner[e]];
+      const std::uint32_t k = fill[std::min(a, b)]++;
+      entry[k] = std::uint32_t(e);
+      higher[k] = std::max(a, b);
+    }
   }
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::size_t i = 0; i < n; ++i)
@@ -319,10 +321,13 @@ void restore_row_springs(PairList &list, const RowSprings &saved, const std::uin
                           hi = std::max(std::uint32_t(i), j);
       for (std::uint32_t k = start[lo]; k < start[lo + 1]; ++k)
         if (higher[k] == hi) {
-          const double sign = i < j ? 1.0 : -1.0;
-          list.hx[p] = sign * s[3 * k];
-          list.hy[p] = sign * s[3 * k + 1];
-          list.hz[p] = sign * s[3 * k + 2];
+          // The saved spring is its row's relative to its partner: the same for this pair if
+          // that row is now i, else reversed (a sign change, exact).
+          const std::uint32_t e = entry[k];
+          const double sign = new_row[saved.row[e]] == i ? 1.0 : -1.0;
+          list.hx[p] = sign * saved.sx[e];
+          list.hy[p] = sign * saved.sy[e];
+          list.hz[p] = sign * saved.sz[e];
           break;
         }
     }
