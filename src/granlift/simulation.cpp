@@ -185,9 +185,14 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
 
 void Simulation::particles_changed() {
   before_change();
+  if (!list_.offset.empty() && list_.offset.size() != p_.size() + 1)
+    throw std::invalid_argument(
+        "edit_particles() must not change the number of grains: use add_particles() or "
+        "remove_particles()");
   check_particles(p_);
   refresh_particle_kinds();
-  rebuild();
+  // The edit may have reordered the grains or changed their ids: the springs go by id pair.
+  rebuild_with(save_history(list_, p_.id.data()));
   compute_forces(false);
 }
 
@@ -337,6 +342,9 @@ void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
 }
 
 void Simulation::rebuild_same_grains() {
+  if (!list_.offset.empty() && list_.offset.size() != p_.size() + 1)
+    throw std::logic_error("the pair list's rows are not the grains' (the particle set changed "
+                           "without particles_changed())");
   Timer t{times_.rebuild};
   const RowSprings saved = save_row_springs(list_);
   const std::vector<std::uint32_t> new_row = sort_and_list();

@@ -130,7 +130,8 @@ public:
   // Tangential spring of grain a against body k (walls first, then the cylinder).
   std::array<double, 3> body_history(std::size_t k, std::int64_t a) const;
 
-  // Rebuild the pair list (and re-sort, if enabled) now, carrying the history over.
+  // Rebuild the pair list (and re-sort, if enabled) now, carrying the history over (for the
+  // same grains in the same rows as the last build: after edits, particles_changed()).
   void rebuild();
 
   // Changing the particle set between steps (the study's pouring, cylinder insertion, lid).
@@ -138,8 +139,9 @@ public:
   void add_particles(const Particles &more);  // ids must be new
   void remove_particles(const std::vector<std::int64_t> &ids);
   void set_cylinder(std::optional<Cylinder> cylinder);
-  // Direct access for edits of velocities, groups, positions, sizes; call particles_changed()
-  // afterwards (it re-derives species and cells, rebuilds and recomputes forces).
+  // Direct access for edits of velocities, groups, positions, sizes (not the number of
+  // grains); call particles_changed() afterwards (it re-derives species and cells, rebuilds
+  // carrying the springs by id pair, and recomputes forces).
   Particles &edit_particles() {
     before_change();
     return p_;

@@ -134,5 +134,20 @@ TEST(StepObservers, DriftingInsideThePairPassChangesNothing) {
   }
 }
 
+// Edits through edit_particles() keep the grains; a change of their number is refused with a
+// message naming the right calls, not carried out with springs attached to the wrong rows.
+TEST(StepObservers, AnEditThatChangesTheGrainCountIsRefused) {
+  Simulation sim = slab_with_lid();
+  sim.run(20);
+  Particles &p = sim.edit_particles();
+  p.resize(p.size() - 1);
+  try {
+    sim.particles_changed();
+    FAIL() << "a changed grain count was accepted";
+  } catch (const std::invalid_argument &e) {
+    EXPECT_NE(std::string(e.what()).find("remove_particles"), std::string::npos) << e.what();
+  }
+}
+
 } // namespace
 } // namespace granlift
