@@ -58,7 +58,8 @@ struct PairList {
 
 // Contact history keyed by global ids, independent of array order: (min id, max id) -> the
 // spring of the min-id grain relative to the max-id grain. Used to carry history across a
-// rebuild, a spatial re-sort or a restart.
+// change of the particle set (grains added, removed or edited); the step's own rebuilds carry
+// it by rows (RowSprings), and a checkpoint stores the list itself.
 struct HistoryEntry {
   std::uint64_t key;
   double sx, sy, sz;
