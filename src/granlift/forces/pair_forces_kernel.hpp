@@ -74,14 +74,15 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 
 // The blocked pass (ARCHITECTURE.md "Determinism"): block k of the list names only grains of
 // rows [blocks[k], blocks[k+2]). The segments (runs of at least two blocks) are shared out to
-// the threads in contiguous runs. A segment runs its blocks in order but the last; its last
-// block (which also writes the first rows of the next segment) runs once the next segment's
-// first block has: right after it when the same thread owns both segments, else once the
-// other thread says so (a flag per segment; no two last blocks touch the same grain). Each
-// grain so receives its pair forces in an order fixed by the list alone (a first block's rows
-// get their own block's pairs, then the previous block's): the same bits for any thread count
-// or schedule. Each block's rows are
-// reached again by the next block to run while they are in cache. `hooks.start` runs for each
+// the threads in contiguous runs, and a thread done with its own run takes what is left of
+// another's from the back. A segment runs its blocks in order but the last; its last block
+// (which also writes the first rows of the next segment) runs once the next segment's first
+// block has: right after it when the same thread runs both segments, else once the thread
+// running the next one says so (a flag per segment; no two last blocks touch the same grain).
+// Each grain so receives its pair forces in an order fixed by the list alone (a first block's
+// rows get their own block's pairs, then the previous block's): the same bits for any thread
+// count or schedule. Each block's rows are reached again by the next block to run while they
+// are in cache. `hooks.start` runs for each
 // block before any pair reaches its rows (for the blocks holding a deferred pair's j, before
 // the threads start: a block of another segment reads them), `hooks.finish` (if set) once all
 // its pairs are in (a block holding the j of a deferred pair is finished once more after the
@@ -208,11 +209,10 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
         run_segment(s);
     // Then the others' runs from the back, the nearest thread's first.
     for (std::size_t d = 1; d < nt; ++d) {
-      const std::size_t first = run_of((t + d) % nt).first;
-      if (run_of((t + d) % nt).second <= first)
-        continue;
-      for (std::size_t s = take(first, false); s < ns; s = take(first, false))
-        run_segment(s);
+      const auto [first, end] = run_of((t + d) % nt);
+      if (first < end)
+        for (std::size_t s = take(first, false); s < ns; s = take(first, false))
+          run_segment(s);
     }
     // The last block of the last segment this thread ran writes the first rows of the next
     // segment: it runs once that segment's first block has (seldom a wait).
