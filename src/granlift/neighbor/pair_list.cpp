@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <utility>
 
 namespace granlift {
 
@@ -16,6 +17,16 @@ template <class V> void fit(V &v, std::size_t n) {
     v.swap(fresh);
   }
   v.resize(n);
+}
+
+// Whether pair p of `list` holds a spring (the saves keep only those).
+bool has_spring(const PairList &list, std::size_t p) {
+  return list.hx[p] != 0.0 || list.hy[p] != 0.0 || list.hz[p] != 0.0;
+}
+
+// Rows [c k, min(n, (c + 1) k)) of chunk c, for the loops that share rows out in chunks of k.
+std::pair<std::size_t, std::size_t> chunk_rows(std::size_t c, std::size_t k, std::size_t n) {
+  return {c * k, std::min(n, (c + 1) * k)};
 }
 
 // The cells of one cell's half stencil that exist (z is not periodic), with the periodic
@@ -107,7 +118,8 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
     cj.reserve(reserve);
     ci.reserve(reserve);
     StencilCells st;
-    for (std::size_t i = c * kChunkRows; i < std::min(n, (c + 1) * kChunkRows); ++i) {
+    const auto [r0, r1] = chunk_rows(c, kChunkRows, n);
+    for (std::size_t i = r0; i < r1; ++i) {
       const std::size_t before = cj.size();
       if (cells.cell[i] != st.cell)
         st.set(cells.cell[i], box, grid);
@@ -129,7 +141,7 @@ void PairList::build(const Box &box, const CellGrid &grid, const CellList &cells
   fit(image, np);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
-    const std::size_t r0 = c * kChunkRows, r1 = std::min(n, (c + 1) * kChunkRows);
+    const auto [r0, r1] = chunk_rows(c, kChunkRows, n);
     std::copy(chunk_j[c].begin(), chunk_j[c].end(), j.begin() + offset[r0]);
     std::copy(chunk_image[c].begin(), chunk_image[c].end(), image.begin() + offset[r0]);
     for (std::size_t r = r0; r < r1; ++r)
@@ -210,17 +222,14 @@ std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
 std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t *id) {
   std::vector<HistoryEntry> out;
   const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1;
-  const auto spring = [&](std::size_t p) {
-    return list.hx[p] != 0.0 || list.hy[p] != 0.0 || list.hz[p] != 0.0;
-  };
   // Counted first: growing `out` by doubling would hold two copies at its peak.
   std::size_t springs = 0;
   for (std::size_t p = 0; p < list.size(); ++p)
-    springs += spring(p) ? 1 : 0;
+    springs += has_spring(list, p) ? 1 : 0;
   out.reserve(springs);
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
-      if (!spring(p))
+      if (!has_spring(list, p))
         continue;
       const std::int64_t a = id[i], b = id[list.j[p]];
       const double sign = a < b ? 1.0 : -1.0;
@@ -255,19 +264,16 @@ void restore_history(PairList &list, const std::int64_t *id,
 RowSprings save_row_springs(const PairList &list) {
   RowSprings out;
   const std::size_t n = list.offset.empty() ? 0 : list.offset.size() - 1;
-  const auto spring = [&](std::size_t p) {
-    return list.hx[p] != 0.0 || list.hy[p] != 0.0 || list.hz[p] != 0.0;
-  };
   // Counted per chunk of rows, then each chunk fills its own span (the list's order).
   constexpr std::size_t kChunkRows = 1024;
   const std::size_t chunks = (n + kChunkRows - 1) / kChunkRows;
   std::vector<std::size_t> at(chunks + 1, 0);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
+    const auto [r0, r1] = chunk_rows(c, kChunkRows, n);
     std::size_t k = 0;
-    for (std::size_t p = list.offset[c * kChunkRows];
-         p < list.offset[std::min(n, (c + 1) * kChunkRows)]; ++p)
-      k += spring(p) ? 1 : 0;
+    for (std::size_t p = list.offset[r0]; p < list.offset[r1]; ++p)
+      k += has_spring(list, p) ? 1 : 0;
     at[c + 1] = k;
   }
   for (std::size_t c = 0; c < chunks; ++c)
@@ -278,10 +284,11 @@ RowSprings save_row_springs(const PairList &list) {
     a->resize(at[chunks]);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
+    const auto [r0, r1] = chunk_rows(c, kChunkRows, n);
     std::size_t k = at[c];
-    for (std::size_t i = c * kChunkRows; i < std::min(n, (c + 1) * kChunkRows); ++i)
+    for (std::size_t i = r0; i < r1; ++i)
       for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
-        if (!spring(p))
+        if (!has_spring(list, p))
           continue;
         out.row[k] = std::uint32_t(i);
         out.partner[k] = list.j[p];
