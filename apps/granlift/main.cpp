@@ -217,7 +217,6 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
   }
   fmt::print("largest / smallest cost per particle-step: {:.2f}{}\n", hi / lo,
              rounds > 1 ? fmt::format(" (medians of {} rounds)", rounds) : "");
-
   return 0;
 }
 

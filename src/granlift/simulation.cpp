@@ -185,7 +185,7 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
 
 void Simulation::particles_changed() {
   before_change();
-  if (!list_.offset.empty() && list_.offset.size() != p_.size() + 1)
+  if (!list_rows_are_grains())
     throw std::invalid_argument(
         "edit_particles() must not change the number of grains: use add_particles() or "
         "remove_particles()");
@@ -342,7 +342,7 @@ void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
 }
 
 void Simulation::rebuild_same_grains() {
-  if (!list_.offset.empty() && list_.offset.size() != p_.size() + 1)
+  if (!list_rows_are_grains())
     throw std::logic_error("the pair list's rows are not the grains' (the particle set changed "
                            "without particles_changed())");
   Timer t{times_.rebuild};

@@ -202,6 +202,11 @@ private:
   void rebuild_with(const std::vector<HistoryEntry> &saved);
   // Rebuild the list for the same grains (the skin test, rebuild()), keeping their springs.
   void rebuild_same_grains();
+  // Whether the pair list (if built) has a row for each grain: not so after an edit that
+  // changed the number of grains (refused) or before the first build (no list, no springs).
+  bool list_rows_are_grains() const {
+    return list_.offset.empty() || list_.offset.size() == p_.size() + 1;
+  }
   // Wrap, sort and list the grains (the rebuilds' common part; springs zero): returns the new
   // row of each old row.
   std::vector<std::uint32_t> sort_and_list();
