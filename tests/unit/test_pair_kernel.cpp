@@ -249,6 +249,11 @@ TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
              c.p.size(), 1.5e-4);
   restore_history(ids, c.p.id.data(), by_id);
   restore_row_springs(rows, by_row, new_row.data());
+  // The saved pairs as (row, partner) in the old rows, which are the cloud's ids.
+  std::vector<std::uint64_t> saved_as;
+  for (std::size_t e = 0; e < by_row.row.size(); ++e)
+    saved_as.push_back(std::uint64_t(by_row.row[e]) << 32 | by_row.partner[e]);
+  std::sort(saved_as.begin(), saved_as.end());
   std::size_t carried = 0, flipped = 0;
   for (std::size_t q = 0; q < ids.size(); ++q) {
     ASSERT_EQ(rows.hx[q], ids.hx[q]) << "pair " << q;
@@ -257,8 +262,8 @@ TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
     if (ids.hx[q] != 0.0) {
       ++carried;
       // Listed the other way round from before: the old row of j was the pair's row.
-      const std::int64_t a = c.p.id[ids.i[q]], b = c.p.id[ids.j[q]];
-      flipped += a > b ? 1 : 0;
+      const auto old_i = std::uint64_t(c.p.id[ids.i[q]]), old_j = std::uint64_t(c.p.id[ids.j[q]]);
+      flipped += std::binary_search(saved_as.begin(), saved_as.end(), old_j << 32 | old_i);
     }
   }
   EXPECT_GT(carried, by_id.size() / 2) << "most springs are carried";
