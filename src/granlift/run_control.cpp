@@ -6,6 +6,8 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <regex>
+#include <string>
 #include <vector>
 
 #include <fmt/format.h>
@@ -55,6 +57,23 @@ const char *signal_name(int sig) {
   return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
 }
 
+bool is_write_temporary(const std::string &name) {
+  // io::write_bytes_atomic: ".NAME.tmp.PID.N"; h5::write_atomic: "NAME.tmpPID".
+  static const std::regex text(R"(^\..+\.tmp\.[0-9]+\.[0-9]+$)"), h5(R"(^.+\.tmp[0-9]+$)");
+  return std::regex_match(name, text) || std::regex_match(name, h5);
+}
+
+void remove_temporaries(const fs::path &out) {
+  std::error_code ec;
+  std::vector<fs::path> found;
+  for (auto it = fs::recursive_directory_iterator(out, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+    if (it->is_regular_file(ec) && is_write_temporary(it->path().filename().string()))
+      found.push_back(it->path());
+  for (const fs::path &p : found)
+    fs::remove(p, ec);
+}
+
 void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
                         std::initializer_list<const char *> files,
                         std::initializer_list<const char *> dirs) {
@@ -62,9 +81,7 @@ void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
   if (fs::exists(out, ec) && !fs::is_directory(out, ec))
     throw InputError(fmt::format("output folder '{}' is a file", out.string()));
   if (resume) {
-    for (const auto &e : fs::directory_iterator(out, ec))
-      if (e.path().filename().string().rfind("checkpoint.h5.tmp", 0) == 0)
-        fs::remove(e.path(), ec);
+    remove_temporaries(out);
     if (!fs::exists(out / "checkpoint.h5", ec))
       throw InputError(fmt::format(
           "--resume: no checkpoint.h5 in '{}' to resume from{}", out.string(),
@@ -84,6 +101,7 @@ void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
                                  out.string(), previous.front()));
   for (const std::string &name : previous)
     fs::remove_all(out / name, ec);
+  remove_temporaries(out);
   fs::create_directories(out, ec);
   if (ec)
     throw InputError(

@@ -45,11 +45,17 @@ void check_sound(const Simulation &sim, double max_overlap_d,
                  const std::filesystem::path &checkpoint);
 const char *signal_name(int sig);
 
+// Whether `name` is a temporary file of the atomic writers (io::write_bytes_atomic,
+// h5::write_atomic), which a kill during a write leaves behind.
+bool is_write_temporary(const std::string &name);
+// Removes those temporary files from `out` and the folders below it.
+void remove_temporaries(const std::filesystem::path &out);
+
 // The output folder of a run writing `files` and the folders `dirs`, with checkpoint.h5 among
-// the files. Resuming: removes a checkpoint's temporary file left by a kill, and requires
+// the files. Resuming: removes the writers' temporary files left by a kill, and requires
 // checkpoint.h5. Otherwise: refuses a folder holding any of those files (InputError naming one
-// and the options) unless `overwrite`, which removes them; creates the folder and checks that
-// it is writable. Every refusal is an InputError.
+// and the options) unless `overwrite`, which removes them and the temporary files; creates the
+// folder and checks that it is writable. Every refusal is an InputError.
 void prepare_run_folder(const std::filesystem::path &out, bool resume, bool overwrite,
                         std::initializer_list<const char *> files,
                         std::initializer_list<const char *> dirs = {});

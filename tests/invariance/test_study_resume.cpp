@@ -211,6 +211,33 @@ TEST_F(StudyResume, PreviousRunsAreNeitherOverwrittenNorResumedByMistake) {
   EXPECT_EQ(read(out / "log.txt").find("resumed"), std::string::npos);
 }
 
+// A kill during an atomic write leaves the writer's temporary file (the file being replaced is
+// intact). Resuming removes those, in the run folder and below it, and nothing else.
+TEST_F(StudyResume, TemporaryFilesOfAKilledWriteAreRemovedOnResume) {
+  const fs::path out = dir / "run", log = dir / "log";
+  pid_t pid = spawn(args(out), log);
+  ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(out / "checkpoint.h5"); })) << read(log);
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
+  fs::create_directories(out / "figures");
+  // As io::write_bytes_atomic and h5::write_atomic name them.
+  const std::vector<fs::path> left = {out / ".log.txt.tmp.30109.4", out / ".forces.csv.tmp.7.0",
+                                      out / "checkpoint.h5.tmp30109", out / "fields.h5.tmp12",
+                                      out / "figures" / ".lift.png.tmp.30110.2"};
+  const std::vector<fs::path> kept = {out / "notes.tmp", out / "figures" / "my.tmp.png",
+                                      out / ".hidden"};
+  for (const fs::path &p : left)
+    std::ofstream(p) << "partial";
+  for (const fs::path &p : kept)
+    std::ofstream(p) << "mine";
+  ASSERT_EQ(run(args(out, {"--resume"}), log), 0) << read(log);
+  EXPECT_TRUE(fs::exists(out / "summary.json"));
+  for (const fs::path &p : left)
+    EXPECT_FALSE(fs::exists(p)) << p;
+  for (const fs::path &p : kept)
+    EXPECT_EQ(read(p), "mine") << p;
+}
+
 } // namespace
 
 namespace {
