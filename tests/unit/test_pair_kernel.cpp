@@ -284,7 +284,7 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                                    c.table.count()};
     std::vector<Particles> results;
     // With `slow_first`, thread 0 holds on at the first block it starts in the threads (at
-    // most 2 s) until the other thread has started one of thread 0's own segments: that one,
+    // most 10 s) until the other thread has started one of thread 0's own segments: that one,
     // done with its own, must take the rest of thread 0's from the back. (Over the long box
     // thread 0 owns four segments, and the blocks before its first start are at most those of
     // two: it stops with segments left to take.)
@@ -316,7 +316,7 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                        if (slow_first && omp_in_parallel() && me == 0 && !held) {
                          held = true;
                          const auto until =
-                             std::chrono::steady_clock::now() + std::chrono::seconds(2);
+                             std::chrono::steady_clock::now() + std::chrono::seconds(10);
                          while (!taken && std::chrono::steady_clock::now() < until)
                            std::this_thread::yield();
                        }
