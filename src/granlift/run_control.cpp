@@ -2,10 +2,12 @@
 
 #include <signal.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <string>
 #include <vector>
@@ -57,19 +59,33 @@ const char *signal_name(int sig) {
   return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
 }
 
-bool is_write_temporary(const std::string &name) {
+std::optional<std::string> temporary_of(const std::string &name) {
   // io::write_bytes_atomic: ".NAME.tmp.PID.N"; h5::write_atomic: "NAME.tmpPID".
-  static const std::regex text(R"(^\..+\.tmp\.[0-9]+\.[0-9]+$)"), h5(R"(^.+\.tmp[0-9]+$)");
-  return std::regex_match(name, text) || std::regex_match(name, h5);
+  static const std::regex text(R"(^\.(.+)\.tmp\.[0-9]+\.[0-9]+$)"), h5(R"(^(.+)\.tmp[0-9]+$)");
+  std::smatch m;
+  if (std::regex_match(name, m, text) || std::regex_match(name, m, h5))
+    return m[1].str();
+  return std::nullopt;
 }
 
-void remove_temporaries(const fs::path &out) {
+void remove_temporaries(const fs::path &out, std::initializer_list<const char *> files,
+                        std::initializer_list<const char *> dirs) {
   std::error_code ec;
   std::vector<fs::path> found;
-  for (auto it = fs::recursive_directory_iterator(out, ec);
-       !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
-    if (it->is_regular_file(ec) && is_write_temporary(it->path().filename().string()))
-      found.push_back(it->path());
+  const auto scan = [&](const fs::path &dir, bool any) {
+    for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator();
+         it.increment(ec)) {
+      const auto of = temporary_of(it->path().filename().string());
+      if (!of || !it->is_regular_file(ec))
+        continue;
+      if (any || std::find(files.begin(), files.end(), *of) != files.end())
+        found.push_back(it->path());
+    }
+    ec.clear();
+  };
+  scan(out, false);
+  for (const char *d : dirs)
+    scan(out / d, true);
   for (const fs::path &p : found)
     fs::remove(p, ec);
 }
@@ -81,7 +97,7 @@ void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
   if (fs::exists(out, ec) && !fs::is_directory(out, ec))
     throw InputError(fmt::format("output folder '{}' is a file", out.string()));
   if (resume) {
-    remove_temporaries(out);
+    remove_temporaries(out, files, dirs);
     if (!fs::exists(out / "checkpoint.h5", ec))
       throw InputError(fmt::format(
           "--resume: no checkpoint.h5 in '{}' to resume from{}", out.string(),
@@ -101,7 +117,7 @@ void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
                                  out.string(), previous.front()));
   for (const std::string &name : previous)
     fs::remove_all(out / name, ec);
-  remove_temporaries(out);
+  remove_temporaries(out, files, dirs);
   fs::create_directories(out, ec);
   if (ec)
     throw InputError(

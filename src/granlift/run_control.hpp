@@ -4,6 +4,7 @@
 // SIGTERM turned into a checkpoint and a clean stop, and the errors that end a run.
 #include <filesystem>
 #include <initializer_list>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -45,14 +46,16 @@ void check_sound(const Simulation &sim, double max_overlap_d,
                  const std::filesystem::path &checkpoint);
 const char *signal_name(int sig);
 
-// Whether `name` is a temporary file of the atomic writers (io::write_bytes_atomic,
-// h5::write_atomic), which a kill during a write leaves behind.
-bool is_write_temporary(const std::string &name);
-// Removes those temporary files from `out` and the folders below it.
-void remove_temporaries(const std::filesystem::path &out);
+// The file that `name` is a temporary of, if it is one of the atomic writers' temporary files
+// (io::write_bytes_atomic, h5::write_atomic), which a kill during a write leaves behind.
+std::optional<std::string> temporary_of(const std::string &name);
+// Removes from `out` the temporary files of `files`, and from the folders `dirs` inside it
+// every temporary file; nothing else, and nothing deeper.
+void remove_temporaries(const std::filesystem::path &out, std::initializer_list<const char *> files,
+                        std::initializer_list<const char *> dirs);
 
 // The output folder of a run writing `files` and the folders `dirs`, with checkpoint.h5 among
-// the files. Resuming: removes the writers' temporary files left by a kill, and requires
+// the files. Resuming: removes the temporary files of those left by a kill, and requires
 // checkpoint.h5. Otherwise: refuses a folder holding any of those files (InputError naming one
 // and the options) unless `overwrite`, which removes them and the temporary files; creates the
 // folder and checks that it is writable. Every refusal is an InputError.

@@ -212,7 +212,8 @@ TEST_F(StudyResume, PreviousRunsAreNeitherOverwrittenNorResumedByMistake) {
 }
 
 // A kill during an atomic write leaves the writer's temporary file (the file being replaced is
-// intact). Resuming removes those, in the run folder and below it, and nothing else.
+// intact). Resuming removes those of the run's files and folders, and nothing else: not a file
+// of the user's named like one, nor anything in a folder that is not the run's.
 TEST_F(StudyResume, TemporaryFilesOfAKilledWriteAreRemovedOnResume) {
   const fs::path out = dir / "run", log = dir / "log";
   pid_t pid = spawn(args(out), log);
@@ -220,12 +221,14 @@ TEST_F(StudyResume, TemporaryFilesOfAKilledWriteAreRemovedOnResume) {
   kill(pid, SIGTERM);
   ASSERT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
   fs::create_directories(out / "figures");
+  fs::create_directories(out / "mine");
   // As io::write_bytes_atomic and h5::write_atomic name them.
   const std::vector<fs::path> left = {out / ".log.txt.tmp.30109.4", out / ".forces.csv.tmp.7.0",
                                       out / "checkpoint.h5.tmp30109", out / "fields.h5.tmp12",
                                       out / "figures" / ".lift.png.tmp.30110.2"};
   const std::vector<fs::path> kept = {out / "notes.tmp", out / "figures" / "my.tmp.png",
-                                      out / ".hidden"};
+                                      out / ".hidden", out / ".mydata.csv.tmp.1.2",
+                                      out / "mydata.h5.tmp3", out / "mine" / ".log.txt.tmp.5.6"};
   for (const fs::path &p : left)
     std::ofstream(p) << "partial";
   for (const fs::path &p : kept)
