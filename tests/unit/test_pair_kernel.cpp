@@ -29,7 +29,9 @@ struct Cloud {
   PairList list;
   SpeciesTable table;
 
-  Cloud(bool two_kinds, bool sorted, bool long_x = false) {
+  // `layered`: the second kind only in the top quarter of the box (as a lid), so that most
+  // groups of eight pairs are of one species pair and some of two.
+  Cloud(bool two_kinds, bool sorted, bool long_x = false, bool layered = false) {
     for (int a = 0; a < 3; ++a)
       box.hi[a] = 0.012;
     if (long_x)
@@ -40,7 +42,7 @@ struct Cloud {
     for (int k = 0; k < (long_x ? 4500 : 1500); ++k) {
       const double x[3] = {pos_x(rng), pos(rng), pos(rng)}, v[3] = {vel(rng), vel(rng), vel(rng)},
                    w[3] = {spin(rng), spin(rng), spin(rng)};
-      const bool big = two_kinds && k % 3 == 0;
+      const bool big = two_kinds && (layered ? x[2] > 0.009 : k % 3 == 0);
       p.push_back(k, x, v, w, big ? 1.8e-3 : 1.5e-3, big ? 4000 : 2500);
     }
     table = assign_species(p, Material{});
@@ -85,6 +87,24 @@ TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
                                             two.p.species.data(), two.table.count()});
   expect_same_bits(two,
                    PairwiseCoefficients{Material{}, two.p.radius.data(), two.p.inv_mass.data()});
+  // Groups of eight pairs of one species pair take the coefficients by broadcast, the others by
+  // gathers: both kinds of group must be there.
+  const Cloud lid(true, true, false, true);
+  ASSERT_EQ(lid.table.count(), 2);
+  std::size_t one_kind = 0, mixed = 0;
+  const auto kind = [&](std::size_t q) {
+    return lid.p.species[lid.list.i[q]] * 2 + lid.p.species[lid.list.j[q]];
+  };
+  for (std::size_t q = 0; q + 8 <= lid.list.size(); q += 8) {
+    bool same = true;
+    for (std::size_t l = 1; l < 8; ++l)
+      same &= kind(q + l) == kind(q);
+    ++(same ? one_kind : mixed);
+  }
+  EXPECT_GT(one_kind, 100u);
+  EXPECT_GT(mixed, 100u);
+  expect_same_bits(lid, SpeciesCoefficients{lid.table.grain.data(), lid.table.wall.data(),
+                                            lid.p.species.data(), lid.table.count()});
 }
 
 TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
@@ -283,11 +303,12 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                    c.table.count()};
     std::vector<Particles> results;
-    // With `slow_first`, thread 0 holds on at the first block it starts in the threads (at
-    // most 10 s) until the other thread has started one of thread 0's own segments: that one,
-    // done with its own, must take the rest of thread 0's from the back. (Over the long box
-    // thread 0 owns four segments, and the blocks before its first start are at most those of
-    // two: it stops with segments left to take.)
+    // With `slow_first`, thread 0 holds on at the first block it starts in the threads until
+    // the other thread has started one of thread 0's own segments: that one, done with its
+    // own, must take the rest of thread 0's from the back. (Over the long box thread 0 owns
+    // four segments, and the blocks before its first start are at most those of two: it stops
+    // with segments left to take; it waits at most 10 s for that. Over the short one it owns
+    // one segment, which it has taken, so nothing is left to take: it holds on for 0.2 s.)
     for (auto [threads, slow_first] : {std::pair{1, false}, {2, false}, {3, false}, {2, true}}) {
       omp_set_num_threads(threads);
       Particles p = c.p;
@@ -316,7 +337,9 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                        if (slow_first && omp_in_parallel() && me == 0 && !held) {
                          held = true;
                          const auto until =
-                             std::chrono::steady_clock::now() + std::chrono::seconds(10);
+                             std::chrono::steady_clock::now() +
+                             (long_x ? std::chrono::milliseconds(10000)
+                                     : std::chrono::milliseconds(200));
                          while (!taken && std::chrono::steady_clock::now() < until)
                            std::this_thread::yield();
                        }

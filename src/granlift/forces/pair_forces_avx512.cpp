@@ -37,6 +37,13 @@ struct Law8 {
     k[l] = 5 * (int(c.species[il[q + l]]) * c.ns + int(c.species[jl[q + l]]));
   const __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i *>(k));
   const double *base = &c.grain[0].kn_star;
+  // Most groups of eight pairs are of one species pair (a bed of one grain kind with a few
+  // others, such as a lid): then five broadcasts, not five gathers (the same values).
+  if (_mm256_movemask_epi8(_mm256_cmpeq_epi32(idx, _mm256_set1_epi32(k[0]))) == -1) {
+    const double *e = base + k[0];
+    return {_mm512_set1_pd(e[0]), _mm512_set1_pd(e[1]), _mm512_set1_pd(e[2]),
+            _mm512_set1_pd(e[3]), _mm512_set1_pd(e[4])};
+  }
   return {_mm512_i32gather_pd(idx, base + 0, 8), _mm512_i32gather_pd(idx, base + 1, 8),
           _mm512_i32gather_pd(idx, base + 2, 8), _mm512_i32gather_pd(idx, base + 3, 8),
           _mm512_i32gather_pd(idx, base + 4, 8)};
