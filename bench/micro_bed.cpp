@@ -3,6 +3,7 @@
 // number; this is for comparing variants of the engine back to back.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "granlift/io/particle_csv.hpp"
@@ -27,6 +28,22 @@ void BM_BedStep(benchmark::State &state) {
 }
 // (tiles along x, z cut in mm; 0 = whole bed)
 BENCHMARK(BM_BedStep)->Args({1, 7})->Args({1, 0})->Args({4, 0})->Unit(benchmark::kMillisecond);
+
+// The whole bed with its top 3 mm 60 times denser, as a study's lid: two grain kinds, so the
+// pair pass takes the per-species coefficients (the path the studies run).
+void BM_BedStepWithLid(benchmark::State &state) {
+  granlift::Particles p = bed();
+  double top = 0.0;
+  for (const double z : p.z) top = std::max(top, z);
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.z[i] > top - 3e-3) p.density[i] *= 60.0;
+  granlift::Simulation sim = granlift::make_bed_benchmark(p);
+  for (auto _ : state) sim.step();
+  state.counters["particles"] = double(sim.particles().size());
+  state.counters["particle_steps_per_s"] = benchmark::Counter(
+      double(sim.particles().size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BedStepWithLid)->Unit(benchmark::kMillisecond);
 
 } // namespace
 
