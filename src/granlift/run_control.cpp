@@ -59,6 +59,9 @@ const char *signal_name(int sig) {
   return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal";
 }
 
+namespace {
+
+// The file that `name` is a temporary of, if it is one of the atomic writers' temporary files.
 std::optional<std::string> temporary_of(const std::string &name) {
   // io::write_bytes_atomic: ".NAME.tmp.PID.N"; h5::write_atomic: "NAME.tmpPID".
   static const std::regex text(R"(^\.(.+)\.tmp\.[0-9]+\.[0-9]+$)"), h5(R"(^(.+)\.tmp[0-9]+$)");
@@ -89,6 +92,8 @@ void remove_temporaries(const fs::path &out, std::initializer_list<const char *>
   for (const fs::path &p : found)
     fs::remove(p, ec);
 }
+
+} // namespace
 
 void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
                         std::initializer_list<const char *> files,

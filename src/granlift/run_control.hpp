@@ -4,7 +4,6 @@
 // SIGTERM turned into a checkpoint and a clean stop, and the errors that end a run.
 #include <filesystem>
 #include <initializer_list>
-#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -46,19 +45,13 @@ void check_sound(const Simulation &sim, double max_overlap_d,
                  const std::filesystem::path &checkpoint);
 const char *signal_name(int sig);
 
-// The file that `name` is a temporary of, if it is one of the atomic writers' temporary files
-// (io::write_bytes_atomic, h5::write_atomic), which a kill during a write leaves behind.
-std::optional<std::string> temporary_of(const std::string &name);
-// Removes from `out` the temporary files of `files`, and from the folders `dirs` inside it
-// every temporary file; nothing else, and nothing deeper.
-void remove_temporaries(const std::filesystem::path &out, std::initializer_list<const char *> files,
-                        std::initializer_list<const char *> dirs);
-
 // The output folder of a run writing `files` and the folders `dirs`, with checkpoint.h5 among
-// the files. Resuming: removes the temporary files of those left by a kill, and requires
-// checkpoint.h5. Otherwise: refuses a folder holding any of those files (InputError naming one
-// and the options) unless `overwrite`, which removes them and the temporary files; creates the
-// folder and checks that it is writable. Every refusal is an InputError.
+// the files. Resuming: removes the temporary files that a kill during an atomic write left
+// (io::write_bytes_atomic's ".NAME.tmp.PID.N", h5::write_atomic's "NAME.tmpPID"; those of
+// `files`, and any in `dirs`; nothing else, nothing deeper), and requires checkpoint.h5.
+// Otherwise: refuses a folder holding any of those files (InputError naming one and the
+// options) unless `overwrite`, which removes them and the temporary files; creates the folder
+// and checks that it is writable. Every refusal is an InputError.
 void prepare_run_folder(const std::filesystem::path &out, bool resume, bool overwrite,
                         std::initializer_list<const char *> files,
                         std::initializer_list<const char *> dirs = {});
