@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <omp.h>
 #include <unistd.h>
 
 #include "granlift/measure/coarse_grain.hpp"
@@ -264,6 +265,48 @@ TEST(CoarseGrain, EngineContactsGivePositivePressureAndIntegrateToForceTimesBran
   EXPECT_GT(ref[0] + ref[4] + ref[8], 0.0) << "a compressive contact has f.l > 0";
   EXPECT_NEAR(Ip, (ref[0] + ref[4] + ref[8]) / 3, 0.01 * scale);
   EXPECT_GT(ref[8], 0.0) << "the wall contact carries compression along z";
+}
+
+// sample() shares the grid's z layers out among the threads: each point gets its terms in the
+// same order on any thread count, so the sums must be the same to the bit (1 thread is the
+// serial order).
+TEST(CoarseGrain, SampleGivesTheSameSumsOnAnyThreadCount) {
+  const Material mat;
+  const double d = mat.diameter, a = 0.99 * d; // a lattice with 1 % overlaps
+  SimulationSetup s;
+  s.box = test::make_box(6 * a, 6 * a, 12 * d);
+  s.gravity = {0, 0, 0};
+  s.walls = {PlaneWall{0.0, true}};
+  Particles p;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::int64_t id = 1;
+  for (int k = 0; k < 6; ++k)
+    for (int j = 0; j < 6; ++j)
+      for (int i = 0; i < 6; ++i)
+        test::add_grain(p, id++, {(i + 0.5) * a, (j + 0.5) * a, 0.495 * d + k * a},
+                        {0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng)},
+                        {5 * u(rng), 5 * u(rng), 5 * u(rng)});
+  Simulation sim(s, std::move(p));
+  ASSERT_GT(sim.pair_contacts(), 500);
+  ASSERT_GT(sim.wall_contacts(0), 30);
+  FieldGridOptions o;
+  o.nx = o.ny = 8;
+  o.nz = 16;
+  const int threads_before = omp_get_max_threads();
+  std::vector<std::vector<double>> sums;
+  for (int t : {1, 2, 3}) {
+    omp_set_num_threads(t);
+    FieldGrid g(sim, o);
+    g.sample(sim);
+    sums.push_back(g.sums());
+  }
+  omp_set_num_threads(threads_before);
+  ASSERT_GT(std::count_if(sums[0].begin(), sums[0].end(), [](double v) { return v != 0.0; }),
+            1000);
+  for (std::size_t t = 1; t < sums.size(); ++t)
+    for (std::size_t k = 0; k < sums[0].size(); ++k)
+      ASSERT_EQ(sums[t][k], sums[0][k]) << "entry " << k << " on " << t + 1 << " threads";
 }
 
 // fields.h5 + fields.xdmf: datasets with the documented shapes and values, an XDMF that names

@@ -7,6 +7,7 @@
 #include <string>
 
 #include <fmt/format.h>
+#include <omp.h>
 
 #include "granlift/io/h5.hpp"
 #include "granlift/io/particle_csv.hpp"
@@ -104,7 +105,8 @@ void FieldGrid::reset() {
   acc_.assign(std::size_t(opt_.nx) * opt_.ny * opt_.nz * kAcc, 0.0);
 }
 
-void FieldGrid::add_grain(const double x[3], const double v[3], double radius, double mass) {
+void FieldGrid::add_grain(const double x[3], const double v[3], double radius, double mass,
+                          Layers mine) {
   const double R = opt_.window_radius, reach = R + radius;
   const double vol = 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
   const double m_per_vol = mass / vol;
@@ -117,6 +119,8 @@ void FieldGrid::add_grain(const double x[3], const double v[3], double radius, d
                         v[0] * v[1], v[0] * v[2], v[1] * v[2]};
   const double reach2 = reach * reach;
   for (int c = q0[2]; c <= q1[2]; ++c) {
+    if (!mine.has(c))
+      continue;
     const double dz = box_.lo[2] + (c + 0.5) * h_[2] - x[2];
     for (int b = q0[1]; b <= q1[1]; ++b) {
       const double dy = box_.lo[1] + (b + 0.5) * h_[1] - x[1];
@@ -146,7 +150,8 @@ void FieldGrid::add_grain(const double x[3], const double v[3], double radius, d
   }
 }
 
-void FieldGrid::add_contact(const double from[3], const double branch[3], const double force[3]) {
+void FieldGrid::add_contact(const double from[3], const double branch[3], const double force[3],
+                            Layers mine) {
   const double e[3] = {-branch[0], -branch[1], -branch[2]}; // from -> from - branch
   const double ee = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
   if (!(ee > 0.0))
@@ -165,6 +170,8 @@ void FieldGrid::add_contact(const double from[3], const double branch[3], const 
     for (int j = 0; j < 3; ++j)
       fl[3 * i + j] = force[i] * branch[j];
   for (int c = q0[2]; c <= q1[2]; ++c) {
+    if (!mine.has(c))
+      continue;
     const double pz = box_.lo[2] + (c + 0.5) * h_[2];
     for (int b = q0[1]; b <= q1[1]; ++b) {
       const double py = box_.lo[1] + (b + 0.5) * h_[1];
@@ -183,24 +190,35 @@ void FieldGrid::add_contact(const double from[3], const double branch[3], const 
 }
 
 void FieldGrid::sample(const Simulation &sim) {
+  // What could throw does so here, outside the threads: the settled state (particles()) and
+  // the check that this step kept its pair forces (the visit ends at once if not).
+  sim.particles();
+  if (!sim.pair_forces_kept())
+    sim.for_each_pair_contact([](std::size_t, std::size_t, const double *, const double *) {});
+#pragma omp parallel
+  sample_layers(sim, Layers{omp_get_num_threads(), omp_get_thread_num()});
+  end_sample();
+}
+
+void FieldGrid::sample_layers(const Simulation &sim, Layers mine) {
   const Particles &p = sim.particles();
   const Box &box = sim.setup().box;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double r = p.radius[i];
     const double x[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
-    add_grain(x, v, r, p.density[i] * 4.0 / 3.0 * std::numbers::pi * r * r * r);
+    add_grain(x, v, r, p.density[i] * 4.0 / 3.0 * std::numbers::pi * r * r * r, mine);
   }
   sim.for_each_pair_contact(
       [&](std::size_t i, std::size_t, const double *branch, const double *force) {
         const double x[3] = {p.x[i], p.y[i], p.z[i]};
-        add_contact(x, branch, force);
+        add_contact(x, branch, force, mine);
       });
   const auto &walls = sim.setup().walls;
   for (std::size_t k = 0; k < walls.size(); ++k) {
     const double height = walls[k].height;
     sim.for_each_body_contact(k, [&](std::size_t i, const double *force) {
       const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {0.0, 0.0, p.z[i] - height};
-      add_contact(x, l, force);
+      add_contact(x, l, force, mine);
     });
   }
   if (const auto &cyl = sim.setup().cylinder) {
@@ -211,10 +229,9 @@ void FieldGrid::sample(const Simulation &sim) {
         return;
       const double s = 1.0 - cyl->radius / rho; // centre minus the nearest surface point
       const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {s * dx, 0.0, s * dz};
-      add_contact(x, l, force);
+      add_contact(x, l, force, mine);
     });
   }
-  end_sample();
 }
 
 FieldResults FieldGrid::results() const {

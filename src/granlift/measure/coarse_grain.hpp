@@ -90,14 +90,20 @@ public:
   FieldGrid(const Simulation &sim, FieldGridOptions options);
 
   // One sample of the current state: every grain, every grain-grain contact and every
-  // contact with the walls and the cylinder.
+  // contact with the walls and the cylinder. In parallel over the grid's z layers (thread t of
+  // nt fills the layers c with c % nt == t), so every point gets its terms in the same order
+  // on any thread count: the same sums to the bit.
   void sample(const Simulation &sim);
 
   // The pieces of a sample, for synthetic data: add grains and contacts, then end_sample().
   // A contact's segment runs from `from` (the centre of the grain the force acts on) to
   // from - branch; `force` is the force on that grain [N].
-  void add_grain(const double x[3], const double v[3], double radius, double mass);
-  void add_contact(const double from[3], const double branch[3], const double force[3]);
+  void add_grain(const double x[3], const double v[3], double radius, double mass) {
+    add_grain(x, v, radius, mass, Layers{});
+  }
+  void add_contact(const double from[3], const double branch[3], const double force[3]) {
+    add_contact(from, branch, force, Layers{});
+  }
   void end_sample() { ++samples_; }
 
   void reset();
@@ -118,6 +124,17 @@ public:
   void write(const std::filesystem::path &h5_file) const;
 
 private:
+  // The z layers c of the grid with c % every == first: the share of one thread in sample().
+  struct Layers {
+    int every = 1, first = 0;
+    bool has(int c) const { return c % every == first; }
+  };
+  void add_grain(const double x[3], const double v[3], double radius, double mass, Layers mine);
+  void add_contact(const double from[3], const double branch[3], const double force[3],
+                   Layers mine);
+  // One sample's terms in the layers `mine`.
+  void sample_layers(const Simulation &sim, Layers mine);
+
   static constexpr int kAcc = 20; // V, m, m v (3), m v v (6), f l (9)
   double *acc(std::size_t point) { return &acc_[point * kAcc]; }
 
