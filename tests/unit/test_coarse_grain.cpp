@@ -269,14 +269,15 @@ TEST(CoarseGrain, EngineContactsGivePositivePressureAndIntegrateToForceTimesBran
 
 // sample() shares the grid's z layers out among the threads: each point gets its terms in the
 // same order on any thread count, so the sums must be the same to the bit (1 thread is the
-// serial order).
+// serial order). And none is lost: the density integrates to the grains' total mass (every
+// window lies inside the box; 0.1 % for the quadrature on a grid of 0.37 d, 2e-5 here).
 TEST(CoarseGrain, SampleGivesTheSameSumsOnAnyThreadCount) {
   const Material mat;
   const double d = mat.diameter, a = 0.99 * d; // a lattice with 1 % overlaps
   SimulationSetup s;
   s.box = test::make_box(6 * a, 6 * a, 12 * d);
   s.gravity = {0, 0, 0};
-  s.walls = {PlaneWall{0.0, true}};
+  s.walls = {PlaneWall{2 * d, true}};
   Particles p;
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -284,15 +285,15 @@ TEST(CoarseGrain, SampleGivesTheSameSumsOnAnyThreadCount) {
   for (int k = 0; k < 6; ++k)
     for (int j = 0; j < 6; ++j)
       for (int i = 0; i < 6; ++i)
-        test::add_grain(p, id++, {(i + 0.5) * a, (j + 0.5) * a, 0.495 * d + k * a},
+        test::add_grain(p, id++, {(i + 0.5) * a, (j + 0.5) * a, 2.495 * d + k * a},
                         {0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng)},
                         {5 * u(rng), 5 * u(rng), 5 * u(rng)});
   Simulation sim(s, std::move(p));
   ASSERT_GT(sim.pair_contacts(), 500);
   ASSERT_GT(sim.wall_contacts(0), 30);
   FieldGridOptions o;
-  o.nx = o.ny = 8;
-  o.nz = 16;
+  o.nx = o.ny = 16;
+  o.nz = 32;
   const int threads_before = omp_get_max_threads();
   std::vector<std::vector<double>> sums;
   for (int t : {1, 2, 3}) {
@@ -300,6 +301,16 @@ TEST(CoarseGrain, SampleGivesTheSameSumsOnAnyThreadCount) {
     FieldGrid g(sim, o);
     g.sample(sim);
     sums.push_back(g.sums());
+    const FieldResults r = g.results();
+    const double cell = s.box.length(0) * s.box.length(1) * s.box.length(2) / (16.0 * 16 * 32);
+    double mass = 0;
+    for (const double rho : r.density)
+      mass += rho * cell;
+    const Particles &pp = sim.particles();
+    double total = 0;
+    for (std::size_t i = 0; i < pp.size(); ++i)
+      total += 1.0 / pp.inv_mass[i];
+    EXPECT_NEAR(mass, total, 1e-3 * total) << t << " threads";
   }
   omp_set_num_threads(threads_before);
   ASSERT_GT(std::count_if(sums[0].begin(), sums[0].end(), [](double v) { return v != 0.0; }),
