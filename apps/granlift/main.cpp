@@ -275,7 +275,13 @@ int main(int argc, char **argv) {
   CLI::App app{"granlift: DEM engine and study workflow for forces on objects in granular media"};
   app.require_subcommand(1);
   int threads = 0;
-  app.add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)");
+  // 0 (or none given): OMP_NUM_THREADS, else all cores.
+  const auto threads_option = [&](CLI::App *on) {
+    on->add_option("--threads", threads,
+                   "OpenMP threads (0 or none: OMP_NUM_THREADS, else all cores)")
+        ->check(CLI::Range(0, 1024));
+  };
+  threads_option(&app);
 
   auto *run = app.add_subcommand("run", "run a simulation from a TOML config");
   std::string run_config, out_dir;
@@ -283,7 +289,7 @@ int main(int argc, char **argv) {
   run->add_option("config", run_config, "config file (TOML)")->required();
   run->add_option("--out", out_dir, "output folder (default: out)");
   run->add_option("--set", overrides, "override a key: section.key=value (repeatable)");
-  run->add_option("--threads", threads, "OpenMP threads");
+  threads_option(run);
   bool resume = false, overwrite = false;
   run->add_flag("--resume", resume, "continue the run in --out from its checkpoint.h5");
   run->add_flag("--overwrite", overwrite, "replace a previous run's files in --out");
@@ -299,7 +305,7 @@ int main(int argc, char **argv) {
   std::string state;
   bench->add_option("--steps", bench_steps, "steps to run")
       ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
-  bench->add_option("--threads", threads, "OpenMP threads");
+  threads_option(bench);
   bench->add_option("--state", state, "state CSV (default: ../shared/bench/bed-16128.csv)");
   bench->add_flag("--record", record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", profile, "print the time spent in each stage");

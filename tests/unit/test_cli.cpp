@@ -192,6 +192,26 @@ TEST_F(CliTest, BadInputGivesOneLineNamingItAndStatus2) {
   }
 }
 
+// Command-line values out of range are refused with the option named, status 2, before anything
+// runs: a negative thread count is not taken for the default.
+TEST_F(CliTest, OutOfRangeOptionsAreNamedWithStatus2) {
+  write("run.toml", config());
+  write("state.csv", "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n"
+                     "1,0.004,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n");
+  for (const std::string &args :
+       {"run " + (dir / "run.toml").string() + " --threads -1 --out " + (dir / "o1").string(),
+        std::string("bench --threads -2 --steps 10"), std::string("--threads -1 bench --steps 10"),
+        std::string("bench --threads 5000 --steps 10"), std::string("bench --steps 0")}) {
+    SCOPED_TRACE(args);
+    const Result r = run_granlift(args);
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find(args.find("threads") != std::string::npos ? "--threads" : "--steps"),
+              std::string::npos)
+        << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "o1"));
+}
+
 TEST_F(CliTest, UnusableOutputFolderIsStatus2NamingIt) {
   write("run.toml", config());
   write("taken", "a file, not a folder");
