@@ -303,13 +303,21 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                    c.table.count()};
     std::vector<Particles> results;
-    // With `slow_first`, thread 0 holds on at the first block it starts in the threads until
+    // With `slow_first`, thread 0 holds on at the first of its own blocks it starts until
     // the other thread has started one of thread 0's own segments: that one, done with its
     // own, must take the rest of thread 0's from the back. (Over the long box thread 0 owns
     // four segments, and the blocks before its first start are at most those of two: it stops
     // with segments left to take; it waits at most 10 s for that. Over the short one it owns
     // one segment, which it has taken, so nothing is left to take: it holds on for 0.2 s.)
-    for (auto [threads, slow_first] : {std::pair{1, false}, {2, false}, {3, false}, {2, true}}) {
+    // With `slow_early`, thread 0 sleeps 0.1 s before it starts the blocks holding a deferred
+    // pair's j: the other thread reaches the blocks that read them first, and must wait.
+    struct Case {
+      int threads;
+      bool slow_first, slow_early;
+    };
+    for (auto [threads, slow_first, slow_early] :
+         {Case{1, false, false}, Case{2, false, false}, Case{3, false, false},
+          Case{2, true, false}, Case{2, false, true}}) {
       omp_set_num_threads(threads);
       Particles p = c.p;
       PairList list = c.list;
@@ -327,14 +335,23 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       const std::uint32_t own_end = list.blocks[list.segments[ns / std::size_t(threads)]];
       std::vector<int> started_by(p.size(), -1);
       std::atomic<bool> taken{false};
-      bool held = false;
+      bool held = false, held_early = false;
       const std::int64_t touching = pair_forces(
           p, list, coef, 1e-5, scratch,
-          BlockHooks{[&](std::size_t i0, std::size_t i1, std::size_t) {
+          BlockHooks{[&](std::size_t i0, std::size_t i1, std::size_t block) {
                        const int me = omp_get_thread_num();
                        if (me > 0 && i0 < own_end)
                          taken = true;
-                       if (slow_first && omp_in_parallel() && me == 0 && !held) {
+                       // Not at a block holding a deferred pair's j: thread 0 starts those
+                       // first, and the others wait for them.
+                       const bool early = std::binary_search(list.deferred_blocks.begin(),
+                                                             list.deferred_blocks.end(),
+                                                             std::uint32_t(block));
+                       if (slow_early && omp_in_parallel() && me == 0 && !held_early && early) {
+                         held_early = true;
+                         std::this_thread::sleep_for(std::chrono::milliseconds(100));
+                       }
+                       if (slow_first && omp_in_parallel() && me == 0 && !held && !early) {
                          held = true;
                          const auto until =
                              std::chrono::steady_clock::now() +
@@ -360,7 +377,7 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                        }
                      }});
       // A pair is computed between its row's start and first finish: the other grain's rows
-      // were started before that finish (for a deferred pair's j, before the pass).
+      // were started before that finish (for a deferred pair's j, by thread 0 first).
       for (std::size_t q = 0; q < list.size(); ++q)
         ASSERT_LT(started_at[list.j[q]], first_finished_at[list.i[q]])
             << "pair " << q << ": row " << list.j[q] << " started after row " << list.i[q]

@@ -97,23 +97,38 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
   const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
   const std::size_t ns = list.segments.empty() ? 0 : list.segments.size() - 1;
   load.resize(p.size());
+  // The blocks holding a deferred pair's j are read by a block of another segment (across the
+  // periodic boundary of the slowest axis, or any pair reaching out of its window) at no fixed
+  // time: thread 0 starts them first thing in the threads, the others are started when the
+  // pass reaches them. A block that reads their rows waits until they are: such a block
+  // itself, the one before it (its pairs reach into the next block), and the blocks holding a
+  // deferred pair.
+  const auto early = [&](std::size_t b) {
+    return std::binary_search(list.deferred_blocks.begin(), list.deferred_blocks.end(),
+                              std::uint32_t(b));
+  };
+  std::vector<std::uint8_t> reads_early(nb, 0);
+  for (const std::uint32_t b : list.deferred_blocks) {
+    reads_early[b] = 1;
+    if (b > 0)
+      reads_early[b - 1] = 1;
+  }
+  for (const std::uint32_t q : list.deferred)
+    reads_early[std::size_t(std::upper_bound(list.blocks.begin(), list.blocks.end(), list.i[q]) -
+                            list.blocks.begin()) -
+                1] = 1;
+  std::atomic<bool> early_started{list.deferred_blocks.empty()};
   const auto run_block = [&](std::size_t k) {
     std::int64_t touching = 0;
+    if (reads_early[k])
+      while (!early_started.load(std::memory_order_acquire))
+        std::this_thread::yield();
     const std::size_t end = list.offset[list.blocks[k + 1]];
     const std::uint32_t lo = list.blocks[k], hi = list.blocks[std::min(k + 2, nb)];
     for (std::size_t q0 = list.offset[list.blocks[k]]; q0 < end; q0 += kPairPiece)
       touching += piece(q0, std::min(end, q0 + kPairPiece), lo, hi);
     return touching;
   };
-  // The blocks holding a deferred pair's j are read by a block of another segment (across the
-  // periodic boundary of the slowest axis, or any pair reaching out of its window) at no fixed
-  // time: they are started before the threads, the others when the pass reaches them.
-  const auto early = [&](std::size_t b) {
-    return std::binary_search(list.deferred_blocks.begin(), list.deferred_blocks.end(),
-                              std::uint32_t(b));
-  };
-  for (const std::uint32_t b : list.deferred_blocks)
-    hooks.start(list.blocks[b], list.blocks[b + 1], b);
   const auto start_block = [&](std::size_t b) {
     if (!early(b))
       hooks.start(list.blocks[b], list.blocks[b + 1], b);
@@ -166,6 +181,11 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
 #pragma omp parallel num_threads(int(nt)) reduction(+ : contacts)
   {
     const std::size_t t = std::size_t(omp_get_thread_num());
+    if (t == 0 && !list.deferred_blocks.empty()) {
+      for (const std::uint32_t b : list.deferred_blocks)
+        hooks.start(list.blocks[b], list.blocks[b + 1], b);
+      early_started.store(true, std::memory_order_release);
+    }
     // The segment whose last block waits for the next segment's first block (ns: none).
     std::size_t pending = ns;
     const auto run_pending = [&] {
