@@ -105,9 +105,9 @@ template <class Coef>
 
 // What the pair pass calls for the rows [i0, i1) of block `block` of the list: `start` before
 // any pair reaches them (it starts their loads: body_rows; a step may drift them first; the
-// blocks holding a deferred pair's j before the threads start, the others concurrently), and,
-// if given, `finish` once all their pairs are in (a few blocks twice: the last call sees the
-// final loads).
+// blocks holding a deferred pair's j by thread 0 before its other work, the others as the pass
+// reaches them), and, if given, `finish` once all their pairs are in (a few blocks twice: the
+// last call sees the final loads).
 using BlockRows = std::function<void(std::size_t i0, std::size_t i1, std::size_t block)>;
 struct BlockHooks {
   BlockRows start, finish;

@@ -28,8 +28,9 @@ struct PairList {
   // (across the periodic boundary of the slowest axis) are listed in `deferred` (ascending):
   // the pass adds them to j after the blocks, in that order. blocks.front() = 0, back() = rows.
   std::vector<std::uint32_t> blocks, deferred;
-  // The blocks holding the j of a deferred pair, ascending: the pass starts them before the
-  // threads (blocks of other segments read their grains) and finishes them again at the end.
+  // The blocks holding the j of a deferred pair, ascending: thread 0 starts them before its
+  // other work in the pass (blocks of other segments read their grains; those wait for it) and
+  // they are finished again at the end.
   std::vector<std::uint32_t> deferred_blocks;
   // Runs of consecutive blocks for the threads: segment s is blocks [segments[s],
   // segments[s+1]), at least two of them (when there are two segments or more), so that the
