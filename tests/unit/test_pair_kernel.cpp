@@ -182,6 +182,24 @@ TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
     }
     if (long_x)
       EXPECT_GT(c.list.deferred.size(), 0u);
+    // A block waits for the blocks holding a deferred pair's j exactly when one of its pairs
+    // names a row of them.
+    const auto in_deferred_block = [&](std::uint32_t row) {
+      const std::size_t k = std::size_t(std::upper_bound(b.begin(), b.end(), row) - b.begin()) - 1;
+      return std::binary_search(c.list.deferred_blocks.begin(), c.list.deferred_blocks.end(),
+                                std::uint32_t(k));
+    };
+    ASSERT_EQ(c.list.reads_deferred_j.size(), b.size() - 1);
+    std::size_t waiting = 0;
+    for (std::size_t k = 0; k + 1 < b.size(); ++k) {
+      bool reads = false;
+      for (std::uint32_t q = c.list.offset[b[k]]; q < c.list.offset[b[k + 1]]; ++q)
+        reads |= in_deferred_block(c.list.i[q]) || in_deferred_block(c.list.j[q]);
+      ASSERT_EQ(bool(c.list.reads_deferred_j[k]), reads) << "block " << k;
+      waiting += reads;
+    }
+    if (long_x)
+      EXPECT_GT(waiting, c.list.deferred_blocks.size()) << "their own and others";
   }
 }
 

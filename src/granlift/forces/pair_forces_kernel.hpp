@@ -82,11 +82,11 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // Each grain so receives its pair forces in an order fixed by the list alone (a first block's
 // rows get their own block's pairs, then the previous block's): the same bits for any thread
 // count or schedule. Each block's rows are reached again by the next block to run while they
-// are in cache. `hooks.start` runs for each
-// block before any pair reaches its rows (for the blocks holding a deferred pair's j, before
-// the threads start: a block of another segment reads them), `hooks.finish` (if set) once all
-// its pairs are in (a block holding the j of a deferred pair is finished once more after the
-// deferred pairs: its last finish sees its final loads).
+// are in cache. `hooks.start` runs for each block before any pair reaches its rows (for the
+// blocks holding a deferred pair's j, by thread 0 before anything else: a block of another
+// segment reads them), `hooks.finish` (if set) once all its pairs are in (a block holding the j
+// of a deferred pair is finished once more after the deferred pairs: its last finish sees its
+// final loads).
 // `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j only
 // inside the window [lo, hi); the list must then hold the forces of the others) and returns how
 // many touch. Then the deferred pairs, in order; the totals stay in `load`.
@@ -100,27 +100,16 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
   // The blocks holding a deferred pair's j are read by a block of another segment (across the
   // periodic boundary of the slowest axis, or any pair reaching out of its window) at no fixed
   // time: thread 0 starts them first thing in the threads, the others are started when the
-  // pass reaches them. A block that reads their rows waits until they are: such a block
-  // itself, the one before it (its pairs reach into the next block), and the blocks holding a
-  // deferred pair.
+  // pass reaches them. A block that reads their rows (list.reads_deferred_j) waits until
+  // they are.
   const auto early = [&](std::size_t b) {
     return std::binary_search(list.deferred_blocks.begin(), list.deferred_blocks.end(),
                               std::uint32_t(b));
   };
-  std::vector<std::uint8_t> reads_early(nb, 0);
-  for (const std::uint32_t b : list.deferred_blocks) {
-    reads_early[b] = 1;
-    if (b > 0)
-      reads_early[b - 1] = 1;
-  }
-  for (const std::uint32_t q : list.deferred)
-    reads_early[std::size_t(std::upper_bound(list.blocks.begin(), list.blocks.end(), list.i[q]) -
-                            list.blocks.begin()) -
-                1] = 1;
   std::atomic<bool> early_started{list.deferred_blocks.empty()};
   const auto run_block = [&](std::size_t k) {
     std::int64_t touching = 0;
-    if (reads_early[k])
+    if (list.reads_deferred_j[k])
       while (!early_started.load(std::memory_order_acquire))
         std::this_thread::yield();
     const std::size_t end = list.offset[list.blocks[k + 1]];

@@ -212,6 +212,15 @@ void PairList::make_blocks(std::size_t min_rows) {
   std::sort(deferred_blocks.begin(), deferred_blocks.end());
   deferred_blocks.erase(std::unique(deferred_blocks.begin(), deferred_blocks.end()),
                         deferred_blocks.end());
+  // A block reads the rows of deferred_blocks if one of its pairs has a member there.
+  std::vector<std::uint8_t> deferred_row(n, 0);
+  for (const std::uint32_t b : deferred_blocks)
+    std::fill(deferred_row.begin() + blocks[b], deferred_row.begin() + blocks[b + 1], 1);
+  reads_deferred_j.assign(nb, 0);
+  for (std::size_t k = 0; k < nb; ++k)
+    for (std::uint32_t q = offset[blocks[k]]; q < offset[blocks[k + 1]] && !reads_deferred_j[k];
+         ++q)
+      reads_deferred_j[k] = deferred_row[i[q]] | deferred_row[j[q]];
 }
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b) {

@@ -1,7 +1,7 @@
 #pragma once
 // Half Verlet pair list in CSR form with a skin, and the per-pair state that lives with it:
-// the tangential history (keyed by the id pair across rebuilds) and the per-pair force
-// written by the force pass and reduced per particle in a fixed order.
+// the tangential history (carried across rebuilds by rows, or by id pairs when the particle
+// set changes) and the per-pair force written by the force pass when it is kept.
 #include <cstdint>
 #include <vector>
 
@@ -32,6 +32,9 @@ struct PairList {
   // other work in the pass (blocks of other segments read their grains; those wait for it) and
   // they are finished again at the end.
   std::vector<std::uint32_t> deferred_blocks;
+  // Per block, whether one of its pairs has a member in deferred_blocks: the pass runs such a
+  // block only once those have been started.
+  std::vector<std::uint8_t> reads_deferred_j;
   // Runs of consecutive blocks for the threads: segment s is blocks [segments[s],
   // segments[s+1]), at least two of them (when there are two segments or more), so that the
   // last blocks of two segments never write the same grain. Derived from the block count alone
@@ -50,8 +53,8 @@ struct PairList {
   void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
              const double *y, const double *z, const double *radius, std::size_t n,
              double skin);
-  // Derive `blocks`, `segments` and the deferred pairs from offset, i and j (build does it; call it
-  // after filling those by hand).
+  // Derive `blocks`, `segments`, the deferred pairs and reads_deferred_j from offset, i and j
+  // (build does it; call it after filling those by hand).
   // Fewest rows a block gets when the pairs allow it: small enough to balance two threads over
   // a thin bed, large enough that a block is more than its overhead.
   void make_blocks(std::size_t min_rows = 128);
