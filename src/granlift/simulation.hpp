@@ -165,15 +165,17 @@ public:
   // Steps so far that drifted inside the pair pass.
   std::int64_t fused_steps() const { return fused_steps_; }
 
-  // Whether the list holds this step's pair forces (keep_pair_forces was on for it).
-  bool pair_forces_kept() const { return pair_forces_step_ == step_; }
-  // Every grain-grain pair in contact this step: visit(i, j, branch, force) with the array
-  // indices, branch = x_i - x_j (periodic image applied) and the force on i [N]. Throws
-  // std::logic_error if this step did not keep them (keep_pair_forces).
-  template <class Visit> void for_each_pair_contact(Visit &&visit) const {
-    if (!pair_forces_kept())
+  // Throws std::logic_error if this step did not keep its pair forces (keep_pair_forces).
+  void require_pair_forces() const {
+    if (pair_forces_step_ != step_)
       throw std::logic_error("the pair forces of step " + std::to_string(step_) +
                              " were not kept (Simulation::keep_pair_forces)");
+  }
+  // Every grain-grain pair in contact this step: visit(i, j, branch, force) with the array
+  // indices, branch = x_i - x_j (periodic image applied) and the force on i [N]. Throws as
+  // require_pair_forces() if this step did not keep them.
+  template <class Visit> void for_each_pair_contact(Visit &&visit) const {
+    require_pair_forces();
     const std::size_t n = p_.size();
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t q = list_.offset[i]; q < list_.offset[i + 1]; ++q) {

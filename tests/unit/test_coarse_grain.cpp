@@ -270,7 +270,8 @@ TEST(CoarseGrain, EngineContactsGivePositivePressureAndIntegrateToForceTimesBran
 // sample() shares the grid's z layers out among the threads: each point gets its terms in the
 // same order on any thread count, so the sums must be the same to the bit (1 thread is the
 // serial order). And none is lost: the density integrates to the grains' total mass (every
-// window lies inside the box; 0.1 % for the quadrature on a grid of 0.37 d, 2e-5 here).
+// window lies inside the box; 2e-4 for the quadrature on a grid of 0.37 d, 2e-5 here, while
+// one layer of 32 left out loses a few per cent).
 TEST(CoarseGrain, SampleGivesTheSameSumsOnAnyThreadCount) {
   const Material mat;
   const double d = mat.diameter, a = 0.99 * d; // a lattice with 1 % overlaps
@@ -310,7 +311,7 @@ TEST(CoarseGrain, SampleGivesTheSameSumsOnAnyThreadCount) {
     double total = 0;
     for (std::size_t i = 0; i < pp.size(); ++i)
       total += 1.0 / pp.inv_mass[i];
-    EXPECT_NEAR(mass, total, 1e-3 * total) << t << " threads";
+    EXPECT_NEAR(mass, total, 2e-4 * total) << t << " threads";
   }
   omp_set_num_threads(threads_before);
   ASSERT_GT(std::count_if(sums[0].begin(), sums[0].end(), [](double v) { return v != 0.0; }),
@@ -318,6 +319,16 @@ TEST(CoarseGrain, SampleGivesTheSameSumsOnAnyThreadCount) {
   for (std::size_t t = 1; t < sums.size(); ++t)
     for (std::size_t k = 0; k < sums[0].size(); ++k)
       ASSERT_EQ(sums[t][k], sums[0][k]) << "entry " << k << " on " << t + 1 << " threads";
+  // A step that kept no pair forces is refused before the threads (an exception cannot leave
+  // them), and the sums are left as they were.
+  sim.keep_pair_forces(false);
+  sim.step();
+  omp_set_num_threads(2);
+  FieldGrid g(sim, o);
+  EXPECT_THROW(g.sample(sim), std::logic_error);
+  omp_set_num_threads(threads_before);
+  EXPECT_EQ(g.samples(), 0);
+  EXPECT_TRUE(std::all_of(g.sums().begin(), g.sums().end(), [](double v) { return v == 0.0; }));
 }
 
 // fields.h5 + fields.xdmf: datasets with the documented shapes and values, an XDMF that names

@@ -190,11 +190,10 @@ void FieldGrid::add_contact(const double from[3], const double branch[3], const 
 }
 
 void FieldGrid::sample(const Simulation &sim) {
-  // What could throw does so here, outside the threads: the settled state (particles()) and
-  // the check that this step kept its pair forces (the visit ends at once if not).
+  // What could throw or change state does so here, before the threads: the check that this
+  // step kept its pair forces, and settling the state (particles()).
+  sim.require_pair_forces();
   sim.particles();
-  if (!sim.pair_forces_kept())
-    sim.for_each_pair_contact([](std::size_t, std::size_t, const double *, const double *) {});
 #pragma omp parallel
   sample_layers(sim, Layers{omp_get_num_threads(), omp_get_thread_num()});
   end_sample();
