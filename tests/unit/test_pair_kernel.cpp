@@ -321,12 +321,12 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                    c.table.count()};
     std::vector<Particles> results;
-    // With `slow_first`, thread 0 holds on at the first of its own blocks it starts until
-    // the other thread has started one of thread 0's own segments: that one, done with its
-    // own, must take the rest of thread 0's from the back. (Over the long box thread 0 owns
-    // four segments, and the blocks before its first start are at most those of two: it stops
-    // with segments left to take; it waits at most 10 s for that. Over the short one it owns
-    // one segment, which it has taken, so nothing is left to take: it holds on for 0.2 s.)
+    // With `slow_first` over the long box, thread 0 holds on at the first of its own blocks it
+    // starts until the other thread has started one of thread 0's own segments (at most 10 s):
+    // that one, done with its own, must take the rest of thread 0's from the back. (Thread 0
+    // owns four segments there, and the blocks before its first start are at most those of
+    // two: it stops with segments left to take. Over the short box it owns one segment, which
+    // it has taken: nothing would be left to take.)
     // With `slow_early`, thread 0 sleeps 0.1 s before it starts the blocks holding a deferred
     // pair's j: the other thread reaches the blocks that read them first, and must wait.
     struct Case {
@@ -369,12 +369,11 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                          held_early = true;
                          std::this_thread::sleep_for(std::chrono::milliseconds(100));
                        }
-                       if (slow_first && omp_in_parallel() && me == 0 && !held && !early) {
+                       if (slow_first && long_x && omp_in_parallel() && me == 0 && !held &&
+                           !early) {
                          held = true;
                          const auto until =
-                             std::chrono::steady_clock::now() +
-                             (long_x ? std::chrono::milliseconds(10000)
-                                     : std::chrono::milliseconds(200));
+                             std::chrono::steady_clock::now() + std::chrono::seconds(10);
                          while (!taken && std::chrono::steady_clock::now() < until)
                            std::this_thread::yield();
                        }
@@ -415,7 +414,6 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                                 [](int t) { return t > 0; }),
                   0)
             << "no segment of thread 0 was taken by another thread";
-
       for (std::size_t i = 0; i < p.size(); ++i) {
         ASSERT_EQ(started[i], 1) << "row " << i;
         ASSERT_EQ(finished[i], expected[i]) << "row " << i;
