@@ -295,17 +295,16 @@ RowSprings save_row_springs(const PairList &list) {
   for (std::size_t c = 0; c < chunks; ++c) {
     const auto [r0, r1] = chunk_rows(c, kChunkRows, n);
     std::size_t k = at[c];
-    for (std::size_t i = r0; i < r1; ++i)
-      for (std::uint32_t p = list.offset[i]; p < list.offset[i + 1]; ++p) {
-        if (!has_spring(list, p))
-          continue;
-        out.row[k] = std::uint32_t(i);
-        out.partner[k] = list.j[p];
-        out.sx[k] = list.hx[p];
-        out.sy[k] = list.hy[p];
-        out.sz[k] = list.hz[p];
-        ++k;
-      }
+    for (std::size_t p = list.offset[r0]; p < list.offset[r1]; ++p) {
+      if (!has_spring(list, p))
+        continue;
+      out.row[k] = list.i[p];
+      out.partner[k] = list.j[p];
+      out.sx[k] = list.hx[p];
+      out.sy[k] = list.hy[p];
+      out.sz[k] = list.hz[p];
+      ++k;
+    }
   }
   return out;
 }
