@@ -17,14 +17,19 @@ const granlift::Particles &bed() {
   return p;
 }
 
-void BM_BedStep(benchmark::State &state) {
-  const int tiles = int(state.range(0));
-  const double z_cut = state.range(1) > 0 ? 1e-3 * double(state.range(1)) : granlift::kBenchBoxZ;
-  granlift::Simulation sim = granlift::make_bed_benchmark(bed(), tiles, 1, z_cut);
+// One step of `sim` per iteration, with its particle count and particle-steps per second.
+void time_steps(benchmark::State &state, granlift::Simulation &sim) {
   for (auto _ : state) sim.step();
   state.counters["particles"] = double(sim.particles().size());
   state.counters["particle_steps_per_s"] = benchmark::Counter(
       double(sim.particles().size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_BedStep(benchmark::State &state) {
+  const int tiles = int(state.range(0));
+  const double z_cut = state.range(1) > 0 ? 1e-3 * double(state.range(1)) : granlift::kBenchBoxZ;
+  granlift::Simulation sim = granlift::make_bed_benchmark(bed(), tiles, 1, z_cut);
+  time_steps(state, sim);
 }
 // (tiles along x, z cut in mm; 0 = whole bed)
 BENCHMARK(BM_BedStep)->Args({1, 7})->Args({1, 0})->Args({4, 0})->Unit(benchmark::kMillisecond);
@@ -38,10 +43,7 @@ void BM_BedStepWithLid(benchmark::State &state) {
   for (std::size_t i = 0; i < p.size(); ++i)
     if (p.z[i] > top - 3e-3) p.density[i] *= 60.0;
   granlift::Simulation sim = granlift::make_bed_benchmark(p);
-  for (auto _ : state) sim.step();
-  state.counters["particles"] = double(sim.particles().size());
-  state.counters["particle_steps_per_s"] = benchmark::Counter(
-      double(sim.particles().size()) * double(state.iterations()), benchmark::Counter::kIsRate);
+  time_steps(state, sim);
 }
 BENCHMARK(BM_BedStepWithLid)->Unit(benchmark::kMillisecond);
 

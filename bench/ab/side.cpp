@@ -1,7 +1,5 @@
 // One engine's side of bench/ab/ab.sh: compiled once against each engine, with SIDE naming
 // its functions (the other engine's namespace is renamed on the command line).
-#include <memory>
-
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/perf/bed_benchmark.hpp"
 
