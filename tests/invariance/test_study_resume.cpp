@@ -212,15 +212,14 @@ TEST_F(StudyResume, PreviousRunsAreNeitherOverwrittenNorResumedByMistake) {
 }
 
 // A kill during an atomic write leaves the writer's temporary file (the file being replaced is
-// intact). Resuming removes those of the run's files and folders, and nothing else: not a file
-// of the user's named like one, nor anything in a folder that is not the run's.
-TEST_F(StudyResume, TemporaryFilesOfAKilledWriteAreRemovedOnResume) {
+// intact). Resuming, or overwriting, removes those of the run's files and folders, and nothing
+// else: not a file of the user's named like one, nor anything in a folder that is not the run's.
+TEST_F(StudyResume, TemporaryFilesOfAKilledWriteAreRemovedOnResumeAndOverwrite) {
   const fs::path out = dir / "run", log = dir / "log";
   pid_t pid = spawn(args(out), log);
   ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(out / "checkpoint.h5"); })) << read(log);
   kill(pid, SIGTERM);
   ASSERT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
-  fs::create_directories(out / "figures");
   fs::create_directories(out / "mine");
   // As io::write_bytes_atomic and h5::write_atomic name them.
   const std::vector<fs::path> left = {out / ".log.txt.tmp.30109.4", out / ".forces.csv.tmp.7.0",
@@ -229,16 +228,21 @@ TEST_F(StudyResume, TemporaryFilesOfAKilledWriteAreRemovedOnResume) {
   const std::vector<fs::path> kept = {out / "notes.tmp", out / "figures" / "my.tmp.png",
                                       out / ".hidden", out / ".mydata.csv.tmp.1.2",
                                       out / "mydata.h5.tmp3", out / "mine" / ".log.txt.tmp.5.6"};
-  for (const fs::path &p : left)
-    std::ofstream(p) << "partial";
-  for (const fs::path &p : kept)
-    std::ofstream(p) << "mine";
-  ASSERT_EQ(run(args(out, {"--resume"}), log), 0) << read(log);
-  EXPECT_TRUE(fs::exists(out / "summary.json"));
-  for (const fs::path &p : left)
-    EXPECT_FALSE(fs::exists(p)) << p;
-  for (const fs::path &p : kept)
-    EXPECT_EQ(read(p), "mine") << p;
+  for (const std::string how : {"--resume", "--overwrite"}) {
+    SCOPED_TRACE(how);
+    fs::create_directories(out / "figures"); // --overwrite replaces the run's folders whole
+    for (const fs::path &p : left)
+      std::ofstream(p) << "partial";
+    for (const fs::path &p : kept)
+      std::ofstream(p) << "mine";
+    ASSERT_EQ(run(args(out, {how}), log), 0) << read(log);
+    EXPECT_TRUE(fs::exists(out / "summary.json"));
+    for (const fs::path &p : left)
+      EXPECT_FALSE(fs::exists(p)) << p;
+    for (const fs::path &p : kept)
+      if (how == "--resume" || p.parent_path() != out / "figures")
+        EXPECT_EQ(read(p), "mine") << p;
+  }
 }
 
 } // namespace
