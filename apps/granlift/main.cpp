@@ -215,8 +215,21 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
                  median(tm.integrate), median(tm.rebuild));
     fmt::print("\n");
   }
+  // Each round's own ratio too: on a noisy machine the ratio of medians hides how far a single
+  // pass over the sizes can swing.
+  std::string by_round;
+  if (rounds > 1)
+    for (int round = 0; round < rounds; ++round) {
+      double rlo = 0, rhi = 0;
+      for (const Timing &tm : timing) {
+        const double ns = tm.total[std::size_t(round)];
+        rlo = rlo == 0 ? ns : std::min(rlo, ns);
+        rhi = std::max(rhi, ns);
+      }
+      by_round += fmt::format("{}{:.2f}", round == 0 ? "; by round: " : ", ", rhi / rlo);
+    }
   fmt::print("largest / smallest cost per particle-step: {:.2f}{}\n", hi / lo,
-             rounds > 1 ? fmt::format(" (medians of {} rounds)", rounds) : "");
+             rounds > 1 ? fmt::format(" (medians of {} rounds{})", rounds, by_round) : "");
   return 0;
 }
 
@@ -317,7 +330,7 @@ int main(int argc, char **argv) {
   int rounds = 1;
   bench->add_option("--rounds", rounds,
                     "with --scale: run every size this many times, the sizes in turn, and "
-                    "report each size's median")
+                    "report each size's median, and each round's ratio")
       ->check(CLI::Range(1, 1000))
       ->needs(scale_flag);
 

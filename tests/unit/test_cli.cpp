@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -258,15 +259,18 @@ TEST_F(CliTest, CheckPrintsTableOne) {
     EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
 }
 
-// `bench --scale`: a row per size from about 2,000 to 194,000 grains, each with its cost and its
-// mean contacts per grain (a bed of spheres: between 0 and 12; the full-depth beds hold about 5),
-// then the ratio of the largest to the smallest cost.
+// `bench --scale`: a row per size from about 2,000 to 194,000 grains, each with its cost, the
+// range of its rounds and its mean contacts per grain (a bed of spheres: between 0 and 12; the
+// full-depth beds hold about 5), then the ratio of the largest to the smallest cost, of the
+// medians and of each round (which lies between 1 and the widest ratio the ranges allow).
 TEST_F(CliTest, BenchScaleGivesEverySizeWithItsContacts) {
-  const Result r = run_granlift("bench --scale --steps 1 --threads 1");
+  const Result r = run_granlift("bench --scale --steps 1 --rounds 2 --threads 1");
   ASSERT_EQ(r.status, 0) << r.output;
   std::istringstream lines(r.output);
   std::string line;
   std::vector<long> sizes;
+  double fastest = 1e300, slowest = 0;  // over every round of every size
+  std::vector<double> by_round;
   bool ratio = false;
   while (std::getline(lines, line)) {
     std::istringstream row(line);
@@ -280,13 +284,33 @@ TEST_F(CliTest, BenchScaleGivesEverySizeWithItsContacts) {
       EXPECT_LT(contacts, 12.0) << line;
       if (particles >= 16128)
         EXPECT_NEAR(contacts, 5.0, 0.5) << line;
+      const std::size_t dash = range.find('-');
+      ASSERT_NE(dash, std::string::npos) << line;
+      fastest = std::min(fastest, std::stod(range.substr(0, dash)));
+      slowest = std::max(slowest, std::stod(range.substr(dash + 1)));
     }
-    ratio |= line.find("largest / smallest cost per particle-step") != std::string::npos;
+    if (line.find("largest / smallest cost per particle-step") != std::string::npos) {
+      ratio = true;
+      const std::size_t at = line.find("by round: ");
+      ASSERT_NE(at, std::string::npos) << line;
+      std::istringstream values(line.substr(at + 10));
+      double v = 0;
+      char comma = 0;
+      while (values >> v) {
+        by_round.push_back(v);
+        values >> comma;
+      }
+    }
   }
   ASSERT_EQ(sizes.size(), 8u) << r.output;
   EXPECT_LT(sizes.front(), 2500);
   EXPECT_GT(sizes.back(), 190000);
   EXPECT_TRUE(ratio) << r.output;
+  ASSERT_EQ(by_round.size(), 2u) << r.output;
+  for (double v : by_round) {
+    EXPECT_GE(v, 1.0) << r.output;
+    EXPECT_LE(v, slowest / fastest * 1.01) << r.output;  // the printed digits
+  }
 }
 
 } // namespace
