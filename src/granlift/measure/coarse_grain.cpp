@@ -193,14 +193,13 @@ void FieldGrid::sample(const Simulation &sim) {
   // What could throw or change state does so here, before the threads: the check that this
   // step kept its pair forces, and settling the state (particles()).
   sim.require_pair_forces();
-  sim.particles();
+  const Particles &p = sim.particles();
 #pragma omp parallel
-  sample_layers(sim, Layers{omp_get_num_threads(), omp_get_thread_num()});
+  sample_layers(sim, p, Layers{omp_get_num_threads(), omp_get_thread_num()});
   end_sample();
 }
 
-void FieldGrid::sample_layers(const Simulation &sim, Layers mine) {
-  const Particles &p = sim.particles();
+void FieldGrid::sample_layers(const Simulation &sim, const Particles &p, Layers mine) {
   const Box &box = sim.setup().box;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const double r = p.radius[i];

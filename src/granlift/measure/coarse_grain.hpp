@@ -50,6 +50,7 @@
 namespace granlift {
 
 class Simulation;
+struct Particles;
 
 // Volume of the intersection of two balls of radii R and r whose centres are `distance`
 // apart [m³] (the lens formula; the smaller ball when one contains the other).
@@ -132,8 +133,8 @@ private:
   void add_grain(const double x[3], const double v[3], double radius, double mass, Layers mine);
   void add_contact(const double from[3], const double branch[3], const double force[3],
                    Layers mine);
-  // One sample's terms in the layers `mine`.
-  void sample_layers(const Simulation &sim, Layers mine);
+  // One sample's terms in the layers `mine`; `p` is sim's settled particles.
+  void sample_layers(const Simulation &sim, const Particles &p, Layers mine);
 
   static constexpr int kAcc = 20; // V, m, m v (3), m v v (6), f l (9)
   double *acc(std::size_t point) { return &acc_[point * kAcc]; }
