@@ -201,12 +201,9 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
   if (profile)  // the same split as bench --profile, in ns per particle-step
     fmt::print(" {:>7} {:>7} {:>7} {:>7}", "pairs", "bodies", "integr", "rebuild");
   fmt::print("\n");
-  double lo = 0, hi = 0;
   for (const Timing &tm : timing) {
     const double ns = median(tm.total);
     const auto [mn, mx] = std::minmax_element(tm.total.begin(), tm.total.end());
-    lo = lo == 0 ? ns : std::min(lo, ns);
-    hi = std::max(hi, ns);
     fmt::print("{:>9} {:>7} {:>16.4g} {:>14.1f} {:>15} {:>15.0f} {:>13.2f}", tm.particles,
                tm.steps, 1e9 / ns, ns, fmt::format("{:.1f}-{:.1f}", *mn, *mx),
                tm.rss_per_particle, tm.contacts_per_particle);
@@ -215,20 +212,21 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
                  median(tm.integrate), median(tm.rebuild));
     fmt::print("\n");
   }
-  // Each round's own ratio too: on a noisy machine the ratio of medians hides how far a single
-  // pass over the sizes can swing.
+  // Largest over smallest of cost(size) over the sizes: of the medians, and of each round on its
+  // own (on a noisy machine the ratio of medians hides how far one pass over the sizes swings).
+  const auto spread = [&](auto &&cost) {
+    std::vector<double> c;
+    for (const Timing &tm : timing)
+      c.push_back(cost(tm));
+    const auto [mn, mx] = std::minmax_element(c.begin(), c.end());
+    return *mx / *mn;
+  };
   std::string by_round;
-  if (rounds > 1)
-    for (int round = 0; round < rounds; ++round) {
-      double rlo = 0, rhi = 0;
-      for (const Timing &tm : timing) {
-        const double ns = tm.total[std::size_t(round)];
-        rlo = rlo == 0 ? ns : std::min(rlo, ns);
-        rhi = std::max(rhi, ns);
-      }
-      by_round += fmt::format("{}{:.2f}", round == 0 ? "; by round: " : ", ", rhi / rlo);
-    }
-  fmt::print("largest / smallest cost per particle-step: {:.2f}{}\n", hi / lo,
+  for (int round = 0; rounds > 1 && round < rounds; ++round)
+    by_round += fmt::format("{}{:.2f}", round == 0 ? "; by round: " : ", ",
+                            spread([&](const Timing &tm) { return tm.total[std::size_t(round)]; }));
+  fmt::print("largest / smallest cost per particle-step: {:.2f}{}\n",
+             spread([&](const Timing &tm) { return median(tm.total); }),
              rounds > 1 ? fmt::format(" (medians of {} rounds{})", rounds, by_round) : "");
   return 0;
 }
