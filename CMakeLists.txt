@@ -32,6 +32,9 @@ else()
   list(REMOVE_ITEM GRANLIFT_SOURCES ${PROJECT_SOURCE_DIR}/src/granlift/forces/pair_forces_avx512.cpp)
 endif()
 add_library(granlift_engine STATIC ${GRANLIFT_SOURCES})
+# The benchmark bed's cache lives in the build folder (perf/bench_bed.hpp).
+set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/granlift/perf/bench_bed.cpp APPEND PROPERTY
+             COMPILE_DEFINITIONS GRANLIFT_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_include_directories(granlift_engine PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(granlift_engine SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(granlift_engine PUBLIC OpenMP::OpenMP_CXX fmt::fmt nlohmann_json::nlohmann_json

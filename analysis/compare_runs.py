@@ -51,7 +51,7 @@ TEXT_KEYS = {"mode"}
 # Inputs that config.resolved.toml's [study] section gives when summary.json lacks them.
 CONFIG_FALLBACK_KEYS = ["mode", "D_over_d", "box_d", "seed", "U0"]
 
-# The paper's values (Guillard et al. 2014; SPEC section 5) at D/d = 3.3, h~/D = 16.
+# The paper's values (Guillard et al. 2014; physics.md section 5) at D/d = 3.3, h~/D = 16.
 PAPER_CD = 10.0
 PAPER_LIFT_OVER_BUOYANCY = 30.0
 PAPER_CONDITIONS = "D/d = 3.3, h\u0303/D = 16"

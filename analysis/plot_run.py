@@ -20,7 +20,7 @@ Exit status: 0 when every figure whose input exists was written (possibly none);
 2 when RUN_DIR does not exist or an input file is malformed (nothing is written then);
 1 when a figure cannot be written; 3 when numpy or matplotlib cannot be imported.
 
-Angle convention (SPEC section 1): theta = 0 faces upstream (-x side), theta = pi/2 points
+Angle convention (physics.md section 1): theta = 0 faces upstream (-x side), theta = pi/2 points
 down (-z); the outward normal is n = (-cos theta, 0, -sin theta).
 """
 
@@ -413,7 +413,7 @@ def plot_stress(stress, summary, path, dpi):
                  ha="center", fontsize=8, bbox=dict(boxstyle="round", fc="white", ec="0.7"))
     ax.legend(loc="upper center", fontsize=9, framealpha=0.85)
 
-    # Schematic of the angle convention (SPEC section 1): n(theta) = (-cos, -sin) in (x, z).
+    # Schematic of the angle convention (physics.md section 1): n(theta) = (-cos, -sin) in (x, z).
     ins.axis("off")
     ins.set_title("angle convention", fontsize=9)
     ins.add_patch(Circle((0, 0), 1.0, fc="0.9", ec="k", lw=1.2))

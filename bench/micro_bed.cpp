@@ -4,16 +4,14 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
-#include <filesystem>
 
-#include "granlift/io/particle_csv.hpp"
+#include "granlift/perf/bench_bed.hpp"
 #include "granlift/perf/bed_benchmark.hpp"
 
 namespace {
 
 const granlift::Particles &bed() {
-  static const granlift::Particles p = granlift::read_particle_csv(
-      std::filesystem::path(GRANLIFT_SOURCE_DIR) / ".." / "shared" / "bench" / "bed-16128.csv");
+  static const granlift::Particles p = granlift::bench_bed();
   return p;
 }
 

@@ -1,6 +1,12 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The bench bed (perf/bench_bed.hpp), made once into the build folder before the tests that read
+# it (a fresh build folder: about 20 s on 2 threads; afterwards it is read from the cache).
+add_test(NAME bench_bed_made COMMAND granlift bench-bed --threads 2)
+set_tests_properties(bench_bed_made PROPERTIES FIXTURES_SETUP bench_bed LABELS unit
+                     TIMEOUT 600)
+
 # One executable per tier; every test of a tier carries the tier's CTest label.
 foreach(tier unit physics invariance)
   file(GLOB tier_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${tier}/*.cpp)
@@ -10,13 +16,12 @@ foreach(tier unit physics invariance)
     target_include_directories(${tier}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_definitions(${tier}_tests PRIVATE
       GRANLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-      GRANLIFT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
       GRANLIFT_BINARY="$<TARGET_FILE:granlift>")
     add_dependencies(${tier}_tests granlift)
     # One thread per test by default: ctest runs tests in parallel, and oversubscribed OpenMP
     # threads spin. Tests of thread invariance set their own counts.
     gtest_discover_tests(${tier}_tests PROPERTIES LABELS ${tier} ENVIRONMENT OMP_NUM_THREADS=1
-                         DISCOVERY_TIMEOUT 60)
+                         FIXTURES_REQUIRED bench_bed DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
 
@@ -31,3 +36,9 @@ add_test(NAME paraview_open_study_output
          COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/paraview)
 set_tests_properties(paraview_open_study_output PROPERTIES LABELS unit TIMEOUT 600
                      ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>;OMP_NUM_THREADS=1")
+
+# The repository stands alone: nothing in it names a folder beside the checkout, and the physics
+# contract it points to is inside it (.ci/run also builds and tests a bare clone).
+add_test(NAME repository_stands_alone
+         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/repository)
+set_tests_properties(repository_stands_alone PROPERTIES LABELS unit TIMEOUT 60)

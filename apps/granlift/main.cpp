@@ -1,4 +1,4 @@
-// granlift: command-line entry point (SPEC §6). Subcommands: run (generic, or the lift study
+// granlift: command-line entry point (README). Subcommands: run (generic, or the lift study
 // for a config with a [study] section), check, bench.
 #include <omp.h>
 #include <sched.h>
@@ -25,6 +25,7 @@
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/perf/bed_benchmark.hpp"
+#include "granlift/perf/bench_bed.hpp"
 #include "granlift/simulation.hpp"
 #include "granlift/study/runner.hpp"
 
@@ -68,7 +69,7 @@ void set_threads(int threads) {
 
 int cmd_run(const std::string &config_path, const std::string &out_dir,
             const std::vector<std::string> &overrides, bool resume, bool overwrite) {
-  // A [study] section makes it the lift study of SPEC §3-4 (study/runner.hpp).
+  // A [study] section makes it the lift study of physics.md §3-4 (study/runner.hpp).
   if (is_study_config(config_path, overrides)) {
     study::StudyRunOptions opt;
     opt.plot_script = fs::path(GRANLIFT_SOURCE_DIR) / "analysis" / "plot_run.py";
@@ -116,15 +117,6 @@ int cmd_check(const std::string &config_path, const std::vector<std::string> &ov
   fmt::print("dt               = {:g} s\n", dt);
   fmt::print("dt / T_Rayleigh  = {:.4g}\n", dt / t.rayleigh_time);
   return 0;
-}
-
-fs::path default_bench_state() {
-  for (fs::path p : {fs::path(GRANLIFT_SOURCE_DIR) / ".." / "shared" / "bench" / "bed-16128.csv",
-                     fs::path("..") / "shared" / "bench" / "bed-16128.csv",
-                     fs::path("shared") / "bench" / "bed-16128.csv"})
-    if (fs::exists(p)) return fs::weakly_canonical(p);
-  throw InputError("cannot find the benchmark state ../shared/bench/bed-16128.csv; "
-                   "give it with --state");
 }
 
 std::string machine_description() {
@@ -233,8 +225,7 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
 
 int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, bool scale,
               int rounds) {
-  if (state.empty()) state = default_bench_state();
-  const Particles bed = read_particle_csv(state);
+  const Particles bed = state.empty() ? bench_bed() : read_particle_csv(state);
   if (scale) return cmd_bench_scale(bed, steps, rounds, profile);
   Simulation sim = make_bed_benchmark(bed);
   const BenchResult r = run_benchmark(sim, steps);
@@ -280,6 +271,24 @@ int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, 
   return 0;
 }
 
+// The cached bed of `seed` (made first if need be): its path, grains and contacts per grain on
+// stdout; with `out`, a copy written there (atomically).
+int cmd_bench_bed(std::uint64_t seed, const std::string &out) {
+  const Particles bed = bench_bed(default_bench_bed_dir(), seed);
+  const BenchResult r = [&] {
+    Simulation sim = make_bed_benchmark(bed);
+    return run_benchmark(sim, 1);
+  }();
+  fmt::print("bench bed              {}\n", bench_bed_file(default_bench_bed_dir(), seed).string());
+  fmt::print("particles              {}\n", bed.size());
+  fmt::print("contacts per particle  {:.3f}\n", r.contacts_per_particle);
+  if (!out.empty()) {
+    write_particle_csv(out, bed);
+    fmt::print("written to             {}\n", out);
+  }
+  return 0;
+}
+
 } // namespace
 
 int main(int argc, char **argv) {
@@ -307,7 +316,7 @@ int main(int argc, char **argv) {
 
   auto *check = app.add_subcommand("check", "print the derived contact coefficients (Table I)");
   std::string check_config;
-  check->add_option("config", check_config, "config file (default: SPEC material)");
+  check->add_option("config", check_config, "config file (default: default material)");
   check->add_option("--set", overrides, "override a key: section.key=value (repeatable)");
 
   auto *bench = app.add_subcommand("bench", "the standard sheared-bed benchmark (16,128 grains)");
@@ -317,7 +326,7 @@ int main(int argc, char **argv) {
   bench->add_option("--steps", bench_steps, "steps to run")
       ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
   threads_option(bench);
-  bench->add_option("--state", state, "state CSV (default: ../shared/bench/bed-16128.csv)");
+  bench->add_option("--state", state, "state CSV (default: the bench bed, granlift bench-bed)");
   bench->add_flag("--record", record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", profile, "print the time spent in each stage");
   bool scale = false;
@@ -332,6 +341,14 @@ int main(int argc, char **argv) {
       ->check(CLI::Range(1, 1000))
       ->needs(scale_flag);
 
+  auto *bench_bed_cmd = app.add_subcommand(
+      "bench-bed", "make (once, then cached in the build folder) the benchmark's settled bed");
+  std::uint64_t bed_seed = kBenchBedSeed;
+  std::string bed_out;
+  bench_bed_cmd->add_option("--seed", bed_seed, "pouring seed (the benchmark's: 1)");
+  bench_bed_cmd->add_option("--out", bed_out, "also write the bed to this CSV file");
+  threads_option(bench_bed_cmd);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError &e) {
@@ -345,6 +362,7 @@ int main(int argc, char **argv) {
     }
     if (*check) return cmd_check(check_config, overrides);
     if (*bench) return cmd_bench(state, bench_steps, record, profile, scale, rounds);
+    if (*bench_bed_cmd) return cmd_bench_bed(bed_seed, bed_out);
   } catch (const Interrupted &e) {
     std::fprintf(stderr, "granlift: stopped by signal %d; checkpoint written, continue with "
                          "--resume\n", e.signal);

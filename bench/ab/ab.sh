@@ -29,8 +29,6 @@ while [ $# -gt 0 ]; do
 done
 root=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
 work=${GRANLIFT_AB_DIR:-$root/build-ab}
-bed=$root/../shared/bench/bed-16128.csv
-[ -f "$bed" ] || { echo "ab.sh: no benchmark bed at $bed" >&2; exit 1; }
 git -C "$root" rev-parse --verify --quiet "$old^{commit}" > /dev/null ||
   { echo "ab.sh: '$old' is not a commit" >&2; exit 1; }
 rm -rf "$work/old-src"
@@ -53,5 +51,9 @@ g++ "${flags[@]}" -DSIDE=new -I"$root/src" -c "$here/side.cpp" -o "$work/side_ne
 g++ "${flags[@]}" "$here/main.cpp" "$work/side_old.o" "$work/side_new.o" \
   "$work/old-build/libgranlift_engine.a" "$work/new-build/libgranlift_engine.a" \
   -lfmt -ltomlplusplus -lhdf5_serial -o "$work/ab"
+# The bench bed, made by the working tree's granlift (once; cached in its build folder).
+cmake --build "$work/new-build" --target granlift -j"$(nproc)" > "$work/new-build-app.log"
+bed=$work/bench-bed.csv
+"$work/new-build/granlift" bench-bed --out "$bed" > /dev/null
 # shellcheck disable=SC2086
 "$work/ab" "$bed" "$steps" "$rounds" "$threads" $sizes

@@ -1,14 +1,14 @@
 #!/usr/bin/python3
-"""Contact coefficients for the LAMMPS comparison inputs (in.bench), derived from SPEC §2.
+"""Contact coefficients for the LAMMPS comparison inputs (in.bench), derived from physics.md §2.
 
-Stdlib only. Prints SPEC §2 Table I, the `pair_style gran/hertz/history` numbers used by
+Stdlib only. Prints physics.md §2 Table I, the `pair_style gran/hertz/history` numbers used by
 in.bench, and the restitution each form gives at several impact speeds, so that every number
 in in.bench's comments can be reproduced:
 
     /usr/bin/python3 coefficients.py [--vref 0.01]
 
 Why gran/hertz/history needs a fitted damping coefficient:
-  SPEC (LIGGGHTS `hertz`):     Fn = k*n d^(3/2) + g*n d^(1/4) vn
+  granlift (LIGGGHTS `hertz`):     Fn = k*n d^(3/2) + g*n d^(1/4) vn
   LAMMPS gran/hertz/history:   Fn = sqrt(d R*) (Kn d + m* gn vn) = Kn sqrt(R*) d^(3/2)
                                                                   + m* gn sqrt(R*) d^(1/2) vn
 The elastic parts agree exactly with Kn = k*n / sqrt(R*) = (4/3) E*. The damping terms have
@@ -16,7 +16,7 @@ different powers of the overlap d, so no constant gn reproduces g*n d^(1/4) at e
 With d^(1/4) the head-on restitution is independent of the impact speed; with d^(1/2) it is not.
 Non-dimensionalise m* d'' = -k d^(3/2) - c d^p d' with d0 = (m* v^2/k)^(2/5), T = d0/v:
     x'' = -x^(3/2) - a x^p x'
-  p = 1/4 (SPEC):    a = g*n / sqrt(m* k*n) = sqrt(5)|beta|, the same for every speed
+  p = 1/4 (granlift):    a = g*n / sqrt(m* k*n) = sqrt(5)|beta|, the same for every speed
   p = 1/2 (LAMMPS):  a = gn sqrt(R*) d0^(3/2) / v, which grows like v^(1/5)
 So gn is chosen such that e = 0.6 exactly at one reference impact speed v_ref, the same a for the
 grain-grain and the grain-wall contacts (the ODE is the same; only m*, R* differ).
@@ -25,7 +25,7 @@ grain-grain and the grain-wall contacts (the ODE is the same; only m*, R* differ
 import argparse
 import math
 
-# SPEC §2 material (SI).
+# physics.md §2 material (SI).
 D = 1.5e-3  # grain diameter, m
 RHO = 2500.0  # grain density, kg/m^3
 E_MOD = 5e6  # Young's modulus, Pa
@@ -87,11 +87,11 @@ def main():
     print(f"m = rho pi d^3/6 = {m:.6e} kg, beta = {beta:.6f}, E* = E/(2(1-nu^2)) = {e_star:.6e} Pa")
     print(f"3(1-nu)/(2-nu) = {ratio_t:.6f}")
 
-    # column: (name, effective mass, effective radius, SPEC factor for g*n, for g*t)
+    # column: (name, effective mass, effective radius, granlift factor for g*n, for g*t)
     cols = [("grain-grain", m / 2, D / 4, math.sqrt(5 / 2), math.sqrt(5 / 3)),
             ("grain-wall", m, r, math.sqrt(5), math.sqrt(10 / 3))]
 
-    print("\nSPEC §2 Table I")
+    print("\nphysics.md §2 Table I")
     table = {}
     for name, _, reff, fn, ft in cols:
         kn = (4 / 3) * e_star * math.sqrt(reff)
@@ -104,7 +104,7 @@ def main():
     a_spec = solve_alpha(E_REST, 0.25)
     a_lmp = solve_alpha(E_REST, 0.5)
     print(f"\nsqrt(5)|beta| = {math.sqrt(5) * -beta:.6f}; e({math.sqrt(5) * -beta:.6f}, p=1/4) = "
-          f"{restitution(math.sqrt(5) * -beta, 0.25):.5f}  (SPEC form, any speed)")
+          f"{restitution(math.sqrt(5) * -beta, 0.25):.5f}  (granlift form, any speed)")
     print(f"alpha for e = {E_REST} with p = 1/4: {a_spec:.6f}")
     print(f"alpha for e = {E_REST} with p = 1/2 (LAMMPS gran/hertz/history): {a_lmp:.6f}")
 
@@ -119,10 +119,10 @@ def main():
         d0 = (meff * vref**2 / k) ** 0.4
         gn = a_lmp * vref / (math.sqrt(reff) * d0**1.5)
         gt = xt * gn
-        # overlap at which the LAMMPS damping coefficient equals SPEC's g*n d^(1/4)
+        # overlap at which the LAMMPS damping coefficient equals granlift's g*n d^(1/4)
         dref = (table[name][2] / (meff * gn * math.sqrt(reff))) ** 4
         print(f"  {name:12s} d0={d0:.4e} m  gamma_n={gn:.6e} gamma_t={gt:.6e} 1/(s m)"
-              f"  (= SPEC damping at overlap {dref:.3e} m = {dref / D:.2e} d)")
+              f"  (= granlift damping at overlap {dref:.3e} m = {dref / D:.2e} d)")
         for v in (0.001, 0.01, 0.1, 1.0):
             d0v = (meff * v**2 / k) ** 0.4
             a = gn * math.sqrt(reff) * d0v**1.5 / v

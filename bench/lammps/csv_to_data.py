@@ -7,14 +7,15 @@ Output: an `Atoms # sphere` section (atom-ID atom-type diameter density x y z) a
 Python's shortest round-trip repr so no precision is lost.
 
 Box: periodic in x and y, so those bounds are the bench box, not the extent of the grains:
-0 <= x < 0.06 m, 0 <= y < 0.015 m. bed-16128.csv fits it: x in [4.2e-6, 0.059996],
-y in [8.7e-7, 0.0149999]; z (centres) in [7.33e-4, 0.05360] (the lowest centres sit one
-radius, 0.75 mm, above the bottom wall at z = 0; the free surface is near 0.054 m), so the
-default top of the box is 0.08 m. Every grain is checked against the box before writing.
+0 <= x < 0.06 m, 0 <= y < 0.015 m. The bench bed (`granlift bench-bed`, seed 1: 16,029
+grains) fits it: its centres lie about one radius (0.75 mm) and more above the bottom wall at
+z = 0 and below 0.0536 m (the free surface is near 0.054 m), so the default top of the box is
+0.08 m. Every grain is checked against the box before writing.
 
 Usage (stdlib only):
   /usr/bin/python3 csv_to_data.py [CSV] [DATA] [--xhi 0.06] [--yhi 0.015] [--zhi 0.08]
-Defaults: CSV = <repo>/../shared/bench/bed-16128.csv, DATA = bed-16128.data beside this script.
+Defaults: CSV = bench-bed.csv, DATA = bench-bed.data, both beside this script (write the CSV with
+`build/granlift bench-bed --out bench/lammps/bench-bed.csv`).
 """
 
 import argparse
@@ -23,8 +24,8 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_CSV = HERE.parents[1].parent / "shared" / "bench" / "bed-16128.csv"
-DEFAULT_DATA = HERE / "bed-16128.data"
+DEFAULT_CSV = HERE / "bench-bed.csv"
+DEFAULT_DATA = HERE / "bench-bed.data"
 COLUMNS = ["id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "diameter", "density"]
 
 

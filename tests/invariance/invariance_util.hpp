@@ -18,6 +18,7 @@
 #include "granlift/core/material.hpp"
 #include "granlift/core/particles.hpp"
 #include "granlift/io/particle_csv.hpp"
+#include "granlift/perf/bench_bed.hpp"
 #include "granlift/simulation.hpp"
 
 namespace granlift::test {
@@ -219,10 +220,10 @@ inline bool clear_of_periodic_faces(const Particles &p, const Box &box) {
   return true;
 }
 
-// The benchmark bed (SPEC box 0.06 x 0.015 x 0.08, 16,128 grains) and its box.
+// The benchmark bed (perf/bench_bed.hpp: box 0.06 x 0.015 x 0.08, 16,029 grains) and its box.
 inline Box bench_box() { return make_box(0.06, 0.015, 0.08); }
 inline Particles bench_bed() {
-  return read_particle_csv(GRANLIFT_SHARED_DIR "/bench/bed-16128.csv");
+  return granlift::bench_bed();
 }
 
 // The grains of `p` for which keep(i) is true, in their original order.

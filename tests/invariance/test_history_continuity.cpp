@@ -1,6 +1,6 @@
 // Tangential history survives rebuilds: a forced rebuild (spatial re-sort + new pair list) must
 // not change the spring of a sheared, sticking contact nor the forces it produces (STYLE habit
-// 4: history keyed by the id pair, SPEC §2 "δt accumulated since the contact began"). The
+// 4: history keyed by the id pair, physics.md §2 "δt accumulated since the contact began"). The
 // reference is a twin simulation that never rebuilds; agreement is required to the bit.
 #include <cmath>
 #include <string>

@@ -1,4 +1,4 @@
-// Periodic shift invariance: a contact reached through the periodic faces (x, y; SPEC §1) is
+// Periodic shift invariance: a contact reached through the periodic faces (x, y; physics.md §1) is
 // the same contact as inside the box. Binary collisions, head-on and oblique (friction,
 // spin), across x, across y and across the x-y corner, equal their interior twin; a sheared
 // contact dragged across x = hi or y = hi keeps its tangential history. Agreement to 1e-12
@@ -78,7 +78,7 @@ struct Pair2 {
 // the oblique case adds an impact parameter of d/2 (out of the line, partly along z), sideways
 // velocities and spins. The gap is not a round number on purpose: with 1.6 mm the head-on pair
 // touches after exactly 50 steps, where one twin sees an overlap of ~1e-19 m (round-off) and
-// the other none. The damping γn ∝ δ^(1/4) (SPEC §2) is then not small: one step of it at
+// the other none. The damping γn ∝ δ^(1/4) (physics.md §2) is then not small: one step of it at
 // δ = 1e-19 m changes the rebound speed by ~1e-6 relative. That is the contact law, not the
 // periodic image; a generic gap puts first touch mid-step.
 Pair2 collision(const Collision &c, V3 mid) {

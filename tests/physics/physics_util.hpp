@@ -1,8 +1,8 @@
 #pragma once
 // Shared set-up for the physics validation tests (tests/physics): small boxes, grains, the
-// closed forms of ../shared/VALIDATION.md, a contact-event recorder and an independent RK4 of
+// closed forms of docs/physics.md §6, a contact-event recorder and an independent RK4 of
 // the normal contact ODE. Nothing here calls the engine's force code: references are computed
-// from SPEC §2 / VALIDATION.md formulas so that the tests can fail.
+// from physics.md §2 / physics.md §6 formulas so that the tests can fail.
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -20,7 +20,7 @@
 
 namespace granlift::physics {
 
-// Notation of VALIDATION.md. Same material on both sides: E* = E / (2 (1 - nu^2)).
+// Notation of physics.md §6. Same material on both sides: E* = E / (2 (1 - nu^2)).
 inline double effective_modulus(const Material &mat) {
   return mat.young / (2.0 * (1.0 - mat.poisson * mat.poisson));
 }
@@ -38,9 +38,9 @@ inline Effective grain_grain(const Material &mat) {
 }
 inline Effective grain_wall(const Material &mat) { return {grain_mass(mat), mat.diameter / 2.0}; }
 
-// Coefficients of Eq. (A1) written out from VALIDATION.md / SPEC §2 for one contact type,
+// Coefficients of Eq. (A1) written out from physics.md §6 / physics.md §2 for one contact type,
 // independently of the engine's hertz_mindlin_coefficients(): kn* = (4/3) E* sqrt(R*) and
-// gn* = -sqrt(5) beta sqrt(m* kn*) (which is SPEC's -sqrt(5/2) beta sqrt(m kn*) for
+// gn* = -sqrt(5) beta sqrt(m* kn*) (which is physics.md's -sqrt(5/2) beta sqrt(m kn*) for
 // m* = m/2 and -sqrt(5) beta sqrt(m kn*) for m* = m).
 inline double ref_kn_star(const Material &mat, Effective e) {
   return 4.0 / 3.0 * effective_modulus(mat) * std::sqrt(e.r);
@@ -53,7 +53,7 @@ inline double ref_gn_star(const Material &mat, Effective e) {
   return -std::sqrt(5.0) * ref_beta(mat.restitution) * std::sqrt(e.m * ref_kn_star(mat, e));
 }
 
-// kt* = 3 (1 - nu)/(2 - nu) kn* and gt* = -sqrt(10/3) beta sqrt(m* kt*) (SPEC's
+// kt* = 3 (1 - nu)/(2 - nu) kn* and gt* = -sqrt(10/3) beta sqrt(m* kt*) (physics.md's
 // -sqrt(5/3) beta sqrt(m kt*) grain-grain, -sqrt(10/3) beta sqrt(m kt*) grain-wall).
 inline double ref_kt_star(const Material &mat, Effective e) {
   return 3.0 * (1.0 - mat.poisson) / (2.0 - mat.poisson) * ref_kn_star(mat, e);
@@ -62,7 +62,7 @@ inline double ref_gt_star(const Material &mat, Effective e) {
   return -std::sqrt(10.0 / 3.0) * ref_beta(mat.restitution) * std::sqrt(e.m * ref_kt_star(mat, e));
 }
 
-// Hertz elastic contact duration t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5) (VALIDATION.md).
+// Hertz elastic contact duration t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5) (physics.md §6).
 inline double hertz_contact_time(const Material &mat, Effective e, double v) {
   const double es = effective_modulus(mat);
   return 2.868 * std::pow(e.m * e.m / (e.r * es * es * v), 0.2);
@@ -147,7 +147,7 @@ ContactEvent run_through_contact(Simulation &sim, Overlap &&overlap, InContact &
   return ev;
 }
 
-// Independent classical RK4 of the normal contact ODE of VALIDATION.md,
+// Independent classical RK4 of the normal contact ODE of physics.md §6,
 //   m* delta'' = -kn* delta^(3/2) - gn* delta^(1/4) delta',  delta(0) = 0, delta'(0) = v,
 // integrated until delta returns to zero (linear interpolation of the last step). Returns the
 // contact duration and the rebound speed -delta'(t_end).

@@ -1,4 +1,4 @@
-// Binary collisions (VALIDATION.md rows "restitution, head-on" and "momentum"): a head-on impact
+// Binary collisions (physics.md §6 rows "restitution, head-on" and "momentum"): a head-on impact
 // on another grain, on a plane wall (bottom and top) and on the cylinder rebounds with e = 0.6
 // at every impact speed, and an isolated pair conserves its linear momentum.
 #include <algorithm>
@@ -36,7 +36,7 @@ struct Impact {
   double approach, rebound; // normal relative speeds before and after [m/s]
 };
 
-// Head-on impact at relative normal speed v, dt = t_c/50 (t_c of VALIDATION.md for the contact
+// Head-on impact at relative normal speed v, dt = t_c/50 (t_c of physics.md §6 for the contact
 // type at that speed), no gravity. The rebound is read 20 steps after the engine reports the
 // contact over.
 Impact head_on(Target target, double v) {
@@ -112,7 +112,7 @@ Impact head_on(Target target, double v) {
 
 class Restitution : public ::testing::TestWithParam<std::tuple<Target, double>> {};
 
-// VALIDATION.md "restitution, head-on": rebound / approach speed = e = 0.6 for every impact
+// physics.md §6 "restitution, head-on": rebound / approach speed = e = 0.6 for every impact
 // speed, normal force not clamped; 0.5 % at 0.01, 0.1 and 1 m/s with dt <= t_c/50.
 TEST_P(Restitution, HeadOnReboundIsE) {
   const auto [target, v] = GetParam();
@@ -138,7 +138,7 @@ INSTANTIATE_TEST_SUITE_P(AllTargetsAndSpeeds, Restitution,
                                   "mps";
                          });
 
-// VALIDATION.md "momentum": an isolated pair keeps its total linear momentum to round-off
+// physics.md §6 "momentum": an isolated pair keeps its total linear momentum to round-off
 // (relative 1e-12), here through an oblique impact of two spinning grains of unequal speed, so
 // that normal, tangential (sticking and sliding) and damping forces all act; checked at every
 // step.

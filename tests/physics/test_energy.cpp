@@ -1,4 +1,4 @@
-// Energy conservation (VALIDATION.md row "energy"): an elastic (e = 1), frictionless (mu = 0)
+// Energy conservation (physics.md §6 row "energy"): an elastic (e = 1), frictionless (mu = 0)
 // gas without gravity, periodic in x and y and closed in z by two elastic plane walls, keeps its
 // total kinetic energy.
 #include <algorithm>

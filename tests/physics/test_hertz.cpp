@@ -1,4 +1,4 @@
-// Hertz normal contact (VALIDATION.md rows "static Hertz", "elastic contact duration",
+// Hertz normal contact (physics.md §6 rows "static Hertz", "elastic contact duration",
 // "damped duration"): the pure law at rest, and the duration of a head-on grain-grain and
 // grain-wall impact run through the whole engine.
 #include <cmath>
@@ -17,7 +17,7 @@ namespace {
 
 using namespace granlift::physics;
 
-// VALIDATION.md "static Hertz": Fn = kn* delta^(3/2), exact up to round-off (relative 1e-12),
+// physics.md §6 "static Hertz": Fn = kn* delta^(3/2), exact up to round-off (relative 1e-12),
 // for both columns of Table I and overlaps over four decades, along an oblique normal. The law
 // is called directly with zero relative velocity and zero history: no tangential force, the
 // history stays zero.
@@ -75,7 +75,7 @@ ContactEvent grain_wall_impact(const Material &mat, double v, double dt) {
   return run_through_contact(sim, overlap, in_contact, 100000);
 }
 
-// VALIDATION.md "elastic contact duration": with e = 1 (beta = 0) a head-on grain-grain impact
+// physics.md §6 "elastic contact duration": with e = 1 (beta = 0) a head-on grain-grain impact
 // lasts t_c = 2.868 (m*^2 / (R* E*^2 v))^(1/5), 3.03e-4 s at 0.1 m/s; within 2 % with
 // dt <= t_c/100. Second speed 1 m/s (t_c = 1.91e-4 s).
 TEST(HertzDuration, ElasticGrainGrainMatchesHertzTime) {
@@ -106,9 +106,9 @@ TEST(HertzDuration, ElasticGrainWallMatchesHertzTime) {
   report("elastic grain-wall t/t_c", v, ev.duration() / tc);
 }
 
-// VALIDATION.md "damped duration": with e = 0.6 the contact lasts longer than t_c; compare with
+// physics.md §6 "damped duration": with e = 0.6 the contact lasts longer than t_c; compare with
 // an independent RK4 (step t_c/1e5) of m* delta'' = -kn* delta^(3/2) - gn* delta^(1/4) delta'
-// with the coefficients of SPEC §2 written out in physics_util.hpp; within 1 %, dt = t_c/100.
+// with the coefficients of physics.md §2 written out in physics_util.hpp; within 1 %, dt = t_c/100.
 // Grain-grain at 0.1 m/s and grain-wall at 1 m/s.
 TEST(HertzDuration, DampedMatchesIntegratedOde) {
   const Material mat;

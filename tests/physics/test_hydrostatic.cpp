@@ -1,4 +1,4 @@
-// Hydrostatic pressure (VALIDATION.md): in a periodic bed at rest under gravity the
+// Hydrostatic pressure (physics.md §6): in a periodic bed at rest under gravity the
 // coarse-grained stress (Eqs. A2-A3, R = d) follows ρ g (H − z) away from the bottom and the
 // surface, with ρ = φ ρg the measured bulk density. 5 %.
 //
@@ -16,7 +16,7 @@
 // (measured: 1.5 %). The pressure P = tr σ/3 = σzz (1 + 2K)/3, with K = (σxx + σyy)/(2σzz)
 // the lateral stress ratio, which statics does not fix: it is set by the preparation and
 // fluctuates from level to level in so small a box (measured K 0.64-1.01, mean 0.80, so
-// P = 0.75-1.02 ρ g (H − z)). VALIDATION's "P(z) = ρ g (H − z)" holds for P only with K = 1;
+// P = 0.75-1.02 ρ g (H − z)). physics.md §6's "P(z) = ρ g (H − z)" holds for P only with K = 1;
 // for P the test checks the bound 0.5 < P / ρ g (H − z) < 1.2 (0.25 < K < 1.3) and reports
 // the profile.
 #include <algorithm>

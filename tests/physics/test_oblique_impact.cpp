@@ -1,4 +1,4 @@
-// Oblique impact of a sphere on a plane (VALIDATION.md rows "oblique impact, gross sliding" and
+// Oblique impact of a sphere on a plane (physics.md §6 rows "oblique impact, gross sliding" and
 // "oblique impact, sticking"), no gravity, no initial spin.
 #include <cmath>
 #include <cstdint>
@@ -62,12 +62,12 @@ Rebound engine_impact(const Material &mat, const ObliqueCase &c, double dt) {
   return {g.v.x, g.v.z, g.w.y, jn, jn_abs};
 }
 
-// An independent integration of the same law (SPEC §2, Eq. A1) for one sphere on the plane
-// z = h, written from the SPEC and not from the engine: state (z, vx, vz, wy, s), normal +z,
+// An independent integration of the same law (physics.md §2, Eq. A1) for one sphere on the plane
+// z = h, written from physics.md §2 and not from the engine: state (z, vx, vz, wy, s), normal +z,
 // slip at the contact point u = vx - r wy, Fn = kn* sqrt(d) d - gn* d^(1/4) vz (vz < 0 while
 // approaching), trial spring s + u dt, Ft = -(kt* sqrt(d) s + gt* d^(1/4) u), capped at
 // mu |Fn| with the spring reset to -Ft / kt, torque about y = -r Ft, I = (2/5) m r^2. Velocity
-// Verlet with the damping and slip evaluated at the half-step velocities (SPEC §2, dt given).
+// Verlet with the damping and slip evaluated at the half-step velocities (physics.md §2, dt given).
 Rebound reference_impact(const Material &mat, const ObliqueCase &c, double dt) {
   const Effective e = grain_wall(mat);
   const double kn = ref_kn_star(mat, e), kt = ref_kt_star(mat, e);
@@ -109,12 +109,12 @@ Rebound reference_impact(const Material &mat, const ObliqueCase &c, double dt) {
 
 class GrossSliding : public ::testing::TestWithParam<double> {};
 
-// VALIDATION.md "oblique impact, gross sliding": when the contact point slides throughout
+// physics.md §6 "oblique impact, gross sliding": when the contact point slides throughout
 // (vt/vn > (7/2) mu (1+e) = 2.8, beyond about 70.3 deg from the normal) the tangential impulse
 // is mu times the normal impulse (Coulomb), so the tangential speed drops by mu Jn / m and the
 // spin becomes (5/2) mu Jn / (m r); 1 %.
 //
-// The row's closed form writes Jn = (1+e) m vn, which assumes Fn >= 0 throughout. SPEC §2 does
+// The row's closed form writes Jn = (1+e) m vn, which assumes Fn >= 0 throughout. physics.md §2 does
 // not clamp Fn (that is what makes the restitution exactly e): near separation the damping makes
 // Fn slightly attractive, and the Coulomb limit mu |Fn| keeps resisting the slip there. The
 // Coulomb impulse is then mu times the integral of |Fn|, which exceeds (1+e) m vn by the
@@ -156,10 +156,10 @@ INSTANTIATE_TEST_SUITE_P(Angles, GrossSliding, ::testing::Values(80.0, 85.0),
 
 class Sticking : public ::testing::TestWithParam<double> {};
 
-// VALIDATION.md "oblique impact, sticking": below 70.3 deg the Mindlin spring and damping set
+// physics.md §6 "oblique impact, sticking": below 70.3 deg the Mindlin spring and damping set
 // the rebound; the rebound tangential velocity and spin are compared, within 1 %, with the
 // independent integration above:
-//  - at the same dt (t_c/100): the engine carries out the law of SPEC §2 step for step;
+//  - at the same dt (t_c/100): the engine carries out the law of physics.md §2 step for step;
 //  - converged: the engine at t_c/1000 against the reference at t_c/20000. The discrete law
 //    converges only at first order in dt near the stick/slip threshold (at 30 deg the damping
 //    alone nearly reaches the Coulomb cap at first touch): at t_c/100 the 30 deg rebound is
@@ -199,8 +199,8 @@ INSTANTIATE_TEST_SUITE_P(Angles, Sticking, ::testing::Values(30.0, 50.0),
                          });
 
 // The gross-sliding engine result is also that of the independent integration of the law
-// (1 %), which separates "the engine does not implement SPEC §2" from "the closed form of
-// VALIDATION.md does not hold for SPEC §2" when the closed-form test above fails.
+// (1 %), which separates "the engine does not implement physics.md §2" from "the closed form of
+// physics.md §6 does not hold for physics.md §2" when the closed-form test above fails.
 TEST(GrossSlidingLaw, EngineMatchesIndependentIntegration) {
   const Material mat;
   for (double angle : {80.0, 85.0}) {

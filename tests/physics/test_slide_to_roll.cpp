@@ -1,4 +1,4 @@
-// Slide to roll on a plane (VALIDATION.md row "slide to roll on a plane"): a sphere resting on
+// Slide to roll on a plane (physics.md §6 row "slide to roll on a plane"): a sphere resting on
 // a PlaneWall under gravity, launched sliding at v0 without spin, decelerates by mu g while its
 // spin grows by (5/2) mu g / r, and rolls at (5/7) v0 from t = 2 v0 / (7 mu g) on.
 #include <cmath>
@@ -15,8 +15,8 @@ using namespace granlift::physics;
 
 class SlideToRoll : public ::testing::TestWithParam<double> {};
 
-// Placed at its static Hertz overlap delta_eq = (m g / kn*)^(2/3) (grain-wall kn* of SPEC §2)
-// with vx = v0, no spin, dt = 1e-5 s (SPEC §2 default). References, all 1 % (VALIDATION.md):
+// Placed at its static Hertz overlap delta_eq = (m g / kn*)^(2/3) (grain-wall kn* of physics.md §2)
+// with vx = v0, no spin, dt = 1e-5 s (physics.md §2 default). References, all 1 % (physics.md §6):
 //  - while sliding (at 0.9 t_roll): v = v0 - mu g t and w r = (5/2) mu g t;
 //  - well after t_roll = 2 v0 / (7 mu g) (at 4 t_roll): v = (5/7) v0 and w r = v.
 TEST_P(SlideToRoll, EndsRollingAtFiveSeventhsOfLaunchSpeed) {

@@ -1,4 +1,4 @@
-// The study protocol's set-up (SPEC §3), on a tiny box: the packing it pours, the lid's
+// The study protocol's set-up (physics.md §3), on a tiny box: the packing it pours, the lid's
 // imposed motion, the bulk-gravity switch of lid_no_gravity, and h~ per mode.
 //
 // One bed is poured once for the whole suite (box 12 x 6 x 30 d, D/d = 3.3, axis at 2 D,
@@ -133,7 +133,7 @@ TEST_F(StudySetup, EffectiveDepthFollowsTheModes) {
   const BedMeasure lid = measure_bed(*bed_, config_for(StudyMode::lid), *geo_);
   const BedMeasure nog = measure_bed(*bed_, config_for(StudyMode::lid_no_gravity), *geo_);
   const double rho = lid.rho_bulk;
-  // SPEC §3 with a lattice of spacing exactly d: (pi d / 6)(rho*_g / rho).
+  // physics.md §3 with a lattice of spacing exactly d: (pi d / 6)(rho*_g / rho).
   const double h_lid = std::numbers::pi * d / 6.0 * ratio * rho_g / rho;
   EXPECT_NEAR(lid.h_tilde, lid.h + h_lid, 1e-9 * h_lid);
   EXPECT_NEAR(nog.h_tilde, h_lid, 1e-9 * h_lid);

@@ -1,6 +1,6 @@
-// Table I (SPEC §2, VALIDATION.md row "Table I"): the eight contact coefficients derived from
+// Table I (physics.md §2, physics.md §6 row "Table I"): the eight contact coefficients derived from
 // (E, nu, e, mu, d, rho_g) reproduce the printed table to its printed digits, and agree with
-// SPEC's column formulas and the Hertz identity kn* = (4/3) E* sqrt(R*).
+// the column formulas of physics.md §2.3 and the Hertz identity kn* = (4/3) E* sqrt(R*).
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -20,14 +20,14 @@ double round_significant(double x, int digits) {
   return std::round(x / scale) * scale;
 }
 
-// Compares after rounding to the printed significant digits (VALIDATION.md: "to the printed
+// Compares after rounding to the printed significant digits (physics.md §6: "to the printed
 // digits"); the tiny margin only absorbs the binary representation of the printed value.
 void expect_printed(double value, double printed, int digits, const char *what) {
   EXPECT_NEAR(round_significant(value, digits), printed, 1e-9 * std::fabs(printed))
       << what << " = " << value << ", printed " << printed;
 }
 
-// SPEC §2 Table I, grain-grain column: 81e3, 86e3, 0.15, 0.13 (two significant digits each).
+// physics.md §2 Table I, grain-grain column: 81e3, 86e3, 0.15, 0.13 (two significant digits each).
 TEST(TableOne, GrainGrainColumnToPrintedDigits) {
   const TableI t = table_one(Material{});
   expect_printed(t.grain_grain.kn_star, 81e3, 2, "kn* grain-grain");
@@ -37,7 +37,7 @@ TEST(TableOne, GrainGrainColumnToPrintedDigits) {
   EXPECT_EQ(t.grain_grain.mu, 0.5);
 }
 
-// SPEC §2 Table I, grain-cylinder (sphere-plane) column: 114e3, 122e3 (three significant
+// physics.md §2 Table I, grain-cylinder (sphere-plane) column: 114e3, 122e3 (three significant
 // digits), 0.26, 0.21 (two).
 TEST(TableOne, GrainWallColumnToPrintedDigits) {
   const TableI t = table_one(Material{});
@@ -48,7 +48,7 @@ TEST(TableOne, GrainWallColumnToPrintedDigits) {
   EXPECT_EQ(t.grain_wall.mu, 0.5);
 }
 
-// SPEC §2 column formulas, written out here, for the standard material and for materials with
+// physics.md §2 column formulas, written out here, for the standard material and for materials with
 // every input changed (the coefficients must be derived, never typed in). Exact up to
 // round-off: relative 1e-12.
 TEST(TableOne, MatchesSpecColumnFormulasForAnyMaterial) {
@@ -89,7 +89,7 @@ TEST(TableOne, MatchesSpecColumnFormulasForAnyMaterial) {
   }
 }
 
-// Hertz identity (VALIDATION.md "static Hertz"): kn* = (4/3) E* sqrt(R*) with
+// Hertz identity (physics.md §6 "static Hertz"): kn* = (4/3) E* sqrt(R*) with
 // E* = E / (2 (1 - nu^2)), R* = d/4 grain-grain and d/2 grain-wall. Round-off: relative 1e-12.
 TEST(TableOne, HertzIdentityForNormalStiffness) {
   const Material mat;

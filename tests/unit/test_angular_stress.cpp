@@ -1,4 +1,4 @@
-// Angular stress on the cylinder (paper Eq. A4, SPEC §1 and §4) and the Eq. (4) model
+// Angular stress on the cylinder (paper Eq. A4, physics.md §1 and §4) and the Eq. (4) model
 // integral, against closed forms. Tolerances are given with each check.
 #include <cmath>
 #include <filesystem>
@@ -20,9 +20,9 @@ namespace granlift {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kSigma = 8.0 * kPi / 180.0; // ς = 8° (SPEC §4)
+constexpr double kSigma = 8.0 * kPi / 180.0; // ς = 8° (physics.md §4)
 
-// The outward normal and tangent of SPEC §1: n = (-cos θ, 0, -sin θ), t = dn/dθ.
+// The outward normal and tangent of physics.md §1: n = (-cos θ, 0, -sin θ), t = dn/dθ.
 std::array<double, 3> normal(double th) { return {-std::cos(th), 0.0, -std::sin(th)}; }
 std::array<double, 3> tangent(double th) { return {std::sin(th), 0.0, -std::cos(th)}; }
 

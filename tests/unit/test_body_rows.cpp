@@ -79,7 +79,7 @@ TEST(BodyRows, SkippingGrainsAwayFromTheBodiesChangesNothing) {
         left += before[k].sx[i] != 0.0 && f.sx[i] == 0.0;
       }
     }
-    // Away from a body, a grain's history with it is zero (SPEC §2: a new contact starts
+    // Away from a body, a grain's history with it is zero (physics.md §2: a new contact starts
     // from a relaxed spring), whatever the skipping.
     for (std::size_t i = 0; i < c.p.size(); ++i) {
       const double r = c.p.radius[i], dx = c.p.x[i] - c.bodies.cylinder.cx,

@@ -282,7 +282,7 @@ TEST_F(CliTest, BenchScaleGivesEverySizeWithItsContacts) {
       EXPECT_GT(ns, 0.0) << line;
       EXPECT_GT(contacts, 0.0) << line;
       EXPECT_LT(contacts, 12.0) << line;
-      if (particles >= 16128)
+      if (particles >= 16000)  // the whole bench bed and its tilings
         EXPECT_NEAR(contacts, 5.0, 0.5) << line;
       const std::size_t dash = range.find('-');
       ASSERT_NE(dash, std::string::npos) << line;

@@ -1,4 +1,4 @@
-// Coarse-grained fields (paper Eqs. A2-A3, SPEC §4) against closed forms. Each check states
+// Coarse-grained fields (paper Eqs. A2-A3, physics.md §4) against closed forms. Each check states
 // its tolerance and why. The hydrostatic bed is in tests/physics/test_hydrostatic.cpp.
 #include <algorithm>
 #include <cmath>

@@ -530,7 +530,7 @@ TEST(RunConfigErrors, SyntaxErrorsGiveFileLineAndColumn) {
 TEST(RunConfigUnicode, NonAsciiTextInCommentsAndStringsKeepsItsValue) {
   const std::string domain = "[domain]\nx = [0, 1]\ny = [0, 1]\nz = [0, 1]\n[time]\nsteps = 1\n";
   const RunConfig a =
-      parse_run_config("# SPEC \u00a7 3, \u03c1*g/\u03c1g \u2200\n" + domain +
+      parse_run_config("# physics \u00a7 3, \u03c1*g/\u03c1g \u2200\n" + domain +
                            "[particles] # \u00e9\nfile = \"donn\u00e9es \u00a7 \u2200.csv\"\n",
                        "/base");
   EXPECT_EQ(a.particles_file, fs::path("/base/donn\u00e9es \u00a7 \u2200.csv"));

@@ -1,5 +1,5 @@
 #pragma once
-// Hertz-Mindlin contact with tangential history: paper Eq. (A1), Table I, SPEC §2.
+// Hertz-Mindlin contact with tangential history: paper Eq. (A1), Table I, physics.md §2.
 //
 // Conventions (ARCHITECTURE.md): `n` is the unit normal pointing from body j into body i; `v*`
 // is the velocity of i relative to j at the contact point; the history `s` is the tangential
@@ -17,7 +17,7 @@ struct ContactOutput {
 };
 
 // One contact of overlap `delta` > 0. Normal: Fn = kn* sqrt(d) d + gn* d^(1/4) v_approach with
-// v_approach = -v.n, not clamped at zero (only then is the restitution exactly e, SPEC §2).
+// v_approach = -v.n, not clamped at zero (only then is the restitution exactly e, physics.md §2).
 // Tangential: the history is rotated into the current tangential plane keeping its length,
 // advanced by vt dt, and Ft = -(kt* sqrt(d) s + gt* d^(1/4) vt); when |Ft| > mu |Fn| the force
 // is scaled back onto the Coulomb cone and the spring alone is set to carry it (s = -Ft/kt).

@@ -1,5 +1,5 @@
 #pragma once
-// Simulation box: periodic along x and y, bounded along z (SPEC §1).
+// Simulation box: periodic along x and y, bounded along z (physics.md §1).
 #include <cmath>
 
 namespace granlift {

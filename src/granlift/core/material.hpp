@@ -1,5 +1,5 @@
 #pragma once
-// Material and the contact coefficients of SPEC §2 / paper Table I, derived from (E, nu, e, mu,
+// Material and the contact coefficients of physics.md §2 / paper Table I, derived from (E, nu, e, mu,
 // d, rho_g), never typed in.
 #include <cmath>
 #include <numbers>

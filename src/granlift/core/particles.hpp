@@ -6,7 +6,7 @@
 
 namespace granlift {
 
-// How a group of particles moves (SPEC §3).
+// How a group of particles moves (physics.md §3).
 enum class Motion : std::uint8_t {
   free,        // integrated from forces and torques
   prescribed,  // velocity fully imposed, no rotation (the bottom monolayer)

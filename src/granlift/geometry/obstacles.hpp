@@ -1,6 +1,6 @@
 #pragma once
 // Rigid boundaries the grains touch, as plain data. Both use the sphere-plane coefficients
-// (SPEC §2, grain-cylinder column of Table I): R* = r, m* = m.
+// (physics.md §2, grain-cylinder column of Table I): R* = r, m* = m.
 
 namespace granlift {
 
@@ -12,7 +12,7 @@ struct PlaneWall {
   double vx = 0, vy = 0;
 };
 
-// Infinite cylinder with its axis along y through (x, z) = (cx, cz), fixed (SPEC §1). Its image
+// Infinite cylinder with its axis along y through (x, z) = (cx, cz), fixed (physics.md §1). Its image
 // in x is taken as the nearest across the periodic boundary.
 struct Cylinder {
   double cx = 0, cz = 0;

@@ -1,5 +1,5 @@
 #pragma once
-// Velocity Verlet for translation and rotation (SPEC §2), with the kinematic groups of SPEC §3.
+// Velocity Verlet for translation and rotation (physics.md §2), with the kinematic groups of physics.md §3.
 // A step is kick(dt/2), drift(dt), forces, kick(dt/2); the damping forces see the half-step
 // velocities, as in LAMMPS and LIGGGHTS.
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// The `granlift run` configuration: TOML parsed once into typed, validated structs (SPEC §6).
+// The `granlift run` configuration: TOML parsed once into typed, validated structs (README).
 // Strings stop here: nothing past this header sees a TOML node.
 #include <array>
 #include <cstdint>

@@ -64,15 +64,15 @@ const ConfigSchema &schema() {
   return s;
 }
 
-// SPEC §1 gravity, which the study applies (study/protocol.hpp kGravity).
+// physics.md §1 gravity, which the study applies (study/protocol.hpp kGravity).
 constexpr double kStudyGravity = 9.81;
-// Heaviest lid (SPEC §3 step 3): one lid sphere's weight, ρ*g/ρg · m g, pressed on a single
+// Heaviest lid (physics.md §3 step 5): one lid sphere's weight, ρ*g/ρg · m g, pressed on a single
 // grain-grain Hertz contact (k*n of Table I; the lid spheres have the grains' d and moduli)
 // compresses it by δ = (ρ*g/ρg · m g / k*n)^(2/3); δ must stay below kMaxLidOverlap · d.
 // Hertz theory and the Table I coefficients are small-strain results, and deeper in the bed
 // the contact forces carry the lid's whole load: in a settled reduced fig8_lid bed (ρ*g/ρg =
 // 100, δ = 0.009 d) the largest overlap was 0.035 d, about 4 times δ. At the bound (δ = 0.02 d,
-// ρ*g/ρg ≈ 307 for the SPEC material, 1.5 times the paper's heaviest lid of 210) the peak stays
+// ρ*g/ρg ≈ 307 for the default material, 1.5 times the paper's heaviest lid of 210) the peak stays
 // near 0.07 d, below the 0.1 d at which a saved packing would be refused on reading
 // (kMaxInputOverlap), so every packing the study writes can be reused. The time step is not the
 // limit: the lid's own Rayleigh time is √(ρ*g/ρg) times the grains', and the stiffness of the
@@ -191,7 +191,7 @@ void validate(StudyConfig &c) {
   require(s.steady_after_D >= 0 && s.steady_after_D < s.displacement_D,
           fmt::format("'study.steady_after_D' must lie in [0, displacement_D = {}), got {}",
                       s.displacement_D, s.steady_after_D));
-  // SPEC §3 step 5: beyond Lx the cylinder ploughs through its own wake.
+  // physics.md §3 step 9: beyond Lx the cylinder ploughs through its own wake.
   const double Lx = s.box_d[0] * d;
   if (s.displacement_D * D > Lx)
     c.warnings.push_back(fmt::format(

@@ -1,5 +1,5 @@
 #pragma once
-// The lift-study configuration (`granlift run STUDY.toml` with a [study] section; SPEC §3-4):
+// The lift-study configuration (`granlift run STUDY.toml` with a [study] section; physics.md §3-4):
 // TOML parsed once into typed, validated structs, with the same strictness as the generic run
 // config (io/config.hpp): unknown keys are errors with the nearest key suggested, wrong types
 // and non-physical values are refused with a message naming the key.
@@ -15,7 +15,7 @@
 
 namespace granlift {
 
-// SPEC §3 modes (paper Sec. III A).
+// physics.md §3 modes (paper Sec. III A).
 enum class StudyMode {
   free_surface,   // no lid; h~ = h
   lid,            // heavy lid, gravity on all grains; h~ = h + (pi d / 6)(rho*_g / rho)
@@ -39,7 +39,7 @@ struct StudySection {
   double polydispersity = 0;            // d_i uniform in d [1 - p, 1 + p] (bulk grains)
   std::filesystem::path packing_file;   // reuse a saved packing (absolute; empty: build one)
   std::int64_t sample_every = 100;      // steps between rows of forces.csv
-  // Settling (SPEC §3 step 4): kinetic energy per mobile grain, in units of m g d (m, d of a
+  // Settling (physics.md §3 step 6): kinetic energy per mobile grain, in units of m g d (m, d of a
   // bulk grain), below settle_energy over settle_window consecutive checks every
   // settle_check_every steps; at most settle_max_steps (then a warning, and the run goes on).
   // While the energy is above the threshold, the fraction settle_damping of every mobile grain's
@@ -59,11 +59,11 @@ struct StudySection {
   double bottom_jitter_d = 0.1; // bottom spheres' random z offsets, uniform in [0, j d]
 };
 
-// Coarse-grained fields (SPEC §4, measure/coarse_grain.hpp).
+// Coarse-grained fields (physics.md §4, measure/coarse_grain.hpp).
 struct FieldsSection {
   bool enabled = true;
   std::array<std::int64_t, 3> grid{120, 3, 120}; // points along x, y, z
-  double window_d = 1.0;                         // R in grain diameters (SPEC: R = d)
+  double window_d = 1.0;                         // R in grain diameters (physics.md §4: R = d)
   std::int64_t every = 100;                      // steps between samples in the steady window
 };
 
@@ -87,7 +87,7 @@ struct StudyConfig {
   CheckpointSection checkpoint;
   ChecksSection checks;
   std::filesystem::path source; // the config file (empty for text)
-  // Not errors, but worth telling (e.g. a drive longer than the box, SPEC §3 step 5).
+  // Not errors, but worth telling (e.g. a drive longer than the box, physics.md §3 step 9).
   std::vector<std::string> warnings;
 };
 

@@ -120,7 +120,7 @@ template <std::size_t N> std::string format_array(const std::array<double, N> &a
 
 // Shared by every config with a [material] section and a time step (run and study).
 void require(bool ok, const std::string &message); // throws InputError(message) if !ok
-Material read_material(const toml::table &root);   // [material], SPEC defaults
+Material read_material(const toml::table &root);   // [material], default material (docs/physics.md §2)
 // Positive, physical material values; dt > 0 and at most 0.2 of the Rayleigh time.
 void validate_material_and_dt(const Material &m, double dt);
 std::string material_toml(const Material &m); // "\n[material]\n..." with every key

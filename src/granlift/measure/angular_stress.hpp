@@ -1,7 +1,7 @@
 #pragma once
-// Angular distribution of the stress on the cylinder (paper Eq. A4, SPEC §4).
+// Angular distribution of the stress on the cylinder (paper Eq. A4, physics.md §4).
 //
-// Angle convention (SPEC §1): θ is the angle of a grain centre seen from the cylinder axis,
+// Angle convention (physics.md §1): θ is the angle of a grain centre seen from the cylinder axis,
 // θ = 0 upstream (the -x side), θ = +π/2 down (-z); outward normal n(θ) = (-cos θ, 0, -sin θ)
 // and tangent t(θ) = dn/dθ = (sin θ, 0, -cos θ). Each grain-cylinder contact force f_i (the
 // force of the grain ON the cylinder, the opposite of the engine's force on the grain) is
@@ -26,7 +26,7 @@ namespace granlift {
 class Simulation;
 
 // One grain-cylinder contact for AngularStress::add_contact: the angle of the grain centre
-// (SPEC §1 convention, any real value; it is wrapped) and the force on the cylinder [N].
+// (physics.md §1 convention, any real value; it is wrapped) and the force on the cylinder [N].
 struct CylinderContact {
   double theta = 0;
   double force[3] = {0, 0, 0};
@@ -35,7 +35,7 @@ struct CylinderContact {
 struct AngularStressResults {
   std::vector<double> theta;                     // bin centres θm [rad]
   std::vector<double> sigma_n;                   // [Pa], compression positive
-  std::vector<double> sigma_t;                   // |tangential part| [Pa] (SPEC, paper Eq. A4)
+  std::vector<double> sigma_t;                   // |tangential part| [Pa] (physics.md §4.3, paper Eq. A4)
   std::vector<double> sigma_t_signed;            // f·t / A [Pa], t = dn/dθ
   std::vector<double> sigma_y;                   // f_y / A [Pa]
   std::vector<double> force_x, force_z, force_y; // <f(θm)>, summed along y [N]
@@ -92,7 +92,7 @@ private:
   std::vector<double> fx_, fy_, fz_; // Σ over samples of Σi w f_i
 };
 
-// Eq. (4) model (SPEC §4, paper Eq. 4): lift over buoyancy predicted from the no-gravity
+// Eq. (4) model (physics.md §4, paper Eq. 4): lift over buoyancy predicted from the no-gravity
 // distribution σ̃n = σn/P0, (1/π) ∫_0^{2π} σ̃n(θ) sin²θ dθ, by the midpoint rule over M equal
 // bins centred at `theta` (Δθ = 2π/M). Why: with σn = σ̃n ρg (h̃ + (D/2) sin θ), the normal
 // force on the cylinder is ∫ σn (-n) L D/2 dθ, whose z component is L D/2 ∫ σn sin θ dθ; the

@@ -1,5 +1,5 @@
 #pragma once
-// Coarse-grained fields on a grid (paper Eqs. A2-A3, Glasser & Goldhirsch; SPEC §4).
+// Coarse-grained fields on a grid (paper Eqs. A2-A3, Glasser & Goldhirsch; physics.md §4).
 //
 // Sampling points are the centres of nx × ny × nz equal cells of the box (x, y periodic, z
 // bounded): x_a = lo + (a + ½) L/n. The averaging window at a point p is the ball of radius R
@@ -63,7 +63,7 @@ double segment_fraction_in_sphere(const double a[3], const double b[3], const do
 
 struct FieldGridOptions {
   int nx = 120, ny = 3, nz = 120;
-  double window_radius = 0; // R [m]; 0: the material's grain diameter d (SPEC §4: R = d)
+  double window_radius = 0; // R [m]; 0: the material's grain diameter d (physics.md §4: R = d)
   double far_field_vx = 0;  // U0 [m/s]: velocity of the far-field grains along x
   bool kinetic_stress = true;
 };

@@ -1,6 +1,6 @@
 #pragma once
-// The standard sheared-bed benchmark (issue "engine", `granlift bench`): the settled bed of
-// ../shared/bench/bed-16128.csv in a 0.06 x 0.015 m box periodic in x, y, a flat bottom plane
+// The standard sheared-bed benchmark (`granlift bench`): the settled bed of perf/bench_bed.hpp
+// (or a state CSV) in a 0.06 x 0.015 m box periodic in x, y, a flat bottom plane
 // at z = 0 moving at 0.01 m/s along x, gravity, dt = 1e-5 s, skin 0.1 d. Larger and smaller
 // systems for the scaling curve are made by tiling the periodic bed in x, y and cutting it in z.
 #include <cstdint>

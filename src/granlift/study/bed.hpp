@@ -1,5 +1,5 @@
 #pragma once
-// Measurements of a granular bed for the study protocol (SPEC §3): the horizontally averaged
+// Measurements of a granular bed for the study protocol (physics.md §3): the horizontally averaged
 // solid fraction profile, the height of the free surface and the bulk solid fraction.
 // Pure functions of the particle state.
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// The study's checkpoint (SPEC §6, checkpoint.h5 in the run folder): everything a run needs
+// The study's checkpoint (README, checkpoint.h5 in the run folder): everything a run needs
 // to continue bitwise from where it stopped. An Archive (io/archive.hpp: HDF5, format name,
 // version, checksum, written atomically) holding
 //   config          the resolved config text; a resume must give the same

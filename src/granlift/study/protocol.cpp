@@ -489,7 +489,7 @@ BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeomet
     if (p.group[i] == kLid)
       lid_mass += 1.0 / p.inv_mass[i];
   m.lid_load = lid_mass * kGravity / (geo.Lx * geo.Ly);
-  // SPEC §3: h~ = h, h + (pi d / 6)(rho*_g / rho), (pi d / 6)(rho*_g / rho); the lid term is
+  // physics.md §3: h~ = h, h + (pi d / 6)(rho*_g / rho), (pi d / 6)(rho*_g / rho); the lid term is
   // its load over rho g, which is exactly (pi d / 6)(rho*_g / rho) for a lattice of spacing d.
   const double h_lid = m.rho_bulk > 0 ? m.lid_load / (m.rho_bulk * kGravity) : 0.0;
   switch (cfg.study.mode) {

@@ -1,5 +1,5 @@
 #pragma once
-// The study protocol of SPEC §3 (paper Sec. III A), phase by phase:
+// The study protocol of physics.md §3 (paper Sec. III A), phase by phase:
 //   1. bottom monolayer of fixed spheres; pour grains until the surface reaches the axis;
 //   2. insert the cylinder (remove the grains it overlaps); pour up to h above the axis;
 //   3. optional heavy lid (square lattice, spacing d, density rho*_g);
@@ -24,7 +24,7 @@
 namespace granlift::study {
 
 inline constexpr std::uint8_t kBulk = 0, kBottom = 1, kLid = 2;
-inline constexpr double kGravity = 9.81; // SPEC §1 [m/s^2]
+inline constexpr double kGravity = 9.81; // physics.md §1 [m/s^2]
 
 // Lengths of the study in metres, from the config.
 struct StudyGeometry {
@@ -144,14 +144,14 @@ void switch_off_bulk_gravity(Simulation &sim);
 // Start the drive: bottom and lid velocity (U0, 0, 0).
 void start_drive(Simulation &sim, double U0);
 
-// The derived quantities of SPEC §3-4 for the current bed.
+// The derived quantities of physics.md §3-4 for the current bed.
 struct BedMeasure {
   double surface = 0;         // free surface of the bulk grains [m]
   double phi_bulk = 0;        // bulk solid fraction (away from bottom, surface and cylinder)
   double rho_bulk = 0;        // phi rho_g [kg/m^3]
   double h = 0;               // surface - cz [m]
   double lid_load = 0;        // lid weight per area [Pa]
-  double h_tilde = 0;         // effective depth (SPEC §3 per mode) [m]
+  double h_tilde = 0;         // effective depth (physics.md §3 per mode) [m]
   double P0 = 0;              // rho g h~ [Pa]
   double inertial_number = 0; // (U0 / D) d / sqrt(P0 / rho_g)
   std::size_t bulk = 0, bottom = 0, lid = 0;

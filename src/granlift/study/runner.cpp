@@ -115,7 +115,7 @@ void log_measure(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo
   log.print("particles: {} ({} bulk, {} bottom, {} lid)", m.bulk + m.bottom + m.lid, m.bulk,
             m.bottom, m.lid);
   if (m.inertial_number > 1e-2)
-    log.warn(fmt::format("I = {:.3g} > 1e-2: the drive may not be quasi-static (SPEC §3); "
+    log.warn(fmt::format("I = {:.3g} > 1e-2: the drive may not be quasi-static (physics.md §3); "
                          "lower study.U0",
                          m.inertial_number));
   if (m.phi_bulk < 0.55 || m.phi_bulk > 0.66)
@@ -353,7 +353,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
     const double drive_pps =
         (bed.particle_steps - run.particle_steps_drive0) / std::max(drive_wall, 1e-9);
 
-    // Steady averages (SPEC §4) over the rows at or after steady_after_D.
+    // Steady averages (physics.md §4) over the rows at or after steady_after_D.
     std::vector<ForceRow> steady;
     for (const ForceRow &r : rows)
       if (r.displacement >= s.steady_after_D && r.step > 0)

@@ -1,5 +1,5 @@
 #pragma once
-// `granlift run STUDY.toml`: the whole lift study of SPEC §3-4 from one config, into one
+// `granlift run STUDY.toml`: the whole lift study of physics.md §3-4 from one config, into one
 // output folder:
 //   config.resolved.toml  every key with its value
 //   log.txt               the lines printed on stderr (derived quantities, phases, warnings)
@@ -7,7 +7,7 @@
 //   forces.csv            step,time_s,displacement_D,drag_N,lift_N,force_y_N,contacts
 //                         (from the start of the drive; instantaneous values every
 //                         study.sample_every steps, row 0 is the bed at rest)
-//   summary.json          steady averages and the normalisations of SPEC §4
+//   summary.json          steady averages and the normalisations of physics.md §4
 //   stress_angular.csv    Eq. A4 on the cylinder, averaged over the steady window
 //   fields.h5 / .xdmf     coarse-grained fields, averaged over the steady window
 //   series.csv            the engine's series (io/series.hpp) over every phase
