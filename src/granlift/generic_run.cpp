@@ -85,7 +85,7 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
     write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
     sim.emplace(std::move(setup), std::move(particles));
     // Grains sunk into the wall or the cylinder (grain-grain overlaps were checked on reading).
-    if (const auto what = sim->find_blow_up(cfg.checks.max_overlap_d))
+    if (const auto what = sim->inspect(cfg.checks.max_overlap_d).failure)
       throw InputError(fmt::format("'particles.file' {}: the initial state is refused: {}",
                                    cfg.particles_file.string(), *what));
     series = std::string(kSeriesHeader) + "\n" + series_row(*sim);
@@ -99,9 +99,15 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
   if (first == 1 && cfg.output.snapshot_every > 0)
     write_particle_snapshot(out, sim->particles(), 0, 0.0);
 
-  const auto health = [&] { check_sound(*sim, cfg.checks.max_overlap_d, checkpoint); };
+  // The scheduled checks keep a record and warn once on stderr; the one before a checkpoint
+  // only guards it.
+  HealthRecord record;
+  const auto health = [&](bool scheduled) {
+    const auto warning = check_sound(*sim, cfg.checks, checkpoint, scheduled ? &record : nullptr);
+    if (warning && opt.echo) std::fprintf(stderr, "warning: %s\n", warning->c_str());
+  };
   const auto save = [&] {
-    health();
+    health(false);
     Archive a;
     a.put_text("config", results_toml(cfg));
     a.put_text("series", series);
@@ -120,7 +126,7 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
     if (cfg.output.snapshot_every > 0 && s % cfg.output.snapshot_every == 0)
       write_particle_snapshot(out, sim->particles(), s, sim->time());
     if (s % cfg.checks.every == 0)
-      health();
+      health(true);
     if (s == steps)
       break;
     const int sig = pending_signal();
@@ -149,6 +155,11 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
     std::error_code ec;
     fs::remove(checkpoint, ec);
   }
+  if (opt.echo && record.peak_step >= 0)
+    std::fprintf(stderr, "blow-up checks: deepest contact %.3g of the smaller diameter at step "
+                 "%lld, fastest grain %.3g m/s at step %lld\n",
+                 record.peak_overlap, (long long)record.peak_step, record.max_speed,
+                 (long long)record.max_speed_step);
   if (opt.echo)
     std::fprintf(stderr, "done in %s: %.3g particle-steps/s; wrote %s\n",
                  study::format_duration(wall).c_str(),

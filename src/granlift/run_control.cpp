@@ -48,11 +48,30 @@ SignalGuard::~SignalGuard() {
 
 int pending_signal() { return g_signal.load(); }
 
-void check_sound(const Simulation &sim, double max_overlap_d, const fs::path &checkpoint) {
-  if (const auto what = sim.find_blow_up(max_overlap_d))
-    throw BlowUp(fmt::format("blow-up at {}; the last good checkpoint is {}", *what,
+std::optional<std::string> check_sound(const Simulation &sim, const ChecksSection &checks,
+                                       const fs::path &checkpoint, HealthRecord *record) {
+  const StateReport r = sim.inspect(checks.max_overlap_d);
+  if (r.failure) {
+    const double dt = sim.setup().dt, t_r = rayleigh_time(sim.setup().material);
+    throw BlowUp(fmt::format("blow-up at {}; dt = {:g} s is {:.3g} of the Rayleigh time (at most "
+                             "0.2 is stable); the last good checkpoint is {}",
+                             *r.failure, dt, dt / t_r,
                              fs::exists(checkpoint) ? checkpoint.string()
                                                     : std::string("not written yet")));
+  }
+  if (!record) return std::nullopt;
+  if (r.peak_overlap > record->peak_overlap)
+    record->peak_overlap = r.peak_overlap, record->peak_step = r.step,
+    record->peak_contact = r.peak_contact;
+  if (r.max_speed > record->max_speed) record->max_speed = r.max_speed, record->max_speed_step = r.step;
+  if (record->warned_overlap || r.peak_overlap <= checks.warn_overlap_d) return std::nullopt;
+  record->warned_overlap = true;
+  return fmt::format("step {}: a contact overlaps by {:.3g} of the smaller diameter {}, beyond "
+                     "{:g} d (checks.warn_overlap_d), where the Hertz law leaves its small "
+                     "strains; the run goes on, and stops only past {:g} d "
+                     "(checks.max_overlap_d), where grains pass through each other (said once)",
+                     r.step, r.peak_overlap, r.peak_contact, checks.warn_overlap_d,
+                     checks.max_overlap_d);
 }
 
 const char *signal_name(int sig) {

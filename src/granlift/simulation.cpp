@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "granlift/contact/hertz_mindlin.hpp"
 #include "granlift/integrate/verlet.hpp"
 
 namespace granlift {
@@ -415,29 +416,52 @@ template <class F> double block_sum(std::size_t n, F &&term) {
 }
 } // namespace
 
-std::optional<std::string> Simulation::find_blow_up(double max_overlap_fraction) const {
+StateReport Simulation::inspect(double max_overlap_fraction) const {
   settle();
+  StateReport r;
+  r.step = step_;
   const std::size_t n = p_.size();
+  std::size_t fastest = 0;
   const auto where = [&](std::size_t i) {
     return fmt::format("grain {} at ({:.6g}, {:.6g}, {:.6g}) m", p_.id[i], p_.x[i], p_.y[i],
                        p_.z[i]);
   };
+  const auto velocity = [&](std::size_t i) {
+    return fmt::format("velocity ({:.3g}, {:.3g}, {:.3g}) m/s", p_.vx[i], p_.vy[i], p_.vz[i]);
+  };
   const auto head = [&] { return fmt::format("step {}: ", step_); };
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < n && !r.failure; ++i) {
     const double v[] = {p_.x[i],  p_.y[i],  p_.z[i],  p_.vx[i], p_.vy[i], p_.vz[i],
                         p_.wx[i], p_.wy[i], p_.wz[i], p_.fx[i], p_.fy[i], p_.fz[i]};
-    for (double a : v)
-      if (!std::isfinite(a))
-        return head() + "non-finite position, velocity, spin or force of " + where(i) +
-               fmt::format(", velocity ({:.3g}, {:.3g}, {:.3g}) m/s", p_.vx[i], p_.vy[i],
-                           p_.vz[i]);
-    if (p_.z[i] < setup_.box.lo[2] || p_.z[i] > setup_.box.hi[2])
-      return head() +
-             fmt::format("{} left the box through a wall (z from {:.6g} to {:.6g} m), velocity "
-                         "({:.3g}, {:.3g}, {:.3g}) m/s",
-                         where(i), setup_.box.lo[2], setup_.box.hi[2], p_.vx[i], p_.vy[i],
-                         p_.vz[i]);
+    if (!std::all_of(std::begin(v), std::end(v), [](double a) { return std::isfinite(a); }))
+      r.failure = head() + "non-finite position, velocity, spin or force of " + where(i) + ", " +
+                  velocity(i);
+    else if (p_.z[i] < setup_.box.lo[2] || p_.z[i] > setup_.box.hi[2])
+      r.failure = head() + fmt::format("{} left the box through a wall (z from {:.6g} to {:.6g} "
+                                       "m), {}",
+                                       where(i), setup_.box.lo[2], setup_.box.hi[2], velocity(i));
+    const double speed =
+        std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
+    if (speed > r.max_speed) r.max_speed = speed, fastest = i;
   }
+  if (r.failure) return r;
+  // Faster than any contact can stop short of the overlap limit: energy from nowhere.
+  const TableI coeff = table_one(setup_.material);
+  const double d = setup_.material.diameter;
+  r.speed_limit = impact_speed_for_overlap(coeff.grain_grain, 0.5 * coeff.grain_mass,
+                                           max_overlap_fraction * d);
+  if (r.max_speed > r.speed_limit) {
+    r.failure = head() + fmt::format("{} moves at {:.3g} m/s, faster than {:.3g} m/s, the impact "
+                                     "speed at which a contact reaches the overlap limit ({:g} "
+                                     "d): energy from no physical source",
+                                     where(fastest), r.max_speed, r.speed_limit,
+                                     max_overlap_fraction);
+    return r;
+  }
+  // The deepest contact, as a fraction of the smaller diameter (of the grain's, with a body).
+  const auto deeper = [&](double fraction, auto &&describe) {
+    if (fraction > r.peak_overlap) r.peak_overlap = fraction, r.peak_contact = describe();
+  };
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t q = list_.offset[i]; q < list_.offset[i + 1]; ++q) {
       const std::uint32_t j = list_.j[q];
@@ -445,34 +469,31 @@ std::optional<std::string> Simulation::find_blow_up(double max_overlap_fraction)
       const double dy = p_.y[i] - p_.y[j] + list_.shift_y[list_.image[q]];
       const double dz = p_.z[i] - p_.z[j];
       const double overlap = p_.radius[i] + p_.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double limit = max_overlap_fraction * 2.0 * std::min(p_.radius[i], p_.radius[j]);
-      if (overlap > limit)
-        return head() + fmt::format("overlap {:.3g} of the smaller diameter (limit {:g}) between "
-                                    "{} and {}",
-                                    overlap / (2.0 * std::min(p_.radius[i], p_.radius[j])),
-                                    max_overlap_fraction, where(i), where(j));
+      deeper(overlap / (2.0 * std::min(p_.radius[i], p_.radius[j])),
+             [&] { return fmt::format("between {} and {}", where(i), where(j)); });
     }
   for (std::size_t i = 0; i < n; ++i) {
-    const double limit = max_overlap_fraction * 2.0 * p_.radius[i];
+    const double diameter = 2.0 * p_.radius[i];
     for (std::size_t k = 0; k < setup_.walls.size(); ++k) {
       const PlaneWall &w = setup_.walls[k];
       const double gap = w.up ? p_.z[i] - w.height : w.height - p_.z[i];
-      if (p_.radius[i] - gap > limit)
-        return head() + fmt::format("overlap {:.3g} d with wall {} (z = {:.6g} m, limit {:g}) of "
-                                    "{}",
-                                    (p_.radius[i] - gap) / (2.0 * p_.radius[i]), k, w.height,
-                                    max_overlap_fraction, where(i));
+      deeper((p_.radius[i] - gap) / diameter, [&] {
+        return fmt::format("with wall {} (z = {:.6g} m) of {}", k, w.height, where(i));
+      });
     }
     if (setup_.cylinder) {
       const Cylinder &c = *setup_.cylinder;
       const double dx = setup_.box.min_image(0, p_.x[i] - c.cx), dz = p_.z[i] - c.cz;
-      const double overlap = c.radius + p_.radius[i] - std::sqrt(dx * dx + dz * dz);
-      if (overlap > limit)
-        return head() + fmt::format("overlap {:.3g} d with the cylinder (limit {:g}) of {}",
-                                    overlap / (2.0 * p_.radius[i]), max_overlap_fraction, where(i));
+      deeper((c.radius + p_.radius[i] - std::sqrt(dx * dx + dz * dz)) / diameter,
+             [&] { return fmt::format("with the cylinder of {}", where(i)); });
     }
   }
-  return std::nullopt;
+  if (r.peak_overlap > max_overlap_fraction)
+    r.failure = head() + fmt::format("overlap {:.3g} of the smaller diameter {} (limit {:g}: the "
+                                     "grains are passing through each other, where no contact "
+                                     "law holds)",
+                                     r.peak_overlap, r.peak_contact, max_overlap_fraction);
+  return r;
 }
 
 double Simulation::kinetic_energy() const {

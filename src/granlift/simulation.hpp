@@ -49,6 +49,16 @@ struct SimulationState {
   std::vector<double> ref_x, ref_y, ref_z; // positions at the last rebuild (skin test)
 };
 
+// Simulation::inspect's findings.
+struct StateReport {
+  std::int64_t step = 0;
+  std::optional<std::string> failure; // no longer physics: "step N: what, which grain, where"
+  double peak_overlap = 0;            // deepest contact over the smaller diameter (0: none)
+  std::string peak_contact;           // "between grain 7 at (...) and grain 9 at (...)", ...
+  double max_speed = 0;               // fastest grain [m/s]
+  double speed_limit = 0;             // impact speed reaching the overlap limit [m/s]
+};
+
 // Wall-clock seconds spent in each stage since construction.
 struct StageTimes {
   double pair_forces = 0;  // contact law over the pair list, added to both grains
@@ -113,12 +123,14 @@ public:
   std::int64_t wall_contacts(std::size_t k) const { return body_forces_.contacts[k]; }
   std::int64_t cylinder_contacts() const;
 
-  // A state that is no longer physics: a non-finite position, velocity, spin or force, a
-  // centre outside the box along z (through a wall), or an overlap above
-  // max_overlap_fraction of the smaller diameter (grain-grain) or of the grain's diameter
-  // (grain-body). Returns a one-line diagnostic with the step, the ids and positions of the
-  // first offender; nothing when the state is sound. O(particles + pairs).
-  std::optional<std::string> find_blow_up(double max_overlap_fraction) const;
+  // What a blow-up check (run_control.hpp) measures of the state: a failure when it is no
+  // longer physics (a non-finite position, velocity, spin or force; a centre outside the box
+  // along z, i.e. through a wall; a grain faster than the impact speed at which a contact of
+  // the default grain would reach max_overlap_fraction d, i.e. energy without a source; an
+  // overlap above max_overlap_fraction of the smaller diameter, grain-grain, or of the grain's
+  // diameter, grain-body), with the step and the ids and positions of the offender; the
+  // deepest contact and the fastest grain either way. O(particles + pairs).
+  StateReport inspect(double max_overlap_fraction) const;
 
   double kinetic_energy() const;     // sum of m v^2 / 2 [J]
   double rotational_energy() const;  // sum of I w^2 / 2 [J]

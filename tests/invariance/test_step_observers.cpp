@@ -40,7 +40,7 @@ TEST(StepObservers, LookingBetweenStepsLeavesTheTrajectoryBitwiseTheSame) {
     if (k % 11 == 0)
       seen += watched.kinetic_energy() + watched.rotational_energy();
     if (k % 13 == 0)
-      EXPECT_FALSE(watched.find_blow_up(0.1));
+      EXPECT_FALSE(watched.inspect(0.1).failure);
     if (k % 17 == 0)
       seen += double(watched.state().particles.size());
     if (k % 19 == 0) {

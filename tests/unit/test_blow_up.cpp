@@ -30,12 +30,12 @@ Simulation two_grains(double gap, double z = 5e-3) {
 }
 
 TEST(BlowUp, ASoundStatePasses) {
-  EXPECT_FALSE(two_grains(1e-5).find_blow_up(0.1));
-  EXPECT_FALSE(two_grains(-0.05 * d).find_blow_up(0.1)) << "5 % overlap, limit 10 %";
+  EXPECT_FALSE(two_grains(1e-5).inspect(0.1).failure);
+  EXPECT_FALSE(two_grains(-0.05 * d).inspect(0.1).failure) << "5 % overlap, limit 10 %";
 }
 
 TEST(BlowUp, AnOverlapAboveTheLimitIsNamed) {
-  const auto what = two_grains(-0.2 * d).find_blow_up(0.1);
+  const auto what = two_grains(-0.2 * d).inspect(0.1).failure;
   ASSERT_TRUE(what);
   EXPECT_NE(what->find("overlap 0.2"), std::string::npos) << *what;
   EXPECT_NE(what->find("grain 7"), std::string::npos) << *what;
@@ -44,13 +44,13 @@ TEST(BlowUp, AnOverlapAboveTheLimitIsNamed) {
 }
 
 TEST(BlowUp, AGrainSunkIntoTheFloorOrTheCylinderIsNamed) {
-  const auto floor = two_grains(1e-3, 0.3 * d).find_blow_up(0.1); // 0.2 d into the floor
+  const auto floor = two_grains(1e-3, 0.3 * d).inspect(0.1).failure; // 0.2 d into the floor
   ASSERT_TRUE(floor);
   EXPECT_NE(floor->find("wall 0"), std::string::npos) << *floor;
   Simulation sim = two_grains(1e-3);
   sim.edit_particles().x[0] = 0.015 - 1e-3, sim.edit_particles().z[0] = 0.015;
   sim.particles_changed();
-  const auto cyl = sim.find_blow_up(0.1);
+  const auto cyl = sim.inspect(0.1).failure;
   ASSERT_TRUE(cyl);
   EXPECT_NE(cyl->find("cylinder"), std::string::npos) << *cyl;
 }
@@ -58,14 +58,14 @@ TEST(BlowUp, AGrainSunkIntoTheFloorOrTheCylinderIsNamed) {
 TEST(BlowUp, ANonFiniteVelocityOrAGrainOutOfTheBoxIsNamed) {
   Simulation sim = two_grains(1e-3);
   sim.edit_particles().vz[1] = std::numeric_limits<double>::quiet_NaN();
-  const auto nan = sim.find_blow_up(0.1);
+  const auto nan = sim.inspect(0.1).failure;
   ASSERT_TRUE(nan);
   EXPECT_NE(nan->find("non-finite"), std::string::npos) << *nan;
   EXPECT_NE(nan->find("grain 9"), std::string::npos) << *nan;
 
   Simulation out = two_grains(1e-3);
   out.edit_particles().z[0] = 0.03; // above the box
-  const auto left = out.find_blow_up(0.1);
+  const auto left = out.inspect(0.1).failure;
   ASSERT_TRUE(left);
   EXPECT_NE(left->find("left the box"), std::string::npos) << *left;
   EXPECT_NE(left->find("grain 7"), std::string::npos) << *left;

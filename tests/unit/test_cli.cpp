@@ -173,8 +173,8 @@ TEST_F(CliTest, BadInputGivesOneLineNamingItAndStatus2) {
       {config(),
        "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n"
        "1,0.004,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n"
-       "2,0.005,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n",
-       "particles id 1 and id 2 overlap by 0.333 of the smaller diameter"},
+       "2,0.0045,0.006,0.00075,0,0,0,0,0,0,0.0015,2500\n",
+       "particles id 1 and id 2 overlap by 0.667 of the smaller diameter"},
       {config(),
        "id,x,y,z,vx,vy,vz,wx,wy,wz,diameter,density\n"
        "1,0.004,0.006,0.00075,0,0,0,0,0,0,1.5,2500\n",

@@ -331,31 +331,34 @@ std::string overlap_error(const Particles &p, const Box &box) {
   return {};
 }
 
-TEST(CheckParticleOverlaps, OverlapsAboveATenthOfTheSmallerDiameterAreRefusedNamingBothIds) {
+TEST(CheckParticleOverlaps, OverlapsAboveHalfTheSmallerDiameterAreRefusedNamingBothIds) {
   const Box box = make_box(0.01, 0.01, 0.01);
   const double d = 0.0015;
-  EXPECT_EQ(overlap_error(pair_at(d - 0.09 * d), box), "");
-  const std::string message = overlap_error(pair_at(d - 0.2 * d), box);
-  EXPECT_TRUE(contains(message, "particles id 7 and id 9 overlap by 0.2 of the smaller diameter"));
-  EXPECT_TRUE(contains(message, "at most 0.1 is accepted"));
-  EXPECT_EQ(kMaxInputOverlap, 0.1);
+  // The densest contacts of a healthy packing (about 0.1 d in front of a dragged cylinder).
+  EXPECT_EQ(overlap_error(pair_at(d - 0.15 * d), box), "");
+  EXPECT_EQ(overlap_error(pair_at(d - 0.45 * d), box), "");
+  const std::string message = overlap_error(pair_at(d - 0.6 * d), box);
+  EXPECT_TRUE(contains(message, "particles id 7 and id 9 overlap by 0.6 of the smaller diameter"));
+  EXPECT_TRUE(contains(message, "at most 0.5 is accepted"));
+  EXPECT_EQ(kMaxInputOverlap, kOverlapLimit);
   // A grain listed twice at the same place.
   EXPECT_TRUE(contains(overlap_error(pair_at(0.0), box), "overlap by 1 of the smaller diameter"));
-  // The fraction is of the smaller grain: a small grain half inside a large one.
+  // The fraction is of the smaller grain: a small grain more than half inside a large one
+  // (centres 1.88 mm apart, radii 2 and 0.6 mm: overlap 0.72 mm, 0.6 of 1.2 mm).
   Particles mixed;
   const double zero[3] = {0, 0, 0};
-  const double a[3] = {0.005, 0.005, 0.005}, b[3] = {0.005 + 0.002, 0.005, 0.005};
+  const double a[3] = {0.005, 0.005, 0.005}, b[3] = {0.005 + 0.00188, 0.005, 0.005};
   mixed.push_back(1, a, zero, zero, 0.004, 2500);
-  mixed.push_back(2, b, zero, zero, 0.001, 2500); // overlap 0.0005 = 0.5 of 1 mm
-  EXPECT_TRUE(contains(overlap_error(mixed, box), "overlap by 0.5 of the smaller diameter"));
+  mixed.push_back(2, b, zero, zero, 0.0012, 2500);
+  EXPECT_TRUE(contains(overlap_error(mixed, box), "overlap by 0.6 of the smaller diameter"));
 }
 
 TEST(CheckParticleOverlaps, PeriodicImagesAlongXAndYCountButNotAlongZ) {
   const Box box = make_box(0.01, 0.01, 0.01);
   const double d = 0.0015;
-  // Centres 0.0007 and 0.0095: 0.0012 apart through the periodic boundary in x.
-  Particles p = pair_at(0.0088, d, 0.0007);
-  EXPECT_TRUE(contains(overlap_error(p, box), "particles id 7 and id 9 overlap by 0.2"));
+  // Centres 0.0003 and 0.0097: 0.0006 apart through the periodic boundary in x.
+  Particles p = pair_at(0.0094, d, 0.0003);
+  EXPECT_TRUE(contains(overlap_error(p, box), "particles id 7 and id 9 overlap by 0.6"));
   // Outside the box along x (the caller wraps later): the same pair.
   p.x[1] -= 0.03;
   EXPECT_TRUE(contains(overlap_error(p, box), "particles id 7 and id 9"));
@@ -382,7 +385,7 @@ TEST(CheckParticleOverlaps, FindsTheOneOverlapAmongManyGrainsAndCopesWithExtreme
         p.push_back(id++, pos, zero, zero, d, 2500);
       }
   EXPECT_EQ(overlap_error(p, box), "");
-  p.x[1234] += 0.5 * d;
+  p.x[1234] += 0.6 * d;  // 0.59 d into its neighbour
   EXPECT_TRUE(contains(overlap_error(p, box), "particles id 1234 and id 1235 overlap"));
   // Grains far smaller than the box, or larger than it: no grid blow-up, no false alarm.
   Particles tiny = pair_at(1e-9, 1e-12);

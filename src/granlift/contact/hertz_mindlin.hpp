@@ -11,6 +11,23 @@
 
 namespace granlift {
 
+// Where the law stops describing a contact: an overlap of half the smaller diameter. There the
+// smaller grain's centre has reached its partner's surface (a grain's centre has reached a
+// body's surface): the grains are passing through each other, which no contact law describes.
+// Healthy dense packings stay far below it: a 100 rho_g lid over h~/D = 31 with the cylinder
+// dragged through at I = 0.016 peaks at 0.10 d in front of the cylinder, 0.035 d at the
+// 99.9th percentile (docs/physics.md §2.9). The blow-up check ([checks] max_overlap_d) and the
+// input check of a particle file stop there by default.
+inline constexpr double kOverlapLimit = 0.5;
+
+// The approach speed at which a head-on impact under the law's elastic part (the damping only
+// lowers the peak) reaches the overlap `delta`: 1/2 m* v^2 = 2/5 kn* delta^(5/2). A grain
+// faster than this for delta = kOverlapLimit d has gained energy that no contact can hold:
+// for the default grain 21 m/s, ten times the free fall through a paper-size box.
+inline double impact_speed_for_overlap(const ContactCoefficients &c, double m_eff, double delta) {
+  return std::sqrt(0.8 * c.kn_star * delta * delta * std::sqrt(delta) / m_eff);
+}
+
 struct ContactOutput {
   double fx, fy, fz;  // total force on i [N]
   double tx, ty, tz;  // tangential part of it [N] (torque on i is -r_i n x Ft)

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "granlift/contact/hertz_mindlin.hpp"
 #include "granlift/core/material.hpp"
 
 namespace granlift {
@@ -62,11 +63,14 @@ struct CheckpointSection {
   bool keep = false;          // keep checkpoint.h5 after the run has finished
 };
 
-// Blow-up detection (Simulation::find_blow_up; [checks] in both configs): the run stops with a
-// diagnostic and keeps its last good checkpoint.
+// Blow-up detection (Simulation::inspect, check_sound in run_control.hpp; [checks] in both
+// configs): the run stops with a diagnostic and keeps its last good checkpoint when the state
+// is no longer physics; the first check to find a contact deeper than warn_overlap_d logs a
+// warning with its step, once, and the run goes on.
 struct ChecksSection {
-  std::int64_t every = 200;   // steps between checks
-  double max_overlap_d = 0.1; // largest overlap, as a fraction of the smaller diameter
+  std::int64_t every = 200;             // steps between checks
+  double max_overlap_d = kOverlapLimit; // where a run stops: overlap / smaller diameter
+  double warn_overlap_d = 0.1;          // where the log warns once (Hertz's small strains left)
 };
 
 

@@ -4,6 +4,7 @@
 #include <string>
 #include <string_view>
 
+#include "granlift/contact/hertz_mindlin.hpp"
 #include "granlift/core/box.hpp"
 #include "granlift/core/particles.hpp"
 
@@ -19,10 +20,11 @@ Particles read_particle_csv(const std::filesystem::path &file);
 Particles parse_particle_csv(std::string_view text, const std::string &source = "<csv>");
 
 // The largest overlap accepted between two grains of an input state, as a fraction of the
-// smaller diameter. A settled bed under the heaviest lid a study accepts peaks at about 0.07
-// (io/study_config.cpp); more means a bad file (a grain listed twice, diameters in the wrong
-// unit), and a Hertz overlap of 0.1 d already pushes with some 3000 grain weights.
-inline constexpr double kMaxInputOverlap = 0.1;
+// smaller diameter: where the contact law stops describing a contact (kOverlapLimit, half the
+// smaller diameter). Every state a healthy run writes passes (the densest contacts in front of
+// a dragged cylinder under a heavy lid reach about 0.1 d); more means a bad file (a grain listed
+// twice, diameters in the wrong unit) or grains passing through each other.
+inline constexpr double kMaxInputOverlap = kOverlapLimit;
 
 // Throws InputError naming the particle id if a centre lies outside the box along z (x, y are
 // periodic and get wrapped by the caller) or if any coordinate is non-finite; then checks the

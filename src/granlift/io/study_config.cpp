@@ -73,7 +73,7 @@ constexpr double kStudyGravity = 9.81;
 // the contact forces carry the lid's whole load: in a settled reduced fig8_lid bed (ρ*g/ρg =
 // 100, δ = 0.009 d) the largest overlap was 0.035 d, about 4 times δ. At the bound (δ = 0.02 d,
 // ρ*g/ρg ≈ 307 for the default material, 1.5 times the paper's heaviest lid of 210) the peak stays
-// near 0.07 d, below the 0.1 d at which a saved packing would be refused on reading
+// near 0.07 d, far below the 0.5 d at which a saved packing would be refused on reading
 // (kMaxInputOverlap), so every packing the study writes can be reused. The time step is not the
 // limit: the lid's own Rayleigh time is √(ρ*g/ρg) times the grains', and the stiffness of the
 // loaded contact only grows as F^(1/3) (at the bound, with dt = 0.2 T_R, a bulk grain under a

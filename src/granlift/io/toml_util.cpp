@@ -508,12 +508,16 @@ void read_run_control(const toml::table &root, CheckpointSection &ck, ChecksSect
   checks.max_overlap_d = k.number("max_overlap_d", checks.max_overlap_d);
   require(checks.max_overlap_d > 0 && checks.max_overlap_d < 1,
           fmt::format("'checks.max_overlap_d' must lie in (0, 1), got {}", checks.max_overlap_d));
+  checks.warn_overlap_d = k.number("warn_overlap_d", checks.warn_overlap_d);
+  require(checks.warn_overlap_d > 0 && checks.warn_overlap_d < 1,
+          fmt::format("'checks.warn_overlap_d' must lie in (0, 1), got {}", checks.warn_overlap_d));
 }
 
 std::string run_control_toml(const CheckpointSection &ck, const ChecksSection &checks) {
   return fmt::format("\n[checkpoint]\nevery = {}\nkeep = {}\n\n[checks]\nevery = {}\n"
-                     "max_overlap_d = {}\n",
-                     ck.every, ck.keep, checks.every, format_double(checks.max_overlap_d));
+                     "max_overlap_d = {}\nwarn_overlap_d = {}\n",
+                     ck.every, ck.keep, checks.every, format_double(checks.max_overlap_d),
+                     format_double(checks.warn_overlap_d));
 }
 
 } // namespace granlift::detail

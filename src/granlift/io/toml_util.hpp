@@ -127,7 +127,7 @@ std::string material_toml(const Material &m); // "\n[material]\n..." with every 
 
 // [checkpoint] and [checks], the same in both configs.
 inline const SectionSchema kCheckpointSchema{"checkpoint", {"every", "keep"}};
-inline const SectionSchema kChecksSchema{"checks", {"every", "max_overlap_d"}};
+inline const SectionSchema kChecksSchema{"checks", {"every", "max_overlap_d", "warn_overlap_d"}};
 void read_run_control(const toml::table &root, CheckpointSection &checkpoint,
                       ChecksSection &checks);
 std::string run_control_toml(const CheckpointSection &checkpoint, const ChecksSection &checks);

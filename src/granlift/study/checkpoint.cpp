@@ -9,6 +9,12 @@
 #include "granlift/io/archive.hpp"
 #include "granlift/io/state_archive.hpp"
 
+namespace granlift {
+// What the blow-up checks have seen (run_control.hpp), field by field.
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(HealthRecord, peak_overlap, peak_step, peak_contact, max_speed,
+                                   max_speed_step, warned_overlap)
+} // namespace granlift
+
 namespace granlift::study {
 
 using nlohmann::json;
@@ -72,6 +78,7 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
       {"particle_steps_drive0", run.particle_steps_drive0},
       {"wall_before", run.wall_before},
       {"drive_wall_before", run.drive_wall_before},
+      {"health", run.health},
       {"bed",
        {{"bottom", {info.bottom_begin, info.bottom_end}},
         {"lid", {info.lid_begin, info.lid_end}},
@@ -137,6 +144,8 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
     r.n_drive = j.at("n_drive"), r.step0 = j.at("step0"), r.k = j.at("k");
     r.particle_steps_drive0 = j.at("particle_steps_drive0");
     r.wall_before = j.at("wall_before"), r.drive_wall_before = j.at("drive_wall_before");
+    // Checkpoints written before the health record: its findings start afresh.
+    if (j.contains("health")) r.health = j.at("health").get<HealthRecord>();
     const auto step = a.int64s("rows.step"), contacts = a.int64s("rows.contacts");
     const auto time = a.doubles("rows.time"), disp = a.doubles("rows.displacement");
     const auto drag = a.doubles("rows.drag"), lift = a.doubles("rows.lift");

@@ -18,6 +18,7 @@
 #include "granlift/io/study_config.hpp"
 #include "granlift/measure/angular_stress.hpp"
 #include "granlift/measure/coarse_grain.hpp"
+#include "granlift/run_control.hpp"
 #include "granlift/study/protocol.hpp"
 
 namespace granlift::study {
@@ -43,6 +44,7 @@ struct RunState {
   std::vector<ForceRow> rows;
   double particle_steps_drive0 = 0;
   double wall_before = 0, drive_wall_before = 0; // wall seconds of earlier sessions
+  HealthRecord health;                           // what the blow-up checks have seen
 };
 
 struct Checkpoint {

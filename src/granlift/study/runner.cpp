@@ -101,7 +101,7 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo)
 }
 
 void log_measure(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
-                 const BedMeasure &m) {
+                 const BedMeasure &m, std::int64_t step) {
   const double d = geo.d, D = geo.D;
   log.print("bed: surface at {:.3f} d, h = {:.4g} m = {:.4g} D; phi_bulk = {:.4f}, rho = phi "
             "rho_g = {:.5g} kg/m^3",
@@ -115,9 +115,9 @@ void log_measure(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo
   log.print("particles: {} ({} bulk, {} bottom, {} lid)", m.bulk + m.bottom + m.lid, m.bulk,
             m.bottom, m.lid);
   if (m.inertial_number > 1e-2)
-    log.warn(fmt::format("I = {:.3g} > 1e-2: the drive may not be quasi-static (physics.md §3); "
-                         "lower study.U0",
-                         m.inertial_number));
+    log.warn(fmt::format("step {}: I = {:.3g} > 1e-2: the drive may not be quasi-static "
+                         "(physics.md §3); lower study.U0 (said once; the run goes on)",
+                         step, m.inertial_number));
   if (m.phi_bulk < 0.55 || m.phi_bulk > 0.66)
     log.warn(fmt::format("phi_bulk = {:.4f} is outside the usual 0.55-0.66 of a poured bed",
                          m.phi_bulk));
@@ -233,11 +233,17 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
   // Checkpoints and blow-up checks, at the protocol's check points and after every drive step.
   std::int64_t last_checkpoint = bed_slot ? bed_slot->sim.step_count() : 0;
   std::int64_t last_check = last_checkpoint;
-  const auto health = [&](const Bed &bed) {
-    check_sound(bed.sim, cfg.checks.max_overlap_d, checkpoint_file);
+  // A scheduled check adds to run.health and logs its warning; the one before a checkpoint
+  // only guards it (so that the record does not depend on when checkpoints were written).
+  const auto health = [&](const Bed &bed, bool scheduled) {
+    if (const auto warning =
+            check_sound(bed.sim, cfg.checks, checkpoint_file, scheduled ? &run.health : nullptr)) {
+      log.warn(*warning);
+      log.flush();
+    }
   };
   const auto save = [&](const Bed &bed) {
-    health(bed);
+    health(bed, false);
     const auto t0 = clock_type::now();
     RunState snapshot = run;
     snapshot.wall_before = run.wall_before + seconds_since(t_start);
@@ -250,8 +256,8 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
   };
   const auto check_point = [&](Bed &bed) {
     const std::int64_t step = bed.sim.step_count();
-    if (step - last_check >= cfg.checks.every) {
-      health(bed);
+    if (check_due(step, last_check, cfg.checks.every)) {
+      health(bed, true);
       last_check = step;
     }
     const int sig = pending_signal();
@@ -293,7 +299,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
                           .settled &&
                       run.settled;
       run.measure = measure_bed(bed, cfg, geo);
-      log_measure(log, cfg, geo, run.measure);
+      log_measure(log, cfg, geo, run.measure, bed.sim.step_count());
       log.flush();
       // Step 5: the drive.
       run.n_drive =
@@ -422,6 +428,9 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
         {"seed", s.seed},
         {"polydispersity", s.polydispersity},
         {"settled", run.settled},
+        {"peak_overlap_d", run.health.peak_overlap},
+        {"peak_overlap_step", run.health.peak_step},
+        {"max_speed_m_s", run.health.max_speed},
     };
 
     // Forces.
@@ -458,6 +467,10 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
                 cfg.fields.window_d);
     }
 
+    log.print("blow-up checks (every {} steps): deepest contact {:.3g} of the smaller diameter at "
+              "step {} {}; fastest grain {:.3g} m/s at step {}",
+              cfg.checks.every, run.health.peak_overlap, run.health.peak_step,
+              run.health.peak_contact, run.health.max_speed, run.health.max_speed_step);
     log.print(
         "steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} N (std {:.3g}, s.e. {:.2g}), "
         "lift {:.5g} N (std {:.3g}, s.e. {:.2g})",
