@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "granlift/campaign/campaign.hpp"
 #include "granlift/core/material.hpp"
 #include "granlift/generic_run.hpp"
 #include "granlift/io/config.hpp"
@@ -62,9 +63,10 @@ void bind_threads() {
   }
 }
 
-void set_threads(int threads) {
+// `bind`: pin the threads (not for a campaign, whose cases inherit its CPUs and pin their own).
+void set_threads(int threads, bool bind) {
   if (threads > 0) omp_set_num_threads(threads);
-  bind_threads();
+  if (bind) bind_threads();
 }
 
 int cmd_run(const std::string &config_path, const std::string &out_dir,
@@ -271,6 +273,21 @@ int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, 
   return 0;
 }
 
+// `granlift campaign FILE --out DIR`: the cases run here (or listed, with --dry-run).
+int cmd_campaign(const std::string &file, const std::string &out, bool dry_run, int threads,
+                 campaign::CampaignOptions opt) {
+  if (file.empty()) throw InputError("campaign: give the campaign file (or: campaign status DIR)");
+  const CampaignConfig cc = load_campaign(file);
+  opt.threads = threads;
+  opt.binary = fs::read_symlink("/proc/self/exe");
+  if (dry_run) {
+    campaign::print_dry_run(cc, opt);
+    return 0;
+  }
+  if (out.empty()) throw InputError("campaign: give the campaign folder with --out DIR");
+  return campaign::run_campaign(cc, out, opt);
+}
+
 // The cached bed of `seed` (made first if need be): its path, grains and contacts per grain on
 // stdout; with `out`, a copy written there (atomically).
 int cmd_bench_bed(std::uint64_t seed, const std::string &out) {
@@ -341,6 +358,25 @@ int main(int argc, char **argv) {
       ->check(CLI::Range(1, 1000))
       ->needs(scale_flag);
 
+  auto *campaign = app.add_subcommand(
+      "campaign", "run a campaign of study cases (CAMPAIGN.toml), or show one (campaign status)");
+  std::string campaign_file, campaign_out;
+  campaign::CampaignOptions campaign_opt;
+  bool dry_run = false;
+  campaign->add_option("campaign", campaign_file, "campaign file (TOML)");
+  campaign->add_option("--out", campaign_out, "campaign folder (cases/, campaign.json, cases.csv)");
+  campaign->add_option("--jobs", campaign_opt.jobs, "cases at once (default: fill the cores)")
+      ->check(CLI::Range(1, 4096));
+  threads_option(campaign);
+  campaign->add_flag("--resume", campaign_opt.resume,
+                     "continue the campaign in --out: done cases are kept, the others resumed");
+  campaign->add_flag("--overwrite", campaign_opt.overwrite, "replace a campaign in --out");
+  campaign->add_flag("--dry-run", dry_run,
+                     "list the cases with their grains, particle-steps and time here; run nothing");
+  auto *campaign_status = campaign->add_subcommand("status", "print a campaign's index");
+  std::string status_dir;
+  campaign_status->add_option("dir", status_dir, "campaign folder")->required();
+
   auto *bench_bed_cmd = app.add_subcommand(
       "bench-bed", "make (once, then cached in the build folder) the benchmark's settled bed");
   std::uint64_t bed_seed = kBenchBedSeed;
@@ -354,7 +390,7 @@ int main(int argc, char **argv) {
   } catch (const CLI::ParseError &e) {
     return app.exit(e) == 0 ? 0 : kExitInput;
   }
-  set_threads(threads);
+  set_threads(threads, !*campaign);
   try {
     if (*run) {
       if (resume && overwrite) throw InputError("--resume and --overwrite exclude each other");
@@ -363,6 +399,13 @@ int main(int argc, char **argv) {
     if (*check) return cmd_check(check_config, overrides);
     if (*bench) return cmd_bench(state, bench_steps, record, profile, scale, rounds);
     if (*bench_bed_cmd) return cmd_bench_bed(bed_seed, bed_out);
+    if (*campaign) {
+      if (*campaign_status) {
+        fmt::print("{}", campaign::status_table(campaign::read_index(status_dir)));
+        return 0;
+      }
+      return cmd_campaign(campaign_file, campaign_out, dry_run, threads, campaign_opt);
+    }
   } catch (const Interrupted &e) {
     std::fprintf(stderr, "granlift: stopped by signal %d; checkpoint written, continue with "
                          "--resume\n", e.signal);

@@ -1,0 +1,353 @@
+#include "granlift/campaign/campaign.hpp"
+
+#include <fcntl.h>
+#include <sched.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <thread>
+
+#include <fmt/format.h>
+
+#include "granlift/io/config.hpp"
+#include "granlift/io/particle_csv.hpp"
+#include "granlift/run_control.hpp"
+#include "granlift/study/log.hpp"
+
+namespace granlift::campaign {
+
+namespace fs = std::filesystem;
+using clock_type = std::chrono::steady_clock;
+
+namespace {
+
+std::string read_text(const fs::path &p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string last_line(const fs::path &p) {
+  std::string text = read_text(p);
+  while (!text.empty() && text.back() == '\n') text.pop_back();
+  const std::size_t at = text.rfind('\n');
+  return at == std::string::npos ? text : text.substr(at + 1);
+}
+
+double seconds_since(clock_type::time_point t0) {
+  return std::chrono::duration<double>(clock_type::now() - t0).count();
+}
+
+// What the case folder says of the case: done (summary.json), interrupted (checkpoint.h5) or
+// pending.
+void read_case_folder(const fs::path &dir, CaseRecord &c) {
+  const fs::path folder = dir / c.folder();
+  if (fs::exists(folder / "summary.json")) {
+    c.status = CaseStatus::done;
+    c.summary = nlohmann::json::parse(read_text(folder / "summary.json"));
+  } else if (fs::exists(folder / "checkpoint.h5")) {
+    c.status = CaseStatus::interrupted;
+  } else if (c.status != CaseStatus::failed) {
+    c.status = CaseStatus::pending;
+  }
+}
+
+CampaignIndex index_of(const CampaignConfig &cc) {
+  CampaignIndex index;
+  index.name = cc.name;
+  index.campaign_file = cc.source.string();
+  index.base = cc.base.string();
+  index.varied_keys = cc.varied_keys;
+  for (const CampaignCase &c : cc.cases) {
+    CaseRecord r;
+    r.name = c.name;
+    r.values = c.values;
+    r.estimate = estimate_case(c.config);
+    index.cases.push_back(std::move(r));
+  }
+  return index;
+}
+
+// Holds an exclusive lock on DIR/.campaign.lock while alive.
+class FolderLock {
+public:
+  explicit FolderLock(const fs::path &dir) {
+    const fs::path file = dir / ".campaign.lock";
+    fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0)
+      throw InputError(fmt::format("cannot create '{}': {}", file.string(), std::strerror(errno)));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      ::close(fd_);
+      throw InputError(fmt::format("another granlift campaign is running in '{}'", dir.string()));
+    }
+  }
+  ~FolderLock() { ::close(fd_); }
+  FolderLock(const FolderLock &) = delete;
+  FolderLock &operator=(const FolderLock &) = delete;
+
+private:
+  int fd_ = -1;
+};
+
+// One case's `granlift run`, its output appended to the case's console.txt; the child dies
+// with the campaign (PR_SET_PDEATHSIG), so a killed campaign leaves no case running.
+pid_t start_case(const CampaignOptions &opt, const fs::path &folder, int threads) {
+  std::vector<std::string> args = {opt.binary.string(), "run", (folder / "config.toml").string(),
+                                   "--out", folder.string(), "--threads", std::to_string(threads)};
+  if (fs::exists(folder / "checkpoint.h5"))
+    args.push_back("--resume");
+  else if (fs::exists(folder / "config.resolved.toml"))
+    args.push_back("--overwrite"); // a run that stopped before its first checkpoint
+  std::vector<char *> argv;
+  for (std::string &a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string console = (folder / "console.txt").string();
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error(fmt::format("cannot start a case: {}", std::strerror(errno)));
+  if (pid == 0) {
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(127);
+    const int fd = ::open(console.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+int exit_code(int wait_status) {
+  if (WIFSIGNALED(wait_status)) return 128 + WTERMSIG(wait_status);
+  return WEXITSTATUS(wait_status);
+}
+
+void finish_case(const fs::path &dir, CaseRecord &c, int code) {
+  c.exit_status = code;
+  const fs::path folder = dir / c.folder();
+  if (code == 0 && fs::exists(folder / "summary.json")) {
+    c.status = CaseStatus::done;
+    c.summary = nlohmann::json::parse(read_text(folder / "summary.json"));
+    c.last_line.clear();
+  } else if ((code == 128 + SIGINT || code == 128 + SIGTERM || code == 128 + SIGKILL) &&
+             fs::exists(folder / "checkpoint.h5")) {
+    c.status = CaseStatus::interrupted;
+    c.last_line = last_line(folder / "console.txt");
+  } else {
+    c.status = CaseStatus::failed;
+    c.last_line = last_line(folder / "console.txt");
+  }
+}
+
+} // namespace
+
+int available_cores() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof set, &set) == 0) return std::max(1, CPU_COUNT(&set));
+  return std::max(1u, std::thread::hardware_concurrency());
+}
+
+Layout choose_layout(int cases, int cores, int jobs, int threads) {
+  cases = std::max(cases, 1), cores = std::max(cores, 1);
+  Layout l;
+  if (jobs > 0 && threads > 0) return {jobs, threads};
+  if (jobs > 0) return {jobs, std::max(1, cores / jobs)};
+  if (threads > 0) return {std::max(1, std::min(cases, cores / threads)), threads};
+  if (cases >= cores) return {cores, 1};
+  return {cases, std::max(1, cores / cases)};
+}
+
+CampaignIndex prepare_campaign_folder(const CampaignConfig &cc, const fs::path &dir, bool resume,
+                                      bool overwrite) {
+  if (resume && overwrite) throw InputError("--resume and --overwrite exclude each other");
+  const bool existing = fs::exists(dir / "campaign.json");
+  if (existing && !resume && !overwrite)
+    throw InputError(fmt::format("'{}' holds a campaign (campaign.json); give --resume to "
+                                 "continue it, --overwrite to replace it, or another --out",
+                                 dir.string()));
+  if (resume && !existing)
+    throw InputError(fmt::format("nothing to resume in '{}' (no campaign.json)", dir.string()));
+  std::error_code ec;
+  fs::create_directories(dir / "cases", ec);
+  if (ec)
+    throw InputError(fmt::format("cannot create '{}': {}", (dir / "cases").string(), ec.message()));
+  CampaignIndex index = index_of(cc);
+  if (resume) {
+    const CampaignIndex old = read_index(dir);
+    for (std::size_t k = 0; k < std::max(old.cases.size(), index.cases.size()); ++k) {
+      const std::string a = k < old.cases.size() ? old.cases[k].name : "(none)";
+      const std::string b = k < index.cases.size() ? index.cases[k].name : "(none)";
+      if (a != b)
+        throw InputError(fmt::format("--resume: the campaign's case {} is '{}', the one in '{}' "
+                                     "is '{}'; resume with the campaign file of the run",
+                                     k + 1, b, dir.string(), a));
+      if (old.cases[k].status == CaseStatus::failed) {
+        index.cases[k].status = CaseStatus::failed;
+        index.cases[k].exit_status = old.cases[k].exit_status;
+        index.cases[k].last_line = old.cases[k].last_line;
+      }
+    }
+  } else if (overwrite && existing) {
+    fs::remove_all(dir / "cases");
+    fs::remove_all(dir / "report");
+    fs::remove(dir / "campaign.json");
+    fs::remove(dir / "cases.csv");
+    fs::create_directories(dir / "cases");
+  }
+  for (std::size_t k = 0; k < cc.cases.size(); ++k) {
+    const fs::path folder = dir / index.cases[k].folder();
+    const std::string text = to_toml(cc.cases[k].config);
+    if (resume && fs::exists(folder / "config.toml")) {
+      if (read_text(folder / "config.toml") != text)
+        throw InputError(fmt::format("--resume: case '{}' has another config in '{}' than the "
+                                     "campaign gives it; resume with the campaign file of the run",
+                                     index.cases[k].name, (folder / "config.toml").string()));
+    } else {
+      fs::create_directories(folder);
+      write_file_atomic(folder / "config.toml", text);
+    }
+    read_case_folder(dir, index.cases[k]);
+  }
+  write_index(dir, index);
+  return index;
+}
+
+int run_campaign(const CampaignConfig &cc, const fs::path &dir, const CampaignOptions &opt) {
+  fs::create_directories(dir);
+  FolderLock lock(dir);
+  CampaignIndex index = prepare_campaign_folder(cc, dir, opt.resume, opt.overwrite);
+  std::vector<std::size_t> todo;
+  for (std::size_t k = 0; k < index.cases.size(); ++k)
+    if (index.cases[k].status != CaseStatus::done) todo.push_back(k);
+  const Layout layout = choose_layout(int(todo.size()), available_cores(), opt.jobs, opt.threads);
+  const double rate = todo.empty() ? 0.0 : measured_rate(layout.threads);
+  double total_ps = 0, done_ps = 0;
+  for (const CaseRecord &c : index.cases)
+    (c.status == CaseStatus::done ? done_ps : total_ps) += c.estimate.particle_steps();
+  if (opt.echo)
+    fmt::print(stderr, "campaign {}: {} cases, {} to run, {} at once with {} thread{} each "
+               "(engine here: {:.3g} particle-steps/s per case); into {}\n",
+               cc.name, index.cases.size(), todo.size(), layout.jobs, layout.threads,
+               layout.threads == 1 ? "" : "s", rate, dir.string());
+
+  struct Running {
+    pid_t pid;
+    std::size_t k;
+    clock_type::time_point start;
+  };
+  std::vector<Running> running;
+  std::size_t next = 0;
+  double ps_this_session = 0;
+  const auto t0 = clock_type::now();
+  auto last_print = t0;
+  SignalGuard signals;
+  const auto progress = [&](bool force) {
+    if (!opt.echo || (!force && seconds_since(last_print) < opt.progress_every_s)) return;
+    last_print = clock_type::now();
+    double partial = 0;
+    for (const Running &r : running)
+      partial += std::min(index.cases[r.k].estimate.particle_steps(), seconds_since(r.start) * rate);
+    std::map<CaseStatus, int> n;
+    for (const CaseRecord &c : index.cases) ++n[c.status];
+    const double left = std::max(0.0, total_ps - ps_this_session - partial);
+    const double elapsed = seconds_since(t0);
+    const double aggregate = ps_this_session + partial > 0 && elapsed > 0
+                                 ? (ps_this_session + partial) / elapsed
+                                 : rate * double(layout.jobs);
+    fmt::print(stderr, "campaign: {} done, {} running, {} left{}; {:.3g} particle-steps done, "
+               "elapsed {}, about {} left\n",
+               n[CaseStatus::done], running.size(),
+               index.cases.size() - std::size_t(n[CaseStatus::done]) - running.size(),
+               n[CaseStatus::failed] ? fmt::format(" ({} failed)", n[CaseStatus::failed]) : "",
+               done_ps + ps_this_session + partial, study::format_duration(elapsed),
+               study::format_duration(left / std::max(aggregate, 1.0)));
+  };
+  const auto reap = [&](pid_t pid, int wait_status) {
+    const auto it = std::find_if(running.begin(), running.end(),
+                                 [&](const Running &r) { return r.pid == pid; });
+    if (it == running.end()) return;
+    CaseRecord &c = index.cases[it->k];
+    finish_case(dir, c, exit_code(wait_status));
+    if (c.status == CaseStatus::done) ps_this_session += c.estimate.particle_steps();
+    if (opt.echo)
+      fmt::print(stderr, "campaign: case {} {} (exit status {}){}\n", c.name, status_name(c.status),
+                 c.exit_status, c.last_line.empty() ? "" : ": " + c.last_line);
+    running.erase(it);
+    write_index(dir, index);
+  };
+  while (true) {
+    while (running.size() < std::size_t(layout.jobs) && next < todo.size() && !pending_signal()) {
+      const std::size_t k = todo[next++];
+      index.cases[k].status = CaseStatus::running;
+      running.push_back({start_case(opt, dir / index.cases[k].folder(), layout.threads), k,
+                         clock_type::now()});
+      write_index(dir, index);
+    }
+    if (running.empty()) break;
+    int st = 0;
+    if (const pid_t pid = ::waitpid(-1, &st, WNOHANG); pid > 0) {
+      reap(pid, st);
+      continue;
+    }
+    if (const int sig = pending_signal()) {
+      for (const Running &r : running) ::kill(r.pid, SIGTERM);
+      while (!running.empty()) {
+        const pid_t pid = ::waitpid(-1, &st, 0);
+        if (pid < 0) break;
+        reap(pid, st);
+      }
+      write_index(dir, index);
+      if (opt.echo)
+        fmt::print(stderr, "campaign: stopped by {}; continue with: granlift campaign {} --out {} "
+                   "--resume\n",
+                   signal_name(sig), cc.source.string(), dir.string());
+      throw Interrupted(sig);
+    }
+    progress(false);
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  progress(true);
+  write_index(dir, index);
+  const bool all_done = std::all_of(index.cases.begin(), index.cases.end(),
+                                    [](const CaseRecord &c) { return c.status == CaseStatus::done; });
+  if (opt.echo) fmt::print(stderr, "{}", status_table(index));
+  return all_done ? 0 : 1;
+}
+
+void print_dry_run(const CampaignConfig &cc, const CampaignOptions &opt) {
+  const CampaignIndex index = index_of(cc);
+  const Layout layout =
+      choose_layout(int(index.cases.size()), available_cores(), opt.jobs, opt.threads);
+  const double rate = measured_rate(layout.threads);
+  fmt::print("campaign {}: {} cases from {}\n", cc.name, index.cases.size(), cc.base.string());
+  fmt::print("{:<44} {:>10} {:>12} {:>12} {:>10}\n", "case", "grains", "steps", "part.-steps",
+             "time here");
+  double total = 0;
+  for (const CaseRecord &c : index.cases) {
+    const CaseEstimate &e = c.estimate;
+    total += e.particle_steps();
+    fmt::print("{:<44} {:>10.0f} {:>12.0f} {:>12.3g} {:>10}\n", c.name, e.particles,
+               e.prepare_steps + e.drive_steps, e.particle_steps(),
+               study::format_duration(e.particle_steps() / rate));
+  }
+  const double jobs = std::min<double>(layout.jobs, double(index.cases.size()));
+  fmt::print("total {:.3g} particle-steps; here {} at once with {} thread{} each ({:.3g} "
+             "particle-steps/s per case, measured on the bench bed): about {}\n",
+             total, layout.jobs, layout.threads, layout.threads == 1 ? "" : "s", rate,
+             study::format_duration(total / (rate * jobs)));
+}
+
+} // namespace granlift::campaign

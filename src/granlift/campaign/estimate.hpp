@@ -1,0 +1,27 @@
+#pragma once
+// What a study case will cost before it runs (`granlift campaign --dry-run`, the campaign's
+// progress line): its grains and particle-steps from the config, and the engine's rate here
+// measured on the bench bed.
+#include <cstdint>
+
+#include "granlift/io/study_config.hpp"
+
+namespace granlift::campaign {
+
+struct CaseEstimate {
+  double particles = 0;      // bulk (phi = 0.6 up to the target surface), bottom and lid
+  double prepare_steps = 0;  // pouring passes and settling, from the protocol's own sizes
+  double drive_steps = 0;    // displacement_D D / (U0 dt), exact
+  double particle_steps() const { return particles * (prepare_steps + drive_steps); }
+};
+
+// Pouring: passes of pour_slab_d with pour_fill, each run for the slab's free fall plus about
+// 3,000 steps of landing (the bench bed's three passes took 12,000-14,800 steps); settling
+// about 20,000 steps (measured 15,000-27,000), twice in lid_no_gravity.
+CaseEstimate estimate_case(const StudyConfig &cfg);
+
+// Particle-steps per second of the engine on `threads` threads here: a few hundred steps of
+// the bench bed (made first, once, if the build folder has none).
+double measured_rate(int threads);
+
+} // namespace granlift::campaign
