@@ -135,9 +135,10 @@ class SlurmCluster:
     def __init__(self, workdir, cpus=None, cred_expire=5, min_job_age=60, start_timeout=60.0,
                  debug='info'):
         self.workdir = os.path.abspath(workdir)
-        self.cpus = int(cpus or os.cpu_count() or 1)
-        if hasattr(os, 'sched_getaffinity') and not cpus:
-            self.cpus = len(os.sched_getaffinity(0))
+        if not cpus:  # nproc: the CPUs this process may run on
+            cpus = (len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity')
+                    else os.cpu_count()) or 1
+        self.cpus = int(cpus)
         self.cred_expire = max(5, int(cred_expire))
         self.min_job_age = int(min_job_age)
         self.start_timeout = float(start_timeout)
@@ -188,7 +189,7 @@ class SlurmCluster:
         self._started = False
         try:
             if 'slurmctld' in self._procs and self._procs['slurmctld'].poll() is None:
-                self._cancel_all(timeout=5 + 5)
+                self._cancel_all(timeout=10)
         except Exception:  # the daemons are stopped below anyway
             pass
         for name in ('slurmd', 'slurmctld'):
@@ -435,7 +436,6 @@ class SlurmCluster:
         self._spawn('slurmd', [self._bins['slurmd'], '-D', '-f', conf, '-N', self.hostname],
                     os.path.join(self.root, 'slurmd.stderr'))
         deadline = time.monotonic() + self.start_timeout
-        state = None
         while True:
             for name in ('slurmctld', 'slurmd'):
                 if self._procs[name].poll() is not None:
@@ -443,7 +443,7 @@ class SlurmCluster:
                         name, self._procs[name].returncode, self.logs(40)))
             proc = self.run(['sinfo', '-h', '-N', '-n', self.hostname, '-o', '%T'], check=False,
                             timeout=15)
-            state = (proc.stdout.strip() or proc.stderr.strip()) if proc else None
+            state = proc.stdout.strip() or proc.stderr.strip()
             if proc.returncode == 0 and proc.stdout.strip() == 'idle':
                 return
             if time.monotonic() > deadline:
@@ -500,7 +500,8 @@ class SlurmCluster:
         pid = os.getpid()
         while pid > 1:  # this process and its ancestors are never touched
             protect.add(pid)
-            pid = _proc_stat(pid)[1] if _proc_stat(pid) else 1
+            st = _proc_stat(pid)
+            pid = st[1] if st else 1
         own_sid = os.getsid(0)
         needles = [('%s=%s' % (_MARKER, self.root)).encode() + b'\0',
                    ('SLURM_CONF=%s' % self.conf_path).encode() + b'\0']
@@ -508,12 +509,13 @@ class SlurmCluster:
         sig = signal.SIGTERM
         while True:
             procs = _list_procs()
-            sids = {sid for p, (_, _, sid, env) in procs.items()
-                    if p not in protect and sid != own_sid and
-                    any(b'\0' + n in b'\0' + env for n in needles)}
-            victims = [p for p, (state, _, sid, env) in procs.items()
-                       if p not in protect and state != 'Z' and
-                       (sid in sids or any(b'\0' + n in b'\0' + env for n in needles))]
+            marked = {p for p, (_, _, _, _, env) in procs.items()
+                      if p not in protect and any(b'\0' + n in b'\0' + env for n in needles)}
+            # The sessions of this cluster's slurmstepds hold their jobs' processes.
+            sids = {procs[p][2] for p in marked
+                    if procs[p][3] == 'slurmstepd' and procs[p][2] not in (0, 1, own_sid)}
+            victims = [p for p, (state, _, sid, _, _) in procs.items()
+                       if p not in protect and state != 'Z' and (p in marked or sid in sids)]
             if not victims:
                 return
             if time.monotonic() > deadline - 2:
@@ -540,7 +542,7 @@ def _proc_stat(pid):
 
 
 def _list_procs():
-    """{pid: (state, ppid, sid, environ bytes)} of every process readable in /proc."""
+    """{pid: (state, ppid, sid, comm, environ bytes)} of the processes in /proc."""
     out = {}
     for name in os.listdir('/proc'):
         if not name.isdigit():
@@ -550,9 +552,11 @@ def _list_procs():
         if st is None:
             continue
         try:
+            with open('/proc/%d/comm' % pid, 'rb') as f:
+                comm = f.read().decode('utf-8', 'replace').strip()
             with open('/proc/%d/environ' % pid, 'rb') as f:
                 env = f.read()
         except OSError:
-            env = b''
-        out[pid] = (st[0], st[1], st[2], env)
+            comm, env = '', b''
+        out[pid] = (st[0], st[1], st[2], comm, env)
     return out

@@ -55,6 +55,8 @@ void read_case_folder(const fs::path &dir, CaseRecord &c) {
   const fs::path folder = dir / c.folder();
   if (fs::exists(folder / "summary.json")) {
     c.status = CaseStatus::done;
+    c.exit_status = 0;
+    c.last_line.clear();
     c.summary = nlohmann::json::parse(read_text(folder / "summary.json"));
   } else if (fs::exists(folder / "checkpoint.h5")) {
     c.status = CaseStatus::interrupted;
@@ -194,11 +196,10 @@ CampaignIndex prepare_campaign_folder(const CampaignConfig &cc, const fs::path &
         throw InputError(fmt::format("--resume: the campaign's case {} is '{}', the one in '{}' "
                                      "is '{}'; resume with the campaign file of the run",
                                      k + 1, b, dir.string(), a));
-      if (old.cases[k].status == CaseStatus::failed) {
-        index.cases[k].status = CaseStatus::failed;
-        index.cases[k].exit_status = old.cases[k].exit_status;
-        index.cases[k].last_line = old.cases[k].last_line;
-      }
+      // What the folders cannot say: how each case's last run ended.
+      index.cases[k].exit_status = old.cases[k].exit_status;
+      index.cases[k].last_line = old.cases[k].last_line;
+      if (old.cases[k].status == CaseStatus::failed) index.cases[k].status = CaseStatus::failed;
     }
   } else if (overwrite && existing) {
     fs::remove_all(dir / "cases");

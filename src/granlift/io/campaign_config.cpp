@@ -99,10 +99,10 @@ double number_of(const toml::node &n, const std::string &what) {
 }
 
 // The campaign's own keys of a case, turned into study overrides for its (provisional) config.
-std::vector<std::string> derived_overrides(const StudyConfig &cfg, const std::vector<Leaf> &leaves,
+std::vector<std::string> derived_overrides(const StudyShape &shape, const std::vector<Leaf> &leaves,
                                            const std::string &where) {
   std::vector<std::string> out;
-  const double D_over_d = cfg.study.D_over_d;
+  const double D_over_d = shape.D_over_d;
   for (const Leaf &l : leaves) {
     if (l.key == kHTilde) {
       const double h_tilde = number_of(*l.node, where + kHTilde);
@@ -110,16 +110,16 @@ std::vector<std::string> derived_overrides(const StudyConfig &cfg, const std::ve
         throw InputError(fmt::format("'{}{}' must be > 0, got {}", where, kHTilde, h_tilde));
       // h~ = h + (pi d / 6) rho*_g / (phi rho_g): the lid ratio for the lid's part.
       const double per_ratio_D = std::numbers::pi / 6.0 / kCampaignPhi / D_over_d;
-      switch (cfg.study.mode) {
+      switch (shape.mode) {
       case StudyMode::free_surface:
         out.push_back("study.depth_over_D=" + format_double(h_tilde));
         break;
       case StudyMode::lid: {
-        const double lid = h_tilde - cfg.study.depth_over_D;
+        const double lid = h_tilde - shape.depth_over_D;
         if (!(lid > 0))
           throw InputError(fmt::format("'{}{}' = {} is not above the bed's own depth h/D = {} "
                                        "(lid mode: h~ = h + the lid's part)",
-                                       where, kHTilde, h_tilde, cfg.study.depth_over_D));
+                                       where, kHTilde, h_tilde, shape.depth_over_D));
         out.push_back("study.lid_density_ratio=" + format_double(lid / per_ratio_D));
         break;
       }
@@ -158,10 +158,10 @@ CampaignCase make_case(const std::string &base_text, const fs::path &base_dir, c
     if (!is_derived(l.key)) plain.push_back(l.key + "=" + value_text(*l.node));
   }
   try {
-    // Twice when a derived key needs the case's mode and sizes: first without it.
-    const StudyConfig provisional = parse_study_config(base_text, base_dir, plain);
+    // The derived keys need the case's mode and sizes, read before the checks.
+    const StudyShape shape = read_study_shape(base_text, plain);
     c.overrides = plain;
-    for (std::string &ov : derived_overrides(provisional, spec.leaves, ""))
+    for (std::string &ov : derived_overrides(shape, spec.leaves, ""))
       c.overrides.push_back(std::move(ov));
     c.config = parse_study_config(base_text, base_dir, c.overrides);
   } catch (const InputError &e) {

@@ -359,6 +359,17 @@ StudyConfig parse_study_config(const std::string &toml_text, const std::filesyst
   return convert(parse_with_overrides(toml_text, "<config>", overrides), base_dir);
 }
 
+StudyShape read_study_shape(const std::string &toml_text, const std::vector<std::string> &overrides) {
+  const toml::table root = parse_with_overrides(toml_text, "<config>", overrides);
+  const SectionReader st(root, "study");
+  StudyShape shape;
+  shape.mode = parse_mode(st.string("mode"));
+  const double d = detail::read_material(root).diameter;
+  shape.D_over_d = st.has("D_over_d") ? st.number("D_over_d") : st.number("cylinder_diameter") / d;
+  shape.depth_over_D = st.number("depth_over_D");
+  return shape;
+}
+
 std::string to_toml(const StudyConfig &c) {
   std::string s = "# Resolved study configuration: every key with the value in effect.\n";
   if (!c.source.empty())

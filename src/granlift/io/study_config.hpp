@@ -102,6 +102,14 @@ StudyConfig load_study_config(const std::filesystem::path &file,
 StudyConfig parse_study_config(const std::string &toml_text, const std::filesystem::path &base_dir,
                                const std::vector<std::string> &overrides = {});
 
+// What a campaign needs of a config before its own keys make it valid (io/campaign_config.hpp):
+// the mode, D/d and h/D after the overrides, read without the config's checks.
+struct StudyShape {
+  StudyMode mode = StudyMode::lid;
+  double D_over_d = 0, depth_over_D = 0;
+};
+StudyShape read_study_shape(const std::string &toml_text, const std::vector<std::string> &overrides);
+
 // Every key with its resolved value, as TOML (config.resolved.toml); reads back to the same
 // StudyConfig.
 std::string to_toml(const StudyConfig &cfg);
