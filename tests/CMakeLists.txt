@@ -42,3 +42,11 @@ set_tests_properties(paraview_open_study_output PROPERTIES LABELS unit TIMEOUT 6
 add_test(NAME repository_stands_alone
          COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/repository)
 set_tests_properties(repository_stands_alone PROPERTIES LABELS unit TIMEOUT 60)
+
+# A real one-node SLURM (slurm-wlm, munge; root): the cluster fixture itself, and a campaign's
+# emitted job array with a requeued and a warned task giving the local campaign's bits.
+add_test(NAME slurm_campaign
+         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/slurm)
+set_tests_properties(slurm_campaign PROPERTIES LABELS invariance TIMEOUT 600
+                     FIXTURES_REQUIRED bench_bed
+                     ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>;OMP_NUM_THREADS=1")

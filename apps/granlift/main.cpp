@@ -3,6 +3,7 @@
 #include <omp.h>
 #include <sched.h>
 #include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "granlift/campaign/campaign.hpp"
+#include "granlift/campaign/slurm.hpp"
 #include "granlift/core/material.hpp"
 #include "granlift/generic_run.hpp"
 #include "granlift/io/config.hpp"
@@ -288,6 +290,24 @@ int cmd_campaign(const std::string &file, const std::string &out, bool dry_run, 
   return campaign::run_campaign(cc, out, opt);
 }
 
+// `granlift report DIR`: analysis/report.py draws the campaign's figures and pages.
+int cmd_report(const std::string &dir) {
+  const fs::path script = fs::path(GRANLIFT_SOURCE_DIR) / "analysis" / "report.py";
+  if (!fs::exists(script)) throw std::runtime_error("the report script " + script.string() + " is missing");
+  std::string python = "/usr/bin/python3", path = script.string(), folder = dir;
+  char *argv[] = {python.data(), path.data(), folder.data(), nullptr};
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("cannot run " + path);
+  if (pid == 0) {
+    execv(argv[0], argv);
+    _exit(127);
+  }
+  int st = 0;
+  if (waitpid(pid, &st, 0) < 0 || !WIFEXITED(st)) throw std::runtime_error("cannot run " + path);
+  if (WEXITSTATUS(st) == 127) throw std::runtime_error("cannot run /usr/bin/python3 " + path);
+  return WEXITSTATUS(st);
+}
+
 // The cached bed of `seed` (made first if need be): its path, grains and contacts per grain on
 // stdout; with `out`, a copy written there (atomically).
 int cmd_bench_bed(std::uint64_t seed, const std::string &out) {
@@ -373,9 +393,34 @@ int main(int argc, char **argv) {
   campaign->add_flag("--overwrite", campaign_opt.overwrite, "replace a campaign in --out");
   campaign->add_flag("--dry-run", dry_run,
                      "list the cases with their grains, particle-steps and time here; run nothing");
+  std::string emit;
+  campaign::SlurmOptions slurm;
+  campaign->add_option("--emit", emit, "write the case folders and scripts for a cluster, run nothing")
+      ->check(CLI::IsMember({"slurm"}));
+  campaign->add_option("--partition", slurm.partition, "with --emit slurm: the partition");
+  campaign->add_option("--account", slurm.account, "with --emit slurm: the account");
+  campaign->add_option("--time", slurm.time, "with --emit slurm: each task's time limit (HH:MM:SS)");
+  campaign->add_option("--mem", slurm.mem, "with --emit slurm: memory per task (e.g. 4G)");
+  campaign->add_option("--cpus-per-task", slurm.cpus_per_task,
+                       "with --emit slurm: threads of each case (default 1)");
+  campaign->add_option("--throttle", slurm.throttle,
+                       "with --emit slurm: array tasks at once (default: no limit)");
+  campaign->add_option("--warn-seconds", slurm.warn_seconds,
+                       "with --emit slurm: seconds before the time limit at which a case "
+                       "checkpoints and its task requeues itself (default 300)");
+  campaign->add_option("--granlift", slurm.binary,
+                       "with --emit slurm: the granlift binary on the cluster (default: granlift "
+                       "on PATH; $GRANLIFT in the job overrides it)");
   auto *campaign_status = campaign->add_subcommand("status", "print a campaign's index");
   std::string status_dir;
   campaign_status->add_option("dir", status_dir, "campaign folder")->required();
+  auto *campaign_collect = campaign->add_subcommand(
+      "collect", "rebuild a campaign's index from its case folders (after a cluster run)");
+  campaign_collect->add_option("dir", status_dir, "campaign folder")->required();
+
+  auto *report = app.add_subcommand("report", "draw a campaign's report (figures, index.html)");
+  std::string report_dir;
+  report->add_option("dir", report_dir, "campaign folder")->required();
 
   auto *bench_bed_cmd = app.add_subcommand(
       "bench-bed", "make (once, then cached in the build folder) the benchmark's settled bed");
@@ -404,8 +449,27 @@ int main(int argc, char **argv) {
         fmt::print("{}", campaign::status_table(campaign::read_index(status_dir)));
         return 0;
       }
+      if (*campaign_collect) {
+        const campaign::CampaignIndex index = campaign::collect_index(status_dir);
+        fmt::print("{}", campaign::status_table(index));
+        return std::all_of(index.cases.begin(), index.cases.end(),
+                           [](const auto &c) { return c.status == campaign::CaseStatus::done; })
+                   ? 0
+                   : 1;
+      }
+      if (!emit.empty()) {
+        if (campaign_file.empty() || campaign_out.empty())
+          throw InputError("campaign --emit slurm: give the campaign file and --out DIR");
+        campaign::emit_slurm(load_campaign(campaign_file), campaign_out, slurm,
+                             campaign_opt.resume, campaign_opt.overwrite);
+        fmt::print("wrote {0}/slurm/array.sbatch, collect.sbatch and submit.sh; submit with: "
+                   "{0}/slurm/submit.sh\n",
+                   campaign_out);
+        return 0;
+      }
       return cmd_campaign(campaign_file, campaign_out, dry_run, threads, campaign_opt);
     }
+    if (*report) return cmd_report(report_dir);
   } catch (const Interrupted &e) {
     std::fprintf(stderr, "granlift: stopped by signal %d; checkpoint written, continue with "
                          "--resume\n", e.signal);

@@ -49,22 +49,6 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-// What the case folder says of the case: done (summary.json), interrupted (checkpoint.h5) or
-// pending.
-void read_case_folder(const fs::path &dir, CaseRecord &c) {
-  const fs::path folder = dir / c.folder();
-  if (fs::exists(folder / "summary.json")) {
-    c.status = CaseStatus::done;
-    c.exit_status = 0;
-    c.last_line.clear();
-    c.summary = nlohmann::json::parse(read_text(folder / "summary.json"));
-  } else if (fs::exists(folder / "checkpoint.h5")) {
-    c.status = CaseStatus::interrupted;
-  } else if (c.status != CaseStatus::failed) {
-    c.status = CaseStatus::pending;
-  }
-}
-
 CampaignIndex index_of(const CampaignConfig &cc) {
   CampaignIndex index;
   index.name = cc.name;
@@ -155,6 +139,23 @@ void finish_case(const fs::path &dir, CaseRecord &c, int code) {
 }
 
 } // namespace
+
+void read_case_folder(const fs::path &dir, CaseRecord &c) {
+  const fs::path folder = dir / c.folder();
+  if (fs::exists(folder / "summary.json")) {
+    c.status = CaseStatus::done;
+    c.exit_status = 0;
+    c.last_line.clear();
+    c.summary = nlohmann::json::parse(read_text(folder / "summary.json"));
+  } else if (fs::exists(folder / "checkpoint.h5")) {
+    c.status = CaseStatus::interrupted;
+  } else if (std::ifstream f(folder / "exit_status"); f && (f >> c.exit_status) && c.exit_status != 0) {
+    c.status = CaseStatus::failed;
+    c.last_line = last_line(folder / "console.txt");
+  } else if (c.status != CaseStatus::failed) {
+    c.status = CaseStatus::pending;
+  }
+}
 
 int available_cores() {
   cpu_set_t set;

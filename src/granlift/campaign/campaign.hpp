@@ -34,6 +34,11 @@ int available_cores();
 CampaignIndex prepare_campaign_folder(const CampaignConfig &cc, const std::filesystem::path &dir,
                                       bool resume, bool overwrite);
 
+// What a case's folder says of it: done (summary.json), interrupted (checkpoint.h5), failed
+// (an exit_status file of a SLURM task, non-zero; the console's last line), else pending (a
+// case already failed stays failed).
+void read_case_folder(const std::filesystem::path &dir, CaseRecord &c);
+
 // Runs the cases not done yet, `jobs` at once, each `granlift run config.toml --out its folder
 // --threads T`, resumed from its checkpoint when it has one. A failed case does not stop the
 // others. SIGINT/SIGTERM stop every case at its next check (each writes its checkpoint) and
