@@ -61,6 +61,22 @@ TEST(CampaignConfig, TheProductAndTheCasesGiveEveryCaseOnceWithReadableNames) {
                                                                         "free_surface"}));
 }
 
+TEST(CampaignConfig, OneProductPerVaryTable) {
+  const CampaignConfig cc =
+      parse("seeds = [1, 2]\n[[vary]]\nstudy.mode = [\"free_surface\"]\n"
+            "study.h_tilde_over_D = [2, 3]\n[[vary]]\nstudy.mode = [\"lid\", \"lid_no_gravity\"]\n"
+            "study.h_tilde_over_D = [4]\n");
+  ASSERT_EQ(cc.cases.size(), 2u * 2u + 2u * 2u);
+  EXPECT_EQ(cc.cases[0].name, "free_surface-Dd3.3-h2-s1");
+  EXPECT_EQ(cc.cases[3].name, "free_surface-Dd3.3-h3-s2");
+  EXPECT_EQ(cc.cases[4].name, "lid-Dd3.3-h4-s1");
+  EXPECT_EQ(cc.cases[7].name, "lid_no_gravity-Dd3.3-h4-s2");
+  EXPECT_EQ(cc.varied_keys,
+            (std::vector<std::string>{"study.h_tilde_over_D", "study.mode", "study.seed"}));
+  EXPECT_TRUE(contains(error_of_body("[[vary]]\nstudy.U0 = [0.01]\n[[vary]]\nstudy.U0 = []\n"),
+                       "'vary[2].study.U0' is an empty list"));
+}
+
 TEST(CampaignConfig, EffectiveDepthSetsTheDepthOrTheLidAsTheModeNeeds) {
   const CampaignConfig cc = parse("[vary]\nstudy.mode = [\"free_surface\", \"lid\", "
                                   "\"lid_no_gravity\"]\nstudy.h_tilde_over_D = [16]\n"
@@ -78,7 +94,8 @@ TEST(CampaignConfig, EffectiveDepthSetsTheDepthOrTheLidAsTheModeNeeds) {
   for (const CampaignCase &c : cc.cases) {
     EXPECT_DOUBLE_EQ(c.h_tilde_over_D, 16.0);
     EXPECT_NEAR(nominal_h_tilde_over_D(c.config), 16.0, 1e-9) << c.name;
-    EXPECT_TRUE(contains(c.name, "-h16-s3-box_d10x4x70")) << c.name;
+    EXPECT_EQ(c.name.substr(c.name.find("-Dd")), "-Dd3.3-h16-s3") << "only the keys that tell "
+                                                                      "cases apart";
   }
 }
 
@@ -89,8 +106,7 @@ TEST(CampaignConfig, ABoxInCylinderDiametersGrowsWithTheCylinder) {
   ASSERT_EQ(cc.cases.size(), 2u);
   EXPECT_EQ(cc.cases[0].config.study.box_d, (std::array<double, 3>{40, 5, 30}));  // 39.6, 4.95, 29.7
   EXPECT_EQ(cc.cases[1].config.study.box_d, (std::array<double, 3>{60, 8, 45}));  // 7.5 -> 8
-  EXPECT_TRUE(contains(cc.cases[1].name, "Dd5-")) << cc.cases[1].name;
-  EXPECT_TRUE(contains(cc.cases[1].name, "-box_D12x1.5x9")) << cc.cases[1].name;
+  EXPECT_EQ(cc.cases[1].name, "lid-Dd5-h20.5-s3");  // the base's lid over 3 D of grains
 }
 
 TEST(CampaignConfig, ErrorsNameTheFileTheKeyAndTheCase) {

@@ -173,11 +173,12 @@ CampaignCase make_case(const std::string &base_text, const fs::path &base_dir, c
   return c;
 }
 
-// mode-D<D/d>-h<h~/D>-s<seed>, then every other varied key as <key><value>.
-std::string case_name(const CampaignCase &c, const std::vector<Leaf> &leaves) {
+// mode-D<D/d>-h<h~/D>-s<seed>; with `full`, then every other varied key as <key><value>.
+std::string case_name(const CampaignCase &c, const std::vector<Leaf> &leaves, bool full) {
   const StudySection &s = c.config.study;
   std::string name = fmt::format("{}-Dd{:.4g}-h{:.3g}-s{}", mode_name(s.mode), s.D_over_d,
                                  c.h_tilde_over_D, s.seed);
+  if (!full) return sanitize(name);
   for (const Leaf &l : leaves)
     if (l.key != "study.mode" && l.key != "study.D_over_d" && l.key != kHTilde &&
         l.key != "study.seed")
@@ -209,43 +210,43 @@ const toml::table &campaign_section(const toml::table &root, const std::string &
   return *c;
 }
 
-// The product of the [vary] lists (and the seeds), as specs in key order.
-std::vector<Spec> product_specs(const toml::table &root, const toml::table &camp,
-                                const std::string &source, std::vector<std::string> &keys) {
+// The product of one [vary] table's lists (and the seeds), as specs in key order; `label` names
+// the table in messages ("vary", or "vary[2]" for the second [[vary]] table).
+std::vector<Spec> one_product(const toml::table *vary, const toml::node *seeds,
+                              const std::string &label, const std::string &source,
+                              std::vector<std::string> &keys) {
   std::vector<std::pair<std::string, std::vector<const toml::node *>>> axes;
-  if (const toml::node *v = root.get("vary")) {
-    const toml::table *vary = v->as_table();
-    if (vary == nullptr)
-      throw InputError(fmt::format("{}: 'vary' must be a table ([vary])", source));
+  if (vary) {
     std::vector<Leaf> leaves;
     flatten(*vary, "", leaves);
     for (const Leaf &l : leaves) {
       const toml::array *a = l.node->as_array();
       if (a == nullptr)
-        throw InputError(fmt::format("{}: 'vary.{}' must be a list of values, got {}", source,
+        throw InputError(fmt::format("{}: '{}.{}' must be a list of values, got {}", source, label,
                                      l.key, detail::describe(*l.node)));
       if (a->empty())
-        throw InputError(fmt::format("{}: 'vary.{}' is an empty list: the product has no cases",
-                                     source, l.key));
+        throw InputError(fmt::format("{}: '{}.{}' is an empty list: the product has no cases",
+                                     source, label, l.key));
       std::vector<const toml::node *> values;
       for (const toml::node &n : *a) values.push_back(&n);
       axes.emplace_back(l.key, std::move(values));
     }
   }
-  if (const toml::node *s = camp.get("seeds")) {
-    const toml::array *a = s->as_array();
+  if (seeds) {
+    const toml::array *a = seeds->as_array();
     if (a == nullptr || a->empty() || !a->is_homogeneous(toml::node_type::integer))
       throw InputError(fmt::format("{}: 'campaign.seeds' must be a non-empty list of integers, "
                                    "got {}",
-                                   source, detail::describe(*s)));
+                                   source, detail::describe(*seeds)));
     if (std::any_of(axes.begin(), axes.end(), [](const auto &ax) { return ax.first == "study.seed"; }))
-      throw InputError(fmt::format("{}: give the seeds once: 'campaign.seeds' or 'vary.study.seed'",
-                                   source));
+      throw InputError(fmt::format("{}: give the seeds once: 'campaign.seeds' or '{}.study.seed'",
+                                   source, label));
     std::vector<const toml::node *> values;
     for (const toml::node &n : *a) values.push_back(&n);
     axes.emplace_back("study.seed", std::move(values));
   }
-  for (const auto &ax : axes) keys.push_back(ax.first);
+  for (const auto &ax : axes)
+    if (std::find(keys.begin(), keys.end(), ax.first) == keys.end()) keys.push_back(ax.first);
   std::vector<Spec> specs;
   if (axes.empty()) return specs;
   std::vector<std::size_t> at(axes.size(), 0);
@@ -258,6 +259,26 @@ std::vector<Spec> product_specs(const toml::table &root, const toml::table &camp
     while (k > 0 && ++at[k - 1] == axes[k - 1].second.size()) at[--k] = 0;
     if (k == 0) break;
   }
+  return specs;
+}
+
+// The products: one [vary] table, or one per [[vary]] table, one after the other; the seeds
+// alone when there is none.
+std::vector<Spec> product_specs(const toml::table &root, const toml::table &camp,
+                                const std::string &source, std::vector<std::string> &keys) {
+  const toml::node *seeds = camp.get("seeds");
+  const toml::node *v = root.get("vary");
+  if (v == nullptr) return one_product(nullptr, seeds, "vary", source, keys);
+  if (const toml::table *t = v->as_table()) return one_product(t, seeds, "vary", source, keys);
+  const toml::array *a = v->as_array();
+  if (a == nullptr || a->empty() || !a->is_array_of_tables())
+    throw InputError(fmt::format("{}: 'vary' must be a table ([vary]) or tables ([[vary]])",
+                                 source));
+  std::vector<Spec> specs;
+  for (std::size_t k = 0; k < a->size(); ++k)
+    for (Spec &s : one_product((*a)[k].as_table(), seeds, fmt::format("vary[{}]", k + 1), source,
+                               keys))
+      specs.push_back(std::move(s));
   return specs;
 }
 
@@ -340,19 +361,30 @@ CampaignConfig parse_campaign(const std::string &toml_text, const fs::path &base
     throw InputError(fmt::format("{}: no cases: give [vary] lists, campaign.seeds or [[case]] "
                                  "tables",
                                  source));
-  std::map<std::string, std::size_t> seen;
   for (std::size_t k = 0; k < specs.size(); ++k) {
     const std::string where =
         k < from_product ? fmt::format("{}: case {} of the product", source, k + 1)
                          : fmt::format("{}: [[case]] {}", source, k - from_product + 1);
     CampaignCase c = make_case(base_text, study_dir, specs[k], where);
     c.config.source = cc.base;
-    c.name = specs[k].name.empty() ? case_name(c, specs[k].leaves) : specs[k].name;
+    cc.cases.push_back(std::move(c));
+  }
+  // Names: mode, D/d, h~/D and seed, with the other varied keys only where those collide.
+  std::map<std::string, int> short_count;
+  for (std::size_t k = 0; k < specs.size(); ++k)
+    ++short_count[specs[k].name.empty() ? case_name(cc.cases[k], specs[k].leaves, false)
+                                        : specs[k].name];
+  std::map<std::string, std::size_t> seen;
+  for (std::size_t k = 0; k < specs.size(); ++k) {
+    CampaignCase &c = cc.cases[k];
+    const std::string brief = case_name(c, specs[k].leaves, false);
+    c.name = !specs[k].name.empty()       ? specs[k].name
+             : short_count[brief] == 1 ? brief
+                                       : case_name(c, specs[k].leaves, true);
     if (const auto [it, fresh] = seen.emplace(c.name, k); !fresh)
       throw InputError(fmt::format("{}: two cases are named '{}' (cases {} and {}); give the "
                                    "[[case]] a 'name' or vary what tells them apart",
                                    source, c.name, it->second + 1, k + 1));
-    cc.cases.push_back(std::move(c));
   }
   return cc;
 }

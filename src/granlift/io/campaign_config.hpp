@@ -11,6 +11,9 @@
 //   study.mode = ["free_surface", "lid"]
 //   study.h_tilde_over_D = [4, 8, 16]
 //
+//   ([[vary]] tables instead of [vary]: one product per table, one after the other, the seeds
+//   in each; as Fig. 8 varies h~ by the depth in one mode and by the lid in the others)
+//
 //   [[case]]                     # explicit cases, added to the product (values, not lists)
 //   name = "deep"                # optional
 //   study.mode = "lid_no_gravity"
