@@ -92,6 +92,7 @@ NUMBERS_COLUMNS = ["name", "status", "mode", "D_over_d", "h_tilde_over_D", "seed
 ID_FALLBACK = {"mode": "study.mode", "D_over_d": "study.D_over_d", "seed": "study.seed"}
 
 PHI_EMPTY = 0.05   # field cells below this solid fraction are left blank
+CMAP_LEVELS = 16   # discrete colour levels of the field maps (readable, and small PNGs)
 
 
 class NotCampaign(Exception):
@@ -364,7 +365,7 @@ class Campaign:
             " (the paper's: 140×10×120 d)"
 
     def title(self, what, cases=None):
-        return "%s — campaign %s, %s" % (what, self.name, self.box_title(cases))
+        return "%s\ncampaign %s, %s" % (what, self.name, self.box_title(cases))
 
     def partner(self, g, mode):
         """The group of `mode` at g's D/d, other values and h~/D (nominal, else within 10 %)."""
@@ -583,7 +584,13 @@ def draw_profile(ax, prof, key, color, label, lw=1.8, ls="-", band=True):
 
 
 def crop(F, xlim, zlim):
+    """The part of the maps within xlim, zlim (in D about the axis), and at most half a D
+    above the highest cell holding grains."""
     X, Z = F["X"], F["Z"]
+    if F.get("phi") is not None:
+        rows = np.where(np.any(F["phi"] >= PHI_EMPTY, axis=1))[0]
+        if rows.size:
+            zlim = (zlim[0], min(zlim[1], float(Z[rows[-1]]) + 0.5))
     ix = np.where((X >= xlim[0]) & (X <= xlim[1]))[0]
     iz = np.where((Z >= zlim[0]) & (Z <= zlim[1]))[0]
     if ix.size < 2:
@@ -606,10 +613,9 @@ FIELD_ROWS = [
 
 
 def field_map(F, key):
+    """A masked map of one quantity: cells without grains (phi < PHI_EMPTY) and non-finite
+    values are masked (phi itself only where non-finite: it shows the free surface)."""
     phi = F["phi"]
-    mask = np.zeros(F["P"].shape, dtype=bool) if phi is None else ~(phi >= PHI_EMPTY)
-    XX, ZZ = np.meshgrid(F["X"], F["Z"])
-    in_cyl = XX ** 2 + ZZ ** 2 < 0.25
     if key == "speed":
         if F["vx"] is None or F["vz"] is None:
             return None
@@ -618,11 +624,20 @@ def field_map(F, key):
         a = F.get(key)
         if a is None:
             return None
-    if key != "phi":
-        mask = mask | ~np.isfinite(a)
-    else:
-        mask = ~np.isfinite(a)
-    return np.ma.masked_array(a, mask | in_cyl)
+    mask = ~np.isfinite(a)
+    if key != "phi" and phi is not None:
+        mask |= ~(phi >= PHI_EMPTY)
+    return np.ma.masked_array(a, mask)
+
+
+def panel_size(F, area=8.0, wmax=4.2, hmax=4.2):
+    """(width, height) in inches of one equal-aspect field panel of about `area` in²."""
+    X, Z = F["X"], F["Z"]
+    aspect = (float(Z[-1] - Z[0]) or 1.0) / (float(X[-1] - X[0]) or 1.0)   # height / width
+    w = math.sqrt(area / aspect)
+    h = w * aspect
+    scale = min(1.0, wmax / w, hmax / h)
+    return max(w * scale, 1.4), max(h * scale, 1.4)
 
 
 def draw_field(ax, F, key, cmap, vmin, vmax):
@@ -632,7 +647,7 @@ def draw_field(ax, F, key, cmap, vmin, vmax):
     dx = (X[1] - X[0]) / 2 if X.size > 1 else 0.5
     dz = (Z[1] - Z[0]) / 2 if Z.size > 1 else 0.5
     extent = (X[0] - dx, X[-1] + dx, Z[0] - dz, Z[-1] + dz)
-    cm = plt.get_cmap(cmap).copy()
+    cm = plt.get_cmap(cmap, CMAP_LEVELS).copy()
     cm.set_bad("0.9")
     im = None
     if a is not None:
@@ -641,7 +656,8 @@ def draw_field(ax, F, key, cmap, vmin, vmax):
     else:
         ax.text(0.5, 0.5, "not in fields.h5", transform=ax.transAxes, ha="center")
     if key == "speed" and a is not None:
-        m = np.ma.getmaskarray(a)
+        XX, ZZ = np.meshgrid(X, Z)
+        m = np.ma.getmaskarray(a) | (XX ** 2 + ZZ ** 2 < 0.25)
         u = np.ma.masked_array(np.where(m, 0.0, F["vx"]), m)
         w = np.ma.masked_array(np.where(m, 0.0, F["vz"]), m)
         steps_x, steps_z = np.diff(X), np.diff(Z)
@@ -654,17 +670,29 @@ def draw_field(ax, F, key, cmap, vmin, vmax):
             except ValueError:
                 pass
     if key == "phi" and a is not None and F.get("phi_surface") is not None:
-        try:
-            ax.contour(X, Z, np.where(np.isfinite(F["phi"]), F["phi"], 0.0),
-                       levels=[F["phi_surface"]], colors="w", linewidths=1.0)
-        except ValueError:
-            pass
+        above = Z > 0.75   # the free surface lies above the cylinder (h/D >= 0.5)
+        if above.sum() >= 2:
+            try:
+                ax.contour(X, Z[above], np.where(np.isfinite(F["phi"][above]),
+                                                 F["phi"][above], 0.0),
+                           levels=[F["phi_surface"]], colors="w", linewidths=1.2)
+            except ValueError:
+                pass
     ax.add_patch(Circle((0, 0), 0.5, fc="0.75", ec="k", lw=0.8, zorder=5))
     ax.set_xlim(extent[0], extent[1])
     ax.set_ylim(extent[2], extent[3])
-    ax.set_xlabel("(x − x_c)/D  (flow: bed moves to +x)")
-    ax.set_ylabel("(z − z_c)/D")
     return im
+
+
+def label_panels(axes):
+    """Axis labels on the outer panels of a grid of field maps."""
+    nr, nc = axes.shape
+    for r in range(nr):
+        for c in range(nc):
+            if r == nr - 1:
+                axes[r, c].set_xlabel("(x − x_c)/D   (bed moving to +x)", fontsize=8.5)
+            if c == 0:
+                axes[r, c].set_ylabel("(z − z_c)/D", fontsize=8.5)
 
 
 def limits(maps, key):
@@ -683,8 +711,27 @@ def limits(maps, key):
     return lo, hi if hi > lo else lo + 1.0
 
 
+MAX_PNG_BYTES = 195000   # figures stay small enough for git (< 200 kB)
+MIN_DPI = 72             # ... but not at the cost of legibility
+
+
 def save(fig, path, dpi):
-    plot_run.save_atomic(fig, path, dpi)
+    """Write fig as PNG atomically, lowering the resolution until it is under MAX_PNG_BYTES."""
+    first = dpi
+    try:
+        while True:
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=dpi, pil_kwargs={"optimize": True})
+            data = buf.getvalue()
+            if len(data) <= MAX_PNG_BYTES or dpi <= MIN_DPI:
+                break
+            dpi = max(MIN_DPI, int(dpi * 0.9))
+        if dpi != first:
+            note("%s: drawn at %d dpi to stay near %d kB (%d kB)"
+                 % (os.path.basename(path), dpi, MAX_PNG_BYTES // 1000, len(data) // 1000))
+        atomic_write(path, lambda fh: fh.write(data))
+    finally:
+        plt.close(fig)
 
 
 # --------------------------------------------------------------------------------------------
@@ -806,10 +853,20 @@ def fig8(cp, path, dpi, ctx):
                           "several h̃/D")
     notes = []
     fits = {}
-    multi_dd = len({g.D_over_d for g in cp.groups}) > 1
+    series = series_of(cp.groups)
+    # Fig. 8 is the paper's D/d = 3.3: the series at the D/d nearest it, and any other series
+    # with two or more depths; single points at other D/d are in Fig. 5.
+    ref = nearest(cp.groups, PAPER_H)
+    keep = {k: v for k, v in series.items()
+            if len(v) >= 2 or ref is None or close(k[1], ref.D_over_d)}
+    left = [v[0] for k, v in series.items() if k not in keep]
+    if left:
+        notes.append("left out (one depth each, at another D/d: see Fig. 5): "
+                     + "; ".join("%s at h̃/D = %s" % (g.label(), fmt(g.h_mean)) for g in left))
+    multi_dd = len({k[1] for k in keep}) > 1
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 5.4), constrained_layout=True)
     xmax = 0.0
-    for (mode, dd, extra), gs in series_of(cp.groups).items():
+    for (mode, dd, extra), gs in keep.items():
         st = MODE_STYLE.get(mode, dict(marker="x", color="k", mfc="k"))
         label = gs[0].label(with_Dd=multi_dd)
         X, Y, XE, YE, H, L, LE = [], [], [], [], [], [], []
@@ -840,10 +897,8 @@ def fig8(cp, path, dpi, ctx):
                 L.append(lm)
                 LE.append(le or 0.0)
         if X:
-            ax.errorbar(X, Y, xerr=XE, yerr=YE, fmt=st["marker"], color=st["color"],
-                        mfc=st["mfc"], ms=7, capsize=3, lw=1.0, ls="none", label=label)
-            xmax = max(xmax, max(px))
             sxx = sum(x * x for x in px)
+            fit_label = label
             if sxx > 0:
                 slope = sum(x * y for x, y in zip(px, py)) / sxx
                 se = None
@@ -851,9 +906,12 @@ def fig8(cp, path, dpi, ctx):
                     res = sum((y - slope * x) ** 2 for x, y in zip(px, py))
                     se = math.sqrt(res / ((len(px) - 1) * sxx))
                 xx = np.array([0.0, max(px) * 1.05])
-                ax.plot(xx, slope * xx, color=st["color"], lw=1.0,
-                        label="fit through 0: Cd = %s" % pm(slope, se))
+                ax.plot(xx, slope * xx, color=st["color"], lw=1.0)
                 fits[(mode, dd, extra)] = (slope, se, len(px), label)
+                fit_label = "%s; line through 0: Cd = %s" % (label, pm(slope, se))
+            ax.errorbar(X, Y, xerr=XE, yerr=YE, fmt=st["marker"], color=st["color"],
+                        mfc=st["mfc"], ms=7, capsize=3, lw=1.0, ls="none", label=fit_label)
+            xmax = max(xmax, max(px))
         if H:
             bx.errorbar(H, L, yerr=LE, fmt=st["marker"] + "-", color=st["color"],
                         mfc=st["mfc"], ms=7, capsize=3, lw=1.0, label=label)
@@ -880,8 +938,8 @@ def fig8(cp, path, dpi, ctx):
     save(fig, path, dpi)
     ctx["fits"] = fits
     for (mode, dd, extra), (slope, se, n, label) in fits.items():
-        notes.append("%s: Cd from the fit through the origin = %s over %d cases (paper ≈ 10)"
-                     % (label, pm(slope, se), n))
+        notes.append("%s: Cd from the fit through the origin = %s over %d case%s (paper ≈ 10)"
+                     % (label, pm(slope, se), n, "" if n == 1 else "s"))
     caption = ("(a) Drag per unit projected area F_drag/(D L) against ρ g h̃ (ρ the bulk "
                "density, h̃ the effective depth of the mode; = P0), one line per mode fitted "
                "through the origin: its slope is Cd. (b) Lift over buoyancy against h̃/D. "
@@ -891,12 +949,8 @@ def fig8(cp, path, dpi, ctx):
 
 
 def pick_pair(cp, target=PAPER_H):
-    """The lid_no_gravity and lid groups nearest h~/D = target, at the same depth if possible."""
-    pairs = [(g0, cp.partner(g0, "lid")) for g0 in cp.of_mode("lid_no_gravity")]
-    pairs = [(a, b) for a, b in pairs if b is not None]
-    if pairs:
-        g0 = nearest([a for a, _ in pairs], target)
-        return g0, cp.partner(g0, "lid")
+    """The lid_no_gravity and the lid point nearest h~/D = target (D/d nearest 3.3 first),
+    each on its own: their depths may differ (the titles say which were used)."""
     return nearest(cp.of_mode("lid_no_gravity"), target), nearest(cp.of_mode("lid"), target)
 
 
@@ -921,7 +975,9 @@ def fig9(cp, path, dpi, ctx):
         raise Unavailable("fields.h5 in the lid / lid_no_gravity cases near h̃/D = 16 "
                           "(fields.enabled = true)")
     nc = len(maps)
-    fig, axes = plt.subplots(len(FIELD_ROWS), nc, figsize=(4.6 * nc + 1.2, 13),
+    pw, ph = panel_size(maps[0][2], 6.5, 4.2, 3.0)
+    fig, axes = plt.subplots(len(FIELD_ROWS), nc,
+                             figsize=(max(nc * (pw + 0.7) + 1.6, 7.5), 4 * (ph + 0.45) + 1.0),
                              constrained_layout=True, squeeze=False)
     for r, (key, label, cmap) in enumerate(FIELD_ROWS):
         vmin, vmax = limits([F for _, _, F in maps], key)
@@ -930,13 +986,14 @@ def fig9(cp, path, dpi, ctx):
             ax = axes[r, c]
             im = draw_field(ax, F, key, cmap, vmin, vmax) or im
             if r == 0:
-                ax.set_title("%s\nD/d = %s, h̃/D = %s, %d seed%s, P0 = %s Pa"
+                ax.set_title("%s\nD/d = %s, h̃/D = %s\n%d seed%s, P0 = %s Pa"
                              % (title, fmt(g.D_over_d, "%g"), g.h_text(), g.n,
                                 "" if g.n == 1 else "s", fmt(mean(g.values("P0_Pa")), "%.3g")),
                              fontsize=8.5)
         if im is not None:
             cb = fig.colorbar(im, ax=list(axes[r, :]), shrink=0.9)
-            cb.set_label(label, fontsize=8)
+            cb.set_label(label, fontsize=7.5)
+    label_panels(axes)
     fig.suptitle(cp.title("Fig. 9: fields around the cylinder near h̃/D = 16",
                           [c for g, _, _ in maps for c in g.cases]), fontsize=10)
     save(fig, path, dpi)
@@ -960,7 +1017,7 @@ def fig11(cp, path, dpi, ctx):
     p1 = group_profile(g1, notes) if g1 is not None else None
     if p0 is None and p1 is None:
         raise Unavailable("stress_angular.csv in the lid / lid_no_gravity cases")
-    fig, axes = plt.subplots(2, 2, figsize=(13, 9.5), constrained_layout=True)
+    fig, axes = plt.subplots(2, 2, figsize=(10.5, 7.8), constrained_layout=True)
     (a, b), (c, d) = axes
     for ax, prof, g, title in ((a, p0, g0, "(a) without gravity (lid_no_gravity)"),
                                (b, p1, g1, "(b) with gravity (lid)")):
@@ -985,7 +1042,7 @@ def fig11(cp, path, dpi, ctx):
             ax.axvspan(-np.pi / 2, 0, color="C1", alpha=0.06, lw=0,
                        label="top front quarter (paper: lower)")
         ax.set_ylabel("σn/P0, σt/P0")
-        ax.set_title("%s: D/d = %s, h̃/D = %s, %d seed%s%s"
+        ax.set_title("%s\nD/d = %s, h̃/D = %s, %d seed%s%s"
                      % (title, fmt(g.D_over_d, "%g"), g.h_text(), prof["n"],
                         "" if prof["n"] == 1 else "s",
                         " (band: min..max)" if prof["n"] > 1 else ""), fontsize=9)
@@ -1091,12 +1148,15 @@ def fig13(cp, path, dpi, ctx):
     phis = g.values("phi_bulk")
     F = crop(F, (-5, 5), (-4, 1e9))
     F["phi_surface"] = 0.5 * mean(phis) if phis else None
-    fig, axes = plt.subplots(2, 2, figsize=(11, 9.5), constrained_layout=True)
+    pw, ph = panel_size(F, 12.0, 4.6, 4.6)
+    fig, axes = plt.subplots(2, 2, figsize=(max(2 * (pw + 1.5) + 0.6, 7.5), 2 * (ph + 0.6) + 0.8),
+                             constrained_layout=True)
+    label_panels(axes)
     for ax, (key, label, cmap) in zip(axes.ravel(), FIELD_ROWS):
         vmin, vmax = limits([F], key)
         im = draw_field(ax, F, key, cmap, vmin, vmax)
         if im is not None:
-            fig.colorbar(im, ax=ax, shrink=0.85).set_label(label, fontsize=8)
+            fig.colorbar(im, ax=ax, shrink=0.85).set_label(label, fontsize=7.5)
         ax.set_title(label.split(",")[0] + (" (white: φ = φ_bulk/2, the free surface)"
                                             if key == "phi" else ""), fontsize=8.5)
     fig.suptitle(cp.title("Fig. 13: free surface, h/D = %s, D/d = %s, %d seed%s"
@@ -1187,8 +1247,9 @@ def paper_table(cp, ctx):
     def f5_text(rs):
         if not rs:
             return None
-        return "; ".join("D/d = %s: %s (h̃/D = %s)" % (fmt(r["D_over_d"], "%g"), fmt(r["mean"]),
-                                                      fmt(r["h"])) for r in rs)
+        return "; ".join("%s, D/d = %s: %s (h̃/D = %s)" % (r["mode"], fmt(r["D_over_d"], "%g"),
+                                                          fmt(r["mean"]), fmt(r["h"]))
+                         for r in rs)
     rows.append(["saturated lift/buoyancy, experiments, D/d > 15", "→ 20 (simulations 20-50 % "
                  "lower)", f5_text(big) or "no case at D/d > 15"])
     rows.append(["saturated lift/buoyancy, experiments, D/d < 5", "≈ 60 (simulations 20-50 % "
@@ -1238,7 +1299,8 @@ def case_table(cp):
             return pm(c.num(key), c.num(sem) if sem else None, spec) if c.summary else "-"
         rows.append([c.name, c.status + ("" if c.exit_status in (None, 0, -1)
                                          else " (exit %s)" % c.exit_status),
-                     c.mode, fmt(c.D_over_d, "%g"), v("h_tilde_over_D"), str(c.seed or "-"),
+                     c.mode, fmt(c.D_over_d, "%g"), v("h_tilde_over_D"),
+                     "-" if c.seed is None else str(c.seed),
                      v("Cd", sem="Cd_sem"), v("lift_over_buoyancy", sem="lift_over_buoyancy_sem"),
                      v("sigma_n_front_over_P0"), v("sigma_n_rear_over_P0"),
                      v("eq4_lift_over_buoyancy"), v("phi_bulk"), v("P0_Pa"),
@@ -1469,7 +1531,7 @@ def build(cp, out_dir, dpi):
               "Phys. Fluids 26, 043301 (2014), \"the paper\"; conventions and the paper's values "
               "in docs/physics.md. Lift and drag are the forces of the grains on the fixed "
               "cylinder; B = ρ g π D² L/4 is the buoyancy; θ = 0 faces upstream, θ = π/2 points "
-              "down. %s." % cp.box_title()),
+              "down. The cases' %s." % cp.box_title()),
     ]
     not_used = [c for c in cp.cases if not c.usable]
     if not_used:
@@ -1484,6 +1546,11 @@ def build(cp, out_dir, dpi):
     if problems:
         blocks.append(("ul", problems))
     blocks.append(("h2", "The numbers against the paper"))
+    blocks.append(("p", "The paper's values are those of docs/physics.md section 5 (simulations at "
+                        "D/d = 3.3 unless said). Ours: the mean over seeds at the point named, "
+                        "± the standard deviation over seeds, or ± the case's own s.e.m. (10 "
+                        "block averages) when it has one seed. \"Near h̃/D = 16\": the "
+                        "campaign's point with D/d nearest 3.3, then h̃/D nearest 16."))
     head, rows = paper_table(cp, ctx)
     blocks.append(("table", head, rows))
     blocks.append(("h2", "Eq. (4): the lift predicted from the no-gravity stress profile"))

@@ -27,8 +27,17 @@ endforeach()
 
 # The plotting script (Debian's python3 with numpy, matplotlib, h5py).
 add_test(NAME analysis_plot_run
-         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis)
+         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis
+                 -p "test_*_run*.py")
 set_tests_properties(analysis_plot_run PROPERTIES LABELS unit TIMEOUT 300)
+
+# A campaign's report (analysis/report.py) on the smoke campaign, its page opened in headless
+# chromium.
+add_test(NAME analysis_campaign_report
+         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis
+                 -p "test_report.py")
+set_tests_properties(analysis_campaign_report PROPERTIES LABELS unit TIMEOUT 900
+                     ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>;OMP_NUM_THREADS=1")
 
 # ParaView (Debian's python3-paraview, with Xvfb) opens the snapshots and fields a study writes
 # and renders the grains.
