@@ -59,3 +59,12 @@ add_test(NAME slurm_campaign
 set_tests_properties(slurm_campaign PROPERTIES LABELS invariance TIMEOUT 600
                      FIXTURES_REQUIRED bench_bed
                      ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>;OMP_NUM_THREADS=1")
+
+# Bitwise fingerprints of the bench run, and of tiny lid, lid_no_gravity and free-surface studies,
+# on 1 and 2 threads, against tests/regression/fingerprints.json: a change that alters results
+# fails here until it records new fingerprints (fingerprints.py --update) and says why.
+add_test(NAME regression_fingerprints
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/regression/fingerprints.py
+                 --binary $<TARGET_FILE:granlift>)
+set_tests_properties(regression_fingerprints PROPERTIES LABELS regression TIMEOUT 600
+                     FIXTURES_REQUIRED bench_bed)

@@ -228,13 +228,14 @@ int cmd_bench_scale(const Particles &bed, std::int64_t steps, int rounds, bool p
 }
 
 int cmd_bench(std::string state, std::int64_t steps, bool record, bool profile, bool scale,
-              int rounds) {
+              int rounds, const std::string &final_state) {
   const Particles bed = state.empty() ? bench_bed() : read_particle_csv(state);
   if (scale) return cmd_bench_scale(bed, steps, rounds, profile);
   Simulation sim = make_bed_benchmark(bed);
   const BenchResult r = run_benchmark(sim, steps);
+  if (!final_state.empty()) write_particle_csv(final_state, sim.particles());
   const std::size_t n = r.particles;
-  nlohmann::json j = {{"benchmark", "bed-16128"},
+  nlohmann::json j = {{"benchmark", "bench-bed"},
                       {"particles", n},
                       {"steps", steps},
                       {"threads", omp_get_max_threads()},
@@ -356,7 +357,7 @@ int main(int argc, char **argv) {
   check->add_option("config", check_config, "config file (default: default material)");
   check->add_option("--set", overrides, "override a key: section.key=value (repeatable)");
 
-  auto *bench = app.add_subcommand("bench", "the standard sheared-bed benchmark (16,128 grains)");
+  auto *bench = app.add_subcommand("bench", "the standard sheared-bed benchmark (the bench bed, 16,029 grains)");
   std::int64_t bench_steps = 20000;
   bool record = false, profile = false;
   std::string state;
@@ -366,6 +367,9 @@ int main(int argc, char **argv) {
   bench->add_option("--state", state, "state CSV (default: the bench bed, granlift bench-bed)");
   bench->add_flag("--record", record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", profile, "print the time spent in each stage");
+  std::string final_state;
+  bench->add_option("--final-state", final_state,
+                    "write the state after the last step to this CSV (the regression fingerprints)");
   bool scale = false;
   auto *scale_flag = bench->add_flag(
       "--scale", scale,
@@ -442,7 +446,7 @@ int main(int argc, char **argv) {
       return cmd_run(run_config, out_dir, overrides, resume, overwrite);
     }
     if (*check) return cmd_check(check_config, overrides);
-    if (*bench) return cmd_bench(state, bench_steps, record, profile, scale, rounds);
+    if (*bench) return cmd_bench(state, bench_steps, record, profile, scale, rounds, final_state);
     if (*bench_bed_cmd) return cmd_bench_bed(bed_seed, bed_out);
     if (*campaign) {
       if (*campaign_status) {
