@@ -57,8 +57,7 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   if (bodies_.count() > kMaxBodies) throw bad("too many rigid bodies");
   if (state.body_history.size() != bodies_.count()) throw bad("one body history per body");
   for (auto &h : state.body_history)
-    for (auto *a : h.arrays())
-      if (a->size() != n) throw bad("body history of the wrong length");
+    if (field_of_wrong_length(h, n)) throw bad("body history of the wrong length");
   const PairList &l = state.pairs;
   const std::size_t m = l.j.size();
   if (l.offset.size() != n + 1 || l.offset.front() != 0 || l.offset.back() != m ||
@@ -159,13 +158,7 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
   for (std::size_t i = 0; i < p_.size(); ++i)
     if (!drop[i]) keep.push_back(std::uint32_t(i));
   p_.permute(keep);
-  std::vector<double> scratch;
-  for (auto &h : body_hist_)
-    for (auto *a : h.arrays()) {
-      scratch.resize(keep.size());
-      for (std::size_t k = 0; k < keep.size(); ++k) scratch[k] = (*a)[keep[k]];
-      a->swap(scratch);
-    }
+  for (auto &h : body_hist_) permute_fields(h, keep);
   refresh_particle_kinds();
   rebuild_with(saved);
   compute_forces(false);
@@ -364,12 +357,7 @@ std::vector<std::uint32_t> Simulation::sort_and_list() {
   for (std::size_t k = 0; k < n; ++k) new_row[k] = std::uint32_t(k);
   if (setup_.spatial_sort) {
     p_.permute(cells_.order);
-    std::vector<double> scratch(n);
-    for (auto &h : body_hist_)
-      for (auto *a : h.arrays()) {
-        for (std::size_t k = 0; k < n; ++k) scratch[k] = (*a)[cells_.order[k]];
-        a->swap(scratch);
-      }
+    for (auto &h : body_hist_) permute_fields(h, cells_.order);
     std::vector<std::uint32_t> cell(n);
     for (std::size_t k = 0; k < n; ++k) {
       cell[k] = cells_.cell[cells_.order[k]];

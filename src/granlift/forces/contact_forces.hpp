@@ -29,11 +29,20 @@ struct BodyHistory {
   // leaves them alone while the grain does not touch the body). Emptied whenever the grains
   // are reordered or the arrays replaced; 0 (unknown) for grains added since.
   std::vector<std::uint8_t> known_zero;
-  auto arrays() { return std::array{&sx, &sy, &sz, &fx, &fy, &fz}; }
-  void resize(std::size_t n) {
-    for (auto *a : arrays())
-      a->resize(n, 0.0);
-  }
+  void resize(std::size_t n) { resize_fields(*this, n); }
+};
+
+// The state of BodyHistory, per grain (known_zero is derived and not listed).
+template <> struct Fields<BodyHistory> {
+  using H = BodyHistory;
+  static constexpr auto all = std::tuple{
+      Field<H, double>{&H::sx, {"sx", "m", "tangential spring of the grain on the body"}},
+      Field<H, double>{&H::sy, {"sy", "m", "tangential spring of the grain on the body"}},
+      Field<H, double>{&H::sz, {"sz", "m", "tangential spring of the grain on the body"}},
+      Field<H, double>{&H::fx, {"fx", "N", "force of the grain on the body, this step"}},
+      Field<H, double>{&H::fy, {"fy", "N", "force of the grain on the body, this step"}},
+      Field<H, double>{&H::fz, {"fz", "N", "force of the grain on the body, this step"}},
+  };
 };
 
 // The rigid bodies of a step: plane walls first, then the optional cylinder.
@@ -224,7 +233,6 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
   static_assert(kRunGroup <= 64, "one bit of `visit` per run of the group");
   const auto runs = [&](std::size_t k, auto &&reaches, auto &&each) {
     const std::uint8_t *kz = body_hist[k].known_zero.data();
-    const auto hist = body_hist[k].arrays();
     for (std::size_t g = i0; g < i1; g += kBodyRun * kRunGroup) {
       const std::size_t g1 = std::min(i1, g + kBodyRun * kRunGroup);
       std::uint64_t visit = 0;
@@ -236,11 +244,11 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
         if (skip)
           continue;
         visit |= std::uint64_t(1) << r;
-        for (const std::vector<double> *h : hist) {
+        for_each_field(body_hist[k], [a, b](const FieldInfo &, std::vector<double> &h) {
           for (std::size_t i = a; i < b; i += 8)
-            __builtin_prefetch(h->data() + i, 1);
-          __builtin_prefetch(h->data() + b - 1, 1);
-        }
+            __builtin_prefetch(h.data() + i, 1);
+          __builtin_prefetch(h.data() + b - 1, 1);
+        });
       }
       for (; visit != 0; visit &= visit - 1) {
         const std::size_t a = g + kBodyRun * std::size_t(__builtin_ctzll(visit));

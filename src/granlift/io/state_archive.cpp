@@ -6,19 +6,6 @@ namespace granlift {
 
 namespace {
 
-// Every per-particle array of the store with its entry name.
-template <class P, class Visit> void for_each_particle_array(P &p, Visit &&visit) {
-  visit("id", p.id);
-  visit("x", p.x), visit("y", p.y), visit("z", p.z);
-  visit("vx", p.vx), visit("vy", p.vy), visit("vz", p.vz);
-  visit("wx", p.wx), visit("wy", p.wy), visit("wz", p.wz);
-  visit("fx", p.fx), visit("fy", p.fy), visit("fz", p.fz);
-  visit("tx", p.tx), visit("ty", p.ty), visit("tz", p.tz);
-  visit("radius", p.radius), visit("density", p.density);
-  visit("inv_mass", p.inv_mass), visit("inv_inertia", p.inv_inertia);
-  visit("group", p.group), visit("species", p.species);
-}
-
 template <class L, class Visit> void for_each_pair_array(L &l, Visit &&visit) {
   visit("offset", l.offset), visit("i", l.i), visit("j", l.j), visit("image", l.image);
   visit("hx", l.hx), visit("hy", l.hy), visit("hz", l.hz);
@@ -38,6 +25,27 @@ template <> std::vector<std::uint32_t> get_as(const Archive &a, const std::strin
 }
 template <> std::vector<std::uint8_t> get_as(const Archive &a, const std::string &n) {
   return a.bytes(n);
+}
+
+// Every field of a record as the entry prefix + name.
+template <class R> void put_fields(Archive &a, const std::string &prefix, const R &r) {
+  for_each_field(r, [&](const FieldInfo &f, const auto &v) { a.put(prefix + f.name, v); });
+}
+
+// Every field of a record from its entry; all must have one length, which is returned.
+template <class R> std::size_t get_fields(const Archive &a, const std::string &prefix, R &r,
+                                          const char *what) {
+  std::size_t n = 0;
+  bool first = true;
+  for_each_field(r, [&](const FieldInfo &f, auto &v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    v = get_as<T>(a, prefix + f.name);
+    if (first) n = v.size(), first = false;
+    if (v.size() != n)
+      throw std::runtime_error(std::string("checkpoint ") + what + " array '" + f.name +
+                               "' has the wrong length");
+  });
+  return n;
 }
 
 std::vector<double> get_fixed(const Archive &a, const std::string &name, std::size_t n) {
@@ -68,14 +76,9 @@ void put_state(Archive &a, const std::string &prefix, const SimulationState &s) 
   a.put(prefix + "cylinder",
         s.cylinder ? std::vector<double>{s.cylinder->cx, s.cylinder->cz, s.cylinder->radius}
                    : std::vector<double>{});
-  for_each_particle_array(s.particles,
-                          [&](const char *name, const auto &v) { a.put(prefix + "p." + name, v); });
-  for (std::size_t k = 0; k < s.body_history.size(); ++k) {
-    const BodyHistory &h = s.body_history[k];
-    const std::string b = prefix + "body" + std::to_string(k) + ".";
-    a.put(b + "sx", h.sx), a.put(b + "sy", h.sy), a.put(b + "sz", h.sz);
-    a.put(b + "fx", h.fx), a.put(b + "fy", h.fy), a.put(b + "fz", h.fz);
-  }
+  put_fields(a, prefix + "p.", s.particles);
+  for (std::size_t k = 0; k < s.body_history.size(); ++k)
+    put_fields(a, prefix + "body" + std::to_string(k) + ".", s.body_history[k]);
   a.put(prefix + "bodies", std::vector<std::int64_t>{std::int64_t(s.body_history.size())});
   std::vector<double> force;
   std::vector<std::int64_t> contacts;
@@ -124,24 +127,13 @@ SimulationState get_state(const Archive &a, const std::string &prefix) {
     s.cylinder = Cylinder{cyl[0], cyl[1], cyl[2]};
   else if (!cyl.empty())
     throw std::runtime_error("checkpoint cylinder is malformed");
-  for_each_particle_array(s.particles, [&](const char *name, auto &v) {
-    using T = typename std::decay_t<decltype(v)>::value_type;
-    v = get_as<T>(a, prefix + "p." + name);
-  });
-  const std::size_t n = s.particles.id.size();
-  for_each_particle_array(s.particles, [&](const char *name, const auto &v) {
-    if (v.size() != n)
-      throw std::runtime_error(std::string("checkpoint particle array '") + name +
-                               "' has the wrong length");
-  });
+  get_fields(a, prefix + "p.", s.particles, "particle");
   const auto bodies = a.int64s(prefix + "bodies");
   if (bodies.size() != 1 || bodies[0] < 0 || bodies[0] > std::int64_t(kMaxBodies))
     throw std::runtime_error("checkpoint body count is malformed");
   for (std::int64_t k = 0; k < bodies[0]; ++k) {
     BodyHistory h;
-    const std::string b = prefix + "body" + std::to_string(k) + ".";
-    h.sx = a.doubles(b + "sx"), h.sy = a.doubles(b + "sy"), h.sz = a.doubles(b + "sz");
-    h.fx = a.doubles(b + "fx"), h.fy = a.doubles(b + "fy"), h.fz = a.doubles(b + "fz");
+    get_fields(a, prefix + "body" + std::to_string(k) + ".", h, "body history");
     s.body_history.push_back(std::move(h));
   }
   const auto force = get_fixed(a, prefix + "body_force", 3 * kMaxBodies);

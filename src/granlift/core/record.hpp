@@ -1,0 +1,83 @@
+#pragma once
+// Records stored as structures of arrays (the grains, their springs with the bodies, the
+// contacts), each described once by a field table: `Fields<R>::all`, a tuple of the record's
+// array members with their name, unit and meaning. Resizing, appending, reordering, the
+// checkpoint's entries and their checks follow from the table, so a new field is one line in
+// its record's table. A field's name is also its checkpoint entry name: renaming one breaks
+// reading older checkpoints.
+#include <cstddef>
+#include <cstdint>
+#include <tuple>
+#include <type_traits>
+#include <vector>
+
+namespace granlift {
+
+struct FieldInfo {
+  const char *name; // entry name in checkpoints
+  const char *unit; // SI unit, "" for a count, an index or an id
+  const char *doc;
+};
+
+// One array member of record R, with element type T.
+template <class R, class T> struct Field {
+  using value_type = T;
+  std::vector<T> R::*member;
+  FieldInfo info;
+};
+
+// Specialised for each record next to its definition: static constexpr auto all = std::tuple{...}.
+template <class R> struct Fields;
+
+// f(info, array) for each field of r in table order (r may be const).
+template <class R, class F> void for_each_field(R &r, F &&f) {
+  std::apply([&](const auto &...field) { (f(field.info, r.*(field.member)), ...); },
+             Fields<std::remove_const_t<R>>::all);
+}
+
+// f(info, array of a, array of b) for each field, a and b records of one type.
+template <class R, class F> void for_each_field_pair(R &a, const R &b, F &&f) {
+  std::apply([&](const auto &...field) { (f(field.info, a.*(field.member), b.*(field.member)), ...); },
+             Fields<R>::all);
+}
+
+// Every array resized to n; new entries are zero.
+template <class R> void resize_fields(R &r, std::size_t n) {
+  for_each_field(r, [n](const FieldInfo &, auto &v) { v.resize(n); });
+}
+
+// Every array of `more` appended to r's.
+template <class R> void append_fields(R &r, const R &more) {
+  for_each_field_pair(r, more, [](const FieldInfo &, auto &v, const auto &w) {
+    v.insert(v.end(), w.begin(), w.end());
+  });
+}
+
+// Every array reordered so that new index k holds old index order[k] (`order` may be shorter
+// than the arrays: the rest is dropped). The arrays are shared out to the threads, each
+// permuted whole by one thread.
+template <class R> void permute_fields(R &r, const std::vector<std::uint32_t> &order) {
+  constexpr std::size_t count = std::tuple_size_v<decltype(Fields<R>::all)>;
+  const auto permute_one = [&order](std::size_t which, R &rec) {
+    std::size_t k = 0;
+    for_each_field(rec, [&](const FieldInfo &, auto &v) {
+      if (k++ != which) return;
+      std::remove_reference_t<decltype(v)> out(order.size());
+      for (std::size_t q = 0; q < order.size(); ++q) out[q] = v[order[q]];
+      v.swap(out);
+    });
+  };
+#pragma omp parallel for schedule(static)
+  for (std::size_t which = 0; which < count; ++which) permute_one(which, r);
+}
+
+// The name of the first field whose length is not n, or nullptr when all are n.
+template <class R> const char *field_of_wrong_length(const R &r, std::size_t n) {
+  const char *bad = nullptr;
+  for_each_field(r, [&](const FieldInfo &info, const auto &v) {
+    if (!bad && v.size() != n) bad = info.name;
+  });
+  return bad;
+}
+
+} // namespace granlift
