@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 using clock_type = std::chrono::steady_clock;
 
 constexpr const char *kFormat = "granlift-run-checkpoint";
-constexpr std::uint64_t kVersion = 2;  // 2: no reverse pair index
+constexpr std::uint64_t kVersion = 3; // 3: pairs.nft_x.. (were pairs.cx..)
 
 // The config as far as it decides the results (checkpoint and check intervals may differ
 // between the sessions of one run).

@@ -58,19 +58,16 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   if (state.body_history.size() != bodies_.count()) throw bad("one body history per body");
   for (auto &h : state.body_history)
     if (field_of_wrong_length(h, n)) throw bad("body history of the wrong length");
-  const PairList &l = state.pairs;
-  const std::size_t m = l.j.size();
-  if (l.offset.size() != n + 1 || l.offset.front() != 0 || l.offset.back() != m ||
-      l.i.size() != m || l.image.size() != m || l.hx.size() != m || l.hy.size() != m ||
-      l.hz.size() != m ||
-      l.fx.size() != m || l.fy.size() != m || l.fz.size() != m || l.cx.size() != m ||
-      l.cy.size() != m || l.cz.size() != m)
+  const PairTopology &t = state.pairs.topo;
+  const std::size_t m = t.j.size();
+  if (t.offset.size() != n + 1 || t.offset.front() != 0 || t.offset.back() != m ||
+      t.i.size() != m || t.image.size() != m || field_of_wrong_length(state.pairs.contacts, m))
     throw bad("pair list arrays of the wrong length");
   for (std::size_t q = 0; q < m; ++q)
-    if (l.i[q] >= n || l.j[q] >= n || l.image[q] >= 9)
+    if (t.i[q] >= n || t.j[q] >= n || t.image[q] >= 9)
       throw bad("pair list index out of range");
   for (std::size_t i = 0; i < n; ++i)
-    if (l.offset[i] > l.offset[i + 1])
+    if (t.offset[i] > t.offset[i + 1])
       throw bad("pair list offsets not ascending");
   if (state.ref_x.size() != n || state.ref_y.size() != n || state.ref_z.size() != n)
     throw bad("reference positions of the wrong length");
@@ -78,7 +75,7 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   for (auto &h : body_hist_) h.known_zero.clear();
   body_forces_ = state.body_forces;
   list_ = std::move(state.pairs);
-  list_.make_blocks();
+  list_.reschedule();
   ref_x_ = std::move(state.ref_x);
   ref_y_ = std::move(state.ref_y);
   ref_z_ = std::move(state.ref_z);
@@ -210,7 +207,7 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
   with_coefficients([&](const auto &coef) {
     // The bodies and gravity start each block's loads inside the pair pass (while its rows are
     // in cache); their totals are summed per block of the list, then in block order.
-    const std::size_t nb = list_.blocks.empty() ? 0 : list_.blocks.size() - 1;
+    const std::size_t nb = list_.schedule.block_count();
     block_forces_.assign(nb, BodyForces{});
     block_drift_.assign(nb, DriftStats{});
     block_accel2_.assign(nb, 0.0);
@@ -451,10 +448,10 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
     if (fraction > r.peak_overlap) r.peak_overlap = fraction, r.peak_contact = describe();
   };
   for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t q = list_.offset[i]; q < list_.offset[i + 1]; ++q) {
-      const std::uint32_t j = list_.j[q];
-      const double dx = p_.x[i] - p_.x[j] + list_.shift_x[list_.image[q]];
-      const double dy = p_.y[i] - p_.y[j] + list_.shift_y[list_.image[q]];
+    for (std::uint32_t q = list_.topo.offset[i]; q < list_.topo.offset[i + 1]; ++q) {
+      const std::uint32_t j = list_.topo.j[q];
+      const double dx = p_.x[i] - p_.x[j] + list_.topo.shift_x[list_.topo.image[q]];
+      const double dy = p_.y[i] - p_.y[j] + list_.topo.shift_y[list_.topo.image[q]];
       const double dz = p_.z[i] - p_.z[j];
       const double overlap = p_.radius[i] + p_.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
       deeper(overlap / (2.0 * std::min(p_.radius[i], p_.radius[j])),
@@ -520,9 +517,10 @@ std::optional<std::array<double, 3>> Simulation::pair_history(std::int64_t a,
                                                               std::int64_t b) const {
   const std::size_t ia = index_of(a), ib = index_of(b);
   for (auto [first, second, sign] : {std::tuple{ia, ib, 1.0}, std::tuple{ib, ia, -1.0}})
-    for (std::uint32_t q = list_.offset[first]; q < list_.offset[first + 1]; ++q)
-      if (list_.j[q] == second)
-        return std::array<double, 3>{sign * list_.hx[q], sign * list_.hy[q], sign * list_.hz[q]};
+    for (std::uint32_t q = list_.topo.offset[first]; q < list_.topo.offset[first + 1]; ++q)
+      if (list_.topo.j[q] == second)
+        return std::array<double, 3>{sign * list_.contacts.hx[q], sign * list_.contacts.hy[q],
+                                     sign * list_.contacts.hz[q]};
   return std::nullopt;
 }
 

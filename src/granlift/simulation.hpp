@@ -18,6 +18,7 @@
 #include "granlift/geometry/obstacles.hpp"
 #include "granlift/integrate/verlet.hpp"
 #include "granlift/neighbor/cell_list.hpp"
+#include "granlift/neighbor/contact_history.hpp"
 #include "granlift/neighbor/pair_list.hpp"
 
 namespace granlift {
@@ -190,13 +191,15 @@ public:
     require_pair_forces();
     const std::size_t n = p_.size();
     for (std::size_t i = 0; i < n; ++i)
-      for (std::uint32_t q = list_.offset[i]; q < list_.offset[i + 1]; ++q) {
-        if (list_.fx[q] == 0.0 && list_.fy[q] == 0.0 && list_.fz[q] == 0.0) continue;
-        const std::uint32_t j = list_.j[q];
-        const double branch[3] = {p_.x[i] - p_.x[j] + list_.shift_x[list_.image[q]],
-                                  p_.y[i] - p_.y[j] + list_.shift_y[list_.image[q]],
+      for (std::uint32_t q = list_.topo.offset[i]; q < list_.topo.offset[i + 1]; ++q) {
+        if (list_.contacts.fx[q] == 0.0 && list_.contacts.fy[q] == 0.0 &&
+            list_.contacts.fz[q] == 0.0)
+          continue;
+        const std::uint32_t j = list_.topo.j[q];
+        const double branch[3] = {p_.x[i] - p_.x[j] + list_.topo.shift_x[list_.topo.image[q]],
+                                  p_.y[i] - p_.y[j] + list_.topo.shift_y[list_.topo.image[q]],
                                   p_.z[i] - p_.z[j]};
-        const double force[3] = {list_.fx[q], list_.fy[q], list_.fz[q]};
+        const double force[3] = {list_.contacts.fx[q], list_.contacts.fy[q], list_.contacts.fz[q]};
         visit(i, std::size_t(j), branch, force);
       }
   }
@@ -221,7 +224,7 @@ private:
   // Whether the pair list (if built) has a row for each grain: not so after an edit that
   // changed the number of grains (refused) or before the first build (no list, no springs).
   bool list_rows_are_grains() const {
-    return list_.offset.empty() || list_.offset.size() == p_.size() + 1;
+    return list_.topo.offset.empty() || list_.topo.offset.size() == p_.size() + 1;
   }
   // Wrap, sort and list the grains (the rebuilds' common part; springs zero): returns the new
   // row of each old row.

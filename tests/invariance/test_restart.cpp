@@ -137,7 +137,7 @@ TEST(Restart, ACheckpointWriteThatFailsHalfwayLeavesThePreviousOneIntact) {
 TEST(Restart, AStateThatDoesNotFitTogetherIsRefused) {
   Simulation sim(setup(), slab());
   SimulationState s = sim.state();
-  s.pairs.j.back() = std::uint32_t(s.particles.size()); // index out of range
+  s.pairs.topo.j.back() = std::uint32_t(s.particles.size()); // index out of range
   EXPECT_THROW(Simulation(setup(), s), std::invalid_argument);
   s = sim.state();
   s.ref_x.pop_back();

@@ -15,6 +15,7 @@
 
 #include "granlift/forces/pair_forces_kernel.hpp"
 #include "granlift/neighbor/cell_list.hpp"
+#include "granlift/neighbor/contact_history.hpp"
 
 namespace granlift {
 namespace {
@@ -57,7 +58,8 @@ struct Cloud {
                1.5e-4);
     std::uniform_real_distribution<double> spring(-2e-5, 2e-5);
     for (std::size_t q = 0; q < list.size(); ++q)
-      list.hx[q] = spring(rng), list.hy[q] = spring(rng), list.hz[q] = spring(rng);
+      list.contacts.hx[q] = spring(rng), list.contacts.hy[q] = spring(rng),
+      list.contacts.hz[q] = spring(rng);
   }
 };
 
@@ -70,9 +72,10 @@ template <class Coef> void expect_same_bits(const Cloud &cloud, const Coef &coef
   }
   ASSERT_GT(touching, 1000);
   for (std::size_t q = 0; q < base.size(); ++q) {
-    for (auto member : {&PairList::fx, &PairList::fy, &PairList::fz, &PairList::cx, &PairList::cy,
-                        &PairList::cz, &PairList::hx, &PairList::hy, &PairList::hz})
-      ASSERT_EQ((base.*member)[q], (fast.*member)[q]) << "pair " << q;
+    for_each_field_pair(base.contacts, fast.contacts,
+                        [q](const FieldInfo &f, const auto &b, const auto &a) {
+                          ASSERT_EQ(b[q], a[q]) << "pair " << q << ", " << f.name;
+                        });
   }
 }
 
@@ -93,7 +96,7 @@ TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
   ASSERT_EQ(lid.table.count(), 2);
   std::size_t one_kind = 0, mixed = 0;
   const auto kind = [&](std::size_t q) {
-    return lid.p.species[lid.list.i[q]] * 2 + lid.p.species[lid.list.j[q]];
+    return lid.p.species[lid.list.topo.i[q]] * 2 + lid.p.species[lid.list.topo.j[q]];
   };
   for (std::size_t q = 0; q + 8 <= lid.list.size(); q += 8) {
     bool same = true;
@@ -150,7 +153,7 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
 TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
   for (auto [sorted, long_x] : {std::pair{true, false}, {false, false}, {true, true}}) {
     const Cloud c(false, sorted, long_x);
-    const auto &b = c.list.blocks;
+    const auto &b = c.list.schedule.blocks;
     const std::size_t n = c.p.size();
     ASSERT_GE(b.size(), 2u);
     EXPECT_EQ(b.front(), 0u);
@@ -158,14 +161,15 @@ TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
     for (std::size_t k = 0; k + 1 < b.size(); ++k) {
       ASSERT_LT(b[k], b[k + 1]);
       const std::size_t hi = k + 2 < b.size() ? b[k + 2] : n;
-      for (std::uint32_t q = c.list.offset[b[k]]; q < c.list.offset[b[k + 1]]; ++q) {
-        const bool outside = c.list.j[q] < b[k] || c.list.j[q] >= hi;
-        const bool listed = std::binary_search(c.list.deferred.begin(), c.list.deferred.end(), q);
+      for (std::uint32_t q = c.list.topo.offset[b[k]]; q < c.list.topo.offset[b[k + 1]]; ++q) {
+        const bool outside = c.list.topo.j[q] < b[k] || c.list.topo.j[q] >= hi;
+        const bool listed =
+            std::binary_search(c.list.schedule.deferred.begin(), c.list.schedule.deferred.end(), q);
         ASSERT_EQ(outside, listed) << "block " << k << " pair " << q;
       }
     }
-    ASSERT_TRUE(std::is_sorted(c.list.deferred.begin(), c.list.deferred.end()));
-    const auto &seg = c.list.segments;
+    ASSERT_TRUE(std::is_sorted(c.list.schedule.deferred.begin(), c.list.schedule.deferred.end()));
+    const auto &seg = c.list.schedule.segments;
     ASSERT_GE(seg.size(), 2u);
     EXPECT_LE(seg.size() - 1, kMaxSegments);
     EXPECT_EQ(seg.front(), 0u);
@@ -177,29 +181,30 @@ TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
     // pairs across the periodic boundary of the slowest axis are deferred.
     if (sorted) {
       EXPECT_GE(b.size(), 5u);
-      EXPECT_GE(c.list.segments.size(), 3u) << "two segments or more: work for two threads";
-      EXPECT_LT(c.list.deferred.size(), c.list.size() / 20);
+      EXPECT_GE(c.list.schedule.segments.size(), 3u)
+          << "two segments or more: work for two threads";
+      EXPECT_LT(c.list.schedule.deferred.size(), c.list.size() / 20);
     }
     if (long_x)
-      EXPECT_GT(c.list.deferred.size(), 0u);
+      EXPECT_GT(c.list.schedule.deferred.size(), 0u);
     // A block waits for the blocks holding a deferred pair's j exactly when one of its pairs
     // names a row of them.
     const auto in_deferred_block = [&](std::uint32_t row) {
       const std::size_t k = std::size_t(std::upper_bound(b.begin(), b.end(), row) - b.begin()) - 1;
-      return std::binary_search(c.list.deferred_blocks.begin(), c.list.deferred_blocks.end(),
-                                std::uint32_t(k));
+      return std::binary_search(c.list.schedule.deferred_blocks.begin(),
+                                c.list.schedule.deferred_blocks.end(), std::uint32_t(k));
     };
-    ASSERT_EQ(c.list.reads_deferred_j.size(), b.size() - 1);
+    ASSERT_EQ(c.list.schedule.reads_deferred_j.size(), b.size() - 1);
     std::size_t waiting = 0;
     for (std::size_t k = 0; k + 1 < b.size(); ++k) {
       bool reads = false;
-      for (std::uint32_t q = c.list.offset[b[k]]; q < c.list.offset[b[k + 1]]; ++q)
-        reads |= in_deferred_block(c.list.i[q]) || in_deferred_block(c.list.j[q]);
-      ASSERT_EQ(bool(c.list.reads_deferred_j[k]), reads) << "block " << k;
+      for (std::uint32_t q = c.list.topo.offset[b[k]]; q < c.list.topo.offset[b[k + 1]]; ++q)
+        reads |= in_deferred_block(c.list.topo.i[q]) || in_deferred_block(c.list.topo.j[q]);
+      ASSERT_EQ(bool(c.list.schedule.reads_deferred_j[k]), reads) << "block " << k;
       waiting += reads;
     }
     if (long_x)
-      EXPECT_GT(waiting, c.list.deferred_blocks.size()) << "their own and others";
+      EXPECT_GT(waiting, c.list.schedule.deferred_blocks.size()) << "their own and others";
   }
 }
 
@@ -224,11 +229,11 @@ TEST(PairList, HoldsExactlyThePairsWithinTheSkinWhateverTheThreads) {
   ASSERT_EQ(c.list.size(), want);
   std::vector<std::vector<std::uint32_t>> listed(c.p.size());
   for (std::size_t i = 0; i < c.p.size(); ++i)
-    for (std::uint32_t q = c.list.offset[i]; q < c.list.offset[i + 1]; ++q) {
-      ASSERT_EQ(c.list.i[q], i) << "pair " << q;
-      const std::uint32_t j = c.list.j[q];
-      const double dx = c.p.x[i] - c.p.x[j] + c.list.shift_x[c.list.image[q]];
-      const double dy = c.p.y[i] - c.p.y[j] + c.list.shift_y[c.list.image[q]];
+    for (std::uint32_t q = c.list.topo.offset[i]; q < c.list.topo.offset[i + 1]; ++q) {
+      ASSERT_EQ(c.list.topo.i[q], i) << "pair " << q;
+      const std::uint32_t j = c.list.topo.j[q];
+      const double dx = c.p.x[i] - c.p.x[j] + c.list.topo.shift_x[c.list.topo.image[q]];
+      const double dy = c.p.y[i] - c.p.y[j] + c.list.topo.shift_y[c.list.topo.image[q]];
       const double dz = c.p.z[i] - c.p.z[j];
       const double cut = c.p.radius[i] + c.p.radius[j] + skin;
       ASSERT_LT(dx * dx + dy * dy + dz * dz, cut * cut) << "pair " << q;
@@ -248,9 +253,9 @@ TEST(PairList, HoldsExactlyThePairsWithinTheSkinWhateverTheThreads) {
     again.build(c.box, grid, cells, c.p.x.data(), c.p.y.data(), c.p.z.data(), c.p.radius.data(),
                 c.p.size(), skin);
     omp_set_num_threads(before);
-    EXPECT_EQ(again.offset, c.list.offset);
-    EXPECT_EQ(again.j, c.list.j);
-    EXPECT_EQ(again.image, c.list.image);
+    EXPECT_EQ(again.topo.offset, c.list.topo.offset);
+    EXPECT_EQ(again.topo.j, c.list.topo.j);
+    EXPECT_EQ(again.topo.image, c.list.topo.image);
   }
 }
 
@@ -261,7 +266,7 @@ TEST(PairList, HoldsExactlyThePairsWithinTheSkinWhateverTheThreads) {
 TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
   Cloud c(false, false);
   for (std::size_t q = 0; q < c.list.size(); q += 3)
-    c.list.hx[q] = c.list.hy[q] = c.list.hz[q] = 0.0;
+    c.list.contacts.hx[q] = c.list.contacts.hy[q] = c.list.contacts.hz[q] = 0.0;
   const std::vector<HistoryEntry> by_id = save_history(c.list, c.p.id.data());
   const RowSprings by_row = save_row_springs(c.list);
   ASSERT_EQ(by_row.row.size(), by_id.size());
@@ -294,13 +299,14 @@ TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
   std::sort(saved_as.begin(), saved_as.end());
   std::size_t carried = 0, flipped = 0;
   for (std::size_t q = 0; q < ids.size(); ++q) {
-    ASSERT_EQ(rows.hx[q], ids.hx[q]) << "pair " << q;
-    ASSERT_EQ(rows.hy[q], ids.hy[q]) << "pair " << q;
-    ASSERT_EQ(rows.hz[q], ids.hz[q]) << "pair " << q;
-    if (ids.hx[q] != 0.0) {
+    ASSERT_EQ(rows.contacts.hx[q], ids.contacts.hx[q]) << "pair " << q;
+    ASSERT_EQ(rows.contacts.hy[q], ids.contacts.hy[q]) << "pair " << q;
+    ASSERT_EQ(rows.contacts.hz[q], ids.contacts.hz[q]) << "pair " << q;
+    if (ids.contacts.hx[q] != 0.0) {
       ++carried;
       // Listed the other way round from before: the old row of j was the pair's row.
-      const auto old_i = std::uint64_t(c.p.id[ids.i[q]]), old_j = std::uint64_t(c.p.id[ids.j[q]]);
+      const auto old_i = std::uint64_t(c.p.id[ids.topo.i[q]]),
+                 old_j = std::uint64_t(c.p.id[ids.topo.j[q]]);
       flipped += std::binary_search(saved_as.begin(), saved_as.end(), old_j << 32 | old_i);
     }
   }
@@ -315,8 +321,8 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     if (long_x) {
       // Besides the pairs across the periodic boundary, one pair of the first block reaching
       // far ahead (to a row the pass reaches late): deferred too, its j must be started first.
-      c.list.j[c.list.offset[5]] = std::uint32_t(c.p.size() * 3 / 4);
-      c.list.make_blocks();
+      c.list.topo.j[c.list.topo.offset[5]] = std::uint32_t(c.p.size() * 3 / 4);
+      c.list.reschedule();
     }
     const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                    c.table.count()};
@@ -349,8 +355,9 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       std::atomic<int> clock{0};
       std::vector<int> started_at(p.size(), -1), first_finished_at(p.size(), -1);
       // Thread 0's own segments are the first 1/threads of them.
-      const std::size_t ns = list.segments.size() - 1;
-      const std::uint32_t own_end = list.blocks[list.segments[ns / std::size_t(threads)]];
+      const std::size_t ns = list.schedule.segments.size() - 1;
+      const std::uint32_t own_end =
+          list.schedule.blocks[list.schedule.segments[ns / std::size_t(threads)]];
       std::vector<int> started_by(p.size(), -1);
       std::atomic<bool> taken{false};
       bool held = false, held_early = false;
@@ -362,8 +369,8 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
                          taken = true;
                        // Not at a block holding a deferred pair's j: thread 0 starts those
                        // first, and the others wait for them.
-                       const bool early = std::binary_search(list.deferred_blocks.begin(),
-                                                             list.deferred_blocks.end(),
+                       const bool early = std::binary_search(list.schedule.deferred_blocks.begin(),
+                                                             list.schedule.deferred_blocks.end(),
                                                              std::uint32_t(block));
                        if (slow_early && omp_in_parallel() && me == 0 && !held_early && early) {
                          held_early = true;
@@ -396,17 +403,17 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       // A pair is computed between its row's start and first finish: the other grain's rows
       // were started before that finish (for a deferred pair's j, by thread 0 first).
       for (std::size_t q = 0; q < list.size(); ++q)
-        ASSERT_LT(started_at[list.j[q]], first_finished_at[list.i[q]])
-            << "pair " << q << ": row " << list.j[q] << " started after row " << list.i[q]
+        ASSERT_LT(started_at[list.topo.j[q]], first_finished_at[list.topo.i[q]])
+            << "pair " << q << ": row " << list.topo.j[q] << " started after row " << list.topo.i[q]
             << " was finished";
-      const auto &b = list.blocks;
+      const auto &b = list.schedule.blocks;
       std::vector<int> expected(p.size(), 1);
-      for (std::uint32_t q : list.deferred) {
-        const std::size_t k = std::size_t(std::upper_bound(b.begin(), b.end(), list.j[q]) -
-                                          b.begin()) - 1;
+      for (std::uint32_t q : list.schedule.deferred) {
+        const std::size_t k =
+            std::size_t(std::upper_bound(b.begin(), b.end(), list.topo.j[q]) - b.begin()) - 1;
         std::fill(expected.begin() + b[k], expected.begin() + b[k + 1], 2);
       }
-      EXPECT_EQ(list.deferred.empty(), !long_x);
+      EXPECT_EQ(list.schedule.deferred.empty(), !long_x);
       if (long_x)
         ASSERT_GE(ns, 6u) << "enough segments for the others to take some of thread 0's";
       if (slow_first && long_x)
@@ -429,9 +436,10 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       for (auto &a : f)
         a.assign(p.size(), 0.0);
       for (std::size_t q = 0; q < list.size(); ++q) {
-        const std::uint32_t i = list.i[q], j = list.j[q];
-        const double pf[3] = {list.fx[q], list.fy[q], list.fz[q]};
-        const double pc[3] = {list.cx[q], list.cy[q], list.cz[q]};
+        const std::uint32_t i = list.topo.i[q], j = list.topo.j[q];
+        const double pf[3] = {list.contacts.fx[q], list.contacts.fy[q], list.contacts.fz[q]};
+        const double pc[3] = {list.contacts.nft_x[q], list.contacts.nft_y[q],
+                              list.contacts.nft_z[q]};
         for (int a = 0; a < 3; ++a) {
           f[a][i] += pf[a];
           f[a][j] -= pf[a];

@@ -41,6 +41,18 @@ template <class R, class F> void for_each_field_pair(R &a, const R &b, F &&f) {
              Fields<R>::all);
 }
 
+// v resized to n for overwriting (its contents are not kept). Grown with 1/8 headroom, so that
+// an array a little longer than the last one does not reallocate at every rebuild (each
+// reallocation leaves the old array's pages to the allocator, which seldom returns them).
+template <class V> void resize_for_overwrite(V &v, std::size_t n) {
+  if (n > v.capacity()) {
+    V fresh;
+    fresh.reserve(n + n / 8);
+    v.swap(fresh);
+  }
+  v.resize(n);
+}
+
 // Every array resized to n; new entries are zero.
 template <class R> void resize_fields(R &r, std::size_t n) {
   for_each_field(r, [n](const FieldInfo &, auto &v) { v.resize(n); });

@@ -72,12 +72,15 @@ template <class Coef>
   const double *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
   const double *rad = p.radius.data();
-  const std::uint32_t *il = list.i.data(), *jl = list.j.data();
-  const std::uint8_t *img = list.image.data();
-  double *hx = list.hx.data(), *hy = list.hy.data(), *hz = list.hz.data();
-  double *fx = list.fx.data(), *fy = list.fy.data(), *fz = list.fz.data();
-  double *cx = list.cx.data(), *cy = list.cy.data(), *cz = list.cz.data();
-  const double *shx = list.shift_x, *shy = list.shift_y;
+  const std::uint32_t *il = list.topo.i.data(), *jl = list.topo.j.data();
+  const std::uint8_t *img = list.topo.image.data();
+  double *hx = list.contacts.hx.data(), *hy = list.contacts.hy.data(),
+         *hz = list.contacts.hz.data();
+  double *fx = list.contacts.fx.data(), *fy = list.contacts.fy.data(),
+         *fz = list.contacts.fz.data();
+  double *cx = list.contacts.nft_x.data(), *cy = list.contacts.nft_y.data(),
+         *cz = list.contacts.nft_z.data();
+  const double *shx = list.topo.shift_x, *shy = list.topo.shift_y;
   std::int64_t contacts = 0;
 #pragma omp simd reduction(+ : contacts)
   for (std::size_t q = q0; q < q1; ++q) {

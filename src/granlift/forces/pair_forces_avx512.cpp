@@ -106,15 +106,19 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
   const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
   const double *rad = p.radius.data();
   const std::uint32_t n = std::uint32_t(p.size());
-  const std::uint32_t *il = list.i.data(), *jl = list.j.data();
-  const std::uint8_t *img = list.image.data();
-  double *hx = list.hx.data(), *hy = list.hy.data(), *hz = list.hz.data();
-  double *fx = list.fx.data(), *fy = list.fy.data(), *fz = list.fz.data();
-  double *cx = list.cx.data(), *cy = list.cy.data(), *cz = list.cz.data();
+  const std::uint32_t *il = list.topo.i.data(), *jl = list.topo.j.data();
+  const std::uint8_t *img = list.topo.image.data();
+  double *hx = list.contacts.hx.data(), *hy = list.contacts.hy.data(),
+         *hz = list.contacts.hz.data();
+  double *fx = list.contacts.fx.data(), *fy = list.contacts.fy.data(),
+         *fz = list.contacts.fz.data();
+  double *cx = list.contacts.nft_x.data(), *cy = list.contacts.nft_y.data(),
+         *cz = list.contacts.nft_z.data();
   // The nine periodic shifts as a 16-entry permutation table.
-  const __m512d shx_lo = _mm512_loadu_pd(list.shift_x), shy_lo = _mm512_loadu_pd(list.shift_y);
-  const __m512d shx_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.shift_x[8]);
-  const __m512d shy_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.shift_y[8]);
+  const __m512d shx_lo = _mm512_loadu_pd(list.topo.shift_x),
+                shy_lo = _mm512_loadu_pd(list.topo.shift_y);
+  const __m512d shx_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.topo.shift_x[8]);
+  const __m512d shy_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.topo.shift_y[8]);
   const __m512d vdt = _mm512_set1_pd(dt), zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
   const std::size_t last = list.size() - 1;
   std::int64_t contacts = 0;
@@ -241,13 +245,13 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
                                                     PairList &list, std::size_t q0, std::size_t q1,
                                                     std::uint32_t lo, std::uint32_t hi,
                                                     const GrainLoad *rec) {
-  const std::uint32_t *jl = list.j.data();
+  const std::uint32_t *jl = list.topo.j.data();
   const __m512d minus = _mm512_set1_pd(-1.0);
   constexpr __mmask8 kTorque = 0x38; // lanes 3..5
   std::size_t q = q0;
   while (q < q1) {
-    const std::uint32_t i = list.i[q];
-    const std::size_t row_end = std::min<std::size_t>(q1, list.offset[i + 1]);
+    const std::uint32_t i = list.topo.i[q];
+    const std::size_t row_end = std::min<std::size_t>(q1, list.topo.offset[i + 1]);
     __m512d sum = _mm512_setzero_pd();
     for (; q < row_end; ++q) {
       const std::uint32_t j = jl[q];
@@ -256,8 +260,9 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
       if (j - lo >= hi - lo) {
         // A deferred pair: the list keeps its force for add_deferred_pairs.
         const GrainLoad &g = rec[q - q0];
-        list.fx[q] = g.f[0], list.fy[q] = g.f[1], list.fz[q] = g.f[2];
-        list.cx[q] = g.t[0], list.cy[q] = g.t[1], list.cz[q] = g.t[2];
+        list.contacts.fx[q] = g.f[0], list.contacts.fy[q] = g.f[1], list.contacts.fz[q] = g.f[2];
+        list.contacts.nft_x[q] = g.t[0], list.contacts.nft_y[q] = g.t[1],
+        list.contacts.nft_z[q] = g.t[2];
         continue;
       }
       // f_j - f and t_j + (-r_j) c: r times (-1, -1, -1, -r_j, -r_j, -r_j, -1, -1).
@@ -282,8 +287,9 @@ std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef 
   }
   touching += compute_pair_forces(p, list, c, dt, q8, q1);
   for (std::size_t q = q8; q < q1; ++q)
-    rec[q - q0] = {
-        {list.fx[q], list.fy[q], list.fz[q]}, {list.cx[q], list.cy[q], list.cz[q]}, {0.0, 0.0}};
+    rec[q - q0] = {{list.contacts.fx[q], list.contacts.fy[q], list.contacts.fz[q]},
+                   {list.contacts.nft_x[q], list.contacts.nft_y[q], list.contacts.nft_z[q]},
+                   {0.0, 0.0}};
   return touching;
 }
 

@@ -19,14 +19,14 @@ inline constexpr std::size_t kPairPiece = 256;
 // Pair q's force and torque on its grain j: f_j -= f, t_j += (-r_j) (n x Ft).
 [[gnu::always_inline]] inline void add_to_j(GrainLoad *load, const double *rad,
                                             const PairList &list, std::size_t q) {
-  GrainLoad &lj = load[list.j[q]];
-  const double mrj = -rad[list.j[q]];
-  lj.f[0] -= list.fx[q];
-  lj.f[1] -= list.fy[q];
-  lj.f[2] -= list.fz[q];
-  lj.t[0] += mrj * list.cx[q];
-  lj.t[1] += mrj * list.cy[q];
-  lj.t[2] += mrj * list.cz[q];
+  GrainLoad &lj = load[list.topo.j[q]];
+  const double mrj = -rad[list.topo.j[q]];
+  lj.f[0] -= list.contacts.fx[q];
+  lj.f[1] -= list.contacts.fy[q];
+  lj.f[2] -= list.contacts.fz[q];
+  lj.t[0] += mrj * list.contacts.nft_x[q];
+  lj.t[1] += mrj * list.contacts.nft_y[q];
+  lj.t[2] += mrj * list.contacts.nft_z[q];
 }
 
 // Add the per-pair forces of pairs [q0, q1) to both grains' loads: f_i += f, f_j -= f, and
@@ -39,13 +39,15 @@ inline constexpr std::size_t kPairPiece = 256;
                                                    const PairList &list, std::size_t q0,
                                                    std::size_t q1, std::uint32_t lo,
                                                    std::uint32_t hi) {
-  const double *pfx = list.fx.data(), *pfy = list.fy.data(), *pfz = list.fz.data();
-  const double *pcx = list.cx.data(), *pcy = list.cy.data(), *pcz = list.cz.data();
-  const std::uint32_t *jl = list.j.data();
+  const double *pfx = list.contacts.fx.data(), *pfy = list.contacts.fy.data(),
+               *pfz = list.contacts.fz.data();
+  const double *pcx = list.contacts.nft_x.data(), *pcy = list.contacts.nft_y.data(),
+               *pcz = list.contacts.nft_z.data();
+  const std::uint32_t *jl = list.topo.j.data();
   std::size_t q = q0;
   while (q < q1) {
-    const std::uint32_t i = list.i[q];
-    const std::size_t row_end = std::min<std::size_t>(q1, list.offset[i + 1]);
+    const std::uint32_t i = list.topo.i[q];
+    const std::size_t row_end = std::min<std::size_t>(q1, list.topo.offset[i + 1]);
     double f[3] = {0, 0, 0}, c[3] = {0, 0, 0};
     for (; q < row_end; ++q) {
       f[0] += pfx[q];
@@ -68,7 +70,7 @@ inline constexpr std::size_t kPairPiece = 256;
 
 // The j side of the deferred pairs, in list order, from the forces the pass left in the list.
 inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairList &list) {
-  for (const std::uint32_t q : list.deferred)
+  for (const std::uint32_t q : list.schedule.deferred)
     add_to_j(load, rad, list, q);
 }
 
@@ -94,41 +96,42 @@ template <class Piece>
 [[gnu::always_inline]] inline std::int64_t
 blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load,
                   const BlockHooks &hooks, Piece &&piece) {
-  const std::size_t nb = list.blocks.empty() ? 0 : list.blocks.size() - 1;
-  const std::size_t ns = list.segments.empty() ? 0 : list.segments.size() - 1;
+  const std::size_t nb = list.schedule.blocks.empty() ? 0 : list.schedule.blocks.size() - 1;
+  const std::size_t ns = list.schedule.segments.empty() ? 0 : list.schedule.segments.size() - 1;
   load.resize(p.size());
   // The blocks holding a deferred pair's j are read by a block of another segment (across the
   // periodic boundary of the slowest axis, or any pair reaching out of its window) at no fixed
   // time: thread 0 starts them first thing in the threads, the others are started when the
-  // pass reaches them. A block that reads their rows (list.reads_deferred_j) waits until
+  // pass reaches them. A block that reads their rows (list.schedule.reads_deferred_j) waits until
   // they are.
   const auto early = [&](std::size_t b) {
-    return std::binary_search(list.deferred_blocks.begin(), list.deferred_blocks.end(),
-                              std::uint32_t(b));
+    return std::binary_search(list.schedule.deferred_blocks.begin(),
+                              list.schedule.deferred_blocks.end(), std::uint32_t(b));
   };
-  std::atomic<bool> early_started{list.deferred_blocks.empty()};
+  std::atomic<bool> early_started{list.schedule.deferred_blocks.empty()};
   const auto run_block = [&](std::size_t k) {
     std::int64_t touching = 0;
-    if (list.reads_deferred_j[k])
+    if (list.schedule.reads_deferred_j[k])
       while (!early_started.load(std::memory_order_acquire))
         std::this_thread::yield();
-    const std::size_t end = list.offset[list.blocks[k + 1]];
-    const std::uint32_t lo = list.blocks[k], hi = list.blocks[std::min(k + 2, nb)];
-    for (std::size_t q0 = list.offset[list.blocks[k]]; q0 < end; q0 += kPairPiece)
+    const std::size_t end = list.topo.offset[list.schedule.blocks[k + 1]];
+    const std::uint32_t lo = list.schedule.blocks[k],
+                        hi = list.schedule.blocks[std::min(k + 2, nb)];
+    for (std::size_t q0 = list.topo.offset[list.schedule.blocks[k]]; q0 < end; q0 += kPairPiece)
       touching += piece(q0, std::min(end, q0 + kPairPiece), lo, hi);
     return touching;
   };
   const auto start_block = [&](std::size_t b) {
     if (!early(b))
-      hooks.start(list.blocks[b], list.blocks[b + 1], b);
+      hooks.start(list.schedule.blocks[b], list.schedule.blocks[b + 1], b);
   };
   const auto finish_block = [&](std::size_t b) {
     if (hooks.finish)
-      hooks.finish(list.blocks[b], list.blocks[b + 1], b);
+      hooks.finish(list.schedule.blocks[b], list.schedule.blocks[b + 1], b);
   };
   // Segment s's last block, once the next segment's first block has run.
   const auto run_last = [&](std::size_t s) -> std::int64_t {
-    const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
+    const std::size_t k0 = list.schedule.segments[s], k1 = list.schedule.segments[s + 1];
     if (k0 == k1)
       return 0;
     const std::int64_t touching = run_block(k1 - 1);
@@ -170,9 +173,9 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
 #pragma omp parallel num_threads(int(nt)) reduction(+ : contacts)
   {
     const std::size_t t = std::size_t(omp_get_thread_num());
-    if (t == 0 && !list.deferred_blocks.empty()) {
-      for (const std::uint32_t b : list.deferred_blocks)
-        hooks.start(list.blocks[b], list.blocks[b + 1], b);
+    if (t == 0 && !list.schedule.deferred_blocks.empty()) {
+      for (const std::uint32_t b : list.schedule.deferred_blocks)
+        hooks.start(list.schedule.blocks[b], list.schedule.blocks[b + 1], b);
       early_started.store(true, std::memory_order_release);
     }
     // The segment whose last block waits for the next segment's first block (ns: none).
@@ -190,7 +193,7 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
     // any wait (the earlier pending block waits until then): no thread ever waits while a
     // segment it has taken has not run its first block, so the waits cannot close a cycle.
     const auto run_segment = [&](std::size_t s) {
-      const std::size_t k0 = list.segments[s], k1 = list.segments[s + 1];
+      const std::size_t k0 = list.schedule.segments[s], k1 = list.schedule.segments[s + 1];
       if (k0 < k1)
         start_block(k0);
       for (std::size_t k = k0; k + 1 < k1; ++k) {
@@ -229,7 +232,7 @@ blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &lo
   }
   add_deferred_pairs(load.data(), p.radius.data(), list);
   // The blocks holding a deferred pair's j are finished again, now with everything in.
-  for (const std::uint32_t b : list.deferred_blocks)
+  for (const std::uint32_t b : list.schedule.deferred_blocks)
     finish_block(b);
   return contacts;
 }

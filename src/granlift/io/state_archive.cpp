@@ -6,11 +6,9 @@ namespace granlift {
 
 namespace {
 
-template <class L, class Visit> void for_each_pair_array(L &l, Visit &&visit) {
-  visit("offset", l.offset), visit("i", l.i), visit("j", l.j), visit("image", l.image);
-  visit("hx", l.hx), visit("hy", l.hy), visit("hz", l.hz);
-  visit("fx", l.fx), visit("fy", l.fy), visit("fz", l.fz);
-  visit("cx", l.cx), visit("cy", l.cy), visit("cz", l.cz);
+// The pair list's topology (its contact state has a field table).
+template <class T, class Visit> void for_each_topology_array(T &t, Visit &&visit) {
+  visit("offset", t.offset), visit("i", t.i), visit("j", t.j), visit("image", t.image);
 }
 
 template <class T> std::vector<T> get_as(const Archive &a, const std::string &name);
@@ -88,10 +86,12 @@ void put_state(Archive &a, const std::string &prefix, const SimulationState &s) 
   }
   a.put(prefix + "body_force", force);
   a.put(prefix + "body_contacts", contacts);
-  for_each_pair_array(s.pairs,
-                      [&](const char *name, const auto &v) { a.put(prefix + "pairs." + name, v); });
-  a.put(prefix + "pairs.shift_x", std::vector<double>(s.pairs.shift_x, s.pairs.shift_x + 9));
-  a.put(prefix + "pairs.shift_y", std::vector<double>(s.pairs.shift_y, s.pairs.shift_y + 9));
+  const PairTopology &topo = s.pairs.topo;
+  for_each_topology_array(
+      topo, [&](const char *name, const auto &v) { a.put(prefix + "pairs." + name, v); });
+  a.put(prefix + "pairs.shift_x", std::vector<double>(topo.shift_x, topo.shift_x + 9));
+  a.put(prefix + "pairs.shift_y", std::vector<double>(topo.shift_y, topo.shift_y + 9));
+  put_fields(a, prefix + "pairs.", s.pairs.contacts);
   a.put(prefix + "ref_x", s.ref_x), a.put(prefix + "ref_y", s.ref_y);
   a.put(prefix + "ref_z", s.ref_z);
 }
@@ -145,14 +145,16 @@ SimulationState get_state(const Archive &a, const std::string &prefix) {
       s.body_forces.force[k][c] = force[3 * k + c];
     s.body_forces.contacts[k] = contacts[k];
   }
-  for_each_pair_array(s.pairs, [&](const char *name, auto &v) {
+  PairTopology &topo = s.pairs.topo;
+  for_each_topology_array(topo, [&](const char *name, auto &v) {
     using T = typename std::decay_t<decltype(v)>::value_type;
     v = get_as<T>(a, prefix + "pairs." + name);
   });
   const auto sx = get_fixed(a, prefix + "pairs.shift_x", 9);
   const auto sy = get_fixed(a, prefix + "pairs.shift_y", 9);
   for (int k = 0; k < 9; ++k)
-    s.pairs.shift_x[k] = sx[k], s.pairs.shift_y[k] = sy[k];
+    topo.shift_x[k] = sx[k], topo.shift_y[k] = sy[k];
+  get_fields(a, prefix + "pairs.", s.pairs.contacts, "pair");
   s.ref_x = a.doubles(prefix + "ref_x"), s.ref_y = a.doubles(prefix + "ref_y");
   s.ref_z = a.doubles(prefix + "ref_z");
   return s;

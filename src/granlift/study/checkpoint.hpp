@@ -24,7 +24,7 @@
 namespace granlift::study {
 
 inline constexpr const char *kCheckpointFormat = "granlift-study-checkpoint";
-inline constexpr std::uint64_t kCheckpointVersion = 2;  // 2: no reverse pair index
+inline constexpr std::uint64_t kCheckpointVersion = 3; // 3: pairs.nft_x.. (were pairs.cx..)
 
 struct ForceRow {
   std::int64_t step;

@@ -1,0 +1,39 @@
+#pragma once
+// Carrying the tangential springs of a pair list across a rebuild. The step's own rebuilds keep
+// the same grains and only reorder them: RowSprings carries the springs by rows. A change of
+// the particle set (grains added, removed or edited) carries them by global ids: HistoryEntry.
+// A checkpoint stores the list itself.
+#include <cstdint>
+#include <vector>
+
+#include "granlift/neighbor/pair_list.hpp"
+
+namespace granlift {
+
+// Contact history keyed by global ids, independent of array order: (min id, max id) -> the
+// spring of the min-id grain relative to the max-id grain.
+struct HistoryEntry {
+  std::uint64_t key;
+  double sx, sy, sz;
+};
+
+std::uint64_t pair_key(std::int64_t a, std::int64_t b);
+// Non-zero springs of `list`, sorted by key.
+std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t *id);
+// Set each pair's spring from `saved` (sorted by key); pairs not found keep zero.
+void restore_history(PairList &list, const std::int64_t *id,
+                     const std::vector<HistoryEntry> &saved);
+
+// The non-zero springs of a list by rows, for a rebuild that keeps the same grains and only
+// reorders them: restoring them needs no search by id keys, only a scan of each grain's few
+// springs, and gives the same springs as save/restore_history.
+struct RowSprings {
+  std::vector<std::uint32_t> row, partner; // the pair's rows in the old order
+  std::vector<double> sx, sy, sz;          // spring of row relative to partner
+};
+RowSprings save_row_springs(const PairList &list);
+// Set each pair's spring from `saved`, whose old row r is now row new_row[r]; pairs not found
+// keep zero.
+void restore_row_springs(PairList &list, const RowSprings &saved, const std::uint32_t *new_row);
+
+} // namespace granlift
