@@ -85,7 +85,7 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   refresh_particle_kinds();
 }
 
-void Simulation::settle() const {
+void Simulation::finish_kick() const {
   if (!kick_pending_)
     return;
   publish_loads(p_, scratch_.load);
@@ -94,7 +94,7 @@ void Simulation::settle() const {
 }
 
 SimulationState Simulation::state() const {
-  settle();
+  finish_kick();
   SimulationState s;
   s.step = step_;
   s.rebuilds = rebuilds_;
@@ -219,7 +219,7 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
       const bool timed = omp_get_thread_num() == 0;
       const double t0 = timed ? omp_get_wtime() : 0.0;
       // The last step's closing half-kick with this one's opening half, or, if someone looked
-      // at the state in between (settle: the closing kick is done), the opening half alone.
+      // at the state in between (finish_kick: the closing kick is done), the opening half alone.
       const double *rx = measure ? ref_x_.data() : nullptr;
       if (drift)
         block_drift_[block] =
@@ -266,13 +266,13 @@ void Simulation::step() {
   // The list holds every pair closer than r_i + r_j + skin at its build: valid while no grain
   // has moved more than skin/2. This step drifts each grain by dt |v| with v = v_last + dt a
   // (the pending closing half-kick and the opening one; an imposed velocity is the one of the
-  // last drift, since groups() settles before any change), so the largest displacement grows by
-  // at most dt (|v_last| + dt |a|) at the fastest and most accelerated grains: `grow`, added to
-  // moved_bound_ (with room for rounding). Where that bound leaves the list valid, the pair pass
-  // kicks and drifts each block of grains just before its pairs reach them (one pass over the
-  // grains instead of two); otherwise (the first step, a step after a change of the grains,
+  // last drift, since groups() finishes the kick before any change), so the largest displacement
+  // grows by at most dt (|v_last| + dt |a|) at the fastest and most accelerated grains: `grow`,
+  // added to moved_bound_ (with room for rounding). Where that bound leaves the list valid, the
+  // pair pass kicks and drifts each block of grains just before its pairs reach them (one pass over
+  // the grains instead of two); otherwise (the first step, a step after a change of the grains,
   // groups or bodies, the step before a rebuild) the whole drift comes first, then the exact
-  // test. A look at the state in between (settle) keeps the bound: the next step's drift then
+  // test. A look at the state in between (finish_kick) keeps the bound: the next step's drift then
   // does the opening half-kick alone.
   // A drifting step measures the exact displacements only every measure_every_ steps and
   // whenever the bound might not let the next step drift (reading the reference positions is a
@@ -312,7 +312,7 @@ void Simulation::step() {
     unmeasured_ = 0;
     compute_forces(true);
   }
-  kick_pending_ = true;  // the closing half-kick: settle() or the next step
+  kick_pending_ = true; // the closing half-kick: finish_kick() or the next step
   fusable_ = true;
   ++step_;
 }
@@ -402,7 +402,7 @@ template <class F> double block_sum(std::size_t n, F &&term) {
 } // namespace
 
 StateReport Simulation::inspect(double max_overlap_fraction) const {
-  settle();
+  finish_kick();
   StateReport r;
   r.step = step_;
   const std::size_t n = p_.size();
@@ -482,7 +482,7 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
 }
 
 double Simulation::kinetic_energy() const {
-  settle();
+  finish_kick();
   return block_sum(p_.size(), [&](std::size_t i) {
     return 0.5 * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) /
            p_.inv_mass[i];
@@ -490,7 +490,7 @@ double Simulation::kinetic_energy() const {
 }
 
 double Simulation::rotational_energy() const {
-  settle();
+  finish_kick();
   return block_sum(p_.size(), [&](std::size_t i) {
     return 0.5 * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]) /
            p_.inv_inertia[i];

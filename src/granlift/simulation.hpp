@@ -86,14 +86,14 @@ public:
 
   // The state at the end of the last step. A step leaves its closing half-kick pending (the
   // next step does it in the same pass as its opening one); every accessor of the state does
-  // it first (settle), so what they return is the full-step state, and the trajectory is the
+  // it first (finish_kick), so what they return is the full-step state, and the trajectory is the
   // same whenever that happens.
   const Particles &particles() const {
-    settle();
+    finish_kick();
     return p_;
   }
-  std::size_t particle_count() const { return p_.size(); }  // without settling
-  // The grains' positions and radii, without settling (the pending half-kick changes only
+  std::size_t particle_count() const { return p_.size(); } // without finishing the kick
+  // The grains' positions and radii, without finishing the kick (the pending half-kick changes only
   // velocities and forces): for samplers that need no more, so that their looks cost nothing.
   struct Positions {
     const std::vector<double> &x, &y, &z, &radius;
@@ -101,7 +101,7 @@ public:
   Positions positions() const { return {p_.x, p_.y, p_.z, p_.radius}; }
   const SimulationSetup &setup() const { return setup_; }
   // Groups may be changed between steps (switch gravity off, set the drive velocity). Call it
-  // anew for each change: a reference kept across steps bypasses the settling, and both the
+  // anew for each change: a reference kept across steps bypasses finish_kick, and both the
   // pending half-kick and step()'s bound on the drift (imposed velocities unchanged since the
   // last drift) assume the groups of their step.
   std::vector<Group> &groups() {
@@ -240,15 +240,15 @@ private:
 
   SimulationSetup setup_;
   // The closing half-kick of the last step, if not done yet (see particles()).
-  void settle() const;
-  // Before a change of the grains, groups or bodies: settle, and let the next step not trust
+  void finish_kick() const;
+  // Before a change of the grains, groups or bodies: finish_kick, and let the next step not trust
   // the last drift's bound (step()).
   void before_change() {
-    settle();
+    finish_kick();
     fusable_ = false;
   }
 
-  mutable Particles p_;  // mutable: settle() completes a pending kick in const accessors
+  mutable Particles p_; // mutable: finish_kick() completes a pending kick in const accessors
   mutable bool kick_pending_ = false;
   // Whether the last step's drift and forces bound the next drift (step()): false before the
   // first step and after any change of the grains, groups or bodies; a look keeps it.

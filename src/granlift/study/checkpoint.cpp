@@ -39,6 +39,15 @@ std::string results_toml(const StudyConfig &cfg) {
   return to_toml(c);
 }
 
+// An enum stored as its integer, checked to lie in [0, last].
+template <class E> E enum_from_json(const json &j, E last, const char *what) {
+  const int v = j.get<int>();
+  if (v < 0 || v > int(last))
+    throw std::runtime_error(
+        fmt::format("the run's {} {} is not one this granlift knows", what, v));
+  return E(v);
+}
+
 std::string first_difference(const std::string &a, const std::string &b) {
   std::istringstream sa(a), sb(b);
   std::string la, lb;
@@ -66,9 +75,11 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
   rng << bed.rng;
   const PackingInfo &info = bed.info;
   json j = {
-      {"phase", run.phase},
+      {"phase", int(run.phase)},
       {"prepare",
-       {{"stage", run.prepare.stage}, {"pour", run.prepare.pour}, {"settle", run.prepare.settle}}},
+       {{"stage", int(run.prepare.stage)},
+        {"pour", run.prepare.pour},
+        {"settle", run.prepare.settle}}},
       {"settle_no_gravity", run.settle_no_gravity},
       {"settled", run.settled},
       {"measure", run.measure},
@@ -134,8 +145,8 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
                 "); resume with the config of the run, or start a new run in another folder");
     const json j = json::parse(a.text("run"));
     RunState &r = c.run;
-    r.phase = j.at("phase");
-    r.prepare.stage = j.at("prepare").at("stage");
+    r.phase = enum_from_json(j.at("phase"), RunPhase::results, "phase");
+    r.prepare.stage = enum_from_json(j.at("prepare").at("stage"), PrepareStage::done, "stage");
     r.prepare.pour = j.at("prepare").at("pour").get<PourState>();
     r.prepare.settle = j.at("prepare").at("settle").get<SettleState>();
     r.settle_no_gravity = j.at("settle_no_gravity").get<SettleState>();

@@ -32,10 +32,17 @@ struct ForceRow {
   std::int64_t contacts;
 };
 
-// Where the run is, besides the bed: phase 0 prepares the bed (PrepareState), 1 settles it
-// without bulk gravity (lid_no_gravity), 2 drives, 3 writes the results.
+// The phases of a study run, in order.
+enum class RunPhase : int {
+  prepare,           // the bed (PrepareState)
+  settle_no_gravity, // lid_no_gravity: settle again without bulk gravity
+  drive,             // the drive and its measurements
+  results,           // the statistics and the output files
+};
+
+// Where the run is, besides the bed.
 struct RunState {
-  int phase = 0;
+  RunPhase phase = RunPhase::prepare;
   PrepareState prepare;
   SettleState settle_no_gravity;
   bool settled = true;

@@ -514,17 +514,15 @@ BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeomet
 
 void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeometry &geo,
                  StudyLog &log, PrepareState &st, const std::function<void(Bed &)> &on_new_bed) {
-  // Stages: 0 make the bottom (or load the packing), 1 pour to the axis, 2 insert the
-  // cylinder, 3 pour to h, 4 lid, 5 settle; 6 is done. A loaded packing skips 1-3.
   const bool from_packing = !cfg.study.packing_file.empty();
-  const auto next = [&](int stage) {
+  const auto next = [&](PrepareStage stage) {
     st.stage = stage;
     st.pour = PourState{};
     st.settle = SettleState{};
   };
-  while (st.stage < 6) {
+  while (st.stage != PrepareStage::done) {
     switch (st.stage) {
-    case 0:
+    case PrepareStage::bottom:
       if (from_packing) {
         bed.emplace(load_packing(cfg, geo, log));
       } else {
@@ -534,32 +532,32 @@ void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeo
       }
       if (on_new_bed)
         on_new_bed(*bed);
-      next(from_packing ? 4 : 1);
+      next(from_packing ? PrepareStage::lid : PrepareStage::pour_to_axis);
       break;
-    case 1:
+    case PrepareStage::pour_to_axis:
       pour_to(*bed, cfg, geo, geo.cz, log, "pour to the axis", st.pour);
-      next(2);
+      next(PrepareStage::insert_cylinder);
       break;
-    case 2:
+    case PrepareStage::insert_cylinder:
       insert_cylinder(*bed, geo, log);
-      next(3);
+      next(PrepareStage::pour_to_h);
       break;
-    case 3:
+    case PrepareStage::pour_to_h:
       pour_to(*bed, cfg, geo, geo.target_surface, log, "pour to h", st.pour);
-      next(4);
+      next(PrepareStage::lid);
       break;
-    case 4:
+    case PrepareStage::lid:
       if (has_lid(cfg.study.mode) && !bed->info.has_lid()) {
         place_lid(*bed, cfg, geo, log);
         bed->exact_packing = false;
       }
-      next(5);
+      next(PrepareStage::settle);
       break;
-    case 5: {
+    case PrepareStage::settle: {
       if (bed->exact_packing) {
         log.print("settle: not needed (the packing is the settled state itself)");
         bed->settled = true;
-        next(6);
+        next(PrepareStage::done);
         break;
       }
       const char *label = from_packing ? "settle (loaded packing)" : "settle";
@@ -569,11 +567,11 @@ void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeo
         log.print("packing: surface {:.2f} d, h = {:.3f} D (target {:.3f}), phi_bulk = {:.4f}",
                   m.surface / geo.d, m.h / geo.D, cfg.study.depth_over_D, m.phi_bulk);
       }
-      next(6);
+      next(PrepareStage::done);
       break;
     }
-    default:
-      throw std::logic_error("prepare_bed: unknown stage");
+    case PrepareStage::done:
+      break;
     }
   }
 }

@@ -161,8 +161,20 @@ BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeomet
 // Steps 1-4 (up to, not including, the bulk-gravity switch of lid_no_gravity), from scratch
 // or from study.packing_file (adding a lid if the mode needs one the packing lacks), as a
 // sequence of stages that a checkpoint can stop between or inside (pouring, settling).
+// The stages of prepare_bed, in order. A loaded packing goes from bottom (where it is loaded)
+// to lid.
+enum class PrepareStage : int {
+  bottom,          // the fixed bottom monolayer, or the packing file
+  pour_to_axis,    // pour up to the cylinder's axis
+  insert_cylinder, // remove the grains in its place, add it
+  pour_to_h,       // pour up to the bed's surface
+  lid,             // place the lid (lid modes)
+  settle,          // let the bed come to rest
+  done,
+};
+
 struct PrepareState {
-  int stage = 0; // next stage to run (see prepare_bed)
+  PrepareStage stage = PrepareStage::bottom; // the next stage to run
   PourState pour;
   SettleState settle;
 };

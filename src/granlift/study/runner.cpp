@@ -221,7 +221,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       fields.emplace(geo.box, fo);
     }
   };
-  if (resumed && run.phase >= 2) {
+  if (resumed && run.phase >= RunPhase::drive) {
     make_accumulators();
     if (angular && resumed->angular)
       angular->restore(*resumed->angular);
@@ -278,7 +278,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
 
   try {
     // Steps 1-4.
-    if (run.phase == 0) {
+    if (run.phase == RunPhase::prepare) {
       prepare_bed(bed_slot, cfg, geo, log, run.prepare, attach);
       Bed &bed = *bed_slot;
       save_packing(out / "packing.csv", bed, cfg, geo);
@@ -289,10 +289,10 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
         switch_off_bulk_gravity(bed.sim);
         log.print("gravity off for the bulk and the bottom, on for the lid");
       }
-      run.phase = 1;
+      run.phase = RunPhase::settle_no_gravity;
     }
     Bed &bed = *bed_slot;
-    if (run.phase == 1) {
+    if (run.phase == RunPhase::settle_no_gravity) {
       if (s.mode == StudyMode::lid_no_gravity)
         run.settled = settle(bed, cfg, s.settle_energy, log, "settle without bulk gravity",
                              run.settle_no_gravity)
@@ -309,7 +309,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       start_drive(bed.sim, s.U0);
       make_accumulators();
       run.particle_steps_drive0 = bed.particle_steps;
-      run.phase = 2;
+      run.phase = RunPhase::drive;
     }
     const BedMeasure &m = run.measure;
     std::vector<ForceRow> &rows = run.rows;
@@ -354,7 +354,7 @@ nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &ou
       if (k < n_drive)
         bed.check_point();
     }
-    run.phase = 3;
+    run.phase = RunPhase::results;
     const double drive_wall = drive_wall_before + seconds_since(t_drive);
     const double drive_pps =
         (bed.particle_steps - run.particle_steps_drive0) / std::max(drive_wall, 1e-9);
