@@ -15,6 +15,7 @@ option(GRANLIFT_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" O
 find_package(OpenMP REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
@@ -39,6 +40,8 @@ target_include_directories(granlift_engine PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(granlift_engine SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(granlift_engine PUBLIC OpenMP::OpenMP_CXX fmt::fmt nlohmann_json::nlohmann_json
                                              tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+# spdlog stays inside the engine (study/log.cpp): its headers and definitions reach no other file.
+target_link_libraries(granlift_engine PRIVATE spdlog::spdlog)
 target_compile_options(granlift_engine PRIVATE -Wall -Wextra)
 # Same floating-point results on every code path (baseline and AVX-512 clones, any thread
 # count): no contraction into FMA; sqrt without errno so the force loop vectorises.

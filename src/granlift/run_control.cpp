@@ -90,8 +90,8 @@ std::optional<std::string> temporary_of(const std::string &name) {
   return std::nullopt;
 }
 
-void remove_temporaries(const fs::path &out, std::initializer_list<const char *> files,
-                        std::initializer_list<const char *> dirs) {
+void remove_temporaries(const fs::path &out, const std::vector<const char *> &files,
+                        const std::vector<const char *> &dirs) {
   std::error_code ec;
   std::vector<fs::path> found;
   const auto scan = [&](const fs::path &dir, bool any) {
@@ -115,8 +115,8 @@ void remove_temporaries(const fs::path &out, std::initializer_list<const char *>
 } // namespace
 
 void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
-                        std::initializer_list<const char *> files,
-                        std::initializer_list<const char *> dirs) {
+                        const std::vector<const char *> &files,
+                        const std::vector<const char *> &dirs) {
   std::error_code ec;
   if (fs::exists(out, ec) && !fs::is_directory(out, ec))
     throw InputError(fmt::format("output folder '{}' is a file", out.string()));

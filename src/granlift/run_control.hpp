@@ -2,12 +2,12 @@
 // What every long run shares (`granlift run`, generic or study): the output folder's rules
 // (a previous run is replaced only with --overwrite, continued only with --resume), SIGINT /
 // SIGTERM turned into a checkpoint and a clean stop, and the errors that end a run.
-#include <filesystem>
 #include <cstdint>
-#include <initializer_list>
+#include <filesystem>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace granlift {
 
@@ -79,7 +79,7 @@ const char *signal_name(int sig);
 // options) unless `overwrite`, which removes them and the temporary files; creates the folder
 // and checks that it is writable. Every refusal is an InputError.
 void prepare_run_folder(const std::filesystem::path &out, bool resume, bool overwrite,
-                        std::initializer_list<const char *> files,
-                        std::initializer_list<const char *> dirs = {});
+                        const std::vector<const char *> &files,
+                        const std::vector<const char *> &dirs = {});
 
 } // namespace granlift

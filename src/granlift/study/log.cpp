@@ -1,30 +1,56 @@
 #include "granlift/study/log.hpp"
 
-#include <cstdio>
-#include <exception>
+#include <spdlog/logger.h>
+#include <spdlog/sinks/basic_file_sink.h>
+#include <spdlog/sinks/stdout_sinks.h>
 
-#include "granlift/io/particle_csv.hpp"
+#include <cstdio>
+#include <stdexcept>
 
 namespace granlift::study {
 
-StudyLog::~StudyLog() {
-  try {
-    flush();
-  } catch (const std::exception &) {
-    // a destructor must not throw; the lines were on stderr anyway
+// `all` writes to stderr and the file, `file_only` to the file (both empty of sinks when there
+// is neither). Lines are written as they are, flushed at once.
+struct StudyLog::Loggers {
+  std::shared_ptr<spdlog::logger> all, file_only;
+};
+
+namespace {
+std::shared_ptr<spdlog::logger> make_logger(std::vector<spdlog::sink_ptr> sinks) {
+  auto logger = std::make_shared<spdlog::logger>("granlift", sinks.begin(), sinks.end());
+  logger->set_pattern("%v");
+  logger->set_level(spdlog::level::info);
+  logger->flush_on(spdlog::level::info);
+  return logger;
+}
+} // namespace
+
+StudyLog::StudyLog(const std::filesystem::path &file, bool echo) : loggers_(new Loggers) {
+  std::vector<spdlog::sink_ptr> all, file_only;
+  if (echo)
+    all.push_back(std::make_shared<spdlog::sinks::stderr_sink_mt>());
+  if (!file.empty()) {
+    try {
+      auto sink = std::make_shared<spdlog::sinks::basic_file_sink_mt>(file.string(), false);
+      all.push_back(sink);
+      file_only.push_back(sink);
+    } catch (const spdlog::spdlog_ex &e) {
+      throw std::runtime_error("cannot open the log " + file.string() + ": " + e.what());
+    }
   }
+  loggers_->all = make_logger(all);
+  loggers_->file_only = make_logger(file_only);
 }
 
-void StudyLog::line(const std::string &text) {
-  if (echo_)
-    std::fprintf(stderr, "%s\n", text.c_str());
-  text_ += text;
-  text_ += '\n';
-}
+StudyLog::~StudyLog() = default;
+
+void StudyLog::line(const std::string &text) { loggers_->all->info(text); }
+
+void StudyLog::record(const std::string &text) { loggers_->file_only->info(text); }
 
 void StudyLog::flush() {
-  if (!file_.empty())
-    write_file_atomic(file_, text_);
+  loggers_->all->flush();
+  std::fflush(stderr);
 }
 
 std::string format_duration(double s) {

@@ -1,9 +1,11 @@
 #pragma once
-// The study's log: every line goes to stderr (when echoing) and to log.txt in the run folder,
-// rewritten atomically at each flush so that a run cut short still leaves its log behind.
+// A run's log (spdlog): every line goes to stderr (when echoing) and is appended to log.txt in
+// the run folder as it is written, so that a run cut short leaves its log behind and a resumed
+// run continues the same file.
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include <fmt/format.h>
@@ -12,9 +14,9 @@ namespace granlift::study {
 
 class StudyLog {
 public:
-  // `file` empty: no log file. `echo`: also print every line on stderr.
-  explicit StudyLog(std::filesystem::path file = {}, bool echo = true)
-      : file_(std::move(file)), echo_(echo) {}
+  // `file` empty: no log file; else lines are appended to it (created if missing). `echo`: also
+  // print every line on stderr.
+  explicit StudyLog(const std::filesystem::path &file = {}, bool echo = true);
   ~StudyLog();
   StudyLog(const StudyLog &) = delete;
   StudyLog &operator=(const StudyLog &) = delete;
@@ -25,14 +27,13 @@ public:
   }
   void warn(const std::string &text) { line("warning: " + text); }
   // Into the log file only (e.g. an error that the caller prints anyway).
-  void record(const std::string &text) { text_ += text + '\n'; }
+  void record(const std::string &text);
+  // Every line is flushed as it is written; this is for the lines of other writers to stderr.
   void flush();
-  const std::string &text() const { return text_; }
 
 private:
-  std::filesystem::path file_;
-  bool echo_;
-  std::string text_;
+  struct Loggers;
+  std::unique_ptr<Loggers> loggers_;
 };
 
 std::string format_duration(double seconds);

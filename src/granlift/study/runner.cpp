@@ -20,6 +20,7 @@
 #include "granlift/measure/angular_stress.hpp"
 #include "granlift/measure/coarse_grain.hpp"
 #include "granlift/run_control.hpp"
+#include "granlift/run_session.hpp"
 #include "granlift/study/checkpoint.hpp"
 #include "granlift/study/protocol.hpp"
 
@@ -159,354 +160,387 @@ void make_figures(StudyLog &log, const StudyConfig &cfg, const fs::path &out,
     log.warn(fmt::format("figures: {} exited with status {}", opt.plot_script.string(), rc));
 }
 
-std::string read_text(const fs::path &p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
+struct SteadyStats {
+  MeanStd drag, lift, force_y, contacts;
+  std::size_t samples = 0;
+};
+SteadyStats steady_stats(const std::vector<ForceRow> &rows, double steady_after_D);
+
+// The study's protocol (physics.md §3) as its phases, each a method, around a RunSession.
+class StudyRun {
+public:
+  StudyRun(const StudyConfig &cfg, const fs::path &out, const StudyRunOptions &opt)
+      : cfg_(cfg), s_(cfg.study), geo_(study_geometry(cfg)), opt_(opt),
+        session_(out, {opt.resume, opt.overwrite, opt.echo}, cfg.checks, cfg.checkpoint,
+                 {"config.resolved.toml", "packing.csv", "packing.json", "packing.h5", "forces.csv",
+                  "summary.json", "stress_angular.csv", "fields.h5", "fields.xdmf", "series.csv",
+                  "final_state.csv", "snapshots.xdmf"},
+                 {"figures", "snapshots"}) {}
+
+  nlohmann::json run() {
+    open();
+    try {
+      if (run_.phase == RunPhase::prepare)
+        prepare();
+      if (run_.phase == RunPhase::settle_no_gravity)
+        settle_without_gravity();
+      if (run_.phase == RunPhase::drive)
+        drive();
+      return results();
+    } catch (const Interrupted &) {
+      throw;
+    } catch (const std::exception &e) {
+      log().record(fmt::format("granlift: study failed: {}", e.what()));
+      throw;
+    }
+  }
+
+private:
+  StudyLog &log() { return session_.log(); }
+  Bed &bed() { return *bed_; }
+
+  // A resumed run takes its state from the checkpoint, read before anything is written.
+  void open() {
+    std::optional<Checkpoint> resumed;
+    if (session_.resuming()) {
+      resumed.emplace(read_checkpoint(session_.checkpoint_file(), cfg_, geo_));
+      run_ = resumed->run;
+      bed_ = std::move(resumed->bed);
+      session_.health() = run_.health;
+    }
+    session_.open_log();
+    if (resumed) {
+      log().print("resumed from {} at step {} ({} threads)", session_.checkpoint_file().string(),
+                  bed().sim.step_count(), omp_get_max_threads());
+    } else {
+      write_file_atomic(session_.out() / "config.resolved.toml", to_toml(cfg_));
+      log_header(log(), cfg_, geo_);
+    }
+    if (resumed && run_.phase >= RunPhase::drive) {
+      make_accumulators();
+      if (angular_ && resumed->angular)
+        angular_->restore(*resumed->angular);
+      if (fields_ && resumed->field_sums)
+        fields_->restore(resumed->field_samples, *resumed->field_sums);
+    }
+    session_.start_at(bed_ ? bed().sim.step_count() : 0);
+    if (bed_)
+      attach(bed());
+  }
+
+  void make_accumulators() {
+    if (cfg_.output.angular_stress)
+      angular_.emplace();
+    if (cfg_.fields.enabled) {
+      FieldGridOptions fo;
+      fo.nx = int(cfg_.fields.grid[0]);
+      fo.ny = int(cfg_.fields.grid[1]);
+      fo.nz = int(cfg_.fields.grid[2]);
+      fo.window_radius = cfg_.fields.window_d * geo_.d;
+      fo.far_field_vx = s_.U0;
+      fields_.emplace(geo_.box, fo);
+    }
+  }
+
+  // The protocol's check points: the session's blow-up checks and checkpoints.
+  void attach(Bed &b) {
+    b.at_check = [this, &b] { session_.check_point(b.sim, [this, &b] { save(b); }); };
+  }
+  void save(const Bed &b) {
+    RunState snapshot = run_;
+    snapshot.wall_before = run_.wall_before + seconds_since(t_start_);
+    snapshot.health = session_.health();
+    write_checkpoint(session_.checkpoint_file(), cfg_, snapshot, b, angular_ ? &*angular_ : nullptr,
+                     fields_ ? &*fields_ : nullptr);
+  }
+
+  // Steps 1-4, and the packing written.
+  void prepare() {
+    prepare_bed(bed_, cfg_, geo_, log(), run_.prepare, [this](Bed &b) { attach(b); });
+    save_packing(session_.out() / "packing.csv", bed(), cfg_, geo_);
+    log().print("packing written to {} (+ packing.json, packing.h5)",
+                (session_.out() / "packing.csv").string());
+    run_.settled = bed().settled;
+    if (s_.mode == StudyMode::lid_no_gravity) {
+      switch_off_bulk_gravity(bed().sim);
+      log().print("gravity off for the bulk and the bottom, on for the lid");
+    }
+    run_.phase = RunPhase::settle_no_gravity;
+  }
+
+  // lid_no_gravity: the bed settled again without bulk gravity; every mode: the bed measured
+  // and the drive started (step 5).
+  void settle_without_gravity() {
+    if (s_.mode == StudyMode::lid_no_gravity)
+      run_.settled = settle(bed(), cfg_, s_.settle_energy, log(), "settle without bulk gravity",
+                            run_.settle_no_gravity)
+                         .settled &&
+                     run_.settled;
+    run_.measure = measure_bed(bed(), cfg_, geo_);
+    log_measure(log(), cfg_, geo_, run_.measure, bed().sim.step_count());
+    run_.n_drive =
+        std::max<std::int64_t>(1, std::llround(s_.displacement_D * geo_.D / (s_.U0 * cfg_.dt)));
+    run_.step0 = bed().sim.step_count();
+    run_.k = 0;
+    start_drive(bed().sim, s_.U0);
+    make_accumulators();
+    run_.particle_steps_drive0 = bed().particle_steps;
+    run_.phase = RunPhase::drive;
+  }
+
+  void sample_row(std::int64_t k) {
+    const auto f = bed().sim.cylinder_force();
+    const double t = double(k) * cfg_.dt;
+    run_.rows.push_back(
+        {k, t, s_.U0 * t / geo_.D, f[0], f[2], f[1], bed().sim.cylinder_contacts()});
+  }
+  void snapshot(std::int64_t k) {
+    if (cfg_.output.snapshot_every > 0 && k % cfg_.output.snapshot_every == 0)
+      write_particle_snapshot(session_.out(), bed().sim.particles(), k, double(k) * cfg_.dt);
+  }
+
+  // Step 5: the drive, sampling forces, and in the steady window the angular stress and the
+  // coarse-grained fields.
+  void drive() {
+    const std::int64_t n_drive = run_.n_drive;
+    if (run_.k == 0 && run_.rows.empty()) {
+      sample_row(0);
+      snapshot(0);
+      log().print("drive: {} steps, bottom{} at U0 = {:g} m/s along +x", n_drive,
+                  has_lid(s_.mode) ? " and lid" : "", s_.U0);
+    }
+    Progress progress(log(), "drive", n_drive);
+    progress.starting_at(run_.k);
+    const auto t_drive = clock_type::now();
+    const double drive_wall_before = run_.drive_wall_before;
+    for (std::int64_t k = run_.k + 1; k <= n_drive; ++k) {
+      const double disp = s_.U0 * double(k) * cfg_.dt / geo_.D;
+      const bool steady = disp >= s_.steady_after_D;
+      const bool field_sample = fields_ && steady && k % cfg_.fields.every == 0;
+      bed().sim.keep_pair_forces(field_sample);
+      bed().step();
+      if (k % s_.sample_every == 0 || k == n_drive)
+        sample_row(k);
+      if (steady && angular_ && k % cfg_.output.angular_every == 0)
+        angular_->sample(bed().sim);
+      if (field_sample)
+        fields_->sample(bed().sim);
+      snapshot(k);
+      if (k % 500 == 0 || k == n_drive)
+        progress.update(k, fmt::format("{:.2f} D, drag {:.4g} N, lift {:.4g} N", disp,
+                                       run_.rows.back().drag, run_.rows.back().lift));
+      run_.k = k;
+      run_.drive_wall_before = drive_wall_before + seconds_since(t_drive);
+      if (k < n_drive)
+        bed().check_point();
+    }
+    run_.phase = RunPhase::results;
+  }
+
+  nlohmann::json results();
+  nlohmann::json measured_json(const SteadyStats &st, const BedMeasure &after);
+  nlohmann::json run_json(double wall, double drive_wall, double drive_pps);
+  void write_forces();
+  void log_results(const nlohmann::json &j, const SteadyStats &st, double wall, double drive_pps);
+  void write_angular(nlohmann::json &j);
+  void write_fields(nlohmann::json &j);
+
+  const StudyConfig &cfg_;
+  const StudySection &s_;
+  const StudyGeometry geo_;
+  const StudyRunOptions &opt_;
+  const clock_type::time_point t_start_ = clock_type::now();
+  RunSession session_;
+  RunState run_;
+  std::optional<Bed> bed_;
+  std::optional<AngularStress> angular_;
+  std::optional<FieldGrid> fields_;
+};
+
+// The steady averages (physics.md §4) over the rows at or after steady_after_D.
+SteadyStats steady_stats(const std::vector<ForceRow> &rows, double steady_after_D) {
+  std::vector<ForceRow> steady;
+  for (const ForceRow &r : rows)
+    if (r.displacement >= steady_after_D && r.step > 0)
+      steady.push_back(r);
+  return {mean_std(steady, [](const ForceRow &r) { return r.drag; }),
+          mean_std(steady, [](const ForceRow &r) { return r.lift; }),
+          mean_std(steady, [](const ForceRow &r) { return r.force_y; }),
+          mean_std(steady, [](const ForceRow &r) { return double(r.contacts); }), steady.size()};
+}
+
+// summary.json's measured part: the bed, the steady forces and their normalisations.
+nlohmann::json StudyRun::measured_json(const SteadyStats &st, const BedMeasure &after) {
+  const BedMeasure &m = run_.measure;
+  const double L = geo_.Ly, D = geo_.D;
+  const double drag_scale = m.rho_bulk * kGravity * m.h_tilde * D * L;
+  const double buoyancy = m.rho_bulk * kGravity * std::numbers::pi * D * D * L / 4.0;
+  return {
+      {"mode", std::string(mode_name(s_.mode))},
+      {"D_over_d", s_.D_over_d},
+      {"h_over_D", m.h / D},
+      {"h_tilde_over_D", m.h_tilde / D},
+      {"h_tilde_m", m.h_tilde},
+      {"surface_z_m", m.surface},
+      {"phi_bulk", m.phi_bulk},
+      {"phi_bulk_after_drive", after.phi_bulk},
+      {"rho_bulk", m.rho_bulk},
+      {"lid_load_Pa", m.lid_load},
+      {"P0_Pa", m.P0},
+      {"inertial_number", m.inertial_number},
+      {"drag_N", st.drag.mean},
+      {"drag_std_N", st.drag.std},
+      {"drag_sem_N", st.drag.sem},
+      {"lift_N", st.lift.mean},
+      {"lift_std_N", st.lift.std},
+      {"lift_sem_N", st.lift.sem},
+      {"force_y_N", st.force_y.mean},
+      {"contacts_mean", st.contacts.mean},
+      {"Cd", st.drag.mean / drag_scale},
+      {"Cd_std", st.drag.std / drag_scale},
+      {"lift_over_buoyancy", st.lift.mean / buoyancy},
+      {"lift_over_buoyancy_std", st.lift.std / buoyancy},
+      {"lift_over_buoyancy_sem", st.lift.sem / buoyancy},
+      {"Cd_sem", st.drag.sem / drag_scale},
+      {"steady_window_D", s_.steady_after_D},
+      {"steady_window_end_D", run_.rows.back().displacement},
+      {"steady_samples", st.samples},
+  };
+}
+
+// summary.json's run part: sizes, times, the set-up and the blow-up checks' findings.
+nlohmann::json StudyRun::run_json(double wall, double drive_wall, double drive_pps) {
+  const BedMeasure &m = run_.measure;
+  const Simulation &sim = bed().sim;
+  const HealthRecord &health = session_.health();
+  return {
+      {"particles", sim.particles().size()},
+      {"bulk_grains", m.bulk},
+      {"bottom_grains", m.bottom},
+      {"lid_grains", m.lid},
+      {"steps", sim.step_count()},
+      {"drive_steps", sim.step_count() - run_.step0},
+      {"dt_s", cfg_.dt},
+      {"wall_s", wall},
+      {"drive_wall_s", drive_wall},
+      {"particle_steps_per_s", bed().particle_steps / std::max(wall, 1e-9)},
+      {"drive_particle_steps_per_s", drive_pps},
+      {"threads", omp_get_max_threads()},
+      {"cylinder_center_x_m", geo_.cx},
+      {"cylinder_center_z_m", geo_.cz},
+      {"cylinder_diameter_m", geo_.D},
+      {"cylinder_length_m", geo_.Ly},
+      {"U0", s_.U0},
+      {"displacement_D", s_.displacement_D},
+      {"box_d", s_.box_d},
+      {"box_over_paper",
+       {s_.box_d[0] / kPaperBox[0], s_.box_d[1] / kPaperBox[1], s_.box_d[2] / kPaperBox[2]}},
+      {"seed", s_.seed},
+      {"polydispersity", s_.polydispersity},
+      {"settled", run_.settled},
+      {"peak_overlap_d", health.peak_overlap},
+      {"peak_overlap_step", health.peak_step},
+      {"max_speed_m_s", health.max_speed},
+  };
+}
+
+void StudyRun::write_forces() {
+  std::string csv = "step,time_s,displacement_D,drag_N,lift_N,force_y_N,contacts\n";
+  for (const ForceRow &r : run_.rows)
+    csv += fmt::format("{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{}\n", r.step, r.time,
+                       r.displacement, r.drag, r.lift, r.force_y, r.contacts);
+  write_file_atomic(session_.out() / "forces.csv", csv);
+}
+
+void StudyRun::log_results(const nlohmann::json &j, const SteadyStats &st, double wall,
+                           double drive_pps) {
+  const HealthRecord &health = session_.health();
+  const Simulation &sim = bed().sim;
+  log().print("blow-up checks (every {} steps): deepest contact {:.3g} of the smaller diameter at "
+              "step {} {}; fastest grain {:.3g} m/s at step {}",
+              cfg_.checks.every, health.peak_overlap, health.peak_step, health.peak_contact,
+              health.max_speed, health.max_speed_step);
+  log().print(
+      "steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} N (std {:.3g}, s.e. {:.2g}), "
+      "lift {:.5g} N (std {:.3g}, s.e. {:.2g})",
+      s_.steady_after_D, run_.rows.back().displacement, st.samples, st.drag.mean, st.drag.std,
+      st.drag.sem, st.lift.mean, st.lift.std, st.lift.sem);
+  log().print("Cd = drag / (rho g h~ D L) = {:.4g} (std {:.3g}, s.e. {:.2g}); lift / buoyancy = "
+              "{:.4g} (std {:.3g}, s.e. {:.2g}); phi after the drive {:.4f}",
+              double(j["Cd"]), double(j["Cd_std"]), double(j["Cd_sem"]),
+              double(j["lift_over_buoyancy"]), double(j["lift_over_buoyancy_std"]),
+              double(j["lift_over_buoyancy_sem"]), double(j["phi_bulk_after_drive"]));
+  log().print("done: {} particles, {} steps ({} in the drive), {}, {:.3g} particle-steps/s "
+              "({:.3g} in the drive) on {} threads",
+              sim.particles().size(), sim.step_count(), sim.step_count() - run_.step0,
+              format_duration(wall), double(j["particle_steps_per_s"]), drive_pps,
+              omp_get_max_threads());
+}
+
+// The output files and summary.json's content.
+nlohmann::json StudyRun::results() {
+  const double drive_wall = run_.drive_wall_before;
+  const double drive_pps =
+      (bed().particle_steps - run_.particle_steps_drive0) / std::max(drive_wall, 1e-9);
+  const SteadyStats st = steady_stats(run_.rows, s_.steady_after_D);
+  const BedMeasure after = measure_bed(bed(), cfg_, geo_);
+  const double wall = run_.wall_before + seconds_since(t_start_);
+  nlohmann::json j = measured_json(st, after);
+  j.update(run_json(wall, drive_wall, drive_pps));
+  write_forces();
+  write_angular(j);
+  write_fields(j);
+  log_results(j, st, wall, drive_pps);
+  const fs::path &out = session_.out();
+  const Simulation &sim = bed().sim;
+  write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+  write_particle_csv(out / "final_state.csv", sim.particles());
+  if (sim.step_count() % cfg_.output.series_every != 0)
+    bed().series += series_row(sim);
+  write_file_atomic(out / "series.csv", bed().series);
+  session_.finish();
+  log().print("wrote {}", out.string());
+  make_figures(log(), cfg_, out, opt_);
+  return j;
+}
+
+// Angular stress (Eq. A4) and the Eq. (4) model from it.
+void StudyRun::write_angular(nlohmann::json &j) {
+  const double P0 = run_.measure.P0;
+  if (!angular_ || angular_->samples() == 0 || P0 <= 0)
+    return;
+  angular_->write_csv(session_.out() / "stress_angular.csv", P0);
+  const AngularStressResults a = angular_->results();
+  std::vector<double> sn(a.sigma_n.size());
+  for (std::size_t k = 0; k < sn.size(); ++k)
+    sn[k] = a.sigma_n[k] / P0;
+  const std::size_t M = sn.size();
+  // θ = 0 and π fall between two bins: the mean of the two around each.
+  j["sigma_n_front_over_P0"] = 0.5 * (sn[M - 1] + sn[0]);
+  j["sigma_n_rear_over_P0"] = 0.5 * (sn[M / 2 - 1] + sn[M / 2]);
+  j["eq4_lift_over_buoyancy"] = eq4_lift_over_buoyancy(a.theta, sn);
+  j["angular_samples"] = angular_->samples();
+  log().print("angular stress: {} samples; sigma_n(0)/P0 = {:.3g}, sigma_n(pi)/P0 = {:.3g}, "
+              "Eq. (4) lift/buoyancy = {:.3g}",
+              angular_->samples(), double(j["sigma_n_front_over_P0"]),
+              double(j["sigma_n_rear_over_P0"]), double(j["eq4_lift_over_buoyancy"]));
+}
+
+void StudyRun::write_fields(nlohmann::json &j) {
+  if (!fields_ || fields_->samples() == 0)
+    return;
+  fields_->write(session_.out() / "fields.h5");
+  j["fields_samples"] = fields_->samples();
+  log().print("fields: {} samples on {} x {} x {} points (R = {:g} d) -> fields.h5, fields.xdmf",
+              fields_->samples(), cfg_.fields.grid[0], cfg_.fields.grid[1], cfg_.fields.grid[2],
+              cfg_.fields.window_d);
 }
 
 } // namespace
 
 nlohmann::json run_study(const StudyConfig &cfg, const std::filesystem::path &out,
                          const StudyRunOptions &opt) {
-  const auto t_start = clock_type::now();
-  prepare_run_folder(out, opt.resume, opt.overwrite,
-                     {"config.resolved.toml", "log.txt", "packing.csv", "packing.json",
-                      "packing.h5", "forces.csv", "summary.json", "stress_angular.csv", "fields.h5",
-                      "fields.xdmf", "series.csv", "final_state.csv", "checkpoint.h5",
-                      "snapshots.xdmf"},
-                     {"figures", "snapshots"});
-  const StudyGeometry geo = study_geometry(cfg);
-  const StudySection &s = cfg.study;
-  const fs::path checkpoint_file = out / "checkpoint.h5";
-
-  // A resumed run takes its state from the checkpoint (read before anything is written).
-  RunState run;
-  std::optional<Bed> bed_slot;
-  std::optional<Checkpoint> resumed;
-  if (opt.resume) {
-    resumed.emplace(read_checkpoint(checkpoint_file, cfg, geo));
-    run = resumed->run;
-    bed_slot = std::move(resumed->bed);
-  }
-  StudyLog log(out / "log.txt", opt.echo);
-  if (opt.resume) {
-    std::string before = read_text(out / "log.txt");
-    while (!before.empty() && before.back() == '\n')
-      before.pop_back();
-    if (!before.empty())
-      log.record(before);
-    log.print("resumed from {} at step {} ({} threads)", checkpoint_file.string(),
-              bed_slot->sim.step_count(), omp_get_max_threads());
-  } else {
-    write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
-    log_header(log, cfg, geo);
-  }
-  log.flush();
-  SignalGuard signals;
-
-  std::optional<AngularStress> angular;
-  std::optional<FieldGrid> fields;
-  const auto make_accumulators = [&] {
-    if (cfg.output.angular_stress)
-      angular.emplace();
-    if (cfg.fields.enabled) {
-      FieldGridOptions fo;
-      fo.nx = int(cfg.fields.grid[0]);
-      fo.ny = int(cfg.fields.grid[1]);
-      fo.nz = int(cfg.fields.grid[2]);
-      fo.window_radius = cfg.fields.window_d * geo.d;
-      fo.far_field_vx = s.U0;
-      fields.emplace(geo.box, fo);
-    }
-  };
-  if (resumed && run.phase >= RunPhase::drive) {
-    make_accumulators();
-    if (angular && resumed->angular)
-      angular->restore(*resumed->angular);
-    if (fields && resumed->field_sums)
-      fields->restore(resumed->field_samples, *resumed->field_sums);
-  }
-  resumed.reset();
-
-  // Checkpoints and blow-up checks, at the protocol's check points and after every drive step.
-  std::int64_t last_checkpoint = bed_slot ? bed_slot->sim.step_count() : 0;
-  std::int64_t last_check = last_checkpoint;
-  // A scheduled check adds to run.health and logs its warning; the one before a checkpoint
-  // only guards it (so that the record does not depend on when checkpoints were written).
-  const auto health = [&](const Bed &bed, bool scheduled) {
-    if (const auto warning =
-            check_sound(bed.sim, cfg.checks, checkpoint_file, scheduled ? &run.health : nullptr)) {
-      log.warn(*warning);
-      log.flush();
-    }
-  };
-  const auto save = [&](const Bed &bed) {
-    health(bed, false);
-    const auto t0 = clock_type::now();
-    RunState snapshot = run;
-    snapshot.wall_before = run.wall_before + seconds_since(t_start);
-    write_checkpoint(checkpoint_file, cfg, snapshot, bed, angular ? &*angular : nullptr,
-                     fields ? &*fields : nullptr);
-    log.print("checkpoint: step {} -> {} ({:.3g} MB, {:.2g} s)", bed.sim.step_count(),
-              checkpoint_file.filename().string(),
-              double(fs::file_size(checkpoint_file)) / 1048576.0, seconds_since(t0));
-    log.flush();
-  };
-  const auto check_point = [&](Bed &bed) {
-    const std::int64_t step = bed.sim.step_count();
-    if (check_due(step, last_check, cfg.checks.every)) {
-      health(bed, true);
-      last_check = step;
-    }
-    const int sig = pending_signal();
-    if (sig != 0 || (cfg.checkpoint.every > 0 && step - last_checkpoint >= cfg.checkpoint.every)) {
-      save(bed);
-      last_checkpoint = step;
-    }
-    if (sig != 0) {
-      log.print("stopped by {} at step {}; continue with: granlift run CONFIG --out {} --resume",
-                signal_name(sig), step, out.string());
-      log.flush();
-      throw Interrupted(sig);
-    }
-  };
-  const auto attach = [&](Bed &bed) { bed.at_check = [&check_point, &bed] { check_point(bed); }; };
-  if (bed_slot)
-    attach(*bed_slot);
-
-  try {
-    // Steps 1-4.
-    if (run.phase == RunPhase::prepare) {
-      prepare_bed(bed_slot, cfg, geo, log, run.prepare, attach);
-      Bed &bed = *bed_slot;
-      save_packing(out / "packing.csv", bed, cfg, geo);
-      log.print("packing written to {} (+ packing.json, packing.h5)",
-                (out / "packing.csv").string());
-      run.settled = bed.settled;
-      if (s.mode == StudyMode::lid_no_gravity) {
-        switch_off_bulk_gravity(bed.sim);
-        log.print("gravity off for the bulk and the bottom, on for the lid");
-      }
-      run.phase = RunPhase::settle_no_gravity;
-    }
-    Bed &bed = *bed_slot;
-    if (run.phase == RunPhase::settle_no_gravity) {
-      if (s.mode == StudyMode::lid_no_gravity)
-        run.settled = settle(bed, cfg, s.settle_energy, log, "settle without bulk gravity",
-                             run.settle_no_gravity)
-                          .settled &&
-                      run.settled;
-      run.measure = measure_bed(bed, cfg, geo);
-      log_measure(log, cfg, geo, run.measure, bed.sim.step_count());
-      log.flush();
-      // Step 5: the drive.
-      run.n_drive =
-          std::max<std::int64_t>(1, std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)));
-      run.step0 = bed.sim.step_count();
-      run.k = 0;
-      start_drive(bed.sim, s.U0);
-      make_accumulators();
-      run.particle_steps_drive0 = bed.particle_steps;
-      run.phase = RunPhase::drive;
-    }
-    const BedMeasure &m = run.measure;
-    std::vector<ForceRow> &rows = run.rows;
-    const std::int64_t n_drive = run.n_drive, step0 = run.step0;
-    const auto sample_row = [&](std::int64_t k) {
-      const auto f = bed.sim.cylinder_force();
-      const double t = double(k) * cfg.dt;
-      rows.push_back({k, t, s.U0 * t / geo.D, f[0], f[2], f[1], bed.sim.cylinder_contacts()});
-    };
-    const auto snapshot = [&](std::int64_t k) {
-      if (cfg.output.snapshot_every > 0 && k % cfg.output.snapshot_every == 0)
-        write_particle_snapshot(out, bed.sim.particles(), k, double(k) * cfg.dt);
-    };
-    if (run.k == 0 && rows.empty()) {
-      sample_row(0);
-      snapshot(0);
-      log.print("drive: {} steps, bottom{} at U0 = {:g} m/s along +x", n_drive,
-                has_lid(s.mode) ? " and lid" : "", s.U0);
-    }
-    Progress progress(log, "drive", n_drive);
-    progress.starting_at(run.k);
-    const auto t_drive = clock_type::now();
-    const double drive_wall_before = run.drive_wall_before;
-    for (std::int64_t k = run.k + 1; k <= n_drive; ++k) {
-      const double disp = s.U0 * double(k) * cfg.dt / geo.D;
-      const bool field_sample = fields && disp >= s.steady_after_D && k % cfg.fields.every == 0;
-      bed.sim.keep_pair_forces(field_sample);
-      bed.step();
-      if (k % s.sample_every == 0 || k == n_drive)
-        sample_row(k);
-      if (disp >= s.steady_after_D) {
-        if (angular && k % cfg.output.angular_every == 0)
-          angular->sample(bed.sim);
-        if (field_sample) fields->sample(bed.sim);
-      }
-      snapshot(k);
-      if (k % 500 == 0 || k == n_drive)
-        progress.update(k, fmt::format("{:.2f} D, drag {:.4g} N, lift {:.4g} N", disp,
-                                       rows.back().drag, rows.back().lift));
-      run.k = k;
-      run.drive_wall_before = drive_wall_before + seconds_since(t_drive);
-      if (k < n_drive)
-        bed.check_point();
-    }
-    run.phase = RunPhase::results;
-    const double drive_wall = drive_wall_before + seconds_since(t_drive);
-    const double drive_pps =
-        (bed.particle_steps - run.particle_steps_drive0) / std::max(drive_wall, 1e-9);
-
-    // Steady averages (physics.md §4) over the rows at or after steady_after_D.
-    std::vector<ForceRow> steady;
-    for (const ForceRow &r : rows)
-      if (r.displacement >= s.steady_after_D && r.step > 0)
-        steady.push_back(r);
-    const MeanStd drag = mean_std(steady, [](const ForceRow &r) { return r.drag; });
-    const MeanStd lift = mean_std(steady, [](const ForceRow &r) { return r.lift; });
-    const MeanStd fy = mean_std(steady, [](const ForceRow &r) { return r.force_y; });
-    const MeanStd contacts = mean_std(steady, [](const ForceRow &r) { return double(r.contacts); });
-    const double L = geo.Ly, D = geo.D;
-    const double drag_scale = m.rho_bulk * kGravity * m.h_tilde * D * L;
-    const double buoyancy = m.rho_bulk * kGravity * std::numbers::pi * D * D * L / 4.0;
-    const BedMeasure after = measure_bed(bed, cfg, geo);
-
-    const double wall = run.wall_before + seconds_since(t_start);
-    nlohmann::json j = {
-        {"mode", std::string(mode_name(s.mode))},
-        {"D_over_d", s.D_over_d},
-        {"h_over_D", m.h / D},
-        {"h_tilde_over_D", m.h_tilde / D},
-        {"h_tilde_m", m.h_tilde},
-        {"surface_z_m", m.surface},
-        {"phi_bulk", m.phi_bulk},
-        {"phi_bulk_after_drive", after.phi_bulk},
-        {"rho_bulk", m.rho_bulk},
-        {"lid_load_Pa", m.lid_load},
-        {"P0_Pa", m.P0},
-        {"inertial_number", m.inertial_number},
-        {"drag_N", drag.mean},
-        {"drag_std_N", drag.std},
-        {"drag_sem_N", drag.sem},
-        {"lift_N", lift.mean},
-        {"lift_std_N", lift.std},
-        {"lift_sem_N", lift.sem},
-        {"force_y_N", fy.mean},
-        {"contacts_mean", contacts.mean},
-        {"Cd", drag.mean / drag_scale},
-        {"Cd_std", drag.std / drag_scale},
-        {"lift_over_buoyancy", lift.mean / buoyancy},
-        {"lift_over_buoyancy_std", lift.std / buoyancy},
-        {"lift_over_buoyancy_sem", lift.sem / buoyancy},
-        {"Cd_sem", drag.sem / drag_scale},
-        {"steady_window_D", s.steady_after_D},
-        {"steady_window_end_D", rows.back().displacement},
-        {"steady_samples", steady.size()},
-        {"particles", bed.sim.particles().size()},
-        {"bulk_grains", m.bulk},
-        {"bottom_grains", m.bottom},
-        {"lid_grains", m.lid},
-        {"steps", bed.sim.step_count()},
-        {"drive_steps", bed.sim.step_count() - step0},
-        {"dt_s", cfg.dt},
-        {"wall_s", wall},
-        {"drive_wall_s", drive_wall},
-        {"particle_steps_per_s", bed.particle_steps / std::max(wall, 1e-9)},
-        {"drive_particle_steps_per_s", drive_pps},
-        {"threads", omp_get_max_threads()},
-        {"cylinder_center_x_m", geo.cx},
-        {"cylinder_center_z_m", geo.cz},
-        {"cylinder_diameter_m", geo.D},
-        {"cylinder_length_m", L},
-        {"U0", s.U0},
-        {"displacement_D", s.displacement_D},
-        {"box_d", s.box_d},
-        {"box_over_paper",
-         {s.box_d[0] / kPaperBox[0], s.box_d[1] / kPaperBox[1], s.box_d[2] / kPaperBox[2]}},
-        {"seed", s.seed},
-        {"polydispersity", s.polydispersity},
-        {"settled", run.settled},
-        {"peak_overlap_d", run.health.peak_overlap},
-        {"peak_overlap_step", run.health.peak_step},
-        {"max_speed_m_s", run.health.max_speed},
-    };
-
-    // Forces.
-    std::string csv = "step,time_s,displacement_D,drag_N,lift_N,force_y_N,contacts\n";
-    for (const ForceRow &r : rows)
-      csv += fmt::format("{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{}\n", r.step, r.time,
-                         r.displacement, r.drag, r.lift, r.force_y, r.contacts);
-    write_file_atomic(out / "forces.csv", csv);
-
-    // Angular stress (Eq. A4) and the Eq. (4) model from it.
-    if (angular && angular->samples() > 0 && m.P0 > 0) {
-      angular->write_csv(out / "stress_angular.csv", m.P0);
-      const AngularStressResults a = angular->results();
-      std::vector<double> sn(a.sigma_n.size());
-      for (std::size_t k = 0; k < sn.size(); ++k)
-        sn[k] = a.sigma_n[k] / m.P0;
-      const std::size_t M = sn.size();
-      // θ = 0 and π fall between two bins: the mean of the two around each.
-      j["sigma_n_front_over_P0"] = 0.5 * (sn[M - 1] + sn[0]);
-      j["sigma_n_rear_over_P0"] = 0.5 * (sn[M / 2 - 1] + sn[M / 2]);
-      j["eq4_lift_over_buoyancy"] = eq4_lift_over_buoyancy(a.theta, sn);
-      j["angular_samples"] = angular->samples();
-      log.print("angular stress: {} samples; sigma_n(0)/P0 = {:.3g}, sigma_n(pi)/P0 = {:.3g}, "
-                "Eq. (4) lift/buoyancy = {:.3g}",
-                angular->samples(), double(j["sigma_n_front_over_P0"]),
-                double(j["sigma_n_rear_over_P0"]), double(j["eq4_lift_over_buoyancy"]));
-    }
-    if (fields && fields->samples() > 0) {
-      fields->write(out / "fields.h5");
-      j["fields_samples"] = fields->samples();
-      log.print("fields: {} samples on {} x {} x {} points (R = {:g} d) -> fields.h5, "
-                "fields.xdmf",
-                fields->samples(), cfg.fields.grid[0], cfg.fields.grid[1], cfg.fields.grid[2],
-                cfg.fields.window_d);
-    }
-
-    log.print("blow-up checks (every {} steps): deepest contact {:.3g} of the smaller diameter at "
-              "step {} {}; fastest grain {:.3g} m/s at step {}",
-              cfg.checks.every, run.health.peak_overlap, run.health.peak_step,
-              run.health.peak_contact, run.health.max_speed, run.health.max_speed_step);
-    log.print(
-        "steady window {:.3g}-{:.3g} D ({} samples): drag {:.5g} N (std {:.3g}, s.e. {:.2g}), "
-        "lift {:.5g} N (std {:.3g}, s.e. {:.2g})",
-        s.steady_after_D, rows.back().displacement, steady.size(), drag.mean, drag.std, drag.sem,
-        lift.mean, lift.std, lift.sem);
-    log.print("Cd = drag / (rho g h~ D L) = {:.4g} (std {:.3g}, s.e. {:.2g}); lift / buoyancy = "
-              "{:.4g} (std {:.3g}, s.e. {:.2g}); phi after the drive {:.4f}",
-              double(j["Cd"]), double(j["Cd_std"]), double(j["Cd_sem"]),
-              double(j["lift_over_buoyancy"]), double(j["lift_over_buoyancy_std"]),
-              double(j["lift_over_buoyancy_sem"]), after.phi_bulk);
-    log.print("done: {} particles, {} steps ({} in the drive), {}, {:.3g} particle-steps/s "
-              "({:.3g} in the drive) on {} threads",
-              bed.sim.particles().size(), bed.sim.step_count(), bed.sim.step_count() - step0,
-              format_duration(wall), double(j["particle_steps_per_s"]), drive_pps,
-              omp_get_max_threads());
-
-    write_file_atomic(out / "summary.json", j.dump(2) + "\n");
-    write_particle_csv(out / "final_state.csv", bed.sim.particles());
-    if ((bed.sim.step_count()) % cfg.output.series_every != 0)
-      bed.series += series_row(bed.sim);
-    write_file_atomic(out / "series.csv", bed.series);
-    if (!cfg.checkpoint.keep) {
-      std::error_code ec;
-      fs::remove(checkpoint_file, ec);
-    }
-    log.print("wrote {}", out.string());
-    make_figures(log, cfg, out, opt);
-    log.flush();
-    return j;
-  } catch (const Interrupted &) {
-    throw;
-  } catch (const std::exception &e) {
-    log.record(fmt::format("granlift: study failed: {}", e.what()));
-    log.flush();
-    throw;
-  }
+  return StudyRun(cfg, out, opt).run();
 }
 
 int run_study_command(const std::filesystem::path &config, const std::filesystem::path &out_dir,

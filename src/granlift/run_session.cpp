@@ -1,0 +1,73 @@
+#include "granlift/run_session.hpp"
+
+#include <chrono>
+#include <vector>
+
+#include "granlift/simulation.hpp"
+
+namespace granlift {
+
+namespace fs = std::filesystem;
+
+RunSession::RunSession(fs::path out, const SessionOptions &opt, const ChecksSection &checks,
+                       const CheckpointSection &checkpoint,
+                       std::initializer_list<const char *> files,
+                       std::initializer_list<const char *> dirs)
+    : out_(std::move(out)), checkpoint_file_(out_ / "checkpoint.h5"), opt_(opt), checks_(checks),
+      checkpoint_(checkpoint) {
+  std::vector<const char *> all(files);
+  all.push_back("log.txt");
+  all.push_back("checkpoint.h5");
+  prepare_run_folder(out_, opt.resume, opt.overwrite, all, std::vector<const char *>(dirs));
+}
+
+study::StudyLog &RunSession::open_log() {
+  log_.emplace(out_ / "log.txt", opt_.echo);
+  return *log_;
+}
+
+void RunSession::start_at(std::int64_t step) { last_checkpoint_ = last_check_ = step; }
+
+void RunSession::checked(const Simulation &sim, bool scheduled) {
+  if (const auto warning =
+          check_sound(sim, checks_, checkpoint_file_, scheduled ? &health_ : nullptr))
+    log_->warn(*warning);
+}
+
+void RunSession::check(const Simulation &sim) {
+  const std::int64_t step = sim.step_count();
+  if (check_due(step, last_check_, checks_.every)) {
+    checked(sim, true);
+    last_check_ = step;
+  }
+}
+
+void RunSession::check_point(const Simulation &sim, const std::function<void()> &save) {
+  const std::int64_t step = sim.step_count();
+  check(sim);
+  const int sig = pending_signal();
+  if (sig != 0 || (checkpoint_.every > 0 && step - last_checkpoint_ >= checkpoint_.every)) {
+    checked(sim, false);
+    const auto t0 = std::chrono::steady_clock::now();
+    save();
+    log_->print("checkpoint: step {} -> {} ({:.3g} MB, {:.2g} s)", step,
+                checkpoint_file_.filename().string(),
+                double(fs::file_size(checkpoint_file_)) / 1048576.0,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    last_checkpoint_ = step;
+  }
+  if (sig != 0) {
+    log_->print("stopped by {} at step {}; continue with: granlift run CONFIG --out {} --resume",
+                signal_name(sig), step, out_.string());
+    throw Interrupted(sig);
+  }
+}
+
+void RunSession::finish() {
+  if (checkpoint_.keep)
+    return;
+  std::error_code ec;
+  fs::remove(checkpoint_file_, ec);
+}
+
+} // namespace granlift
