@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "granlift/contact/hertz_mindlin.hpp"
+#include "granlift/geometry/distance.hpp"
 #include "granlift/integrate/verlet.hpp"
 
 namespace granlift {
@@ -476,15 +477,14 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
     const double diameter = 2.0 * p_.radius[i];
     for (std::size_t k = 0; k < setup_.walls.size(); ++k) {
       const PlaneWall &w = setup_.walls[k];
-      const double gap = w.up ? p_.z[i] - w.height : w.height - p_.z[i];
-      deeper((p_.radius[i] - gap) / diameter, [&] {
+      deeper((p_.radius[i] - wall_gap(w, p_.z[i])) / diameter, [&] {
         return fmt::format("with wall {} (z = {:.6g} m) of {}", k, w.height, where(i));
       });
     }
     if (setup_.cylinder) {
       const Cylinder &c = *setup_.cylinder;
-      const double dx = setup_.box.min_image(0, p_.x[i] - c.cx), dz = p_.z[i] - c.cz;
-      deeper((c.radius + p_.radius[i] - std::sqrt(dx * dx + dz * dz)) / diameter,
+      const AxisOffset o = cylinder_offset(setup_.box, c, p_.x[i], p_.z[i]);
+      deeper((c.radius + p_.radius[i] - o.dist()) / diameter,
              [&] { return fmt::format("with the cylinder of {}", where(i)); });
     }
   }

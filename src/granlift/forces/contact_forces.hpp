@@ -15,6 +15,7 @@
 #include "granlift/core/box.hpp"
 #include "granlift/core/particles.hpp"
 #include "granlift/forces/coefficients.hpp"
+#include "granlift/geometry/distance.hpp"
 #include "granlift/geometry/obstacles.hpp"
 #include "granlift/neighbor/pair_list.hpp"
 
@@ -250,31 +251,26 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
     }
   };
   for (std::size_t k = 0; k < nw; ++k) {
-    const PlaneWall &wall = bodies.walls[k];
-    const double sign = wall.up ? 1.0 : -1.0;
-    const auto overlap = [&](std::size_t i) { return rad[i] - sign * (z[i] - wall.height); };
+    const PlaneWall wall = bodies.walls[k]; // a local copy: no store in the pass can alias it
+    const auto overlap = [&](std::size_t i) { return rad[i] - wall_gap(wall, z[i]); };
     runs(
         k, [&](std::size_t i) { return !(overlap(i) <= 0.0); },
-        [&](std::size_t i) { contact(i, k, overlap(i), 0.0, sign, wall.vx, wall.vy); });
+        [&](std::size_t i) {
+          contact(i, k, overlap(i), 0.0, wall_normal_z(wall), wall.vx, wall.vy);
+        });
   }
   if (bodies.has_cylinder) {
     const Cylinder &cyl = bodies.cylinder;
-    struct Axis {
-      double dx, dz, rho2, reach;
-      bool reaches() const { return rho2 < reach * reach; } // false for a NaN: apart
-    };
-    const auto axis = [&](std::size_t i) {
-      const double dx = box.min_image(0, p.x[i] - cyl.cx), dz = z[i] - cyl.cz;
-      return Axis{dx, dz, dx * dx + dz * dz, cyl.radius + rad[i]};
-    };
+    const auto axis = [&](std::size_t i) { return cylinder_offset(box, cyl, p.x[i], z[i]); };
+    const auto reach = [&](std::size_t i) { return cyl.radius + rad[i]; };
     runs(
-        nw, [&](std::size_t i) { return axis(i).reaches(); },
+        nw, [&](std::size_t i) { return axis(i).within(reach(i)); },
         [&](std::size_t i) {
-          const Axis a = axis(i);
-          if (!a.reaches())
+          const AxisOffset a = axis(i);
+          if (!a.within(reach(i)))
             return contact(i, nw, 0.0, 0.0, 0.0, 0.0, 0.0);
-          const double rho = std::sqrt(a.rho2);
-          contact(i, nw, a.reach - rho, a.dx / rho, a.dz / rho, 0.0, 0.0);
+          const double rho = a.dist();
+          contact(i, nw, reach(i) - rho, a.nx(rho), a.nz(rho), 0.0, 0.0);
         });
   }
   for (std::size_t i = i0; i < i1; ++i) {

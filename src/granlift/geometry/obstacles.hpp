@@ -1,6 +1,7 @@
 #pragma once
-// Rigid boundaries the grains touch, as plain data. Both use the sphere-plane coefficients
-// (physics.md §2, grain-cylinder column of Table I): R* = r, m* = m.
+// Rigid boundaries the grains touch, as plain data; distances to them in geometry/distance.hpp.
+// Both use the sphere-plane coefficients (physics.md §2, grain-cylinder column of Table I):
+// R* = r, m* = m.
 
 namespace granlift {
 

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "granlift/geometry/distance.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/simulation.hpp"
 
@@ -117,7 +118,8 @@ void AngularStress::sample(const Simulation &sim) {
   begin(box.length(1), 2.0 * cyl->radius);
   const Simulation::Positions p = sim.positions();
   sim.for_each_body_contact(sim.cylinder_body(), [&](std::size_t i, const double *on_grain) {
-    const double theta = angle_of(box.min_image(0, p.x[i] - cyl->cx), p.z[i] - cyl->cz);
+    const AxisOffset o = cylinder_offset(box, *cyl, p.x[i], p.z[i]);
+    const double theta = angle_of(o.dx, o.dz);
     const double on_cylinder[3] = {-on_grain[0], -on_grain[1], -on_grain[2]};
     add(theta, on_cylinder);
   });

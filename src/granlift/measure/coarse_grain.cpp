@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "granlift/geometry/distance.hpp"
 #include "granlift/io/h5.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/simulation.hpp"
@@ -213,20 +214,20 @@ void FieldGrid::sample_layers(const Simulation &sim, const Particles &p, Layers 
       });
   const auto &walls = sim.setup().walls;
   for (std::size_t k = 0; k < walls.size(); ++k) {
-    const double height = walls[k].height;
+    const PlaneWall &wall = walls[k];
     sim.for_each_body_contact(k, [&](std::size_t i, const double *force) {
-      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {0.0, 0.0, p.z[i] - height};
+      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {0.0, 0.0, wall_offset(wall, p.z[i])};
       add_contact(x, l, force, mine);
     });
   }
   if (const auto &cyl = sim.setup().cylinder) {
     sim.for_each_body_contact(sim.cylinder_body(), [&](std::size_t i, const double *force) {
-      const double dx = box.min_image(0, p.x[i] - cyl->cx), dz = p.z[i] - cyl->cz;
-      const double rho = std::hypot(dx, dz);
+      const AxisOffset o = cylinder_offset(box, *cyl, p.x[i], p.z[i]);
+      const double rho = o.dist_hypot();
       if (!(rho > 0))
         return;
       const double s = 1.0 - cyl->radius / rho; // centre minus the nearest surface point
-      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {s * dx, 0.0, s * dz};
+      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {s * o.dx, 0.0, s * o.dz};
       add_contact(x, l, force, mine);
     });
   }

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "granlift/geometry/distance.hpp"
 #include "granlift/io/archive.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/state_archive.hpp"
@@ -95,8 +96,7 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
     const double x = geo.Lx * uniform01(bed.rng), y = geo.Ly * uniform01(bed.rng);
     const double z = z_lo + r + (z_hi - z_lo - 2 * r) * uniform01(bed.rng);
     if (cyl) {
-      const double dx = geo.box.min_image(0, x - cyl->cx), dz = z - cyl->cz;
-      if (dx * dx + dz * dz < (cyl->radius + r + gap) * (cyl->radius + r + gap))
+      if (cylinder_offset(geo.box, *cyl, x, z).within(cyl->radius + r + gap))
         continue;
     }
     const auto c = coords(x, y, z);
@@ -355,9 +355,7 @@ std::size_t insert_cylinder(Bed &bed, const StudyGeometry &geo, StudyLog &log) {
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (p.group[i] == kBottom)
       continue;
-    const double dx = geo.box.min_image(0, p.x[i] - c.cx), dz = p.z[i] - c.cz;
-    const double s = c.radius + p.radius[i];
-    if (dx * dx + dz * dz < s * s)
+    if (cylinder_offset(geo.box, c, p.x[i], p.z[i]).within(c.radius + p.radius[i]))
       drop.push_back(p.id[i]);
   }
   bed.sim.remove_particles(drop);
@@ -398,7 +396,7 @@ double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stu
           z = std::max(z, p.z[k] + std::sqrt(s * s - rho2));
       }
       if (cyl) {
-        const double ex = geo.box.min_image(0, x - cyl->cx), s = r + cyl->radius;
+        const double ex = cylinder_dx(geo.box, *cyl, x), s = r + cyl->radius;
         if (std::fabs(ex) < s)
           z = std::max(z, cyl->cz + std::sqrt(s * s - ex * ex));
       }
