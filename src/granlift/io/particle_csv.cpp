@@ -25,6 +25,7 @@
 #include "granlift/core/material.hpp"
 #include "granlift/io/config.hpp"
 #include "granlift/io/suggest.hpp"
+#include "granlift/neighbor/cell_list.hpp"
 
 namespace granlift {
 
@@ -318,37 +319,21 @@ Particles parse_rows(LineReader &lines) {
 // Cells of a coarse grid at least as wide as the largest diameter, so that touching grains lie
 // in the same or adjacent cells; coarser when a fine grid would hold far more cells than grains
 // (tiny grains in a large box). Along x, y the grid is periodic.
-struct OverlapGrid {
-  std::array<std::int64_t, 3> n{1, 1, 1};
-  std::array<double, 3> size{0, 0, 0};
-
-  OverlapGrid(const Box &box, double range, std::size_t particles) {
-    const double max_cells = std::max(27.0, 2.0 * double(particles));
-    std::array<double, 3> k{};
-    for (int a = 0; a < 3; ++a) {
-      const double cells = std::floor(box.length(a) / range);
-      k[a] = std::isfinite(cells) ? std::clamp(cells, 1.0, 1e6) : 1.0;
-    }
-    while (k[0] * k[1] * k[2] > max_cells) {
-      const int a = int(std::max_element(k.begin(), k.end()) - k.begin());
-      k[a] = std::max(1.0, std::floor(k[a] / 2));
-    }
-    for (int a = 0; a < 3; ++a) {
-      n[a] = std::int64_t(k[a]);
-      size[a] = box.length(a) / k[a];
-    }
+CellGrid overlap_grid(const Box &box, double range, std::size_t particles) {
+  const double max_cells = std::max(27.0, 2.0 * double(particles));
+  std::array<double, 3> k{};
+  for (int a = 0; a < 3; ++a) {
+    const double cells = std::floor(box.length(a) / range);
+    k[a] = std::isfinite(cells) ? std::clamp(cells, 1.0, 1e6) : 1.0;
   }
-  // NaN and out-of-range coordinates land in the edge cells instead of overflowing the cast.
-  std::int64_t index(int a, double offset) const {
-    double c = std::floor(offset / size[a]);
-    if (!(c >= 0))
-      c = 0;
-    if (c > double(n[a] - 1))
-      c = double(n[a] - 1);
-    return std::int64_t(c);
+  while (k[0] * k[1] * k[2] > max_cells) {
+    const int a = int(std::max_element(k.begin(), k.end()) - k.begin());
+    k[a] = std::max(1.0, std::floor(k[a] / 2));
   }
-  std::int64_t count() const { return n[0] * n[1] * n[2]; }
-};
+  const double length[3] = {box.length(0), box.length(1), box.length(2)};
+  const int n[3] = {int(k[0]), int(k[1]), int(k[2])};
+  return CellGrid::of_counts(box.lo, length, n);
+}
 
 } // namespace
 
@@ -398,44 +383,21 @@ void check_particle_overlaps(const Particles &p, const Box &box, double max_frac
             p.id[i], 2 * p.radius[i], box.length(a), a == 0 ? 'x' : 'y'));
     }
 
-  const OverlapGrid grid(box, 2 * r_max, n);
-  // Counting sort of the grains into the cells.
-  std::vector<std::int64_t> cell(n);
-  std::vector<std::size_t> start(std::size_t(grid.count()) + 1, 0);
-  std::vector<std::array<std::int64_t, 3>> ijk(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const double pos[3] = {box.wrap(0, p.x[i]), box.wrap(1, p.y[i]), p.z[i]};
-    for (int a = 0; a < 3; ++a)
-      ijk[i][a] = grid.index(a, pos[a] - box.lo[a]);
-    cell[i] = (ijk[i][2] * grid.n[1] + ijk[i][1]) * grid.n[0] + ijk[i][0];
-    ++start[std::size_t(cell[i]) + 1];
-  }
-  for (std::size_t c = 0; c + 1 < start.size(); ++c)
-    start[c + 1] += start[c];
-  std::vector<std::size_t> members(n), fill(start.begin(), start.end() - 1);
+  const CellGrid grid = overlap_grid(box, 2 * r_max, n);
+  std::vector<double> wx(n), wy(n);
   for (std::size_t i = 0; i < n; ++i)
-    members[fill[std::size_t(cell[i])]++] = i;
+    wx[i] = box.wrap(0, p.x[i]), wy[i] = box.wrap(1, p.y[i]);
+  CellList cells;
+  cells.build(grid, wx.data(), wy.data(), p.z.data(), n);
 
-  std::vector<std::int64_t> neighbours;
+  std::uint32_t around[27];
   for (std::size_t i = 0; i < n; ++i) {
-    // The (up to) 27 cells around i's, each once even where the grid is under 3 cells wide.
-    neighbours.clear();
-    for (std::int64_t dz = -1; dz <= 1; ++dz) {
-      const std::int64_t cz = ijk[i][2] + dz;
-      if (cz < 0 || cz >= grid.n[2])
-        continue;
-      for (std::int64_t dy = -1; dy <= 1; ++dy)
-        for (std::int64_t dx = -1; dx <= 1; ++dx) {
-          const std::int64_t cy = (ijk[i][1] + dy + grid.n[1]) % grid.n[1];
-          const std::int64_t cx = (ijk[i][0] + dx + grid.n[0]) % grid.n[0];
-          neighbours.push_back((cz * grid.n[1] + cy) * grid.n[0] + cx);
-        }
-    }
-    std::sort(neighbours.begin(), neighbours.end());
-    neighbours.erase(std::unique(neighbours.begin(), neighbours.end()), neighbours.end());
-    for (const std::int64_t c : neighbours)
-      for (std::size_t k = start[std::size_t(c)]; k < start[std::size_t(c) + 1]; ++k) {
-        const std::size_t j = members[k];
+    int own[3];
+    grid.coords(cells.cell[i], own);
+    const int count = grid.neighbourhood(own, around);
+    for (int c = 0; c < count; ++c)
+      for (std::uint32_t k = cells.start[around[c]]; k < cells.start[around[c] + 1]; ++k) {
+        const std::size_t j = cells.order[k];
         if (j <= i)
           continue;
         const double ex = box.min_image(0, p.x[i] - p.x[j]);

@@ -7,14 +7,24 @@
 
 namespace granlift {
 
-CellGrid CellGrid::make(const Box &box, double range) {
+CellGrid CellGrid::of_counts(const double lo[3], const double length[3], const int n[3]) {
   CellGrid g;
   for (int a = 0; a < 3; ++a) {
-    const double L = box.length(a);
-    g.n[a] = std::max(1, int(std::floor(L / range)));
-    g.size[a] = L / g.n[a];
-    g.lo[a] = box.lo[a];
+    g.n[a] = n[a];
+    g.size[a] = length[a] / n[a];
+    g.lo[a] = lo[a];
   }
+  return g;
+}
+
+CellGrid CellGrid::make(const Box &box, double range) {
+  double length[3];
+  int n[3];
+  for (int a = 0; a < 3; ++a) {
+    length[a] = box.length(a);
+    n[a] = std::max(1, int(std::floor(length[a] / range)));
+  }
+  CellGrid g = of_counts(box.lo, length, n);
   if (g.n[0] < 3 || g.n[1] < 3)
     throw std::invalid_argument("the periodic box must be at least 3 interaction ranges (" +
                                 std::to_string(range) + " m) wide in x and y");
@@ -40,12 +50,39 @@ CellGrid CellGrid::make(const Box &box, double range) {
   return g;
 }
 
-int CellGrid::cell_of(double x, double y, double z) const {
+void CellGrid::coords_of(double x, double y, double z, int c[3]) const {
   const double p[3] = {x, y, z};
+  for (int a = 0; a < 3; ++a) {
+    // Clamped as a double: the cast of a NaN or of a huge quotient would be undefined.
+    double k = std::floor((p[a] - lo[a]) / size[a]);
+    if (!(k >= 0))
+      k = 0;
+    if (k > double(n[a] - 1))
+      k = double(n[a] - 1);
+    c[a] = int(k);
+  }
+}
+
+int CellGrid::cell_of(double x, double y, double z) const {
   int c[3];
-  for (int a = 0; a < 3; ++a)
-    c[a] = std::clamp(int(std::floor((p[a] - lo[a]) / size[a])), 0, n[a] - 1);
+  coords_of(x, y, z, c);
   return int(index(c));
+}
+
+int CellGrid::neighbourhood(const int c[3], std::uint32_t out[27]) const {
+  int count = 0;
+  for (int oz = -1; oz <= 1; ++oz) {
+    const int cz = c[2] + oz;
+    if (cz < 0 || cz >= n[2])
+      continue;
+    for (int oy = -1; oy <= 1; ++oy)
+      for (int ox = -1; ox <= 1; ++ox) {
+        const int at[3] = {(c[0] + ox + n[0]) % n[0], (c[1] + oy + n[1]) % n[1], cz};
+        out[count++] = index(at);
+      }
+  }
+  std::sort(out, out + count);
+  return int(std::unique(out, out + count) - out);
 }
 
 void CellList::build(const CellGrid &grid, const double *x, const double *y, const double *z,

@@ -25,7 +25,18 @@ struct CellGrid {
   // Grid whose cells are at least `range` wide. Throws std::invalid_argument if x or y holds
   // fewer than 3 cells (the half stencil would then meet a cell twice).
   static CellGrid make(const Box &box, double range);
+  // Grid of n[a] >= 1 cells over [lo[a], lo[a] + length[a]) along each axis, numbered x fastest,
+  // without the half stencil: for finding a point's neighbours among binned points
+  // (neighbourhood below), however few cells an axis holds.
+  static CellGrid of_counts(const double lo[3], const double length[3], const int n[3]);
+  // Integer coordinates of the cell holding the point; NaN and out-of-range coordinates land
+  // in the edge cells.
+  void coords_of(double x, double y, double z, int c[3]) const;
   int cell_of(double x, double y, double z) const;
+  // The distinct cells within one cell of c along each axis (periodic in x, y; z cut at the
+  // grid's ends) in ascending index: 27, fewer where an axis holds under 3 cells. Returns how
+  // many it wrote into `out`.
+  int neighbourhood(const int c[3], std::uint32_t out[27]) const;
   // Index of the cell at integer coordinates c (x, y, z), and back.
   std::uint32_t index(const int c[3]) const {
     return std::uint32_t((c[axis[2]] * n[axis[1]] + c[axis[1]]) * n[axis[0]] + c[axis[0]]);

@@ -14,6 +14,7 @@
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/state_archive.hpp"
 #include "granlift/io/series.hpp"
+#include "granlift/neighbor/cell_list.hpp"
 #include "granlift/study/bed.hpp"
 
 namespace granlift::study {
@@ -55,31 +56,24 @@ double highest_top(const Particles &p, double floor) {
 }
 
 // Random sequential insertion of up to `wanted` grains in the slab [z_lo, z_hi], avoiding each
-// other, the grains already there and the cylinder. A hash grid of cells at least one largest
-// diameter wide finds the neighbours.
+// other, the grains already there and the cylinder. A grid of cells at least one largest
+// diameter wide (neighbor/cell_list.hpp) finds the neighbours.
 Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double z_lo,
                         double z_hi, std::size_t wanted) {
   const Particles &p = bed.sim.particles();
   const double d = geo.d, dmax = max_diameter(cfg), poly = cfg.study.polydispersity;
   const double gap = 1e-3 * d; // keep new grains strictly apart
-  const int nx = std::max(1, int(std::floor(geo.Lx / dmax)));
-  const int ny = std::max(1, int(std::floor(geo.Ly / dmax)));
+  // The grid spans x, y and [zb, z_hi + dmax], zb = z_lo - dmax.
   const double zb = z_lo - dmax;
-  const int nz = std::max(1, int(std::floor((z_hi - zb + dmax) / dmax)));
-  const double hx = geo.Lx / nx, hy = geo.Ly / ny, hz = (z_hi - zb + dmax) / nz;
-  std::vector<std::vector<std::uint32_t>> cells(std::size_t(nx) * ny * nz);
+  const double lo[3] = {0.0, 0.0, zb}, length[3] = {geo.Lx, geo.Ly, z_hi - zb + dmax};
+  int counts[3];
+  for (int a = 0; a < 3; ++a)
+    counts[a] = std::max(1, int(std::floor(length[a] / dmax)));
+  const CellGrid grid = CellGrid::of_counts(lo, length, counts);
+  std::vector<std::vector<std::uint32_t>> cells(grid.count());
   std::vector<double> X, Y, Z, Rr;
-  const auto cell_index = [&](int a, int b, int c) {
-    return (std::size_t(c) * ny + std::size_t(b)) * nx + std::size_t(a);
-  };
-  const auto coords = [&](double x, double y, double z) {
-    return std::array<int, 3>{std::clamp(int(std::floor(x / hx)), 0, nx - 1),
-                              std::clamp(int(std::floor(y / hy)), 0, ny - 1),
-                              std::clamp(int(std::floor((z - zb) / hz)), 0, nz - 1)};
-  };
   const auto add = [&](double x, double y, double z, double r) {
-    const auto c = coords(x, y, z);
-    cells[cell_index(c[0], c[1], c[2])].push_back(std::uint32_t(X.size()));
+    cells[std::size_t(grid.cell_of(x, y, z))].push_back(std::uint32_t(X.size()));
     X.push_back(x), Y.push_back(y), Z.push_back(z), Rr.push_back(r);
   };
   for (std::size_t i = 0; i < p.size(); ++i)
@@ -88,7 +82,7 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
 
   const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
   Particles out;
-  std::vector<std::size_t> seen;
+  std::uint32_t around[27];
   const std::size_t max_attempts = 50 * wanted + 1000;
   for (std::size_t attempt = 0; attempt < max_attempts && out.size() < wanted; ++attempt) {
     const double diam = d * (1.0 + poly * (2.0 * uniform01(bed.rng) - 1.0));
@@ -99,30 +93,20 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
       if (cylinder_offset(geo.box, *cyl, x, z).within(cyl->radius + r + gap))
         continue;
     }
-    const auto c = coords(x, y, z);
+    int own[3];
+    grid.coords_of(x, y, z, own);
     bool free = true;
-    seen.clear();
-    for (int dc = -1; dc <= 1 && free; ++dc) {
-      const int cc = c[2] + dc;
-      if (cc < 0 || cc >= nz)
-        continue;
-      for (int db = -1; db <= 1 && free; ++db)
-        for (int da = -1; da <= 1 && free; ++da) {
-          const std::size_t k = cell_index((c[0] + da + nx) % nx, (c[1] + db + ny) % ny, cc);
-          if (std::find(seen.begin(), seen.end(), k) != seen.end())
-            continue; // narrow grids
-          seen.push_back(k);
-          for (const std::uint32_t j : cells[k]) {
-            const double ex = geo.box.min_image(0, x - X[j]), ey = geo.box.min_image(1, y - Y[j]),
-                         ez = z - Z[j];
-            const double s = r + Rr[j] + gap;
-            if (ex * ex + ey * ey + ez * ez < s * s) {
-              free = false;
-              break;
-            }
-          }
+    const int count = grid.neighbourhood(own, around);
+    for (int c = 0; c < count && free; ++c)
+      for (const std::uint32_t j : cells[around[c]]) {
+        const double ex = geo.box.min_image(0, x - X[j]), ey = geo.box.min_image(1, y - Y[j]),
+                     ez = z - Z[j];
+        const double s = r + Rr[j] + gap;
+        if (ex * ex + ey * ey + ez * ez < s * s) {
+          free = false;
+          break;
         }
-    }
+      }
     if (!free)
       continue;
     add(x, y, z, r);
