@@ -251,13 +251,13 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
     }
   };
   for (std::size_t k = 0; k < nw; ++k) {
-    const PlaneWall wall = bodies.walls[k]; // a local copy: no store in the pass can alias it
-    const auto overlap = [&](std::size_t i) { return rad[i] - wall_gap(wall, z[i]); };
+    const PlaneWall &wall = bodies.walls[k];
+    // r - wall_gap, the normal read once: a store in the pass could alias the wall's flag.
+    const double sign = wall_normal_z(wall);
+    const auto overlap = [&](std::size_t i) { return rad[i] - sign * wall_offset(wall, z[i]); };
     runs(
         k, [&](std::size_t i) { return !(overlap(i) <= 0.0); },
-        [&](std::size_t i) {
-          contact(i, k, overlap(i), 0.0, wall_normal_z(wall), wall.vx, wall.vy);
-        });
+        [&](std::size_t i) { contact(i, k, overlap(i), 0.0, sign, wall.vx, wall.vy); });
   }
   if (bodies.has_cylinder) {
     const Cylinder &cyl = bodies.cylinder;
