@@ -25,6 +25,7 @@
 #include "granlift/core/material.hpp"
 #include "granlift/generic_run.hpp"
 #include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/perf/bed_benchmark.hpp"

@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 
 #include "granlift/io/archive.hpp"
+#include "granlift/io/atomic_file.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/io/snapshot.hpp"

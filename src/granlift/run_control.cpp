@@ -8,13 +8,14 @@
 #include <cstring>
 #include <fstream>
 #include <optional>
-#include <regex>
 #include <string>
 #include <vector>
 
 #include <fmt/format.h>
 
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/simulation.hpp"
 
 namespace granlift {
@@ -80,36 +81,14 @@ const char *signal_name(int sig) {
 
 namespace {
 
-// The file that `name` is a temporary of, if it is one of the atomic writers' temporary files.
-std::optional<std::string> temporary_of(const std::string &name) {
-  // io::write_bytes_atomic: ".NAME.tmp.PID.N"; h5::write_atomic: "NAME.tmpPID".
-  static const std::regex text(R"(^\.(.+)\.tmp\.[0-9]+\.[0-9]+$)"), h5(R"(^(.+)\.tmp[0-9]+$)");
-  std::smatch m;
-  if (std::regex_match(name, m, text) || std::regex_match(name, m, h5))
-    return m[1].str();
-  return std::nullopt;
-}
-
-void remove_temporaries(const fs::path &out, std::initializer_list<const char *> files,
-                        std::initializer_list<const char *> dirs) {
-  std::error_code ec;
-  std::vector<fs::path> found;
-  const auto scan = [&](const fs::path &dir, bool any) {
-    for (auto it = fs::directory_iterator(dir, ec); !ec && it != fs::directory_iterator();
-         it.increment(ec)) {
-      const auto of = temporary_of(it->path().filename().string());
-      if (!of || !it->is_regular_file(ec))
-        continue;
-      if (any || std::find(files.begin(), files.end(), *of) != files.end())
-        found.push_back(it->path());
-    }
-    ec.clear();
-  };
-  scan(out, false);
+// The temporaries of the run's `files` in `out`, and any in the run's folders `dirs`.
+void remove_run_temporaries(const fs::path &out, std::initializer_list<const char *> files,
+                            std::initializer_list<const char *> dirs) {
+  remove_temporaries(out, [&](const std::string &target) {
+    return std::find(files.begin(), files.end(), target) != files.end();
+  });
   for (const char *d : dirs)
-    scan(out / d, true);
-  for (const fs::path &p : found)
-    fs::remove(p, ec);
+    remove_temporaries(out / d, [](const std::string &) { return true; });
 }
 
 } // namespace
@@ -121,7 +100,7 @@ void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
   if (fs::exists(out, ec) && !fs::is_directory(out, ec))
     throw InputError(fmt::format("output folder '{}' is a file", out.string()));
   if (resume) {
-    remove_temporaries(out, files, dirs);
+    remove_run_temporaries(out, files, dirs);
     if (!fs::exists(out / "checkpoint.h5", ec))
       throw InputError(fmt::format(
           "--resume: no checkpoint.h5 in '{}' to resume from{}", out.string(),
@@ -141,7 +120,7 @@ void prepare_run_folder(const fs::path &out, bool resume, bool overwrite,
                                  out.string(), previous.front()));
   for (const std::string &name : previous)
     fs::remove_all(out / name, ec);
-  remove_temporaries(out, files, dirs);
+  remove_run_temporaries(out, files, dirs);
   fs::create_directories(out, ec);
   if (ec)
     throw InputError(

@@ -73,8 +73,8 @@ const char *signal_name(int sig);
 
 // The output folder of a run writing `files` and the folders `dirs`, with checkpoint.h5 among
 // the files. Resuming: removes the temporary files that a kill during an atomic write left
-// (io::write_bytes_atomic's ".NAME.tmp.PID.N", h5::write_atomic's "NAME.tmpPID"; those of
-// `files`, and any in `dirs`; nothing else, nothing deeper), and requires checkpoint.h5.
+// (io/atomic_file.hpp's ".NAME.tmp.PID.N"; those of `files`, and any in `dirs`; nothing else,
+// nothing deeper), and requires checkpoint.h5.
 // Otherwise: refuses a folder holding any of those files (InputError naming one and the
 // options) unless `overwrite`, which removes them and the temporary files; creates the folder
 // and checks that it is writable. Every refusal is an InputError.

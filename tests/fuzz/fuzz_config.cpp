@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/study_config.hpp"
 
 namespace {

@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "granlift/core/box.hpp"
-#include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 
 namespace {

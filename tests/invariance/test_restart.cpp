@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "granlift/io/archive.hpp"
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/io/h5.hpp"
 #include "granlift/io/state_archive.hpp"
 #include "invariance/invariance_util.hpp"
@@ -128,8 +129,7 @@ TEST(Restart, ACheckpointWriteThatFailsHalfwayLeavesThePreviousOneIntact) {
                std::runtime_error);
   EXPECT_EQ(Archive::read(file, "granlift-test", 1).checksum(), before);
   for (const auto &e : std::filesystem::directory_iterator(file.parent_path()))
-    EXPECT_EQ(e.path().filename().string().find(file.filename().string() + ".tmp"),
-              std::string::npos)
+    EXPECT_NE(temporary_target(e.path().filename()), file.filename().string())
         << "temporary file left: " << e.path();
   std::filesystem::remove(file);
 }

@@ -158,13 +158,15 @@ TEST_F(StudyResume, TemporaryFilesOfAKilledWriteAreRemovedOnResumeAndOverwrite) 
   kill(pid, SIGTERM);
   ASSERT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
   fs::create_directories(out / "mine");
-  // As io::write_bytes_atomic and h5::write_atomic name them.
+  // As io/atomic_file names them, text and HDF5 files alike.
   const std::vector<fs::path> left = {out / ".log.txt.tmp.30109.4", out / ".forces.csv.tmp.7.0",
-                                      out / "checkpoint.h5.tmp30109", out / "fields.h5.tmp12",
+                                      out / ".checkpoint.h5.tmp.30109.5",
+                                      out / ".fields.h5.tmp.12.0",
                                       out / "figures" / ".lift.png.tmp.30110.2"};
   const std::vector<fs::path> kept = {out / "notes.tmp", out / "figures" / "my.tmp.png",
                                       out / ".hidden", out / ".mydata.csv.tmp.1.2",
-                                      out / "mydata.h5.tmp3", out / "mine" / ".log.txt.tmp.5.6"};
+                                      out / ".mydata.h5.tmp.3.0",
+                                      out / "mine" / ".log.txt.tmp.5.6"};
   for (const std::string how : {"--resume", "--overwrite"}) {
     SCOPED_TRACE(how);
     fs::create_directories(out / "figures"); // --overwrite replaces the run's folders whole

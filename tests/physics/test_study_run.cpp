@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/study_config.hpp"
 #include "granlift/study/runner.hpp"

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "granlift/io/campaign_config.hpp"
-#include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 
 namespace granlift {
 namespace {

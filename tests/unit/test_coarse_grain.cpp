@@ -15,6 +15,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/measure/coarse_grain.hpp"
 #include "granlift/simulation.hpp"
 #include "invariance/invariance_util.hpp"
@@ -352,7 +353,8 @@ TEST(CoarseGrain, WritesHdf5AndXdmf) {
   g.write(dir / "fields.h5");
   ASSERT_TRUE(std::filesystem::exists(dir / "fields.h5"));
   ASSERT_TRUE(std::filesystem::exists(dir / "fields.xdmf"));
-  EXPECT_FALSE(std::filesystem::exists(dir / "fields.h5.tmp"));
+  for (const auto &e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(temporary_target(e.path().filename()), std::nullopt) << e.path();
   const FieldResults r = g.results();
 
   const hid_t f = H5Fopen((dir / "fields.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);

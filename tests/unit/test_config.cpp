@@ -1,5 +1,6 @@
 // The run config: TOML -> validated RunConfig, overrides, errors naming the key, to_toml.
 #include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 
 #include <algorithm>
 #include <atomic>

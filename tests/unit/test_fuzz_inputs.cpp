@@ -12,6 +12,7 @@
 
 #include "granlift/core/box.hpp"
 #include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/study_config.hpp"
 

@@ -1,11 +1,10 @@
 // Particle state CSV: reading (any column order, every error class with file:line), the box
-// check, and writing (sorted, full precision, atomic).
+// check, and writing (sorted, full precision, atomic: tests/unit/test_atomic_file.cpp).
 #include "granlift/io/particle_csv.hpp"
 
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -15,14 +14,12 @@
 #include <string>
 #include <vector>
 
-#include <fcntl.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include "granlift/core/material.hpp"
-#include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 
 namespace granlift {
 namespace {
@@ -449,110 +446,7 @@ TEST_F(ParticleCsv, AtomicWritesLeaveNoTemporaryFileBehind) {
   write_particle_csv(f, random_particles(10, 2));
   write_particle_csv(f, random_particles(20, 3));
   EXPECT_EQ(read_particle_csv(f).size(), 20u);
-  write_file_atomic(dir.path() / "notes.txt", "first\n");
-  write_file_atomic(dir.path() / "notes.txt", "second\n");
-  EXPECT_EQ(read_text(dir.path() / "notes.txt"), "second\n");
-  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"notes.txt", "out.csv"}));
-}
-
-TEST_F(ParticleCsv, WriteIntoAMissingFolderIsAnInputErrorNamingTheFile) {
-  const fs::path f = dir.path() / "no" / "such" / "out.csv";
-  try {
-    write_file_atomic(f, "text");
-    FAIL() << "no error for a missing folder";
-  } catch (const InputError &e) {
-    EXPECT_TRUE(contains(std::string(e.what()), "cannot write '" + f.string() + "'"));
-    EXPECT_TRUE(contains(std::string(e.what()), "No such file or directory"));
-  }
-  EXPECT_TRUE(dir.entries().empty());
-}
-
-// A folder that takes no new files (here /proc: creating a file fails even for root).
-TEST_F(ParticleCsv, WriteIntoAFolderThatTakesNoFilesIsAnInputError) {
-  if (!fs::is_directory("/proc/self"))
-    GTEST_SKIP() << "no /proc";
-  try {
-    write_file_atomic("/proc/granlift_test.txt", "text");
-    FAIL() << "no error for /proc";
-  } catch (const InputError &e) {
-    EXPECT_TRUE(contains(std::string(e.what()), "cannot write '/proc/granlift_test.txt'"));
-  }
-}
-
-TEST_F(ParticleCsv, WriteIntoAReadOnlyFolderIsAnInputErrorAndKeepsThePreviousFile) {
-  if (::geteuid() == 0)
-    GTEST_SKIP() << "root writes into read-only folders";
-  const fs::path f = dir.path() / "ro" / "notes.txt";
-  fs::create_directory(dir.path() / "ro");
-  write_file_atomic(f, "old\n");
-  fs::permissions(dir.path() / "ro", fs::perms::owner_read | fs::perms::owner_exec);
-  try {
-    write_file_atomic(f, "new\n");
-    ADD_FAILURE() << "no error for a read-only folder";
-  } catch (const InputError &e) {
-    EXPECT_TRUE(contains(std::string(e.what()), "Permission denied"));
-  }
-  fs::permissions(dir.path() / "ro", fs::perms::owner_all);
-  EXPECT_EQ(read_text(f), "old\n");
-}
-
-// /dev/full fails every write with ENOSPC: what a full disk does.
-TEST(WriteAll, AFullDiskIsAnOutputErrorNamingTheFileAndTheReason) {
-  const int fd = ::open("/dev/full", O_WRONLY | O_CLOEXEC);
-  if (fd < 0)
-    GTEST_SKIP() << "no /dev/full";
-  try {
-    detail::write_all(fd, std::string(10000, 'x'), "out/forces.csv");
-    ADD_FAILURE() << "no error on /dev/full";
-  } catch (const OutputError &e) {
-    EXPECT_EQ(std::string(e.what()),
-              "cannot write 'out/forces.csv': write failed: No space left on device");
-  }
-  ::close(fd);
-}
-
-TEST(WriteAll, WritesEveryByteToAnOpenFile) {
-  TempDir dir;
-  const fs::path f = dir.path() / "a.bin";
-  const int fd = ::open(f.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
-  ASSERT_GE(fd, 0);
-  std::string bytes(3 << 20, '\0');
-  for (std::size_t i = 0; i < bytes.size(); ++i)
-    bytes[i] = char(i * 7919 % 251);
-  detail::write_all(fd, bytes, f);
-  ::close(fd);
-  EXPECT_EQ(read_text(f), bytes);
-}
-
-TEST_F(ParticleCsv, WriteOntoAFolderFailsAndRemovesItsTemporaryFile) {
-  fs::create_directory(dir.path() / "taken");
-  EXPECT_THROW(write_file_atomic(dir.path() / "taken", "text"), std::runtime_error);
-  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"taken"}));
-}
-
-// A file-size limit fails write() with EFBIG the way a full disk fails it with ENOSPC.
-TEST_F(ParticleCsv, FailedWriteThrowsAndKeepsThePreviousFile) {
-  const fs::path f = dir.path() / "notes.txt";
-  write_file_atomic(f, "old\n");
-  rlimit saved{};
-  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &saved), 0);
-  rlimit small = saved;
-  small.rlim_cur = 4096;
-  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
-  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
-  bool threw = false;
-  try {
-    write_file_atomic(f, std::string(64 * 1024, 'x'));
-  } catch (const OutputError &e) {
-    threw = true;
-    EXPECT_TRUE(contains(std::string(e.what()), "cannot write '" + f.string() + "'"));
-    EXPECT_TRUE(contains(std::string(e.what()), "File too large"));
-  }
-  ::setrlimit(RLIMIT_FSIZE, &saved);
-  std::signal(SIGXFSZ, old_handler);
-  EXPECT_TRUE(threw);
-  EXPECT_EQ(read_text(f), "old\n");
-  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"notes.txt"}));
+  EXPECT_EQ(dir.entries(), (std::vector<std::string>{"out.csv"}));
 }
 
 TEST_F(ParticleCsv, LargeFileRoundTrips) {

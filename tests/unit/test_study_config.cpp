@@ -1,5 +1,6 @@
 // The study config: [study] and friends -> validated StudyConfig, errors naming the key,
 // warnings, the resolved config.
+#include "granlift/io/errors.hpp"
 #include "granlift/io/study_config.hpp"
 
 #include <cmath>

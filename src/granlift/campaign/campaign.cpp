@@ -19,8 +19,8 @@
 
 #include <fmt/format.h>
 
-#include "granlift/io/config.hpp"
-#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/atomic_file.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/run_control.hpp"
 #include "granlift/study/log.hpp"
 

@@ -7,8 +7,8 @@
 #include <fmt/format.h>
 
 #include "granlift/campaign/campaign.hpp"
-#include "granlift/io/config.hpp"
-#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/atomic_file.hpp"
+#include "granlift/io/errors.hpp"
 
 namespace granlift::campaign {
 

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "granlift/io/errors.hpp"
 #include "granlift/io/suggest.hpp"
 #include "granlift/io/toml_util.hpp"
 

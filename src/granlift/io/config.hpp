@@ -5,7 +5,6 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -13,20 +12,6 @@
 #include "granlift/core/material.hpp"
 
 namespace granlift {
-
-// Bad user input (config, override, CSV). The message names the key, value or file:line.
-// The CLI prints it on one line and exits with status 2.
-struct InputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-// An output file could not be written although its folder was usable: the disk or quota is
-// full, or the device failed (ENOSPC, EDQUOT, EIO, ...). The message names the file and the
-// system's reason. Distinct from InputError: the input was fine, the run may be repeated once
-// there is room. The previous version of the file, if any, is left in place.
-struct OutputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 struct DomainConfig {
   std::array<double, 2> x{0, 0}, y{0, 0}, z{0, 0};  // [lo, hi] in m; x, y periodic

@@ -1,9 +1,7 @@
 #include "granlift/io/h5.hpp"
 
-#include "granlift/io/config.hpp"
-
-#include <fcntl.h>
-#include <unistd.h>
+#include "granlift/io/atomic_file.hpp"
+#include "granlift/io/errors.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -42,14 +40,6 @@ struct Handle {
       close(id);
   }
 };
-
-void fsync_path(const fs::path &p, int flags) {
-  const int fd = ::open(p.c_str(), flags);
-  if (fd < 0)
-    return;
-  ::fsync(fd);
-  ::close(fd);
-}
 
 } // namespace
 
@@ -248,29 +238,11 @@ std::vector<DatasetInfo> datasets(const File &f) {
 }
 
 void write_atomic(const fs::path &file, const std::function<void(const File &)> &fill) {
-  fs::path tmp = file;
-  tmp += fmt::format(".tmp{}", ::getpid());
-  const auto discard = [&] {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-  };
-  try {
-    File f = File::create(tmp);
-    fill(f);
-    f.close();
-  } catch (...) {
-    discard();
-    throw;
-  }
-  fsync_path(tmp, O_RDONLY);
-  std::error_code ec;
-  fs::rename(tmp, file, ec);
-  if (ec) {
-    discard();
-    fail_write(file, "cannot rename the temporary file: " + ec.message());
-  }
-  fsync_path(file.parent_path().empty() ? fs::path(".") : file.parent_path(),
-             O_RDONLY | O_DIRECTORY);
+  TemporaryFile tmp(file);
+  File f = File::create(tmp.path());
+  fill(f);
+  f.close();
+  tmp.commit();
 }
 
 } // namespace granlift::h5

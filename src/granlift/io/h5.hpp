@@ -1,9 +1,9 @@
 #pragma once
 // Thin RAII layer over the HDF5 C API for the project's files (fields.h5, particle snapshots,
 // checkpoints): one-dimensional or shaped datasets of a few native types, attributes, and
-// atomic creation (temporary file in the same folder, then rename). Errors name the file and
-// the dataset: OutputError for a failed write (disk full), InputError for a file that cannot
-// be created, std::runtime_error for reading; HDF5's own error printing is off.
+// atomic creation (io/atomic_file.hpp: temporary file in the same folder, then rename). Errors
+// name the file and the dataset: OutputError for a failed write (disk full), InputError for a
+// file that cannot be created, std::runtime_error for reading; HDF5's own error printing is off.
 #include <hdf5.h>
 
 #include <cstdint>
@@ -85,9 +85,9 @@ struct DatasetInfo {
 };
 std::vector<DatasetInfo> datasets(const File &f);
 
-// Create `file` atomically: `fill` writes into a fresh temporary file beside it, which is
-// flushed to disk and renamed over `file` only if everything succeeded (the previous file stays
-// intact otherwise).
+// Create `file` atomically (io/atomic_file.hpp): `fill` writes into a fresh HDF5 file created at
+// the path of a TemporaryFile beside it, which is closed, flushed to disk and renamed over `file`
+// only if everything succeeded (the previous file stays intact otherwise).
 void write_atomic(const std::filesystem::path &file, const std::function<void(const File &)> &fill);
 
 } // namespace granlift::h5

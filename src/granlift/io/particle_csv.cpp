@@ -2,8 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <atomic>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -16,14 +14,12 @@
 #include <utility>
 #include <vector>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "granlift/core/material.hpp"
-#include "granlift/io/config.hpp"
+#include "granlift/io/atomic_file.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/suggest.hpp"
 
 namespace granlift {
@@ -182,61 +178,6 @@ double parse_double(std::string_view field, int c, const RowPlace &at) {
     throw InputError(fmt::format("{}:{}: column '{}': non-finite value '{}'", at.file, at.line,
                                  column_names[c], field));
   return v;
-}
-
-// The folder cannot take a file at all: the output folder the user named is unusable.
-bool folder_unusable(int err) {
-  return err == EACCES || err == EPERM || err == EROFS || err == ENOENT || err == ENOTDIR ||
-         err == EISDIR;
-}
-
-[[noreturn]] void throw_write_error(const fs::path &file, std::string_view what, int err) {
-  const std::string message = fmt::format("cannot write '{}': {}: {}", file.string(), what,
-                                          std::error_code(err, std::generic_category()).message());
-  if (folder_unusable(err))
-    throw InputError(message);
-  throw OutputError(message);
-}
-
-// Readers of `file` see either the old content or the new, never a partial write: the bytes go
-// to a temporary file in the same folder (rename is only atomic within one file system).
-void write_bytes_atomic(const fs::path &file, std::string_view bytes) {
-  static std::atomic<unsigned> counter{0};
-  const fs::path dir = file.parent_path();
-  fs::path tmp;
-  int fd = -1;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp = dir / fmt::format(".{}.tmp.{}.{}", file.filename().string(), ::getpid(), counter++);
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0 && errno != EEXIST) break;
-  }
-  if (fd < 0) {
-    const int err = errno;
-    throw_write_error(
-        file,
-        fmt::format("cannot create a file in '{}'", dir.empty() ? std::string(".") : dir.string()),
-        err);
-  }
-
-  const auto fail = [&](std::string_view what, int err) {
-    if (fd >= 0) ::close(fd);
-    ::unlink(tmp.c_str());
-    throw_write_error(file, what, err);
-  };
-  try {
-    detail::write_all(fd, bytes, file);
-  } catch (...) {
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw;
-  }
-  // Without fsync a crash soon after the rename can leave an empty file under the final name;
-  // a delayed write error (NFS, a full thin volume) also only shows here or at close.
-  if (::fsync(fd) != 0) fail("fsync failed", errno);
-  const int closed = ::close(fd);
-  fd = -1;
-  if (closed != 0) fail("close failed", errno);
-  if (::rename(tmp.c_str(), file.c_str()) != 0) fail("rename failed", errno);
 }
 
 Particles parse_rows(LineReader &lines) {
@@ -471,32 +412,7 @@ std::string particle_csv_text(const Particles &p) {
 }
 
 void write_particle_csv(const std::filesystem::path &file, const Particles &p) {
-  write_bytes_atomic(file, particle_csv_text(p));
+  write_file_atomic(file, particle_csv_text(p));
 }
-
-void write_file_atomic(const std::filesystem::path &file, const std::string &text) {
-  write_bytes_atomic(file, text);
-}
-
-namespace detail {
-
-void write_all(int fd, std::string_view bytes, const std::filesystem::path &file) {
-  const char *data = bytes.data();
-  std::size_t left = bytes.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd, data, left);
-    if (n < 0) {
-      if (errno == EINTR)
-        continue;
-      throw_write_error(file, "write failed", errno);
-    }
-    if (n == 0)
-      throw_write_error(file, "write failed", EIO); // no progress: never loop forever
-    data += n;
-    left -= static_cast<std::size_t>(n);
-  }
-}
-
-} // namespace detail
 
 } // namespace granlift

@@ -42,22 +42,4 @@ std::string particle_csv_text(const Particles &p);
 // Write particle_csv_text(p) to `file` atomically (write_file_atomic).
 void write_particle_csv(const std::filesystem::path &file, const Particles &p);
 
-// Write `text` to `file` atomically: a temporary file in the same folder, written, flushed to
-// disk (fsync) and renamed over `file`; readers see the old content or the new, never a part.
-// On failure the temporary file is removed, the previous `file` is left as it was, and the
-// error names the file and the system's reason:
-//   InputError  when the folder is not usable (missing, not a folder, read-only, no
-//               permission: EACCES, EPERM, EROFS, ENOENT, ENOTDIR, EISDIR), the user's choice
-//               of output folder;
-//   OutputError when the write itself fails (ENOSPC, EDQUOT, EFBIG, EIO, ...), e.g.
-//               "cannot write 'out/forces.csv': write failed: No space left on device".
-void write_file_atomic(const std::filesystem::path &file, const std::string &text);
-
-namespace detail {
-// Write all of `bytes` to the open descriptor `fd` (retrying short writes and EINTR); throws
-// OutputError naming `file` and the system's reason on the first failed write. The building
-// block of write_file_atomic, tested on /dev/full (ENOSPC).
-void write_all(int fd, std::string_view bytes, const std::filesystem::path &file);
-} // namespace detail
-
 } // namespace granlift

@@ -7,8 +7,8 @@
 
 #include <fmt/format.h>
 
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/io/h5.hpp"
-#include "granlift/io/particle_csv.hpp"
 
 namespace granlift {
 

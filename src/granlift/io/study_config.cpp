@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "granlift/io/errors.hpp"
 #include "granlift/io/toml_util.hpp"
 
 namespace granlift {

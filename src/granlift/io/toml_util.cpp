@@ -7,6 +7,7 @@
 #include <iterator>
 #include <utility>
 
+#include "granlift/io/errors.hpp"
 #include "granlift/io/suggest.hpp"
 
 namespace granlift::detail {

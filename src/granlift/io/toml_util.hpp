@@ -15,6 +15,7 @@
 #include <toml++/toml.h>
 
 #include "granlift/io/config.hpp"
+#include "granlift/io/errors.hpp"
 
 namespace granlift::detail {
 

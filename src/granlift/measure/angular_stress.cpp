@@ -7,7 +7,7 @@
 
 #include <fmt/format.h>
 
-#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/simulation.hpp"
 
 namespace granlift {

@@ -9,8 +9,8 @@
 #include <fmt/format.h>
 #include <omp.h>
 
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/io/h5.hpp"
-#include "granlift/io/particle_csv.hpp"
 #include "granlift/simulation.hpp"
 
 namespace granlift {

@@ -4,7 +4,8 @@
 
 #include <fmt/format.h>
 
-#include "granlift/io/config.hpp"
+#include "granlift/io/atomic_file.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/perf/bed_benchmark.hpp"
 #include "granlift/study/protocol.hpp"

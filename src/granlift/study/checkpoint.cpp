@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "granlift/io/archive.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/state_archive.hpp"
 
 namespace granlift {

@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <exception>
 
-#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/atomic_file.hpp"
 
 namespace granlift::study {
 

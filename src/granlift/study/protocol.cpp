@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "granlift/io/archive.hpp"
+#include "granlift/io/atomic_file.hpp"
+#include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/state_archive.hpp"
 #include "granlift/io/series.hpp"

@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/io/snapshot.hpp"
