@@ -9,6 +9,7 @@
 
 #include "granlift/io/atomic_file.hpp"
 #include "granlift/io/h5.hpp"
+#include "granlift/io/xdmf.hpp"
 
 namespace granlift {
 
@@ -37,42 +38,33 @@ struct Entry {
   std::size_t n;
 };
 
+// The index: a temporal collection of one polyvertex grid per snapshot file.
 std::string xdmf_index(const std::vector<Entry> &entries) {
-  std::string t =
-      "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-      "<Xdmf Version=\"2.0\">\n <Domain>\n"
-      "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+  xdmf::Document doc;
+  doc.open("Grid",
+           {{"Name", "particles"}, {"GridType", "Collection"}, {"CollectionType", "Temporal"}});
   for (const Entry &e : entries) {
     const std::string h5 = "snapshots/" + snapshot_name(e.step);
     const auto item = [&](const char *set, int components, const char *type, int precision) {
       const std::string dims =
           components > 1 ? fmt::format("{} {}", e.n, components) : std::to_string(e.n);
-      return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"{}\" Precision=\"{}\" "
-                         "Format=\"HDF\">{}:/{}</DataItem>",
-                         dims, type, precision, h5, set);
+      return xdmf::HdfData{dims, type, precision, h5, set};
     };
-    t += fmt::format("   <Grid Name=\"step {}\" GridType=\"Uniform\">\n"
-                     "    <Time Value=\"{:.17g}\"/>\n"
-                     "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"{}\"/>\n"
-                     "    <Geometry GeometryType=\"XYZ\">\n     {}\n    </Geometry>\n",
-                     e.step, e.time, e.n, item("position", 3, "Float", 8));
+    doc.open("Grid", {{"Name", fmt::format("step {}", e.step)}, {"GridType", "Uniform"}});
+    doc.element("Time", {{"Value", fmt::format("{:.17g}", e.time)}});
+    doc.element("Topology",
+                {{"TopologyType", "Polyvertex"}, {"NumberOfElements", std::to_string(e.n)}});
+    doc.open("Geometry", {{"GeometryType", "XYZ"}});
+    doc.data(item("position", 3, "Float", 8));
+    doc.close();
     for (const char *v : {"velocity", "angular_velocity", "force"})
-      t += fmt::format("    <Attribute Name=\"{}\" AttributeType=\"Vector\" Center=\"Node\">\n"
-                       "     {}\n    </Attribute>\n",
-                       v, item(v, 3, "Float", 8));
-    t += fmt::format("    <Attribute Name=\"diameter\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-                     "     {}\n    </Attribute>\n",
-                     item("diameter", 1, "Float", 8));
-    t += fmt::format("    <Attribute Name=\"id\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-                     "     {}\n    </Attribute>\n",
-                     item("id", 1, "Int", 8));
-    t += fmt::format("    <Attribute Name=\"group\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-                     "     {}\n    </Attribute>\n",
-                     item("group", 1, "UChar", 1));
-    t += "   </Grid>\n";
+      doc.attribute(v, "Vector", item(v, 3, "Float", 8));
+    doc.attribute("diameter", "Scalar", item("diameter", 1, "Float", 8));
+    doc.attribute("id", "Scalar", item("id", 1, "Int", 8));
+    doc.attribute("group", "Scalar", item("group", 1, "UChar", 1));
+    doc.close();
   }
-  t += "  </Grid>\n </Domain>\n</Xdmf>\n";
-  return t;
+  return doc.text();
 }
 
 } // namespace

@@ -11,6 +11,7 @@
 
 #include "granlift/io/atomic_file.hpp"
 #include "granlift/io/h5.hpp"
+#include "granlift/io/xdmf.hpp"
 #include "granlift/simulation.hpp"
 
 namespace granlift {
@@ -295,53 +296,39 @@ FieldResults FieldGrid::results() const {
 
 namespace {
 
-std::string xdmf_item(const std::string &dims, const std::string &h5, const char *set) {
-  return fmt::format("<DataItem Dimensions=\"{}\" NumberType=\"Float\" Precision=\"8\" "
-                     "Format=\"HDF\">{}:/{}</DataItem>",
-                     dims, h5, set);
-}
-
 std::string xdmf_text(const FieldResults &r, const std::string &h5) {
   const std::string s3 = fmt::format("{} {} {}", r.nz, r.ny, r.nx);
-  std::string t;
-  t += "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n";
-  t += "<Xdmf Version=\"2.0\">\n <Domain>\n";
-  t += fmt::format("  <Grid Name=\"fields\" GridType=\"Uniform\">\n"
-                   "   <Time Value=\"0\"/>\n"
-                   "   <Topology TopologyType=\"3DRectMesh\" Dimensions=\"{}\"/>\n"
-                   "   <Geometry GeometryType=\"VXVYVZ\">\n"
-                   "    {}\n    {}\n    {}\n   </Geometry>\n",
-                   s3, xdmf_item(std::to_string(r.nx), h5, "x"),
-                   xdmf_item(std::to_string(r.ny), h5, "y"),
-                   xdmf_item(std::to_string(r.nz), h5, "z"));
-  auto scalar = [&](const char *name) {
-    t += fmt::format("   <Attribute Name=\"{}\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-                     "    {}\n   </Attribute>\n",
-                     name, xdmf_item(s3, h5, name));
+  const auto item = [&](const std::string &dims, const char *set) {
+    return xdmf::HdfData{dims, "Float", 8, h5, set};
   };
-  auto vector = [&](const char *name) {
-    t += fmt::format("   <Attribute Name=\"{}\" AttributeType=\"Vector\" Center=\"Node\">\n"
-                     "    {}\n   </Attribute>\n",
-                     name, xdmf_item(s3 + " 3", h5, name));
-  };
-  scalar("solid_fraction");
-  scalar("density");
-  scalar("pressure");
-  vector("velocity");
-  vector("velocity_grain_frame");
+  xdmf::Document doc;
+  doc.open("Grid", {{"Name", "fields"}, {"GridType", "Uniform"}});
+  doc.element("Time", {{"Value", "0"}});
+  doc.element("Topology", {{"TopologyType", "3DRectMesh"}, {"Dimensions", s3}});
+  doc.open("Geometry", {{"GeometryType", "VXVYVZ"}});
+  doc.data(item(std::to_string(r.nx), "x"));
+  doc.data(item(std::to_string(r.ny), "y"));
+  doc.data(item(std::to_string(r.nz), "z"));
+  doc.close();
+  for (const char *name : {"solid_fraction", "density", "pressure"})
+    doc.attribute(name, "Scalar", item(s3, name));
+  for (const char *name : {"velocity", "velocity_grain_frame"})
+    doc.attribute(name, "Vector", item(s3 + " 3", name));
   // The six stress components as scalars (a hyperslab of the last axis of `stress`), so that no
   // reader has to guess an ordering of a symmetric tensor.
   const char *comp[6] = {"xx", "yy", "zz", "xy", "xz", "yz"};
-  for (int k = 0; k < 6; ++k)
-    t +=
-        fmt::format("   <Attribute Name=\"stress_{}\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-                    "    <DataItem ItemType=\"HyperSlab\" Dimensions=\"{} 1\" Type=\"HyperSlab\">\n"
-                    "     <DataItem Dimensions=\"3 4\" Format=\"XML\">0 0 0 {} 1 1 1 1 {} 1"
-                    "</DataItem>\n"
-                    "     {}\n    </DataItem>\n   </Attribute>\n",
-                    comp[k], s3, k, s3, xdmf_item(s3 + " 6", h5, "stress"));
-  t += "  </Grid>\n </Domain>\n</Xdmf>\n";
-  return t;
+  for (int k = 0; k < 6; ++k) {
+    doc.open("Attribute", {{"Name", fmt::format("stress_{}", comp[k])},
+                           {"AttributeType", "Scalar"},
+                           {"Center", "Node"}});
+    doc.open("DataItem",
+             {{"ItemType", "HyperSlab"}, {"Dimensions", s3 + " 1"}, {"Type", "HyperSlab"}});
+    doc.xml_data("3 4", fmt::format("0 0 0 {} 1 1 1 1 {} 1", k, s3));
+    doc.data(item(s3 + " 6", "stress"));
+    doc.close();
+    doc.close();
+  }
+  return doc.text();
 }
 
 } // namespace
