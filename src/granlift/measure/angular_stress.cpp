@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 
 #include "granlift/geometry/distance.hpp"
-#include "granlift/io/particle_csv.hpp"
+#include "granlift/io/atomic_file.hpp"
 #include "granlift/simulation.hpp"
 
 namespace granlift {
