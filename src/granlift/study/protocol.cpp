@@ -2,22 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <numbers>
 #include <stdexcept>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "granlift/geometry/distance.hpp"
-#include "granlift/io/archive.hpp"
-#include "granlift/io/atomic_file.hpp"
-#include "granlift/io/errors.hpp"
-#include "granlift/io/particle_csv.hpp"
-#include "granlift/io/state_archive.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/neighbor/cell_list.hpp"
 #include "granlift/study/bed.hpp"
+#include "granlift/study/packing.hpp"
 
 namespace granlift::study {
 
@@ -116,20 +110,6 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
     out.push_back(bed.info.next_id++, pos, zero, zero, diam, cfg.material.density, kBulk);
   }
   return out;
-}
-
-constexpr const char *kPackingStateFormat = "granlift-packing-state";
-constexpr std::uint64_t kPackingStateVersion = 2;  // 2: no reverse pair index
-
-fs::path state_file_of(const fs::path &csv) {
-  fs::path p = csv;
-  return p.replace_extension(".h5");
-}
-
-// What the contact history depends on besides the geometry that packing.json checks.
-std::vector<double> material_values(const StudyConfig &cfg) {
-  const Material &m = cfg.material;
-  return {m.diameter, m.density, m.young, m.poisson, m.restitution, m.friction, cfg.dt, cfg.skin};
 }
 
 // Remove the fraction c of every mobile grain's velocity and spin: a preparation aid that
@@ -245,92 +225,107 @@ double energy_per_grain(const Bed &bed, const StudyConfig &cfg) {
   return bed.sim.kinetic_energy() / (double(mobile) * mgd);
 }
 
+namespace {
+
+// One pass of pouring begun: a slab of random grains above the bed, sized for the grains still
+// missing below `target_z` (the bed's levels `lv`), its landing time estimated.
+void begin_pass(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double target_z,
+                const BedLevels &lv, const std::string &label, PourState &st) {
+  const double d = geo.d, dmax = max_diameter(cfg), vmean = grain_volume_mean(cfg);
+  const StudySection &s = cfg.study;
+  ++st.pass;
+  const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
+  const auto free_volume = [&](double a, double b) {
+    double v = geo.Lx * geo.Ly * (b - a);
+    if (cyl)
+      v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
+    return std::max(v, 0.0);
+  };
+  const double z_lo = highest_top(bed.sim.particles(), geo.floor) + 0.25 * d;
+  const double z_hi = std::min(geo.Lz - 0.25 * d, z_lo + s.pour_slab_d * d);
+  if (z_hi - z_lo < 2 * dmax)
+    throw std::runtime_error(fmt::format(
+        "{}: no room left to pour: the grains reach {:.2f} d and the box ends at {:.2f} d "
+        "(raise study.box_d Lz)",
+        label, z_lo / d, geo.Lz / d));
+  // Aim a little above the target: the fresh top layer is looser than the bulk, and the bed
+  // compacts as it settles.
+  const double need = st.phi_est * free_volume(lv.surface, target_z + 0.3 * d) / vmean;
+  const double cap = s.pour_fill * free_volume(z_lo, z_hi) / vmean;
+  const std::size_t wanted = std::size_t(std::max(1.0, std::ceil(std::min(need, cap))));
+  Particles more = random_grains(bed, cfg, geo, z_lo, z_hi, wanted);
+  if (more.size() == 0)
+    throw std::runtime_error(fmt::format("{}: could not insert any grain in the slab "
+                                         "[{:.2f}, {:.2f}] d",
+                                         label, z_lo / d, z_hi / d));
+  bed.sim.add_particles(more);
+  st.in_pass = true;
+  st.inserted = std::int64_t(more.size());
+  st.wanted = std::int64_t(wanted);
+  st.z_lo = z_lo, st.z_hi = z_hi, st.surface_before = lv.surface;
+  // Wait for the slab to land: at least the free-fall time from its top to the surface.
+  st.fall_steps = std::int64_t(std::ceil(std::sqrt(2.0 * (z_hi - lv.surface) / kGravity) / cfg.dt));
+  st.steps = 0;
+  st.below = 0;
+}
+
+// The pass's grains landing: run until the energy per grain has stayed below pour_energy for
+// two checks after the free-fall time (or settle_max_steps more, with a warning).
+void land_pass(Bed &bed, const StudyConfig &cfg, StudyLog &log, const std::string &label,
+               PourState &st) {
+  const StudySection &s = cfg.study;
+  const std::int64_t check = s.settle_check_every;
+  Progress progress(log, fmt::format("{} pass {}", label, st.pass),
+                    st.fall_steps + check * s.settle_window);
+  while (true) {
+    bed.run(check);
+    st.steps += check;
+    const double e = energy_per_grain(bed, cfg);
+    st.below = e < s.pour_energy ? st.below + 1 : 0;
+    if (st.steps >= st.fall_steps && st.below >= 2)
+      break;
+    if (st.steps >= st.fall_steps + s.settle_max_steps) {
+      log.warn(fmt::format("{} pass {}: energy per grain still {:.3g} m g d after {} steps", label,
+                           st.pass, e, st.steps));
+      break;
+    }
+    progress.update(std::min(st.steps, st.fall_steps + check * s.settle_window - 1),
+                    fmt::format("energy {:.2e} m g d", e));
+    bed.check_point();
+  }
+  st.in_pass = false;
+}
+
+} // namespace
+
 void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double target_z,
              StudyLog &log, const std::string &label, PourState &st) {
-  const double d = geo.d, dmax = max_diameter(cfg), dt = cfg.dt;
-  const double vmean = grain_volume_mean(cfg);
-  const StudySection &s = cfg.study;
+  const double d = geo.d;
   const auto t0 = std::chrono::steady_clock::now();
   while (true) {
     if (!st.in_pass) {
       const BedLevels lv = levels_of(bed, geo);
-      const bool have_bulk = lv.bulk_hi - lv.bulk_lo > 2 * d;
-      if (have_bulk)
+      if (lv.bulk_hi - lv.bulk_lo > 2 * d)
         st.phi_est = std::clamp(lv.phi_bulk, 0.45, 0.66);
       if (lv.surface >= target_z - 0.5 * d) {
-        log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}",
-                  label, lv.surface / d, target_z / d, st.pass, st.pass == 1 ? "" : "es",
-                  bed.sim.particles().size(),
-                  format_duration(
-                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-                          .count()));
+        const double took =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}", label,
+                  lv.surface / d, target_z / d, st.pass, st.pass == 1 ? "" : "es",
+                  bed.sim.particles().size(), format_duration(took));
         return;
       }
       if (st.pass >= 200)
         throw std::runtime_error(fmt::format("{}: the surface is still at {:.2f} d after 200 "
                                              "passes (target {:.2f} d)",
                                              label, lv.surface / d, target_z / d));
-      ++st.pass;
-      const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
-      const auto free_volume = [&](double a, double b) {
-        double v = geo.Lx * geo.Ly * (b - a);
-        if (cyl)
-          v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
-        return std::max(v, 0.0);
-      };
-      const double z_lo = highest_top(bed.sim.particles(), geo.floor) + 0.25 * d;
-      const double z_hi = std::min(geo.Lz - 0.25 * d, z_lo + s.pour_slab_d * d);
-      if (z_hi - z_lo < 2 * dmax)
-        throw std::runtime_error(fmt::format(
-            "{}: no room left to pour: the grains reach {:.2f} d and the box ends at {:.2f} d "
-            "(raise study.box_d Lz)",
-            label, z_lo / d, geo.Lz / d));
-      // Aim a little above the target: the fresh top layer is looser than the bulk, and the
-      // bed compacts as it settles.
-      const double need = st.phi_est * free_volume(lv.surface, target_z + 0.3 * d) / vmean;
-      const double cap = s.pour_fill * free_volume(z_lo, z_hi) / vmean;
-      const std::size_t wanted = std::size_t(std::max(1.0, std::ceil(std::min(need, cap))));
-      Particles more = random_grains(bed, cfg, geo, z_lo, z_hi, wanted);
-      if (more.size() == 0)
-        throw std::runtime_error(fmt::format("{}: could not insert any grain in the slab "
-                                             "[{:.2f}, {:.2f}] d",
-                                             label, z_lo / d, z_hi / d));
-      bed.sim.add_particles(more);
-      st.in_pass = true;
-      st.inserted = std::int64_t(more.size());
-      st.wanted = std::int64_t(wanted);
-      st.z_lo = z_lo, st.z_hi = z_hi, st.surface_before = lv.surface;
-      // Wait for the slab to land: at least the free-fall time from its top to the surface.
-      st.fall_steps =
-          std::int64_t(std::ceil(std::sqrt(2.0 * (z_hi - lv.surface) / kGravity) / dt));
-      st.steps = 0;
-      st.below = 0;
+      begin_pass(bed, cfg, geo, target_z, lv, label, st);
     }
-    const std::int64_t check = s.settle_check_every;
-    Progress progress(log, fmt::format("{} pass {}", label, st.pass),
-                      st.fall_steps + check * s.settle_window);
-    while (true) {
-      bed.run(check);
-      st.steps += check;
-      const double e = energy_per_grain(bed, cfg);
-      st.below = e < s.pour_energy ? st.below + 1 : 0;
-      if (st.steps >= st.fall_steps && st.below >= 2)
-        break;
-      if (st.steps >= st.fall_steps + s.settle_max_steps) {
-        log.warn(fmt::format("{} pass {}: energy per grain still {:.3g} m g d after {} steps",
-                             label, st.pass, e, st.steps));
-        break;
-      }
-      progress.update(std::min(st.steps, st.fall_steps + check * s.settle_window - 1),
-                      fmt::format("energy {:.2e} m g d", e));
-      bed.check_point();
-    }
-    st.in_pass = false;
+    land_pass(bed, cfg, log, label, st);
     log.print("{} pass {}: {} grains inserted in [{:.1f}, {:.1f}] d (wanted {}), {} steps, "
               "surface was {:.2f} d, now {} grains",
               label, st.pass, st.inserted, st.z_lo / d, st.z_hi / d, st.wanted, st.steps,
               st.surface_before / d, bed.sim.particles().size());
-    log.flush();
   }
 }
 
@@ -565,147 +560,6 @@ Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log)
   PrepareState st;
   prepare_bed(bed, cfg, geo, log, st);
   return std::move(*bed);
-}
-
-void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyConfig &cfg,
-                  const StudyGeometry &geo) {
-  write_particle_csv(csv, bed.sim.particles());
-  const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
-  nlohmann::json j = {
-      {"format", "granlift-packing-1"},
-      {"particles_csv", csv.filename().string()},
-      {"box_m", {geo.Lx, geo.Ly, geo.Lz}},
-      {"grain_diameter_m", cfg.material.diameter},
-      {"grain_density", cfg.material.density},
-      {"polydispersity", cfg.study.polydispersity},
-      {"seed", cfg.study.seed},
-      {"bottom_ids", {bed.info.bottom_begin, bed.info.bottom_end}},
-      {"lid_ids", {bed.info.lid_begin, bed.info.lid_end}},
-      {"lid_density_ratio", bed.info.has_lid() ? cfg.study.lid_density_ratio : 0.0},
-      {"next_id", bed.info.next_id},
-      {"cylinder",
-       cyl ? nlohmann::json{{"cx_m", cyl->cx}, {"cz_m", cyl->cz}, {"diameter_m", 2 * cyl->radius}}
-           : nlohmann::json(nullptr)},
-      {"step", bed.sim.step_count()},
-      {"state_file", state_file_of(csv).filename().string()},
-  };
-  // The whole engine state, contact history included: a drive from it starts from exactly this
-  // bed, with no settling again (load_packing).
-  Archive a;
-  put_state(a, "sim.", bed.sim.state());
-  a.put("material", material_values(cfg));
-  a.write(state_file_of(csv), kPackingStateFormat, kPackingStateVersion);
-  fs::path meta = csv;
-  meta.replace_extension(".json");
-  write_file_atomic(meta, j.dump(2) + "\n");
-}
-
-Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
-  const fs::path csv = cfg.study.packing_file;
-  fs::path meta_path = csv;
-  meta_path.replace_extension(".json");
-  const auto bad = [&](const std::string &what) {
-    return InputError(fmt::format("'study.packing_file' {}: {}", csv.string(), what));
-  };
-  if (!fs::exists(csv))
-    throw bad("file not found");
-  if (!fs::exists(meta_path))
-    throw bad(fmt::format("its description {} is missing (written beside packing.csv)",
-                          meta_path.filename().string()));
-  nlohmann::json j;
-  try {
-    std::ifstream in(meta_path);
-    j = nlohmann::json::parse(in);
-  } catch (const std::exception &e) {
-    throw bad(fmt::format("cannot read {}: {}", meta_path.filename().string(), e.what()));
-  }
-  if (j.value("format", "") != "granlift-packing-1")
-    throw bad(
-        fmt::format("{} is not a granlift packing description", meta_path.filename().string()));
-  const auto same = [](double a, double b) {
-    return std::fabs(a - b) <= 1e-9 * std::max(std::fabs(a), std::fabs(b));
-  };
-  try {
-    const auto box = j.at("box_m").get<std::vector<double>>();
-    if (box.size() != 3 || !same(box[0], geo.Lx) || !same(box[1], geo.Ly) || !same(box[2], geo.Lz))
-      throw bad(fmt::format("the packing's box [{:.6g}, {:.6g}, {:.6g}] m differs from "
-                            "study.box_d = [{:.6g}, {:.6g}, {:.6g}] m",
-                            box.at(0), box.at(1), box.at(2), geo.Lx, geo.Ly, geo.Lz));
-    if (!same(j.at("grain_diameter_m").get<double>(), cfg.material.diameter))
-      throw bad("its grain diameter differs from material.diameter");
-    if (!same(j.at("grain_density").get<double>(), cfg.material.density))
-      throw bad("its grain density differs from material.density");
-    if (j.at("cylinder").is_null())
-      throw bad("the packing has no cylinder");
-    const auto &c = j.at("cylinder");
-    if (!same(c.at("diameter_m").get<double>(), geo.D))
-      throw bad(fmt::format("its cylinder diameter {:.6g} m differs from the config's {:.6g} m",
-                            c.at("diameter_m").get<double>(), geo.D));
-    if (!same(c.at("cx_m").get<double>(), geo.cx))
-      throw bad(fmt::format("its cylinder axis at x = {:.6g} m is not at the box centre "
-                            "{:.6g} m",
-                            c.at("cx_m").get<double>(), geo.cx));
-    if (!same(c.at("cz_m").get<double>(), geo.cz))
-      throw bad(fmt::format("its cylinder axis height {:.6g} m differs from "
-                            "study.axis_height_over_D x D = {:.6g} m",
-                            c.at("cz_m").get<double>(), geo.cz));
-  } catch (const nlohmann::json::exception &e) {
-    throw bad(fmt::format("malformed {}: {}", meta_path.filename().string(), e.what()));
-  }
-  PackingInfo info;
-  const auto bottom = j.at("bottom_ids").get<std::vector<std::int64_t>>();
-  const auto lid = j.at("lid_ids").get<std::vector<std::int64_t>>();
-  info.bottom_begin = bottom.at(0), info.bottom_end = bottom.at(1);
-  info.lid_begin = lid.at(0), info.lid_end = lid.at(1);
-  info.next_id = j.at("next_id").get<std::int64_t>();
-  info.has_cylinder = true;
-  if (info.has_lid()) {
-    if (!has_lid(cfg.study.mode))
-      throw bad("the packing has a lid, and study.mode = \"free_surface\" has none");
-    if (!same(j.at("lid_density_ratio").get<double>(), cfg.study.lid_density_ratio))
-      throw bad(fmt::format("its lid density ratio {} differs from study.lid_density_ratio = {}",
-                            j.at("lid_density_ratio").get<double>(), cfg.study.lid_density_ratio));
-  }
-
-  // The exact state (packing.h5), when it is there and was made with this material and dt.
-  const fs::path state_file = state_file_of(csv);
-  if (fs::exists(state_file)) {
-    try {
-      const Archive a = Archive::read(state_file, kPackingStateFormat, kPackingStateVersion);
-      if (a.doubles("material") == material_values(cfg)) {
-        Simulation sim(study_setup(cfg, geo), get_state(a, "sim."));
-        Bed bed(std::move(sim), info, cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
-        bed.exact_packing = true;
-        bed.start_series(cfg.output.series_every);
-        log.print("packing: {} grains restored exactly (contact history included) from {}",
-                  bed.sim.particles().size(), state_file.string());
-        return bed;
-      }
-      log.print("packing: {} was made with another material, dt or skin: starting from the "
-                "particle file",
-                state_file.filename().string());
-    } catch (const std::exception &e) {
-      log.warn(fmt::format("packing: cannot use {} ({}); starting from the particle file",
-                           state_file.string(), e.what()));
-    }
-  }
-  Particles p = read_particle_csv(csv);
-  check_particles_in_box(p, geo.box);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    const std::int64_t id = p.id[i];
-    if (id >= info.bottom_begin && id < info.bottom_end)
-      p.group[i] = kBottom;
-    else if (id >= info.lid_begin && id < info.lid_end)
-      p.group[i] = kLid;
-    else
-      p.group[i] = kBulk;
-  }
-  Simulation sim = make_study_simulation(cfg, geo, std::move(p));
-  sim.set_cylinder(geo.cylinder());
-  Bed bed(std::move(sim), info, cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
-  bed.start_series(cfg.output.series_every);
-  log.print("packing: {} grains read from {}", bed.sim.particles().size(), csv.string());
-  return bed;
 }
 
 } // namespace granlift::study

@@ -185,14 +185,4 @@ void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeo
 // Without checkpoints: the bed prepared from scratch or from the packing file.
 Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log);
 
-// The packing: particle CSV plus a JSON file beside it (same name, extension .json) with the
-// id ranges of the groups, the box, the material and the cylinder, and the whole engine state
-// (same name, extension .h5: contact history included) from which load_packing restarts
-// exactly, without settling again, when the material, dt and skin are the same.
-void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyConfig &cfg,
-                  const StudyGeometry &geo);
-// Throws InputError naming 'study.packing_file' when a file is missing or the packing does not
-// match the config (box, grain diameter and density, cylinder, lid density).
-Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log);
-
 } // namespace granlift::study

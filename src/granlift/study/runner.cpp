@@ -23,6 +23,7 @@
 #include "granlift/run_control.hpp"
 #include "granlift/run_session.hpp"
 #include "granlift/study/checkpoint.hpp"
+#include "granlift/study/packing.hpp"
 #include "granlift/study/protocol.hpp"
 
 namespace granlift::study {
