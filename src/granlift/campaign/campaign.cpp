@@ -227,6 +227,123 @@ CampaignIndex prepare_campaign_folder(const CampaignConfig &cc, const fs::path &
   return index;
 }
 
+namespace {
+
+// The cases of a campaign running here: at most layout.jobs `granlift run` processes at once,
+// the index rewritten as each starts and ends, a progress line every progress_every_s.
+class CasePool {
+public:
+  CasePool(const fs::path &dir, CampaignIndex &index, const CampaignOptions &opt, Layout layout,
+           double rate, double done_ps, double total_ps)
+      : dir_(dir), index_(index), opt_(opt), layout_(layout), rate_(rate), done_ps_(done_ps),
+        total_ps_(total_ps) {}
+
+  // Runs the cases `todo` (indices into the index); throws Interrupted after a signal, once
+  // the running cases have stopped (each writes its checkpoint).
+  void run(const std::vector<std::size_t> &todo) {
+    std::size_t next = 0;
+    while (true) {
+      while (running_.size() < std::size_t(layout_.jobs) && next < todo.size() && !pending_signal())
+        start(todo[next++]);
+      if (running_.empty())
+        break;
+      int st = 0;
+      if (const pid_t pid = ::waitpid(-1, &st, WNOHANG); pid > 0) {
+        reap(pid, st);
+        continue;
+      }
+      if (const int sig = pending_signal())
+        stop(sig);
+      progress(false);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    progress(true);
+  }
+
+private:
+  struct Running {
+    pid_t pid;
+    std::size_t k;
+    clock_type::time_point start;
+  };
+
+  void start(std::size_t k) {
+    index_.cases[k].status = CaseStatus::running;
+    running_.push_back(
+        {start_case(opt_, dir_ / index_.cases[k].folder(), layout_.threads), k, clock_type::now()});
+    write_index(dir_, index_);
+  }
+
+  void reap(pid_t pid, int wait_status) {
+    const auto it = std::find_if(running_.begin(), running_.end(),
+                                 [&](const Running &r) { return r.pid == pid; });
+    if (it == running_.end())
+      return;
+    CaseRecord &c = index_.cases[it->k];
+    finish_case(dir_, c, exit_code(wait_status));
+    if (c.status == CaseStatus::done)
+      ps_this_session_ += c.estimate.particle_steps();
+    if (opt_.echo)
+      fmt::print(stderr, "campaign: case {} {} (exit status {}){}\n", c.name, status_name(c.status),
+                 c.exit_status, c.last_line.empty() ? "" : ": " + c.last_line);
+    running_.erase(it);
+    write_index(dir_, index_);
+  }
+
+  // The running cases asked to stop (SIGTERM: each checkpoints) and waited for.
+  [[noreturn]] void stop(int sig) {
+    for (const Running &r : running_)
+      ::kill(r.pid, SIGTERM);
+    while (!running_.empty()) {
+      int st = 0;
+      const pid_t pid = ::waitpid(-1, &st, 0);
+      if (pid < 0)
+        break;
+      reap(pid, st);
+    }
+    write_index(dir_, index_);
+    throw Interrupted(sig);
+  }
+
+  void progress(bool force) {
+    if (!opt_.echo || (!force && seconds_since(last_print_) < opt_.progress_every_s))
+      return;
+    last_print_ = clock_type::now();
+    double partial = 0;
+    for (const Running &r : running_)
+      partial +=
+          std::min(index_.cases[r.k].estimate.particle_steps(), seconds_since(r.start) * rate_);
+    std::map<CaseStatus, int> n;
+    for (const CaseRecord &c : index_.cases)
+      ++n[c.status];
+    const double left = std::max(0.0, total_ps_ - ps_this_session_ - partial);
+    const double elapsed = seconds_since(t0_);
+    const double aggregate = ps_this_session_ + partial > 0 && elapsed > 0
+                                 ? (ps_this_session_ + partial) / elapsed
+                                 : rate_ * double(layout_.jobs);
+    fmt::print(stderr,
+               "campaign: {} done, {} running, {} left{}; {:.3g} particle-steps done, "
+               "elapsed {}, about {} left\n",
+               n[CaseStatus::done], running_.size(),
+               index_.cases.size() - std::size_t(n[CaseStatus::done]) - running_.size(),
+               n[CaseStatus::failed] ? fmt::format(" ({} failed)", n[CaseStatus::failed]) : "",
+               done_ps_ + ps_this_session_ + partial, study::format_duration(elapsed),
+               study::format_duration(left / std::max(aggregate, 1.0)));
+  }
+
+  const fs::path &dir_;
+  CampaignIndex &index_;
+  const CampaignOptions &opt_;
+  const Layout layout_;
+  const double rate_, done_ps_, total_ps_;
+  double ps_this_session_ = 0;
+  std::vector<Running> running_;
+  const clock_type::time_point t0_ = clock_type::now();
+  clock_type::time_point last_print_ = t0_;
+};
+
+} // namespace
+
 int run_campaign(const CampaignConfig &cc, const fs::path &dir, const CampaignOptions &opt) {
   fs::create_directories(dir);
   FolderLock lock(dir);
@@ -240,88 +357,22 @@ int run_campaign(const CampaignConfig &cc, const fs::path &dir, const CampaignOp
   for (const CaseRecord &c : index.cases)
     (c.status == CaseStatus::done ? done_ps : total_ps) += c.estimate.particle_steps();
   if (opt.echo)
-    fmt::print(stderr, "campaign {}: {} cases, {} to run, {} at once with {} thread{} each "
+    fmt::print(stderr,
+               "campaign {}: {} cases, {} to run, {} at once with {} thread{} each "
                "(engine here: {:.3g} particle-steps/s per case); into {}\n",
                cc.name, index.cases.size(), todo.size(), layout.jobs, layout.threads,
                layout.threads == 1 ? "" : "s", rate, dir.string());
-
-  struct Running {
-    pid_t pid;
-    std::size_t k;
-    clock_type::time_point start;
-  };
-  std::vector<Running> running;
-  std::size_t next = 0;
-  double ps_this_session = 0;
-  const auto t0 = clock_type::now();
-  auto last_print = t0;
   SignalGuard signals;
-  const auto progress = [&](bool force) {
-    if (!opt.echo || (!force && seconds_since(last_print) < opt.progress_every_s)) return;
-    last_print = clock_type::now();
-    double partial = 0;
-    for (const Running &r : running)
-      partial += std::min(index.cases[r.k].estimate.particle_steps(), seconds_since(r.start) * rate);
-    std::map<CaseStatus, int> n;
-    for (const CaseRecord &c : index.cases) ++n[c.status];
-    const double left = std::max(0.0, total_ps - ps_this_session - partial);
-    const double elapsed = seconds_since(t0);
-    const double aggregate = ps_this_session + partial > 0 && elapsed > 0
-                                 ? (ps_this_session + partial) / elapsed
-                                 : rate * double(layout.jobs);
-    fmt::print(stderr, "campaign: {} done, {} running, {} left{}; {:.3g} particle-steps done, "
-               "elapsed {}, about {} left\n",
-               n[CaseStatus::done], running.size(),
-               index.cases.size() - std::size_t(n[CaseStatus::done]) - running.size(),
-               n[CaseStatus::failed] ? fmt::format(" ({} failed)", n[CaseStatus::failed]) : "",
-               done_ps + ps_this_session + partial, study::format_duration(elapsed),
-               study::format_duration(left / std::max(aggregate, 1.0)));
-  };
-  const auto reap = [&](pid_t pid, int wait_status) {
-    const auto it = std::find_if(running.begin(), running.end(),
-                                 [&](const Running &r) { return r.pid == pid; });
-    if (it == running.end()) return;
-    CaseRecord &c = index.cases[it->k];
-    finish_case(dir, c, exit_code(wait_status));
-    if (c.status == CaseStatus::done) ps_this_session += c.estimate.particle_steps();
+  try {
+    CasePool(dir, index, opt, layout, rate, done_ps, total_ps).run(todo);
+  } catch (const Interrupted &stop) {
     if (opt.echo)
-      fmt::print(stderr, "campaign: case {} {} (exit status {}){}\n", c.name, status_name(c.status),
-                 c.exit_status, c.last_line.empty() ? "" : ": " + c.last_line);
-    running.erase(it);
-    write_index(dir, index);
-  };
-  while (true) {
-    while (running.size() < std::size_t(layout.jobs) && next < todo.size() && !pending_signal()) {
-      const std::size_t k = todo[next++];
-      index.cases[k].status = CaseStatus::running;
-      running.push_back({start_case(opt, dir / index.cases[k].folder(), layout.threads), k,
-                         clock_type::now()});
-      write_index(dir, index);
-    }
-    if (running.empty()) break;
-    int st = 0;
-    if (const pid_t pid = ::waitpid(-1, &st, WNOHANG); pid > 0) {
-      reap(pid, st);
-      continue;
-    }
-    if (const int sig = pending_signal()) {
-      for (const Running &r : running) ::kill(r.pid, SIGTERM);
-      while (!running.empty()) {
-        const pid_t pid = ::waitpid(-1, &st, 0);
-        if (pid < 0) break;
-        reap(pid, st);
-      }
-      write_index(dir, index);
-      if (opt.echo)
-        fmt::print(stderr, "campaign: stopped by {}; continue with: granlift campaign {} --out {} "
-                   "--resume\n",
-                   signal_name(sig), cc.source.string(), dir.string());
-      throw Interrupted(sig);
-    }
-    progress(false);
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      fmt::print(stderr,
+                 "campaign: stopped by {}; continue with: granlift campaign {} --out {} "
+                 "--resume\n",
+                 signal_name(stop.signal), cc.source.string(), dir.string());
+    throw;
   }
-  progress(true);
   write_index(dir, index);
   const bool all_done = std::all_of(index.cases.begin(), index.cases.end(),
                                     [](const CaseRecord &c) { return c.status == CaseStatus::done; });
