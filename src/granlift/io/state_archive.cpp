@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "granlift/io/record_archive.hpp"
+
 namespace granlift {
 
 namespace {
@@ -9,41 +11,6 @@ namespace {
 // The pair list's topology (its contact state has a field table).
 template <class T, class Visit> void for_each_topology_array(T &t, Visit &&visit) {
   visit("offset", t.offset), visit("i", t.i), visit("j", t.j), visit("image", t.image);
-}
-
-template <class T> std::vector<T> get_as(const Archive &a, const std::string &name);
-template <> std::vector<double> get_as(const Archive &a, const std::string &n) {
-  return a.doubles(n);
-}
-template <> std::vector<std::int64_t> get_as(const Archive &a, const std::string &n) {
-  return a.int64s(n);
-}
-template <> std::vector<std::uint32_t> get_as(const Archive &a, const std::string &n) {
-  return a.uint32s(n);
-}
-template <> std::vector<std::uint8_t> get_as(const Archive &a, const std::string &n) {
-  return a.bytes(n);
-}
-
-// Every field of a record as the entry prefix + name.
-template <class R> void put_fields(Archive &a, const std::string &prefix, const R &r) {
-  for_each_field(r, [&](const FieldInfo &f, const auto &v) { a.put(prefix + f.name, v); });
-}
-
-// Every field of a record from its entry; all must have one length, which is returned.
-template <class R> std::size_t get_fields(const Archive &a, const std::string &prefix, R &r,
-                                          const char *what) {
-  std::size_t n = 0;
-  bool first = true;
-  for_each_field(r, [&](const FieldInfo &f, auto &v) {
-    using T = typename std::decay_t<decltype(v)>::value_type;
-    v = get_as<T>(a, prefix + f.name);
-    if (first) n = v.size(), first = false;
-    if (v.size() != n)
-      throw std::runtime_error(std::string("checkpoint ") + what + " array '" + f.name +
-                               "' has the wrong length");
-  });
-  return n;
 }
 
 std::vector<double> get_fixed(const Archive &a, const std::string &name, std::size_t n) {

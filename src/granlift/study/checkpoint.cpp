@@ -8,6 +8,7 @@
 
 #include "granlift/io/archive.hpp"
 #include "granlift/io/errors.hpp"
+#include "granlift/io/record_archive.hpp"
 #include "granlift/io/state_archive.hpp"
 
 namespace granlift {
@@ -113,16 +114,7 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
     a.put("fields.sums", fields->sums());
   a.put_text("run", j.dump());
   a.put_text("series", bed.series);
-  std::vector<std::int64_t> step, contacts;
-  std::vector<double> time, disp, drag, lift, fy;
-  for (const ForceRow &r : run.rows) {
-    step.push_back(r.step), contacts.push_back(r.contacts);
-    time.push_back(r.time), disp.push_back(r.displacement), drag.push_back(r.drag);
-    lift.push_back(r.lift), fy.push_back(r.force_y);
-  }
-  a.put("rows.step", step), a.put("rows.contacts", contacts), a.put("rows.time", time);
-  a.put("rows.displacement", disp), a.put("rows.drag", drag), a.put("rows.lift", lift);
-  a.put("rows.force_y", fy);
+  put_fields(a, "rows.", run.rows);
   put_state(a, "sim.", bed.sim.state());
   a.write(file, kCheckpointFormat, kCheckpointVersion);
 }
@@ -158,16 +150,7 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
     r.wall_before = j.at("wall_before"), r.drive_wall_before = j.at("drive_wall_before");
     // Checkpoints written before the health record: its findings start afresh.
     if (j.contains("health")) r.health = j.at("health").get<HealthRecord>();
-    const auto step = a.int64s("rows.step"), contacts = a.int64s("rows.contacts");
-    const auto time = a.doubles("rows.time"), disp = a.doubles("rows.displacement");
-    const auto drag = a.doubles("rows.drag"), lift = a.doubles("rows.lift");
-    const auto fy = a.doubles("rows.force_y");
-    const std::size_t n = step.size();
-    if (contacts.size() != n || time.size() != n || disp.size() != n || drag.size() != n ||
-        lift.size() != n || fy.size() != n)
-      throw bad("the force rows are malformed");
-    for (std::size_t k = 0; k < n; ++k)
-      r.rows.push_back({step[k], time[k], disp[k], drag[k], lift[k], fy[k], contacts[k]});
+    get_fields(a, "rows.", r.rows, "force row");
 
     const json &b = j.at("bed");
     PackingInfo info;

@@ -16,6 +16,7 @@
 
 #include "granlift/io/atomic_file.hpp"
 #include "granlift/io/particle_csv.hpp"
+#include "granlift/io/record_csv.hpp"
 #include "granlift/io/series.hpp"
 #include "granlift/io/snapshot.hpp"
 #include "granlift/measure/angular_stress.hpp"
@@ -166,7 +167,7 @@ struct SteadyStats {
   MeanStd drag, lift, force_y, contacts;
   std::size_t samples = 0;
 };
-SteadyStats steady_stats(const std::vector<ForceRow> &rows, double steady_after_D);
+SteadyStats steady_stats(const ForceRows &rows, double steady_after_D);
 
 // The study's protocol (physics.md §3) as its phases, each a method, around a RunSession.
 class StudyRun {
@@ -360,11 +361,11 @@ private:
 };
 
 // The steady averages (physics.md §4) over the rows at or after steady_after_D.
-SteadyStats steady_stats(const std::vector<ForceRow> &rows, double steady_after_D) {
+SteadyStats steady_stats(const ForceRows &rows, double steady_after_D) {
   std::vector<ForceRow> steady;
-  for (const ForceRow &r : rows)
-    if (r.displacement >= steady_after_D && r.step > 0)
-      steady.push_back(r);
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    if (rows.displacement[k] >= steady_after_D && rows.step[k] > 0)
+      steady.push_back(rows[k]);
   return {mean_std(steady, [](const ForceRow &r) { return r.drag; }),
           mean_std(steady, [](const ForceRow &r) { return r.lift; }),
           mean_std(steady, [](const ForceRow &r) { return r.force_y; }),
@@ -447,11 +448,7 @@ nlohmann::json StudyRun::run_json(double wall, double drive_wall, double drive_p
 }
 
 void StudyRun::write_forces() {
-  std::string csv = "step,time_s,displacement_D,drag_N,lift_N,force_y_N,contacts\n";
-  for (const ForceRow &r : run_.rows)
-    csv += fmt::format("{},{:.10g},{:.10g},{:.10g},{:.10g},{:.10g},{}\n", r.step, r.time,
-                       r.displacement, r.drag, r.lift, r.force_y, r.contacts);
-  write_file_atomic(session_.out() / "forces.csv", csv);
+  write_file_atomic(session_.out() / "forces.csv", record_csv_text(run_.rows));
 }
 
 void StudyRun::log_results(const nlohmann::json &j, const SteadyStats &st, double wall,
