@@ -1,8 +1,8 @@
 #pragma once
 // `granlift run CONFIG.toml` without a [study] section: the particles of [particles] in the
 // domain, walls and cylinder of the config, for time.steps steps. Writes into the output
-// folder config.resolved.toml, log.txt, series.csv, final_state.csv, snapshots (output.snapshot_every)
-// and checkpoint.h5 (every checkpoint.every steps and on SIGINT/SIGTERM; removed at the end
+// folder config.resolved.toml, log.txt, series.csv, final_state.csv, snapshots
+// (output.snapshot_every) and checkpoint.h5 (every checkpoint.every steps and on SIGINT/SIGTERM; removed at the end
 // unless checkpoint.keep), with the same rules as the study (run_control.hpp): --resume
 // continues bitwise, --overwrite replaces a previous run, a blow-up stops the run (BlowUp).
 #include <filesystem>
