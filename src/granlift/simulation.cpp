@@ -402,34 +402,76 @@ template <class F> double block_sum(std::size_t n, F &&term) {
 }
 } // namespace
 
+namespace {
+
+std::string grain_at(const Particles &p, std::size_t i) {
+  return fmt::format("grain {} at ({:.6g}, {:.6g}, {:.6g}) m", p.id[i], p.x[i], p.y[i], p.z[i]);
+}
+std::string velocity_of(const Particles &p, std::size_t i) {
+  return fmt::format("velocity ({:.3g}, {:.3g}, {:.3g}) m/s", p.vx[i], p.vy[i], p.vz[i]);
+}
+
+// Non-finite values and grains out of the box (r.failure), and the fastest grain (returned).
+std::size_t scan_grains(const Particles &p, const Box &box, StateReport &r) {
+  std::size_t fastest = 0;
+  const std::string head = fmt::format("step {}: ", r.step);
+  for (std::size_t i = 0; i < p.size() && !r.failure; ++i) {
+    const double v[] = {p.x[i],  p.y[i],  p.z[i],  p.vx[i], p.vy[i], p.vz[i],
+                        p.wx[i], p.wy[i], p.wz[i], p.fx[i], p.fy[i], p.fz[i]};
+    if (!std::all_of(std::begin(v), std::end(v), [](double a) { return std::isfinite(a); }))
+      r.failure = head + "non-finite position, velocity, spin or force of " + grain_at(p, i) +
+                  ", " + velocity_of(p, i);
+    else if (p.z[i] < box.lo[2] || p.z[i] > box.hi[2])
+      r.failure = head + fmt::format("{} left the box through a wall (z from {:.6g} to {:.6g} "
+                                     "m), {}",
+                                     grain_at(p, i), box.lo[2], box.hi[2], velocity_of(p, i));
+    const double speed = std::sqrt(p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    if (speed > r.max_speed) r.max_speed = speed, fastest = i;
+  }
+  return fastest;
+}
+
+// The deepest contact, as a fraction of the smaller diameter (of the grain's, with a body).
+void deepest_contact(const Particles &p, const SimulationSetup &setup, const PairTopology &topo,
+                     StateReport &r) {
+  const auto deeper = [&](double fraction, auto &&describe) {
+    if (fraction > r.peak_overlap)
+      r.peak_overlap = fraction, r.peak_contact = describe();
+  };
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::uint32_t q = topo.offset[i]; q < topo.offset[i + 1]; ++q) {
+      const std::uint32_t j = topo.j[q];
+      const double dx = p.x[i] - p.x[j] + topo.shift_x[topo.image[q]];
+      const double dy = p.y[i] - p.y[j] + topo.shift_y[topo.image[q]];
+      const double dz = p.z[i] - p.z[j];
+      const double overlap = p.radius[i] + p.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
+      deeper(overlap / (2.0 * std::min(p.radius[i], p.radius[j])),
+             [&] { return fmt::format("between {} and {}", grain_at(p, i), grain_at(p, j)); });
+    }
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double diameter = 2.0 * p.radius[i];
+    for (std::size_t k = 0; k < setup.walls.size(); ++k) {
+      const PlaneWall &w = setup.walls[k];
+      deeper((p.radius[i] - wall_gap(w, p.z[i])) / diameter, [&] {
+        return fmt::format("with wall {} (z = {:.6g} m) of {}", k, w.height, grain_at(p, i));
+      });
+    }
+    if (setup.cylinder) {
+      const Cylinder &c = *setup.cylinder;
+      const AxisOffset o = cylinder_offset(setup.box, c, p.x[i], p.z[i]);
+      deeper((c.radius + p.radius[i] - o.dist()) / diameter,
+             [&] { return fmt::format("with the cylinder of {}", grain_at(p, i)); });
+    }
+  }
+}
+
+} // namespace
+
 StateReport Simulation::inspect(double max_overlap_fraction) const {
   finish_kick();
   StateReport r;
   r.step = step_;
-  const std::size_t n = p_.size();
-  std::size_t fastest = 0;
-  const auto where = [&](std::size_t i) {
-    return fmt::format("grain {} at ({:.6g}, {:.6g}, {:.6g}) m", p_.id[i], p_.x[i], p_.y[i],
-                       p_.z[i]);
-  };
-  const auto velocity = [&](std::size_t i) {
-    return fmt::format("velocity ({:.3g}, {:.3g}, {:.3g}) m/s", p_.vx[i], p_.vy[i], p_.vz[i]);
-  };
-  const auto head = [&] { return fmt::format("step {}: ", step_); };
-  for (std::size_t i = 0; i < n && !r.failure; ++i) {
-    const double v[] = {p_.x[i],  p_.y[i],  p_.z[i],  p_.vx[i], p_.vy[i], p_.vz[i],
-                        p_.wx[i], p_.wy[i], p_.wz[i], p_.fx[i], p_.fy[i], p_.fz[i]};
-    if (!std::all_of(std::begin(v), std::end(v), [](double a) { return std::isfinite(a); }))
-      r.failure = head() + "non-finite position, velocity, spin or force of " + where(i) + ", " +
-                  velocity(i);
-    else if (p_.z[i] < setup_.box.lo[2] || p_.z[i] > setup_.box.hi[2])
-      r.failure = head() + fmt::format("{} left the box through a wall (z from {:.6g} to {:.6g} "
-                                       "m), {}",
-                                       where(i), setup_.box.lo[2], setup_.box.hi[2], velocity(i));
-    const double speed =
-        std::sqrt(p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
-    if (speed > r.max_speed) r.max_speed = speed, fastest = i;
-  }
+  const std::size_t fastest = scan_grains(p_, setup_.box, r);
   if (r.failure) return r;
   // Faster than any contact can stop short of the overlap limit: energy from nowhere.
   const TableI coeff = table_one(setup_.material);
@@ -437,47 +479,18 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
   r.speed_limit = impact_speed_for_overlap(coeff.grain_grain, 0.5 * coeff.grain_mass,
                                            max_overlap_fraction * d);
   if (r.max_speed > r.speed_limit) {
-    r.failure = head() + fmt::format("{} moves at {:.3g} m/s, faster than {:.3g} m/s, the impact "
-                                     "speed at which a contact reaches the overlap limit ({:g} "
-                                     "d): energy from no physical source",
-                                     where(fastest), r.max_speed, r.speed_limit,
-                                     max_overlap_fraction);
+    r.failure =
+        fmt::format("step {}: {} moves at {:.3g} m/s, faster than {:.3g} m/s, the impact "
+                    "speed at which a contact reaches the overlap limit ({:g} d): energy "
+                    "from no physical source",
+                    step_, grain_at(p_, fastest), r.max_speed, r.speed_limit, max_overlap_fraction);
     return r;
   }
-  // The deepest contact, as a fraction of the smaller diameter (of the grain's, with a body).
-  const auto deeper = [&](double fraction, auto &&describe) {
-    if (fraction > r.peak_overlap) r.peak_overlap = fraction, r.peak_contact = describe();
-  };
-  for (std::size_t i = 0; i < n; ++i)
-    for (std::uint32_t q = list_.topo.offset[i]; q < list_.topo.offset[i + 1]; ++q) {
-      const std::uint32_t j = list_.topo.j[q];
-      const double dx = p_.x[i] - p_.x[j] + list_.topo.shift_x[list_.topo.image[q]];
-      const double dy = p_.y[i] - p_.y[j] + list_.topo.shift_y[list_.topo.image[q]];
-      const double dz = p_.z[i] - p_.z[j];
-      const double overlap = p_.radius[i] + p_.radius[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
-      deeper(overlap / (2.0 * std::min(p_.radius[i], p_.radius[j])),
-             [&] { return fmt::format("between {} and {}", where(i), where(j)); });
-    }
-  for (std::size_t i = 0; i < n; ++i) {
-    const double diameter = 2.0 * p_.radius[i];
-    for (std::size_t k = 0; k < setup_.walls.size(); ++k) {
-      const PlaneWall &w = setup_.walls[k];
-      deeper((p_.radius[i] - wall_gap(w, p_.z[i])) / diameter, [&] {
-        return fmt::format("with wall {} (z = {:.6g} m) of {}", k, w.height, where(i));
-      });
-    }
-    if (setup_.cylinder) {
-      const Cylinder &c = *setup_.cylinder;
-      const AxisOffset o = cylinder_offset(setup_.box, c, p_.x[i], p_.z[i]);
-      deeper((c.radius + p_.radius[i] - o.dist()) / diameter,
-             [&] { return fmt::format("with the cylinder of {}", where(i)); });
-    }
-  }
+  deepest_contact(p_, setup_, list_.topo, r);
   if (r.peak_overlap > max_overlap_fraction)
-    r.failure = head() + fmt::format("overlap {:.3g} of the smaller diameter {} (limit {:g}: the "
-                                     "grains are passing through each other, where no contact "
-                                     "law holds)",
-                                     r.peak_overlap, r.peak_contact, max_overlap_fraction);
+    r.failure = fmt::format("step {}: overlap {:.3g} of the smaller diameter {} (limit {:g}: the "
+                            "grains are passing through each other, where no contact law holds)",
+                            step_, r.peak_overlap, r.peak_contact, max_overlap_fraction);
   return r;
 }
 
