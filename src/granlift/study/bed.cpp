@@ -58,16 +58,13 @@ SolidFractionProfile solid_fraction_profile(const Particles &p, const Box &box,
   return prof;
 }
 
-BedLevels measure_levels(const Particles &p, const Box &box,
-                         const std::optional<Cylinder> &cylinder, std::uint8_t group, double d,
-                         double floor, double margin) {
-  const double dz = d / 8.0;
-  const SolidFractionProfile prof = solid_fraction_profile(p, box, cylinder, group, dz);
-  BedLevels lv;
-  const std::size_t nb = prof.phi.size();
-  // Top of the grains: a first guess of the surface that needs no bulk value. And the lowest
-  // top of the columns 2 d wide along x: where the surface is deformed (a heap and a trough
-  // after a drive), the bulk region must stay below the trough.
+namespace {
+
+// Top of the grains of `group`: a first guess of the surface that needs no bulk value. And the
+// lowest top of the columns 2 d wide along x: where the surface is deformed (a heap and a
+// trough after a drive), the bulk region must stay below the trough.
+std::pair<double, double> grain_tops(const Particles &p, const Box &box, std::uint8_t group,
+                                     double d, double floor) {
   double top = floor;
   const int columns = std::max(1, int(std::floor(box.length(0) / (2 * d))));
   std::vector<double> column_top(columns, floor);
@@ -79,7 +76,33 @@ BedLevels measure_levels(const Particles &p, const Box &box,
                      0, columns - 1);
       column_top[c] = std::max(column_top[c], p.z[i] + p.radius[i]);
     }
-  const double lowest_top = *std::min_element(column_top.begin(), column_top.end());
+  return {top, *std::min_element(column_top.begin(), column_top.end())};
+}
+
+// The highest slab at or above half the bulk value phi, interpolated to the crossing above it.
+double half_crossing(const SolidFractionProfile &prof, double phi, double floor, double dz) {
+  const double half = 0.5 * phi;
+  const std::size_t nb = prof.phi.size();
+  for (std::size_t k = nb; k-- > 0;)
+    if (prof.phi[k] >= half && prof.z_mid(k) > floor) {
+      double s = prof.z_mid(k);
+      if (k + 1 < nb && prof.phi[k] > prof.phi[k + 1])
+        s += dz * (prof.phi[k] - half) / (prof.phi[k] - prof.phi[k + 1]);
+      return s;
+    }
+  return floor;
+}
+
+} // namespace
+
+BedLevels measure_levels(const Particles &p, const Box &box,
+                         const std::optional<Cylinder> &cylinder, std::uint8_t group, double d,
+                         double floor, double margin) {
+  const double dz = d / 8.0;
+  const SolidFractionProfile prof = solid_fraction_profile(p, box, cylinder, group, dz);
+  BedLevels lv;
+  const std::size_t nb = prof.phi.size();
+  const auto [top, lowest_top] = grain_tops(p, box, group, d, floor);
 
   const auto in_cylinder_band = [&](double z) {
     return cylinder && z > cylinder->cz - cylinder->radius - margin &&
@@ -119,16 +142,7 @@ BedLevels measure_levels(const Particles &p, const Box &box,
       break;
     }
     lv.bulk_hi = hi;
-    // Highest slab at or above half the bulk value, then interpolate to the crossing above it.
-    const double half = 0.5 * phi;
-    double s = floor;
-    for (std::size_t k = nb; k-- > 0;)
-      if (prof.phi[k] >= half && prof.z_mid(k) > floor) {
-        s = prof.z_mid(k);
-        if (k + 1 < nb && prof.phi[k] > prof.phi[k + 1])
-          s += dz * (prof.phi[k] - half) / (prof.phi[k] - prof.phi[k + 1]);
-        break;
-      }
+    const double s = half_crossing(prof, phi, floor, dz);
     if (std::fabs(s - surface) < 1e-3 * d) {
       surface = s;
       break;
