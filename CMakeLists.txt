@@ -19,6 +19,14 @@ find_package(spdlog REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
+# The contact law's eight-lane number type in the AVX-512 build (contact/lanes.hpp).
+find_package(xsimd REQUIRED)
+# Debian's xsimd 8.1 target names xtl among its link libraries, which xsimd needs only for its
+# optional xtl complex numbers: where no xtl target exists, an empty one stands in (else the
+# link would ask for a -lxtl that no package provides).
+if(NOT TARGET xtl)
+  add_library(xtl INTERFACE IMPORTED GLOBAL)
+endif()
 
 file(GLOB_RECURSE GRANLIFT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/granlift/*.cpp)
 # The pair pass also gets an AVX-512 build, chosen at run time (the binary stays portable).
@@ -39,7 +47,7 @@ set_property(SOURCE ${PROJECT_SOURCE_DIR}/src/granlift/perf/bench_bed.cpp APPEND
 target_include_directories(granlift_engine PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_include_directories(granlift_engine SYSTEM PUBLIC ${HDF5_C_INCLUDE_DIRS})
 target_link_libraries(granlift_engine PUBLIC OpenMP::OpenMP_CXX fmt::fmt nlohmann_json::nlohmann_json
-                                             tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+                                             tomlplusplus::tomlplusplus xsimd ${HDF5_C_LIBRARIES})
 # spdlog stays inside the engine (study/log.cpp): its headers and definitions reach no other file.
 target_link_libraries(granlift_engine PRIVATE spdlog::spdlog)
 target_compile_options(granlift_engine PRIVATE -Wall -Wextra)

@@ -20,6 +20,7 @@ GRANLIFT_BUILD_DIR="${GRANLIFT_BUILD_DIR:-$GRANLIFT_ROOT/build}"
 GRANLIFT_APT_PACKAGES=(
   build-essential cmake g++ libomp-dev
   libcli11-dev libtomlplusplus-dev libfmt-dev libspdlog-dev nlohmann-json3-dev libhdf5-dev
+  libxsimd-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-numpy python3-matplotlib python3-h5py
   ca-certificates

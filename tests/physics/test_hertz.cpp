@@ -30,18 +30,18 @@ TEST(HertzStatic, NormalForceIsKnStarDeltaToTheThreeHalves) {
   for (const auto &[e, c] : columns) {
     const double kn_star = ref_kn_star(mat, e);
     for (double delta : {1e-8, 1e-7, 1e-6, 1e-5, 1e-4}) {
-      double sx = 0, sy = 0, sz = 0;
-      const ContactOutput f = hertz_mindlin(c, delta, n.x, n.y, n.z, 0, 0, 0, sx, sy, sz, 1e-6);
+      Lane3<double> s = {0, 0, 0};
+      const ContactForce<double> f = hertz_mindlin(c, delta, {n.x, n.y, n.z}, {0, 0, 0}, s, 1e-6);
       const double fn = kn_star * std::pow(delta, 1.5);
-      EXPECT_NEAR(f.fx, fn * n.x, 1e-12 * fn) << "delta " << delta;
-      EXPECT_NEAR(f.fy, fn * n.y, 1e-12 * fn) << "delta " << delta;
-      EXPECT_NEAR(f.fz, fn * n.z, 1e-12 * fn) << "delta " << delta;
-      EXPECT_EQ(f.tx, 0.0);
-      EXPECT_EQ(f.ty, 0.0);
-      EXPECT_EQ(f.tz, 0.0);
-      EXPECT_EQ(sx, 0.0);
-      EXPECT_EQ(sy, 0.0);
-      EXPECT_EQ(sz, 0.0);
+      EXPECT_NEAR(f.f.x, fn * n.x, 1e-12 * fn) << "delta " << delta;
+      EXPECT_NEAR(f.f.y, fn * n.y, 1e-12 * fn) << "delta " << delta;
+      EXPECT_NEAR(f.f.z, fn * n.z, 1e-12 * fn) << "delta " << delta;
+      EXPECT_EQ(f.ft.x, 0.0);
+      EXPECT_EQ(f.ft.y, 0.0);
+      EXPECT_EQ(f.ft.z, 0.0);
+      EXPECT_EQ(s.x, 0.0);
+      EXPECT_EQ(s.y, 0.0);
+      EXPECT_EQ(s.z, 0.0);
     }
   }
 }

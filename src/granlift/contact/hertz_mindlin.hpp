@@ -1,12 +1,21 @@
 #pragma once
 // Hertz-Mindlin contact with tangential history: paper Eq. (A1), Table I, physics.md §2.
 //
-// Conventions (ARCHITECTURE.md): `n` is the unit normal pointing from body j into body i; `v*`
+// Conventions (ARCHITECTURE.md): `n` is the unit normal pointing from body j into body i; `v`
 // is the velocity of i relative to j at the contact point; the history `s` is the tangential
 // displacement of i relative to j accumulated since the contact began; the returned force acts
-// on i (j receives its opposite). The function is pure apart from the history it is handed.
+// on i (j receives its opposite). The law is pure apart from the history it is handed.
+//
+// The law is written once, in parts, over a number type T (contact/lanes.hpp): `double` for one
+// contact, an xsimd batch for eight contacts of the AVX-512 pair pass, which thus gives the
+// same bits. `Coef` holds kn_star, kt_star, gn_star, gt_star and mu as T or double: a
+// ContactCoefficients, or one value per lane. The parts, in the order hertz_mindlin composes
+// them: contact_frame (what they share), normal_force, tangential_force (rotate_spring,
+// coulomb_cap), and after them the place of a rolling resistance. A branch is a select over the
+// lanes; each operation is one IEEE operation per lane, in the order written here.
 #include <cmath>
 
+#include "granlift/contact/lanes.hpp"
 #include "granlift/core/material.hpp"
 
 namespace granlift {
@@ -28,57 +37,93 @@ inline double impact_speed_for_overlap(const ContactCoefficients &c, double m_ef
   return std::sqrt(0.8 * c.kn_star * delta * delta * std::sqrt(delta) / m_eff);
 }
 
-struct ContactOutput {
-  double fx, fy, fz;  // total force on i [N]
-  double tx, ty, tz;  // tangential part of it [N] (torque on i is -r_i n x Ft)
+template <class T> struct ContactForce {
+  Lane3<T> f;  // total force on i [N]
+  Lane3<T> ft; // tangential part of it [N] (torque on i is -r_i n x Ft)
 };
 
-// One contact of overlap `delta` > 0. Normal: Fn = kn* sqrt(d) d + gn* d^(1/4) v_approach with
-// v_approach = -v.n, not clamped at zero (only then is the restitution exactly e, physics.md §2).
-// Tangential: the history is rotated into the current tangential plane keeping its length,
-// advanced by vt dt, and Ft = -(kt* sqrt(d) s + gt* d^(1/4) vt); when |Ft| > mu |Fn| the force
-// is scaled back onto the Coulomb cone and the spring alone is set to carry it (s = -Ft/kt).
-[[gnu::always_inline]] inline ContactOutput
-hertz_mindlin(const ContactCoefficients &c, double delta, double nx, double ny, double nz,
-              double vx, double vy, double vz, double &sx, double &sy, double &sz, double dt) {
-  const double sqrt_d = std::sqrt(delta);
-  const double quart_d = std::sqrt(sqrt_d);
-  const double kn = c.kn_star * sqrt_d, kt = c.kt_star * sqrt_d;
-  const double gn = c.gn_star * quart_d, gt = c.gt_star * quart_d;
+// What the parts share: the overlap `delta` > 0 and its powers, the normal, and the relative
+// velocity split into vn = v.n and vt = v - vn n.
+template <class T> struct ContactFrame {
+  T delta, sqrt_d, quart_d; // delta, delta^(1/2), delta^(1/4)
+  Lane3<T> n;
+  T vn;
+  Lane3<T> vt;
+};
 
-  const double vn = vx * nx + vy * ny + vz * nz;
-  const double vtx = vx - vn * nx, vty = vy - vn * ny, vtz = vz - vn * nz;
-  const double fn = kn * delta - gn * vn;
+template <class T>
+[[gnu::always_inline]] inline ContactFrame<T> contact_frame(const T &delta, const Lane3<T> &n,
+                                                            const Lane3<T> &v) {
+  const T sqrt_d = lanes::sqrt(delta);
+  const T vn = dot(v, n);
+  return {delta, sqrt_d, lanes::sqrt(sqrt_d), n, vn,
+          {v.x - vn * n.x, v.y - vn * n.y, v.z - vn * n.z}};
+}
 
-  // Rotate the stored spring into the tangential plane as the pair turns, keeping |s|.
-  const double s_dot_n = sx * nx + sy * ny + sz * nz;
-  const double s2_old = sx * sx + sy * sy + sz * sz;
-  double px = sx - s_dot_n * nx, py = sy - s_dot_n * ny, pz = sz - s_dot_n * nz;
-  const double s2_new = px * px + py * py + pz * pz;
-  const double keep = s2_new > 0.0 ? std::sqrt(s2_old / s2_new) : 1.0;
-  px = px * keep + vtx * dt;
-  py = py * keep + vty * dt;
-  pz = pz * keep + vtz * dt;
+// Normal part, Hertz spring and dashpot: Fn = kn* sqrt(d) d - gn* d^(1/4) vn, with the approach
+// speed -vn not clamped at zero (only then is the restitution exactly e, physics.md §2).
+template <class T, class Coef>
+[[gnu::always_inline]] inline T normal_force(const Coef &c, const ContactFrame<T> &k) {
+  return c.kn_star * k.sqrt_d * k.delta - c.gn_star * k.quart_d * k.vn;
+}
 
-  double ftx = -(kt * px + gt * vtx);
-  double fty = -(kt * py + gt * vty);
-  double ftz = -(kt * pz + gt * vtz);
-  const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-  const double fmax = c.mu * std::fabs(fn);
-  if (ft2 > fmax * fmax) {
-    const double scale = fmax / std::sqrt(ft2);
-    ftx *= scale;
-    fty *= scale;
-    ftz *= scale;
-    const double inv_kt = 1.0 / kt;
-    px = -ftx * inv_kt;
-    py = -fty * inv_kt;
-    pz = -ftz * inv_kt;
-  }
-  sx = px;
-  sy = py;
-  sz = pz;
-  return {fn * nx + ftx, fn * ny + fty, fn * nz + ftz, ftx, fty, ftz};
+// The stored spring rotated into the current tangential plane as the pair turns, keeping |s|
+// (left as it is where it lies along n).
+template <class T>
+[[gnu::always_inline]] inline Lane3<T> rotate_spring(const Lane3<T> &s, const Lane3<T> &n) {
+  const T s_dot_n = dot(s, n);
+  const T s2_old = dot(s, s);
+  const Lane3<T> p = {s.x - s_dot_n * n.x, s.y - s_dot_n * n.y, s.z - s_dot_n * n.z};
+  const T s2_new = dot(p, p);
+  const T keep = lanes::select(s2_new > T(0.0), lanes::sqrt(s2_old / s2_new), T(1.0));
+  return {p.x * keep, p.y * keep, p.z * keep};
+}
+
+// Coulomb cap: where |Ft| > mu |Fn| the force is scaled back onto the cone and the spring `s`
+// alone is set to carry it (s = -Ft / kt).
+template <class T>
+[[gnu::always_inline]] inline void coulomb_cap(const T &mu, const T &fn, const T &kt,
+                                               Lane3<T> &ft, Lane3<T> &s) {
+  const T ft2 = dot(ft, ft);
+  const T fmax = mu * lanes::abs(fn);
+  const auto slide = ft2 > fmax * fmax;
+  if (!lanes::any(slide))
+    return;
+  const T scale = fmax / lanes::sqrt(ft2);
+  ft = select3(slide, Lane3<T>{ft.x * scale, ft.y * scale, ft.z * scale}, ft);
+  const T inv_kt = T(1.0) / kt;
+  s = select3(slide,
+              Lane3<T>{lanes::neg(ft.x) * inv_kt, lanes::neg(ft.y) * inv_kt,
+                       lanes::neg(ft.z) * inv_kt},
+              s);
+}
+
+// Tangential part, Mindlin spring with history and dashpot: the history is rotated, advanced
+// by vt dt, Ft = -(kt* sqrt(d) s + gt* d^(1/4) vt), then capped. Returns Ft, leaves the new
+// history in `s`.
+template <class T, class Coef>
+[[gnu::always_inline]] inline Lane3<T> tangential_force(const Coef &c, const ContactFrame<T> &k,
+                                                        const T &fn, Lane3<T> &s, const T &dt) {
+  const T kt = c.kt_star * k.sqrt_d, gt = c.gt_star * k.quart_d;
+  const Lane3<T> r = rotate_spring(s, k.n);
+  s = {r.x + k.vt.x * dt, r.y + k.vt.y * dt, r.z + k.vt.z * dt};
+  Lane3<T> ft = {lanes::neg(kt * s.x + gt * k.vt.x), lanes::neg(kt * s.y + gt * k.vt.y),
+                 lanes::neg(kt * s.z + gt * k.vt.z)};
+  coulomb_cap(T(c.mu), fn, kt, ft, s);
+  return ft;
+}
+
+// One contact of overlap `delta` > 0: the parts composed. A rolling resistance would be the
+// next part, after the tangential one: a torque from the relative rolling velocity with its own
+// history and cap, returned beside the force (the model has none: paper Eq. A1).
+template <class T, class Coef>
+[[gnu::always_inline]] inline ContactForce<T> hertz_mindlin(const Coef &c, const T &delta,
+                                                            const Lane3<T> &n, const Lane3<T> &v,
+                                                            Lane3<T> &s, const T &dt) {
+  const ContactFrame<T> k = contact_frame(delta, n, v);
+  const T fn = normal_force(c, k);
+  const Lane3<T> ft = tangential_force(c, k, fn, s, dt);
+  return {{fn * n.x + ft.x, fn * n.y + ft.y, fn * n.z + ft.z}, ft};
 }
 
 } // namespace granlift

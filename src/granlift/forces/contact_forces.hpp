@@ -61,10 +61,52 @@ struct BodyForces {
   std::int64_t contacts[kMaxBodies] = {};
 };
 
+// One pair of grains as the pair law reads it, per lane: the offset x_i - x_j (periodic image
+// applied), the radii, v_i - v_j and both spins.
+template <class T> struct GrainPair {
+  Lane3<T> d;
+  T ri, rj;
+  Lane3<T> dv, wi, wj;
+};
+
+// Whether grains at offset d touch: |d|^2 < (ri + rj)^2 (false for a NaN).
+template <class T>
+[[gnu::always_inline]] inline auto pair_touch(const Lane3<T> &d, const T &ri, const T &rj) {
+  const T rsum = ri + rj;
+  return dot(d, d) < rsum * rsum;
+}
+
+template <class T> struct PairForce {
+  Lane3<T> f;   // force on i [N]
+  Lane3<T> nft; // n x Ft [N]
+};
+
+// The pair law over lanes, as the baseline loop (compute_pair_forces) and the AVX-512 pass run
+// it: the contact frame of the pair, then hertz_mindlin for the overlap where `touch` (from
+// pair_touch) holds, 0 elsewhere. The new spring is left in `s`; spring and outputs are zero
+// where the pair does not touch.
+template <class T, class M, class Coef>
+[[gnu::always_inline]] inline PairForce<T> grain_pair(const Coef &c, const M &touch,
+                                                      const GrainPair<T> &g, Lane3<T> &s,
+                                                      const T &dt) {
+  const T r = lanes::sqrt(dot(g.d, g.d)), inv_r = T(1.0) / r;
+  const Lane3<T> n = {g.d.x * inv_r, g.d.y * inv_r, g.d.z * inv_r};
+  // Relative velocity of i to j at the contact point: v_i - v_j - (r_i w_i + r_j w_j) x n.
+  const Lane3<T> o = {g.ri * g.wi.x + g.rj * g.wj.x, g.ri * g.wi.y + g.rj * g.wj.y,
+                      g.ri * g.wi.z + g.rj * g.wj.z};
+  const Lane3<T> on = cross(o, n);
+  const Lane3<T> v = {g.dv.x - on.x, g.dv.y - on.y, g.dv.z - on.z};
+  const T delta = lanes::select(touch, (g.ri + g.rj) - r, T(0.0));
+  const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt);
+  const Lane3<T> zero = {T(0.0), T(0.0), T(0.0)};
+  s = select3(touch, s, zero);
+  return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero)};
+}
+
 // Force on i from pairs [q0, q1) of the list; returns the number of them in contact. One flat
 // loop over pairs (not nested over i) so that it vectorises: no branch, the non-touching pairs
 // are masked out by selects. The baseline pass runs it piece by piece (pair_forces_kernel.hpp);
-// the AVX-512 build has the same law written out with intrinsics and the same bits.
+// the AVX-512 build runs the same grain_pair on eight pairs at a time, with the same bits.
 template <class Coef>
 [[gnu::always_inline]] inline std::int64_t compute_pair_forces(const Particles &p, PairList &list,
                                                                const Coef &coef, double dt,
@@ -86,32 +128,25 @@ template <class Coef>
 #pragma omp simd reduction(+ : contacts)
   for (std::size_t q = q0; q < q1; ++q) {
     const std::uint32_t i = il[q], j = jl[q];
-    const double ri = rad[i], rj = rad[j];
-    const double dx = x[i] - x[j] + shx[img[q]], dy = y[i] - y[j] + shy[img[q]], dz = z[i] - z[j];
-    const double r2 = dx * dx + dy * dy + dz * dz;
-    const double rsum = ri + rj;
-    const bool touch = r2 < rsum * rsum;
+    const GrainPair<double> g = {{x[i] - x[j] + shx[img[q]], y[i] - y[j] + shy[img[q]], z[i] - z[j]},
+                                 rad[i],
+                                 rad[j],
+                                 {vx[i] - vx[j], vy[i] - vy[j], vz[i] - vz[j]},
+                                 {wx[i], wy[i], wz[i]},
+                                 {wx[j], wy[j], wz[j]}};
+    const bool touch = pair_touch(g.d, g.ri, g.rj);
     contacts += touch ? 1 : 0;
-    const double r = std::sqrt(r2), inv_r = 1.0 / r;
-    const double nx = dx * inv_r, ny = dy * inv_r, nz = dz * inv_r;
-    // Relative velocity of i to j at the contact point: v_i - v_j - (r_i w_i + r_j w_j) x n.
-    const double ox = ri * wx[i] + rj * wx[j], oy = ri * wy[i] + rj * wy[j],
-                 oz = ri * wz[i] + rj * wz[j];
-    const double vrx = vx[i] - vx[j] - (oy * nz - oz * ny);
-    const double vry = vy[i] - vy[j] - (oz * nx - ox * nz);
-    const double vrz = vz[i] - vz[j] - (ox * ny - oy * nx);
-    double sx = hx[q], sy = hy[q], sz = hz[q];
-    const ContactOutput f = hertz_mindlin(coef.pair(i, j), touch ? rsum - r : 0.0, nx, ny, nz, vrx,
-                                          vry, vrz, sx, sy, sz, dt);
-    hx[q] = touch ? sx : 0.0;
-    hy[q] = touch ? sy : 0.0;
-    hz[q] = touch ? sz : 0.0;
-    fx[q] = touch ? f.fx : 0.0;
-    fy[q] = touch ? f.fy : 0.0;
-    fz[q] = touch ? f.fz : 0.0;
-    cx[q] = touch ? ny * f.tz - nz * f.ty : 0.0;
-    cy[q] = touch ? nz * f.tx - nx * f.tz : 0.0;
-    cz[q] = touch ? nx * f.ty - ny * f.tx : 0.0;
+    Lane3<double> s = {hx[q], hy[q], hz[q]};
+    const PairForce<double> f = grain_pair(coef.pair(i, j), touch, g, s, dt);
+    hx[q] = s.x;
+    hy[q] = s.y;
+    hz[q] = s.z;
+    fx[q] = f.f.x;
+    fy[q] = f.f.y;
+    fz[q] = f.f.z;
+    cx[q] = f.nft.x;
+    cy[q] = f.nft.y;
+    cz[q] = f.nft.z;
   }
   return contacts;
 }
@@ -166,21 +201,25 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
   const double vrx = v[0] - bvx - r * (w[1] * nz - w[2] * ny);
   const double vry = v[1] - bvy - r * (w[2] * nx - w[0] * nz);
   const double vrz = v[2] - r * (w[0] * ny - w[1] * nx);
-  const ContactOutput c =
-      hertz_mindlin(coef.body(i), delta, nx, ny, nz, vrx, vry, vrz, h[0], h[1], h[2], dt);
-  f[0] += c.fx;
-  f[1] += c.fy;
-  f[2] += c.fz;
+  Lane3<double> s = {h[0], h[1], h[2]};
+  const ContactForce<double> c =
+      hertz_mindlin(coef.body(i), delta, {nx, ny, nz}, {vrx, vry, vrz}, s, dt);
+  h[0] = s.x;
+  h[1] = s.y;
+  h[2] = s.z;
+  f[0] += c.f.x;
+  f[1] += c.f.y;
+  f[2] += c.f.z;
   // Torque on the grain: (-r n) x Ft.
-  t[0] -= r * (ny * c.tz - nz * c.ty);
-  t[1] -= r * (nz * c.tx - nx * c.tz);
-  t[2] -= r * (nx * c.ty - ny * c.tx);
-  body_total[0] -= c.fx;
-  body_total[1] -= c.fy;
-  body_total[2] -= c.fz;
-  on_grain[0] = c.fx;
-  on_grain[1] = c.fy;
-  on_grain[2] = c.fz;
+  t[0] -= r * (ny * c.ft.z - nz * c.ft.y);
+  t[1] -= r * (nz * c.ft.x - nx * c.ft.z);
+  t[2] -= r * (nx * c.ft.y - ny * c.ft.x);
+  body_total[0] -= c.f.x;
+  body_total[1] -= c.f.y;
+  body_total[2] -= c.f.z;
+  on_grain[0] = c.f.x;
+  on_grain[1] = c.f.y;
+  on_grain[2] = c.f.z;
   return true;
 }
 

@@ -2,12 +2,14 @@
 // calls it when the CPU has AVX-512. Everything it uses from headers is always_inline, so no
 // AVX-512 copy of a shared inline function can reach the baseline code.
 //
-// For one or a few grain kinds the contact law is written out with AVX-512 intrinsics, eight
-// pairs per iteration: the compiler's own vectorisation of the generic loop spilled most of its
-// registers to the stack. The operations are those of compute_pair_forces and hertz_mindlin, in
-// the same order, each an IEEE operation per lane (no FMA: -ffp-contract=off), so both builds
-// give the same bits (tests/unit/test_pair_kernel.cpp). Each piece's pairs are then added to
-// both grains a whole cache line at a time (add_pair_records).
+// For one or a few grain kinds the pairs go eight per iteration through grain_pair
+// (forces/contact_forces.hpp), the law of the baseline loop, instantiated for an xsimd batch of
+// eight doubles (contact/lanes.hpp): the same operations in the same order, each an IEEE
+// operation per lane (no FMA: -ffp-contract=off), so both builds give the same bits
+// (tests/unit/test_pair_kernel.cpp). This file gathers the lanes' inputs (the compiler's own
+// vectorisation of the generic loop spilled most of its registers to the stack), prefetches
+// the list, and adds each piece's pairs to both grains a whole cache line at a time
+// (add_pair_records).
 // GCC 12 warns about its own _mm512_undefined_* placeholders inside the intrinsics headers.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
@@ -18,8 +20,11 @@ namespace granlift::detail {
 
 namespace {
 
+using B = lanes::Batch8;
+
+// The coefficients of eight pairs, as hertz_mindlin reads them.
 struct Law8 {
-  __m512d kn, kt, gn, gt, mu;
+  B kn_star, kt_star, gn_star, gt_star, mu;
 };
 
 [[gnu::always_inline]] inline Law8 law8(const UniformCoefficients &c, std::size_t,
@@ -49,17 +54,8 @@ struct Law8 {
           _mm512_i32gather_pd(idx, base + 4, 8)};
 }
 
-[[gnu::always_inline]] inline __m512d neg(__m512d a) {
-  return _mm512_xor_pd(a, _mm512_set1_pd(-0.0));
-}
 [[gnu::always_inline]] inline __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
-[[gnu::always_inline]] inline __m512d sub(__m512d a, __m512d b) { return _mm512_sub_pd(a, b); }
 [[gnu::always_inline]] inline __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
-// (a b + c d) + e f, rounded after every operation as the scalar code is.
-[[gnu::always_inline]] inline __m512d dot(__m512d a, __m512d b, __m512d c, __m512d d, __m512d e,
-                                          __m512d f) {
-  return add(add(mul(a, b), mul(c, d)), mul(e, f));
-}
 
 // Eight records (a0[l], .., a5[l], 0, 0), l = 0..7, from six vectors of eight lanes.
 [[gnu::always_inline]] inline void transpose6(__m512d a0, __m512d a1, __m512d a2, __m512d a3,
@@ -119,7 +115,8 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
                 shy_lo = _mm512_loadu_pd(list.topo.shift_y);
   const __m512d shx_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.topo.shift_x[8]);
   const __m512d shy_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.topo.shift_y[8]);
-  const __m512d vdt = _mm512_set1_pd(dt), zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
+  const B vdt(dt);
+  const __m512d zero = _mm512_setzero_pd();
   const std::size_t last = list.size() - 1;
   std::int64_t contacts = 0;
   for (std::size_t q = q0; q < q1; q += 8) {
@@ -150,15 +147,14 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
       return _mm512_set_pd(a[jj[7]], a[jj[6]], a[jj[5]], a[jj[4]], a[jj[3]], a[jj[2]], a[jj[1]],
                            a[jj[0]]);
     };
-    const __m512d ri = gi(rad), rj = gj(rad);
-    const __m512d dx = add(sub(gi(x), gj(x)), _mm512_permutex2var_pd(shx_lo, code, shx_hi));
-    const __m512d dy = add(sub(gi(y), gj(y)), _mm512_permutex2var_pd(shy_lo, code, shy_hi));
-    const __m512d dz = sub(gi(z), gj(z));
-    const __m512d r2 = dot(dx, dx, dy, dy, dz, dz);
-    const __m512d rsum = add(ri, rj);
-    const __mmask8 touch = _mm512_cmp_pd_mask(r2, mul(rsum, rsum), _CMP_LT_OQ);
-    contacts += __builtin_popcount(unsigned(touch));
-    if (touch == 0) {
+    // The law itself is grain_pair (forces/contact_forces.hpp), on eight lanes.
+    const Lane3<B> d = {B(gi(x)) - B(gj(x)) + B(_mm512_permutex2var_pd(shx_lo, code, shx_hi)),
+                        B(gi(y)) - B(gj(y)) + B(_mm512_permutex2var_pd(shy_lo, code, shy_hi)),
+                        B(gi(z)) - B(gj(z))};
+    const B ri = gi(rad), rj = gj(rad);
+    const lanes::Mask8 touch = pair_touch(d, ri, rj);
+    contacts += __builtin_popcount(unsigned(__mmask8(touch)));
+    if (!lanes::any(touch)) {
       // No pair of the eight touches: springs and outputs are zero.
       for (double *a : {hx, hy, hz})
         _mm512_storeu_pd(a + q, zero);
@@ -169,72 +165,26 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
         _mm512_store_pd(rec[q - q0 + l].f, zero);
       continue;
     }
-    const __m512d r = _mm512_sqrt_pd(r2), inv_r = _mm512_div_pd(one, r);
-    const __m512d nx = mul(dx, inv_r), ny = mul(dy, inv_r), nz = mul(dz, inv_r);
-    const __m512d ox = add(mul(ri, gi(wx)), mul(rj, gj(wx)));
-    const __m512d oy = add(mul(ri, gi(wy)), mul(rj, gj(wy)));
-    const __m512d oz = add(mul(ri, gi(wz)), mul(rj, gj(wz)));
-    const __m512d vrx = sub(sub(gi(vx), gj(vx)), sub(mul(oy, nz), mul(oz, ny)));
-    const __m512d vry = sub(sub(gi(vy), gj(vy)), sub(mul(oz, nx), mul(ox, nz)));
-    const __m512d vrz = sub(sub(gi(vz), gj(vz)), sub(mul(ox, ny), mul(oy, nx)));
-    const __m512d sx = _mm512_loadu_pd(hx + q), sy = _mm512_loadu_pd(hy + q),
-                  sz = _mm512_loadu_pd(hz + q);
-    const Law8 c = law8(coef, q, il, jl);
-    const __m512d delta = _mm512_maskz_mov_pd(touch, sub(rsum, r));
-
-    // hertz_mindlin, lane by lane.
-    const __m512d sqrt_d = _mm512_sqrt_pd(delta), quart_d = _mm512_sqrt_pd(sqrt_d);
-    const __m512d kn = mul(c.kn, sqrt_d), kt = mul(c.kt, sqrt_d);
-    const __m512d gn = mul(c.gn, quart_d), gt = mul(c.gt, quart_d);
-    const __m512d vn = dot(vrx, nx, vry, ny, vrz, nz);
-    const __m512d vtx = sub(vrx, mul(vn, nx)), vty = sub(vry, mul(vn, ny)),
-                  vtz = sub(vrz, mul(vn, nz));
-    const __m512d fn = sub(mul(kn, delta), mul(gn, vn));
-    const __m512d s_dot_n = dot(sx, nx, sy, ny, sz, nz);
-    const __m512d s2_old = dot(sx, sx, sy, sy, sz, sz);
-    __m512d px = sub(sx, mul(s_dot_n, nx)), py = sub(sy, mul(s_dot_n, ny)),
-            pz = sub(sz, mul(s_dot_n, nz));
-    const __m512d s2_new = dot(px, px, py, py, pz, pz);
-    const __mmask8 turned = _mm512_cmp_pd_mask(s2_new, zero, _CMP_GT_OQ);
-    const __m512d keep =
-        _mm512_mask_mov_pd(one, turned, _mm512_sqrt_pd(_mm512_div_pd(s2_old, s2_new)));
-    px = add(mul(px, keep), mul(vtx, vdt));
-    py = add(mul(py, keep), mul(vty, vdt));
-    pz = add(mul(pz, keep), mul(vtz, vdt));
-    __m512d ftx = neg(add(mul(kt, px), mul(gt, vtx)));
-    __m512d fty = neg(add(mul(kt, py), mul(gt, vty)));
-    __m512d ftz = neg(add(mul(kt, pz), mul(gt, vtz)));
-    const __m512d ft2 = dot(ftx, ftx, fty, fty, ftz, ftz);
-    const __m512d fmax = mul(c.mu, _mm512_abs_pd(fn));
-    const __mmask8 slide = _mm512_cmp_pd_mask(ft2, mul(fmax, fmax), _CMP_GT_OQ);
-    if (slide) {
-      const __m512d scale = _mm512_div_pd(fmax, _mm512_sqrt_pd(ft2));
-      ftx = _mm512_mask_mul_pd(ftx, slide, ftx, scale);
-      fty = _mm512_mask_mul_pd(fty, slide, fty, scale);
-      ftz = _mm512_mask_mul_pd(ftz, slide, ftz, scale);
-      const __m512d inv_kt = _mm512_div_pd(one, kt);
-      px = _mm512_mask_mul_pd(px, slide, neg(ftx), inv_kt);
-      py = _mm512_mask_mul_pd(py, slide, neg(fty), inv_kt);
-      pz = _mm512_mask_mul_pd(pz, slide, neg(ftz), inv_kt);
-    }
-    _mm512_storeu_pd(hx + q, _mm512_maskz_mov_pd(touch, px));
-    _mm512_storeu_pd(hy + q, _mm512_maskz_mov_pd(touch, py));
-    _mm512_storeu_pd(hz + q, _mm512_maskz_mov_pd(touch, pz));
-    const __m512d ofx = _mm512_maskz_mov_pd(touch, add(mul(fn, nx), ftx));
-    const __m512d ofy = _mm512_maskz_mov_pd(touch, add(mul(fn, ny), fty));
-    const __m512d ofz = _mm512_maskz_mov_pd(touch, add(mul(fn, nz), ftz));
-    const __m512d ocx = _mm512_maskz_mov_pd(touch, sub(mul(ny, ftz), mul(nz, fty)));
-    const __m512d ocy = _mm512_maskz_mov_pd(touch, sub(mul(nz, ftx), mul(nx, ftz)));
-    const __m512d ocz = _mm512_maskz_mov_pd(touch, sub(mul(nx, fty), mul(ny, ftx)));
+    const GrainPair<B> g = {d,
+                            ri,
+                            rj,
+                            {B(gi(vx)) - B(gj(vx)), B(gi(vy)) - B(gj(vy)), B(gi(vz)) - B(gj(vz))},
+                            {gi(wx), gi(wy), gi(wz)},
+                            {gj(wx), gj(wy), gj(wz)}};
+    Lane3<B> s = {B::load_unaligned(hx + q), B::load_unaligned(hy + q), B::load_unaligned(hz + q)};
+    const PairForce<B> f = grain_pair(law8(coef, q, il, jl), touch, g, s, vdt);
+    s.x.store_unaligned(hx + q);
+    s.y.store_unaligned(hy + q);
+    s.z.store_unaligned(hz + q);
     if (keep_forces) {
-      _mm512_storeu_pd(fx + q, ofx);
-      _mm512_storeu_pd(fy + q, ofy);
-      _mm512_storeu_pd(fz + q, ofz);
-      _mm512_storeu_pd(cx + q, ocx);
-      _mm512_storeu_pd(cy + q, ocy);
-      _mm512_storeu_pd(cz + q, ocz);
+      f.f.x.store_unaligned(fx + q);
+      f.f.y.store_unaligned(fy + q);
+      f.f.z.store_unaligned(fz + q);
+      f.nft.x.store_unaligned(cx + q);
+      f.nft.y.store_unaligned(cy + q);
+      f.nft.z.store_unaligned(cz + q);
     }
-    transpose6(ofx, ofy, ofz, ocx, ocy, ocz, rec + (q - q0));
+    transpose6(f.f.x, f.f.y, f.f.z, f.nft.x, f.nft.y, f.nft.z, rec + (q - q0));
   }
   return contacts;
 }
