@@ -12,6 +12,8 @@
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
+
+#include "temp_dir.hpp"
 #include <unistd.h>
 
 namespace granlift {
@@ -113,23 +115,10 @@ void expect_same(const RunConfig &a, const RunConfig &b) {
   EXPECT_EQ(a.output.every, b.output.every);
 }
 
-class TempDir {
+// A fresh folder per test (tests/temp_dir.hpp), prefixed with this file's name.
+class TempDir : public granlift_test::TempDir {
 public:
-  TempDir() {
-    static std::atomic<int> counter{0};
-    path_ = fs::temp_directory_path() /
-            fmt::format("granlift_test_config_{}_{}", ::getpid(), counter++);
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path &path() const { return path_; }
-
-private:
-  fs::path path_;
+  TempDir() : granlift_test::TempDir("config") {}
 };
 
 void write_text(const fs::path &file, const std::string &text) {
