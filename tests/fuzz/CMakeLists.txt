@@ -32,6 +32,7 @@ add_library(granlift_io_fuzz STATIC
   ${root}/src/granlift/io/toml_util.cpp
   ${root}/src/granlift/io/particle_csv.cpp
   ${root}/src/granlift/io/atomic_file.cpp
+  ${root}/src/granlift/neighbor/cell_list.cpp
   ${root}/src/granlift/core/particles.cpp)
 target_include_directories(granlift_io_fuzz PUBLIC ${root}/src)
 target_include_directories(granlift_io_fuzz SYSTEM PUBLIC ${TOMLPP_INCLUDE} ${FMT_INCLUDE})
