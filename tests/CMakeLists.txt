@@ -51,6 +51,11 @@ set_tests_properties(paraview_open_study_output PROPERTIES LABELS unit TIMEOUT 6
 add_test(NAME repository_stands_alone
          COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/repository)
 set_tests_properties(repository_stands_alone PROPERTIES LABELS unit TIMEOUT 60)
+# The README's key tables and the fuzz dictionary against the configs' field tables.
+add_test(NAME repository_readme_keys
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/repository/readme_keys.py
+                 --binary $<TARGET_FILE:granlift>)
+set_tests_properties(repository_readme_keys PROPERTIES LABELS unit TIMEOUT 60)
 
 # A real one-node SLURM (slurm-wlm, munge; root): the cluster fixture itself, and a campaign's
 # emitted job array with a requeued and a warned task giving the local campaign's bits.

@@ -1,6 +1,6 @@
 // granlift: command-line entry point (README). Parses the command line and hands each
 // subcommand to its module: run (generic, or the lift study for a config with a [study]
-// section), check, bench, bench-bed, campaign, report.
+// section), check, bench, bench-bed, campaign, report, keys.
 #include <omp.h>
 #include <sched.h>
 #include <sys/wait.h>
@@ -23,6 +23,7 @@
 #include "granlift/generic_run.hpp"
 #include "granlift/io/campaign_config.hpp"
 #include "granlift/io/config.hpp"
+#include "granlift/io/config_keys.hpp"
 #include "granlift/io/errors.hpp"
 #include "granlift/io/study_config.hpp"
 #include "granlift/perf/bench_bed.hpp"
@@ -100,7 +101,7 @@ int cmd_check(const std::string &config_path, const std::vector<std::string> &ov
   if (!config_path.empty() && is_study_config(config_path, overrides)) {
     const StudyConfig cfg = load_study_config(config_path, overrides);
     mat = cfg.material;
-    dt = cfg.dt;
+    dt = cfg.time.dt;
   } else if (!config_path.empty()) {
     const RunConfig cfg = load_run_config(config_path, overrides);
     mat = cfg.material;
@@ -281,6 +282,14 @@ CLI::App *add_report_command(CLI::App &app, std::string &dir) {
   return report;
 }
 
+CLI::App *add_keys_command(CLI::App &app, std::string &which) {
+  auto *keys = app.add_subcommand("keys", "list every config key: meaning, unit, default (Markdown)");
+  keys->add_option("config", which, "which config: run (generic) or study")
+      ->required()
+      ->check(CLI::IsMember({"run", "study"}));
+  return keys;
+}
+
 CLI::App *add_bench_bed_command(CLI::App &app, BenchBedArgs &a, int &threads) {
   auto *bench_bed = app.add_subcommand(
       "bench-bed", "make (once, then cached in the build folder) the benchmark's settled bed");
@@ -358,12 +367,14 @@ int main(int argc, char **argv) {
   CampaignArgs campaign_args;
   std::string report_dir;
   BenchBedArgs bed_args;
+  std::string keys_of;
   const CLI::App *run = add_run_command(app, run_args, threads);
   const CLI::App *check = add_check_command(app, check_args);
   const CLI::App *bench = add_bench_command(app, bench_opt, threads);
   const CLI::App *campaign = add_campaign_command(app, campaign_args, threads);
   const CLI::App *report = add_report_command(app, report_dir);
   const CLI::App *bench_bed = add_bench_bed_command(app, bed_args, threads);
+  const CLI::App *keys = add_keys_command(app, keys_of);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError &e) {
@@ -387,6 +398,10 @@ int main(int argc, char **argv) {
       return campaign_command(campaign_args, threads);
     if (*report)
       return cmd_report(report_dir);
+    if (*keys) {
+      fmt::print("{}", keys_markdown(keys_of == "run" ? run_config_keys() : study_config_keys()));
+      return 0;
+    }
     return 0;
   });
 }

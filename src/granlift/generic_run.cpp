@@ -46,7 +46,7 @@ SimulationSetup run_setup(const RunConfig &cfg) {
   s.box.lo[2] = cfg.domain.z[0], s.box.hi[2] = cfg.domain.z[1];
   s.material = cfg.material;
   s.dt = cfg.time.dt;
-  s.gravity = cfg.gravity;
+  s.gravity = cfg.gravity.g;
   s.skin = cfg.neighbor.skin;
   if (cfg.bottom_wall)
     s.walls.push_back(
@@ -81,7 +81,7 @@ GenericRun resume_generic(const RunConfig &cfg, const fs::path &checkpoint) {
 }
 
 GenericRun start_generic(const RunConfig &cfg, const fs::path &out) {
-  Particles particles = read_particle_csv(cfg.particles_file);
+  Particles particles = read_particle_csv(cfg.particles.file);
   SimulationSetup setup = run_setup(cfg);
   check_particles_in_box(particles, setup.box);
   write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
@@ -89,7 +89,7 @@ GenericRun start_generic(const RunConfig &cfg, const fs::path &out) {
   // Grains sunk into the wall or the cylinder (grain-grain overlaps were checked on reading).
   if (const auto what = run.sim.inspect(cfg.checks.max_overlap_d).failure)
     throw InputError(fmt::format("'particles.file' {}: the initial state is refused: {}",
-                                 cfg.particles_file.string(), *what));
+                                 cfg.particles.file.string(), *what));
   run.series = std::string(kSeriesHeader) + "\n" + series_row(run.sim);
   return run;
 }
@@ -125,7 +125,7 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
   const auto t0 = clock_type::now();
   for (std::int64_t s = first; s <= steps; ++s) {
     sim.step();
-    if (s % cfg.output.every == 0 || s == steps)
+    if (s % cfg.output.series_every == 0 || s == steps)
       run.series += series_row(sim);
     if (cfg.output.snapshot_every > 0 && s % cfg.output.snapshot_every == 0)
       write_particle_snapshot(out, sim.particles(), s, sim.time());

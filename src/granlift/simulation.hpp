@@ -27,7 +27,7 @@ struct SimulationSetup {
   Box box;
   Material material;
   double dt = 1e-5;                           // [s]
-  std::array<double, 3> gravity{0, 0, -9.81}; // [m/s^2], applied to groups with gravity on
+  std::array<double, 3> gravity{0, 0, -kGravity}; // [m/s^2], applied to groups with gravity on
   double skin = 0;                            // Verlet skin [m]; 0 means 0.1 d
   std::vector<Group> groups{Group{}};         // group 0: free grains with gravity
   std::vector<PlaneWall> walls;

@@ -30,6 +30,7 @@ add_library(granlift_io_fuzz STATIC
   ${root}/src/granlift/io/config.cpp
   ${root}/src/granlift/io/study_config.cpp
   ${root}/src/granlift/io/toml_util.cpp
+  ${root}/src/granlift/io/config_table.cpp
   ${root}/src/granlift/io/particle_csv.cpp
   ${root}/src/granlift/io/atomic_file.cpp
   ${root}/src/granlift/neighbor/cell_list.cpp

@@ -223,7 +223,7 @@ TEST_F(StudyResume, GenericRunKilledAndResumedIsBitwiseTheUninterruptedRun) {
          "[time]\ndt = 1e-5\nsteps = 12000\n[particles]\nfile = \"state.csv\"\n"
          "[bottom_wall]\nz = 0.0\nvelocity = [0.02, 0.0, 0.0]\n"
          "[cylinder]\ncenter = [0.018, 0.005]\ndiameter = 0.004\n"
-         "[output]\nevery = 100\n[checkpoint]\nevery = 500\n";
+         "[output]\nseries_every = 100\n[checkpoint]\nevery = 500\n";
   const auto gargs = [&](const fs::path &out, std::vector<std::string> extra = {}) {
     std::vector<std::string> a = {
         "run", (dir / "run.toml").string(), "--out", out.string(), "--threads", "1"};

@@ -97,11 +97,11 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
   const auto forces = numeric_csv(out / "forces.csv",
                                   "step,time_s,displacement_D,drag_N,lift_N,force_y_N,contacts");
   const double D = cfg.study.cylinder_diameter;
-  const std::int64_t n_drive = std::llround(cfg.study.displacement_D * D / (cfg.study.U0 * cfg.dt));
+  const std::int64_t n_drive = std::llround(cfg.study.displacement_D * D / (cfg.study.U0 * cfg.time.dt));
   ASSERT_EQ(forces.size(), std::size_t(n_drive / cfg.study.sample_every + 1));
   for (std::size_t k = 0; k < forces.size(); ++k) {
     EXPECT_EQ(forces[k][0], double(k * cfg.study.sample_every));
-    EXPECT_NEAR(forces[k][1], forces[k][0] * cfg.dt, 1e-12);
+    EXPECT_NEAR(forces[k][1], forces[k][0] * cfg.time.dt, 1e-12);
     EXPECT_NEAR(forces[k][2], cfg.study.U0 * forces[k][1] / D, 1e-9);
     EXPECT_GE(forces[k][6], 0.0);
   }

@@ -65,7 +65,7 @@ protected:
            "[time]\ndt = 1e-5\nsteps = 200\n"
            "[particles]\nfile = \"state.csv\"\n"
            "[bottom_wall]\nz = 0.0\n"
-           "[output]\nevery = 50\n" +
+           "[output]\nseries_every = 50\n" +
            extra;
   }
   fs::path dir;
@@ -238,7 +238,7 @@ TEST_F(CliTest, AFailedWriteOfAnOutputIsNamedAndLeavesNoPartialFile) {
   const fs::path out = dir / "out";
   const std::string cmd = "trap '' XFSZ; ulimit -f 8; exec " + std::string(GRANLIFT_BINARY) +
                           " run " + (dir / "run.toml").string() + " --out " + out.string() +
-                          " --set time.steps=20000 --set output.every=1";
+                          " --set time.steps=20000 --set output.series_every=1";
   const Result r = run_granlift_sh(cmd);
   EXPECT_NE(r.status, 0) << r.output;
   EXPECT_NE(r.status, 2) << r.output; // not an input error

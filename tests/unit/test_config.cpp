@@ -74,7 +74,7 @@ diameter = 0.005
 skin = 3e-4
 
 [output]
-every = 250
+series_every = 250
 )";
 
 // Every failure message of one parse; empty when it succeeded.
@@ -99,8 +99,8 @@ void expect_same(const RunConfig &a, const RunConfig &b) {
   EXPECT_EQ(a.material.friction, b.material.friction);
   EXPECT_EQ(a.time.dt, b.time.dt);
   EXPECT_EQ(a.time.steps, b.time.steps);
-  EXPECT_EQ(a.gravity, b.gravity);
-  EXPECT_EQ(a.particles_file, b.particles_file);
+  EXPECT_EQ(a.gravity.g, b.gravity.g);
+  EXPECT_EQ(a.particles.file, b.particles.file);
   ASSERT_EQ(a.bottom_wall.has_value(), b.bottom_wall.has_value());
   if (a.bottom_wall) {
     EXPECT_EQ(a.bottom_wall->z, b.bottom_wall->z);
@@ -112,7 +112,7 @@ void expect_same(const RunConfig &a, const RunConfig &b) {
     EXPECT_EQ(a.cylinder->diameter, b.cylinder->diameter);
   }
   EXPECT_EQ(a.neighbor.skin, b.neighbor.skin);
-  EXPECT_EQ(a.output.every, b.output.every);
+  EXPECT_EQ(a.output.series_every, b.output.series_every);
 }
 
 // A fresh folder per test (tests/temp_dir.hpp), prefixed with this file's name.
@@ -139,12 +139,12 @@ TEST(RunConfig, MinimalConfigTakesSpecDefaults) {
   EXPECT_EQ(c.material.friction, spec.friction);
   EXPECT_EQ(c.time.dt, 1e-5);
   EXPECT_EQ(c.time.steps, 100);
-  EXPECT_EQ(c.gravity, (std::array<double, 3>{0, 0, -9.81}));
-  EXPECT_EQ(c.particles_file, fs::path("/base/state.csv"));
+  EXPECT_EQ(c.gravity.g, (std::array<double, 3>{0, 0, -9.81}));
+  EXPECT_EQ(c.particles.file, fs::path("/base/state.csv"));
   EXPECT_FALSE(c.bottom_wall.has_value());
   EXPECT_FALSE(c.cylinder.has_value());
   EXPECT_EQ(c.neighbor.skin, 0.1 * spec.diameter);
-  EXPECT_EQ(c.output.every, 1000);
+  EXPECT_EQ(c.output.series_every, 1000);
 }
 
 TEST(RunConfig, FullConfigReadsEveryKey) {
@@ -160,8 +160,8 @@ TEST(RunConfig, FullConfigReadsEveryKey) {
   EXPECT_EQ(c.material.friction, 0.3);
   EXPECT_EQ(c.time.dt, 8e-6);
   EXPECT_EQ(c.time.steps, 250000);
-  EXPECT_EQ(c.gravity, (std::array<double, 3>{0.5, 0.0, -9.81}));
-  EXPECT_EQ(c.particles_file, fs::path("/base/in/state.csv"));
+  EXPECT_EQ(c.gravity.g, (std::array<double, 3>{0.5, 0.0, -9.81}));
+  EXPECT_EQ(c.particles.file, fs::path("/base/in/state.csv"));
   ASSERT_TRUE(c.bottom_wall.has_value());
   EXPECT_EQ(c.bottom_wall->z, 0.001);
   EXPECT_EQ(c.bottom_wall->velocity, (std::array<double, 3>{0.05, 0.01, 0.0}));
@@ -169,7 +169,7 @@ TEST(RunConfig, FullConfigReadsEveryKey) {
   EXPECT_EQ(c.cylinder->center, (std::array<double, 2>{0.01, 0.09}));
   EXPECT_EQ(c.cylinder->diameter, 0.005);
   EXPECT_EQ(c.neighbor.skin, 3e-4);
-  EXPECT_EQ(c.output.every, 250);
+  EXPECT_EQ(c.output.series_every, 250);
 }
 
 TEST(RunConfig, IntegersAreAcceptedWhereFloatsAreExpected) {
@@ -182,13 +182,22 @@ TEST(RunConfig, IntegersAreAcceptedWhereFloatsAreExpected) {
 TEST(RunConfigErrors, UnknownKeySuggestsTheNearestKey) {
   EXPECT_EQ(error_of(minimal + "[material]\nyoungs = 5e6\n"),
             "unknown key 'material.youngs' (did you mean 'material.young'?)");
-  EXPECT_EQ(error_of(minimal + "[output]\nevry = 5\n"),
-            "unknown key 'output.evry' (did you mean 'output.every'?)");
+  EXPECT_EQ(error_of(minimal + "[output]\nserie_every = 5\n"),
+            "unknown key 'output.serie_every' (did you mean 'output.series_every'?)");
 }
 
 TEST(RunConfigErrors, UnknownKeyFarFromAnyListsTheValidKeys) {
   EXPECT_EQ(error_of(minimal + "[output]\nzzzzzz = 5\n"),
-            "unknown key 'output.zzzzzz' (valid keys in [output]: every, snapshot_every)");
+            "unknown key 'output.zzzzzz' (valid keys in [output]: series_every, snapshot_every)");
+}
+
+TEST(RunConfig, RenamedKeyNamesItsNewName) {
+  const std::string expected = "unknown key 'output.every' (renamed 'output.series_every': both "
+                               "configs use that name)";
+  EXPECT_EQ(error_of(minimal + "[output]\nevery = 5\n"), expected);
+  EXPECT_EQ(error_of(minimal, {"output.every=5"}),
+            "unknown key 'output.every' in override 'output.every=5' (renamed "
+            "'output.series_every': both configs use that name)");
 }
 
 TEST(RunConfigErrors, KeyInTheWrongSectionPointsToItsSection) {
@@ -243,7 +252,7 @@ TEST(RunConfigErrors, WrongTypesNameTheKeyAndTheExpectedType) {
       {{"gravity.g=[0, -9.81]"}, {"'gravity.g' must be an array of 3 numbers [gx, gy, gz]"}},
       {{"time.steps=1.5"}, {"'time.steps' must be an integer", "floating-point 1.5"}},
       {{"time.steps=\"10\""}, {"'time.steps' must be an integer", "string"}},
-      {{"output.every=2.0"}, {"'output.every' must be an integer"}},
+      {{"output.series_every=2.0"}, {"'output.series_every' must be an integer"}},
       {{"particles.file=3"}, {"'particles.file' must be a string", "integer 3"}},
   });
 }
@@ -291,7 +300,7 @@ TEST(RunConfigErrors, OutOfRangeValuesNameTheKeyAndTheValue) {
       {{"material.restitution=1.01"}, {"'material.restitution'", "got 1.01"}},
       {{"material.friction=-0.1"}, {"'material.friction' must be >= 0, got -0.1"}},
       {{"neighbor.skin=-1e-4"}, {"'neighbor.skin' must be >= 0, got -0.0001"}},
-      {{"output.every=0"}, {"'output.every' must be > 0, got 0"}},
+      {{"output.series_every=0"}, {"'output.series_every' must be > 0, got 0"}},
   });
 }
 
@@ -387,7 +396,7 @@ TEST(RunConfigErrors, ZeroAndNegativeSizesAndIntervalsAreRefused) {
   for (const auto &[ov, expected] : std::vector<std::pair<std::string, std::string>>{
            {"material.diameter=-1e-3", "'material.diameter' must be > 0, got -0.001"},
            {"time.dt=0.0", "'time.dt' must be > 0, got 0"},
-           {"output.every=-5", "'output.every' must be > 0, got -5"},
+           {"output.series_every=-5", "'output.series_every' must be > 0, got -5"},
            {"cylinder.diameter=-0.01", "'cylinder.diameter' must be > 0, got -0.01"},
            {"domain.x=[0.1, 0.1]", "'domain.x' must have lo < hi, got [0.1, 0.1]"},
        }) {
@@ -418,16 +427,16 @@ TEST(RunConfigErrors, WrongTypesInEverySectionNameTheKey) {
 TEST(RunConfigOverrides, ValuesAreParsedAsToml) {
   const RunConfig c = parse_run_config(minimal, "/base",
                                        {"time.dt=2e-6", "time.steps=7", "gravity.g=[0, 0, -1.5]",
-                                        "particles.file=\"q d.csv\"", " output.every = 3 "});
+                                        "particles.file=\"q d.csv\"", " output.series_every = 3 "});
   EXPECT_EQ(c.time.dt, 2e-6);
   EXPECT_EQ(c.time.steps, 7);
-  EXPECT_EQ(c.gravity, (std::array<double, 3>{0, 0, -1.5}));
-  EXPECT_EQ(c.particles_file, fs::path("/base/q d.csv"));
-  EXPECT_EQ(c.output.every, 3);
+  EXPECT_EQ(c.gravity.g, (std::array<double, 3>{0, 0, -1.5}));
+  EXPECT_EQ(c.particles.file, fs::path("/base/q d.csv"));
+  EXPECT_EQ(c.output.series_every, 3);
 }
 
 TEST(RunConfigOverrides, AValueThatIsNotTomlIsTakenAsAString) {
-  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=other/s=1.csv"}).particles_file,
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=other/s=1.csv"}).particles.file,
             fs::path("/base/other/s=1.csv"));
 }
 
@@ -467,16 +476,16 @@ TEST(RunConfigOverrides, MalformedOverridesAreNamed) {
 
 TEST(RunConfigPaths, ParticlesFileResolvesAgainstTheBaseFolder) {
   EXPECT_EQ(parse_run_config(minimal, "/base/run", {"particles.file=\"./a/../b/./s.csv\""})
-                .particles_file,
+                .particles.file,
             fs::path("/base/run/b/s.csv"));
-  EXPECT_EQ(parse_run_config(minimal, "/base/run", {"particles.file=\"../s.csv\""}).particles_file,
+  EXPECT_EQ(parse_run_config(minimal, "/base/run", {"particles.file=\"../s.csv\""}).particles.file,
             fs::path("/base/s.csv"));
-  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\"/data/s.csv\""}).particles_file,
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\"/data/s.csv\""}).particles.file,
             fs::path("/data/s.csv"));
 }
 
 TEST(RunConfigPaths, ARelativeBaseFolderGivesAnAbsolutePath) {
-  const fs::path p = parse_run_config(minimal, "runs/a").particles_file;
+  const fs::path p = parse_run_config(minimal, "runs/a").particles.file;
   EXPECT_TRUE(p.is_absolute());
   EXPECT_EQ(p, (fs::current_path() / "runs/a/state.csv").lexically_normal());
 }
@@ -485,8 +494,8 @@ TEST(RunConfigPaths, LoadResolvesAgainstTheConfigFilesFolder) {
   const TempDir dir;
   const fs::path file = dir.path() / "cases" / "run.toml";
   write_text(file, minimal);
-  EXPECT_EQ(load_run_config(file).particles_file, dir.path() / "cases" / "state.csv");
-  EXPECT_EQ(load_run_config(file, {"particles.file=\"../data/s.csv\""}).particles_file,
+  EXPECT_EQ(load_run_config(file).particles.file, dir.path() / "cases" / "state.csv");
+  EXPECT_EQ(load_run_config(file, {"particles.file=\"../data/s.csv\""}).particles.file,
             dir.path() / "data" / "s.csv");
 }
 
@@ -523,18 +532,18 @@ TEST(RunConfigUnicode, NonAsciiTextInCommentsAndStringsKeepsItsValue) {
       parse_run_config("# physics \u00a7 3, \u03c1*g/\u03c1g \u2200\n" + domain +
                            "[particles] # \u00e9\nfile = \"donn\u00e9es \u00a7 \u2200.csv\"\n",
                        "/base");
-  EXPECT_EQ(a.particles_file, fs::path("/base/donn\u00e9es \u00a7 \u2200.csv"));
+  EXPECT_EQ(a.particles.file, fs::path("/base/donn\u00e9es \u00a7 \u2200.csv"));
   // After a line-ending backslash of a multi-line string, where toml++ tests for whitespace.
   const RunConfig b =
       parse_run_config(domain + "[particles]\nfile = \"\"\"a/\\\n   \u00a7b.csv\"\"\"\n", "/base");
-  EXPECT_EQ(b.particles_file, fs::path("/base/a/\u00a7b.csv"));
+  EXPECT_EQ(b.particles.file, fs::path("/base/a/\u00a7b.csv"));
   // Literal strings keep code points outside toml++'s broken table.
-  EXPECT_EQ(parse_run_config(domain + "[particles]\nfile = '\u2200.csv'\n", "/base").particles_file,
+  EXPECT_EQ(parse_run_config(domain + "[particles]\nfile = '\u2200.csv'\n", "/base").particles.file,
             fs::path("/base/\u2200.csv"));
   // Overrides: a bare word or a TOML string.
-  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\u00e9.csv"}).particles_file,
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\u00e9.csv"}).particles.file,
             fs::path("/base/\u00e9.csv"));
-  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\"\u00a7.csv\""}).particles_file,
+  EXPECT_EQ(parse_run_config(minimal, "/base", {"particles.file=\"\u00a7.csv\""}).particles.file,
             fs::path("/base/\u00a7.csv"));
 }
 
@@ -580,12 +589,12 @@ TEST(RunConfigToml, EveryBitOfEveryDoubleSurvives) {
   c.material.diameter = 1.2345678901234567e-3;
   c.material.poisson = 0.30000000000000004;
   c.time.dt = 3.3333333333333333e-6;
-  c.gravity = {5e-324, -0.0, -9.8100000000000005};
+  c.gravity.g = {5e-324, -0.0, -9.8100000000000005};
   c.neighbor.skin = 1.0 / 7.0 * 1e-3;
-  c.particles_file = "/data/we\"ird\\name\tx.csv";
+  c.particles.file = "/data/we\"ird\\name\tx.csv";
   const RunConfig back = parse_run_config(to_toml(c), "/");
   expect_same(c, back);
-  EXPECT_TRUE(std::signbit(back.gravity[1]));
+  EXPECT_TRUE(std::signbit(back.gravity.g[1]));
 }
 
 } // namespace

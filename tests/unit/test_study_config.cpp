@@ -50,8 +50,8 @@ TEST(StudyConfig, MinimalConfigTakesTheDefaults) {
   EXPECT_EQ(c.study.polydispersity, 0.0);
   EXPECT_EQ(c.study.seed, 1u);
   EXPECT_TRUE(c.study.packing_file.empty());
-  EXPECT_EQ(c.dt, 1e-5);
-  EXPECT_EQ(c.skin, 0.1 * 1.5e-3);
+  EXPECT_EQ(c.time.dt, 1e-5);
+  EXPECT_EQ(c.neighbor.skin, 0.1 * 1.5e-3);
   EXPECT_EQ(c.fields.grid, (std::array<std::int64_t, 3>{120, 3, 120}));
   EXPECT_TRUE(c.warnings.empty()) << c.warnings.front();
 }
@@ -179,8 +179,8 @@ TEST(StudyConfigErrors, ZeroAndNegativeSizesCountsAndIntervalsAreRefused) {
 
 TEST(StudyConfigErrors, WrongTypesNameTheKeyAndTheExpectedType) {
   const std::vector<std::pair<std::string, std::string>> cases = {
-      {"study.box_d=[48, 6]", "'study.box_d' must be an array of 3 numbers [Lx, Ly, Lz] in grain "
-                              "diameters, got array of 2 elements"},
+      {"study.box_d=[48, 6]", "'study.box_d' must be an array of 3 numbers [Lx, Ly, Lz], got array of "
+                              "2 elements"},
       {"study.box_d=48", "'study.box_d' must be an array of 3 numbers"},
       {"study.D_over_d=\"3.3\"", "'study.D_over_d' must be a number, got string \"3.3\""},
       {"study.mode=3", "'study.mode' must be a string, got integer 3"},
@@ -198,8 +198,7 @@ TEST(StudyConfigErrors, WrongTypesNameTheKeyAndTheExpectedType) {
     EXPECT_TRUE(contains(error_of(minimal, {ov}), expected));
   }
   EXPECT_EQ(error_of("[study]\nmode = \"lid\"\nD_over_d = 3.3\ndepth_over_D = 3\n"),
-            "missing required key 'study.box_d' (an array of 3 numbers [Lx, Ly, Lz] in grain "
-            "diameters)");
+            "missing required key 'study.box_d' (an array of 3 numbers [Lx, Ly, Lz])");
   EXPECT_EQ(error_of("[study]\nD_over_d = 3.3\nbox_d = [48, 6, 40]\ndepth_over_D = 3\n"),
             "missing required key 'study.mode' (a string)");
   EXPECT_EQ(error_of("[study]\nmode = \"lid\"\nD_over_d = 3.3\nbox_d = [48, 6, 40]\n"),

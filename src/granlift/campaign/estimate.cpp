@@ -28,10 +28,10 @@ CaseEstimate estimate_case(const StudyConfig &cfg) {
   const double pass_height = s.pour_slab_d * d * s.pour_fill / phi;
   const double passes = std::ceil(std::max(geo.cz - geo.floor, d) / pass_height) +
                         std::ceil(std::max(geo.target_surface - geo.cz, d) / pass_height);
-  const double fall = std::sqrt(2.0 * s.pour_slab_d * d / study::kGravity) / cfg.dt;
+  const double fall = std::sqrt(2.0 * s.pour_slab_d * d / kGravity) / cfg.time.dt;
   const double settles = s.mode == StudyMode::lid_no_gravity ? 2.0 : 1.0;
   e.prepare_steps = passes * (fall + 3000.0) + settles * 20000.0;
-  e.drive_steps = std::round(s.displacement_D * geo.D / (s.U0 * cfg.dt));
+  e.drive_steps = std::round(s.displacement_D * geo.D / (s.U0 * cfg.time.dt));
   return e;
 }
 

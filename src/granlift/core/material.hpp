@@ -6,6 +6,9 @@
 
 namespace granlift {
 
+// physics.md §1: standard gravity [m/s^2], the one value every default and the study use.
+inline constexpr double kGravity = 9.81;
+
 struct Material {
   double diameter = 1.5e-3;  // d [m]
   double density = 2500.0;   // rho_g [kg/m^3]

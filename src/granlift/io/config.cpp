@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "granlift/io/config_table.hpp"
 #include "granlift/io/errors.hpp"
 #include "granlift/io/toml_util.hpp"
 
@@ -16,55 +17,101 @@ namespace granlift {
 namespace {
 
 namespace fs = std::filesystem;
-using detail::ConfigSchema;
-using detail::kCheckpointSchema;
-using detail::kChecksSchema;
-using detail::read_run_control;
-using detail::run_control_toml;
-using detail::format_array;
-using detail::format_double;
-using detail::format_string;
-using detail::require;
-using detail::SectionReader;
-using detail::validate_material_and_dt;
+using namespace detail;
 
-// The one list of valid sections and keys; unknown-key checks and suggestions read it, so a key
-// added to the parser below must be added here too.
-const ConfigSchema &schema() {
-  static const ConfigSchema s = {
-      {"domain", {"x", "y", "z"}},
-      {"material", {"diameter", "density", "young", "poisson", "restitution", "friction"}},
-      {"time", {"dt", "steps"}},
-      {"gravity", {"g"}},
-      {"particles", {"file"}},
-      {"bottom_wall", {"z", "velocity"}},
-      {"cylinder", {"center", "diameter"}},
-      {"neighbor", {"skin"}},
-      {"output", {"every", "snapshot_every"}},
-      kCheckpointSchema,
-      kChecksSchema,
+const std::vector<Field<DomainConfig>> &domain_fields() {
+  static const std::vector<Field<DomainConfig>> f = {
+      field(&DomainConfig::x, "x", {.unit = "m", .doc = "[lo, hi] along x (periodic)", .need = Need::required}),
+      field(&DomainConfig::y, "y", {.unit = "m", .doc = "[lo, hi] along y (periodic)", .need = Need::required}),
+      field(&DomainConfig::z, "z", {.unit = "m", .doc = "[lo, hi] along z (bounded)", .need = Need::required}),
+  };
+  return f;
+}
+
+const std::vector<Field<TimeConfig>> &time_fields() {
+  static const std::vector<Field<TimeConfig>> f = {
+      dt_field(),
+      field(&TimeConfig::steps, "steps",
+            {.doc = "number of steps to run", .bounds = at_least(0), .need = Need::required}),
+  };
+  return f;
+}
+
+const std::vector<Field<GravityConfig>> &gravity_fields() {
+  static const std::vector<Field<GravityConfig>> f = {
+      field(&GravityConfig::g, "g", {.unit = "m/s^2", .doc = "[gx, gy, gz]"}),
+  };
+  return f;
+}
+
+const std::vector<Field<ParticlesConfig>> &particles_fields() {
+  static const std::vector<Field<ParticlesConfig>> f = {
+      field(&ParticlesConfig::file, "file",
+            {.doc = "particle state CSV, relative to the config file", .need = Need::required}),
+  };
+  return f;
+}
+
+const std::vector<Field<BottomWallConfig>> &bottom_wall_fields() {
+  static const std::vector<Field<BottomWallConfig>> f = {
+      field(&BottomWallConfig::z, "z", {.unit = "m", .doc = "height of the plane (normal +z)", .need = Need::required}),
+      field(&BottomWallConfig::velocity, "velocity",
+            {.unit = "m/s", .doc = "[vx, vy, 0]: the plane moves in itself"}),
+  };
+  return f;
+}
+
+const std::vector<Field<CylinderConfig>> &cylinder_fields() {
+  static const std::vector<Field<CylinderConfig>> f = {
+      field(&CylinderConfig::center, "center",
+            {.unit = "m", .doc = "[x, z] of the fixed axis (along y)", .need = Need::required}),
+      field(&CylinderConfig::diameter, "diameter",
+            {.unit = "m", .doc = "cylinder diameter D", .bounds = positive(), .need = Need::required}),
+  };
+  return f;
+}
+
+const std::vector<Field<OutputConfig>> &output_fields() {
+  static const std::vector<Field<OutputConfig>> f = {
+      series_every_field<OutputConfig>(),
+      field(&OutputConfig::snapshot_every, "snapshot_every",
+            {.doc = "steps between particle snapshots (0: none)",
+             .bounds = at_least(0, "(0: no snapshots)")}),
+  };
+  return f;
+}
+
+// The sections of a run config, in the order config.resolved.toml writes them.
+const Sections<RunConfig> &sections() {
+  static const Sections<RunConfig> s = {
+      section("domain", &RunConfig::domain, domain_fields()),
+      section("material", &RunConfig::material, material_fields()),
+      section("time", &RunConfig::time, time_fields()),
+      section("gravity", &RunConfig::gravity, gravity_fields()),
+      section("particles", &RunConfig::particles, particles_fields()),
+      section("bottom_wall", &RunConfig::bottom_wall, bottom_wall_fields()),
+      section("cylinder", &RunConfig::cylinder, cylinder_fields()),
+      section("neighbor", &RunConfig::neighbor, neighbor_fields()),
+      section("output", &RunConfig::output, output_fields(), {{"every", "series_every"}}),
+      section("checkpoint", &RunConfig::checkpoint, checkpoint_fields()),
+      section("checks", &RunConfig::checks, checks_fields()),
   };
   return s;
 }
 
+const ConfigSchema &schema() {
+  static const ConfigSchema s = schema_of(sections());
+  return s;
+}
+
+// Checks between keys; each key's own bounds are in its table.
 void validate(const RunConfig &c) {
   const std::pair<const char *, const std::array<double, 2> *> axes[] = {
       {"x", &c.domain.x}, {"y", &c.domain.y}, {"z", &c.domain.z}};
   for (const auto &[name, range] : axes)
     require((*range)[0] < (*range)[1], fmt::format("'domain.{}' must have lo < hi, got [{}, {}]",
                                                    name, (*range)[0], (*range)[1]));
-
-  validate_material_and_dt(c.material, c.time.dt);
-
-  require(c.time.steps >= 0, fmt::format("'time.steps' must be >= 0, got {}", c.time.steps));
-  // A stable explicit DEM step resolves the Rayleigh wave crossing a grain; 0.2 T_R is the
-
-  require(c.neighbor.skin >= 0,
-          fmt::format("'neighbor.skin' must be >= 0, got {}", c.neighbor.skin));
-  require(c.output.every > 0, fmt::format("'output.every' must be > 0, got {}", c.output.every));
-  require(c.output.snapshot_every >= 0,
-          fmt::format("'output.snapshot_every' must be >= 0 (0: no snapshots), got {}",
-                      c.output.snapshot_every));
+  validate_dt(c.material, c.time.dt);
 
   if (c.bottom_wall) {
     const BottomWallConfig &w = *c.bottom_wall;
@@ -78,7 +125,6 @@ void validate(const RunConfig &c) {
   }
   if (c.cylinder) {
     const CylinderConfig &cy = *c.cylinder;
-    require(cy.diameter > 0, fmt::format("'cylinder.diameter' must be > 0, got {}", cy.diameter));
     require(cy.center[0] >= c.domain.x[0] && cy.center[0] <= c.domain.x[1],
             fmt::format("'cylinder.center' x = {} lies outside the domain x range [{}, {}]",
                         cy.center[0], c.domain.x[0], c.domain.x[1]));
@@ -105,48 +151,12 @@ void validate(const RunConfig &c) {
 }
 
 RunConfig convert(const toml::table &root, const fs::path &base_dir) {
-  detail::check_known_keys(root, schema());
+  check_known_keys(root, schema());
   RunConfig c;
-
-  const SectionReader domain(root, "domain");
-  c.domain.x = domain.numbers<2>("x", "[lo, hi]");
-  c.domain.y = domain.numbers<2>("y", "[lo, hi]");
-  c.domain.z = domain.numbers<2>("z", "[lo, hi]");
-
-  c.material = detail::read_material(root);
-
-  const SectionReader time(root, "time");
-  c.time.dt = time.number("dt", c.time.dt);
-  c.time.steps = time.integer("steps");
-
-  c.gravity = SectionReader(root, "gravity").numbers<3>("g", "[gx, gy, gz]", c.gravity);
-
-  const SectionReader particles(root, "particles");
-  const std::string file = particles.string("file");
-  if (file.empty()) throw InputError("'particles.file' must not be empty");
-  c.particles_file = fs::absolute(base_dir / fs::path(file)).lexically_normal();
-
-  if (const SectionReader wall(root, "bottom_wall"); wall.present()) {
-    BottomWallConfig w;
-    w.z = wall.number("z");
-    w.velocity = wall.numbers<3>("velocity", "[vx, vy, 0]", w.velocity);
-    c.bottom_wall = w;
-  }
-  if (const SectionReader cyl(root, "cylinder"); cyl.present()) {
-    CylinderConfig cy;
-    cy.center = cyl.numbers<2>("center", "[x, z]");
-    cy.diameter = cyl.number("diameter");
-    c.cylinder = cy;
-  }
-
-  c.neighbor.skin = SectionReader(root, "neighbor").number("skin", 0.0);
-  const SectionReader out(root, "output");
-  c.output.every = out.integer("every", c.output.every);
-  c.output.snapshot_every = out.integer("snapshot_every", c.output.snapshot_every);
-  read_run_control(root, c.checkpoint, c.checks);
-
+  read_sections(root, base_dir, sections(), c);
   validate(c);
-  if (c.neighbor.skin == 0) c.neighbor.skin = 0.1 * c.material.diameter;
+  if (c.neighbor.skin == 0)
+    c.neighbor.skin = 0.1 * c.material.diameter;
   return c;
 }
 
@@ -171,25 +181,10 @@ RunConfig parse_run_config(const std::string &toml_text, const std::filesystem::
 }
 
 std::string to_toml(const RunConfig &c) {
-  std::string s = "# Resolved run configuration: every key with the value in effect.\n";
-  auto out = std::back_inserter(s);
-  fmt::format_to(out, "\n[domain]\nx = {}\ny = {}\nz = {}\n", format_array(c.domain.x),
-                 format_array(c.domain.y), format_array(c.domain.z));
-  s += detail::material_toml(c.material);
-  fmt::format_to(out, "\n[time]\ndt = {}\nsteps = {}\n", format_double(c.time.dt), c.time.steps);
-  fmt::format_to(out, "\n[gravity]\ng = {}\n", format_array(c.gravity));
-  fmt::format_to(out, "\n[particles]\nfile = {}\n", format_string(c.particles_file.string()));
-  if (c.bottom_wall)
-    fmt::format_to(out, "\n[bottom_wall]\nz = {}\nvelocity = {}\n", format_double(c.bottom_wall->z),
-                   format_array(c.bottom_wall->velocity));
-  if (c.cylinder)
-    fmt::format_to(out, "\n[cylinder]\ncenter = {}\ndiameter = {}\n",
-                   format_array(c.cylinder->center), format_double(c.cylinder->diameter));
-  fmt::format_to(out, "\n[neighbor]\nskin = {}\n", format_double(c.neighbor.skin));
-  fmt::format_to(out, "\n[output]\nevery = {}\nsnapshot_every = {}\n", c.output.every,
-                 c.output.snapshot_every);
-  s += run_control_toml(c.checkpoint, c.checks);
-  return s;
+  return "# Resolved run configuration: every key with the value in effect.\n" +
+         sections_text(sections(), c);
 }
+
+std::vector<ConfigKey> run_config_keys() { return keys_of(sections()); }
 
 } // namespace granlift

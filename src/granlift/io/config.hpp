@@ -36,9 +36,17 @@ struct NeighborConfig {
   double skin = 0;  // Verlet skin [m]; 0 in the file means the default 0.1 d
 };
 
+struct GravityConfig {
+  std::array<double, 3> g{0, 0, -kGravity}; // [m/s^2]
+};
+
+struct ParticlesConfig {
+  std::filesystem::path file; // absolute, resolved against the config's folder
+};
+
 struct OutputConfig {
-  std::int64_t every = 1000;       // steps between rows of series.csv
-  std::int64_t snapshot_every = 0; // steps between particle snapshots (io/snapshot.hpp); 0: none
+  std::int64_t series_every = 1000; // steps between rows of series.csv
+  std::int64_t snapshot_every = 0;  // steps between particle snapshots (io/snapshot.hpp); 0: none
 };
 
 // Checkpoints of a run (generic or study): checkpoint.h5 in the run folder, rewritten
@@ -63,8 +71,8 @@ struct RunConfig {
   DomainConfig domain;
   Material material;
   TimeConfig time;
-  std::array<double, 3> gravity{0, 0, -9.81};
-  std::filesystem::path particles_file;  // absolute, resolved against the config's folder
+  GravityConfig gravity;
+  ParticlesConfig particles;
   std::optional<BottomWallConfig> bottom_wall;
   std::optional<CylinderConfig> cylinder;
   NeighborConfig neighbor;
@@ -82,7 +90,8 @@ RunConfig load_run_config(const std::filesystem::path &file,
 RunConfig parse_run_config(const std::string &toml_text, const std::filesystem::path &base_dir,
                            const std::vector<std::string> &overrides = {});
 
-// Every key with its resolved value, as TOML (written into the run folder).
+// Every key with its resolved value, as TOML (written into the run folder); reads back to the
+// same RunConfig.
 std::string to_toml(const RunConfig &cfg);
 
 } // namespace granlift

@@ -80,8 +80,8 @@ struct StudyOutputSection {
 struct StudyConfig {
   StudySection study;
   Material material;
-  double dt = 1e-5; // [s]
-  double skin = 0;  // Verlet skin [m]; resolved to 0.1 d when 0
+  TimeConfig time;         // [time] dt; steps stays 0 (the drive's length is displacement_D)
+  NeighborConfig neighbor; // [neighbor] skin, resolved to 0.1 d when 0
   FieldsSection fields;
   StudyOutputSection output;
   CheckpointSection checkpoint;
@@ -111,7 +111,7 @@ struct StudyShape {
 StudyShape read_study_shape(const std::string &toml_text, const std::vector<std::string> &overrides);
 
 // Every key with its resolved value, as TOML (config.resolved.toml); reads back to the same
-// StudyConfig.
+// StudyConfig. The keys and their meaning: io/config_keys.hpp (`granlift keys`).
 std::string to_toml(const StudyConfig &cfg);
 
 } // namespace granlift

@@ -41,6 +41,10 @@ std::string join_quoted(const std::vector<std::string> &names) {
 // near spelling in its own section.
 std::string suggest_key(const ConfigSchema &schema, std::string_view section,
                         std::string_view key) {
+  if (const SectionSchema *s = find_section(schema, section))
+    for (const auto &[old_key, new_key] : s->renamed)
+      if (old_key == key)
+        return fmt::format(" (renamed '{}.{}': both configs use that name)", section, new_key);
   std::vector<std::string> elsewhere;
   for (const SectionSchema &s : schema)
     if (s.name != section && section_has_key(s, key))
@@ -457,28 +461,7 @@ void require(bool ok, const std::string &message) {
     throw InputError(message);
 }
 
-Material read_material(const toml::table &root) {
-  const SectionReader mat(root, "material");
-  Material m;
-  m.diameter = mat.number("diameter", m.diameter);
-  m.density = mat.number("density", m.density);
-  m.young = mat.number("young", m.young);
-  m.poisson = mat.number("poisson", m.poisson);
-  m.restitution = mat.number("restitution", m.restitution);
-  m.friction = mat.number("friction", m.friction);
-  return m;
-}
-
-void validate_material_and_dt(const Material &m, double dt) {
-  require(m.diameter > 0, fmt::format("'material.diameter' must be > 0, got {}", m.diameter));
-  require(m.density > 0, fmt::format("'material.density' must be > 0, got {}", m.density));
-  require(m.young > 0, fmt::format("'material.young' must be > 0, got {}", m.young));
-  require(m.poisson > -1 && m.poisson < 0.5,
-          fmt::format("'material.poisson' must lie in (-1, 0.5), got {}", m.poisson));
-  require(m.restitution > 0 && m.restitution <= 1,
-          fmt::format("'material.restitution' must lie in (0, 1], got {}", m.restitution));
-  require(m.friction >= 0, fmt::format("'material.friction' must be >= 0, got {}", m.friction));
-  require(dt > 0, fmt::format("'time.dt' must be > 0, got {}", dt));
+void validate_dt(const Material &m, double dt) {
   // A stable explicit DEM step resolves the Rayleigh wave crossing a grain; 0.2 T_R is the
   // customary safe fraction (Li et al. 2005).
   const double t_rayleigh = rayleigh_time(m);
@@ -486,39 +469,6 @@ void validate_material_and_dt(const Material &m, double dt) {
           fmt::format("'time.dt' = {} s exceeds 0.2 of the Rayleigh time: 0.2 * {:.4g} s = "
                       "{:.4g} s for this material",
                       dt, t_rayleigh, 0.2 * t_rayleigh));
-}
-
-std::string material_toml(const Material &m) {
-  return fmt::format("\n[material]\ndiameter = {}\ndensity = {}\nyoung = {}\npoisson = {}\n"
-                     "restitution = {}\nfriction = {}\n",
-                     format_double(m.diameter), format_double(m.density), format_double(m.young),
-                     format_double(m.poisson), format_double(m.restitution),
-                     format_double(m.friction));
-}
-
-void read_run_control(const toml::table &root, CheckpointSection &ck, ChecksSection &checks) {
-  const SectionReader c(root, "checkpoint");
-  ck.every = c.integer("every", ck.every);
-  require(ck.every >= 0,
-          fmt::format("'checkpoint.every' must be >= 0 (0: no periodic checkpoints), got {}",
-                      ck.every));
-  ck.keep = c.boolean("keep", ck.keep);
-  const SectionReader k(root, "checks");
-  checks.every = k.integer("every", checks.every);
-  require(checks.every > 0, fmt::format("'checks.every' must be > 0, got {}", checks.every));
-  checks.max_overlap_d = k.number("max_overlap_d", checks.max_overlap_d);
-  require(checks.max_overlap_d > 0 && checks.max_overlap_d < 1,
-          fmt::format("'checks.max_overlap_d' must lie in (0, 1), got {}", checks.max_overlap_d));
-  checks.warn_overlap_d = k.number("warn_overlap_d", checks.warn_overlap_d);
-  require(checks.warn_overlap_d > 0 && checks.warn_overlap_d < 1,
-          fmt::format("'checks.warn_overlap_d' must lie in (0, 1), got {}", checks.warn_overlap_d));
-}
-
-std::string run_control_toml(const CheckpointSection &ck, const ChecksSection &checks) {
-  return fmt::format("\n[checkpoint]\nevery = {}\nkeep = {}\n\n[checks]\nevery = {}\n"
-                     "max_overlap_d = {}\nwarn_overlap_d = {}\n",
-                     ck.every, ck.keep, checks.every, format_double(checks.max_overlap_d),
-                     format_double(checks.warn_overlap_d));
 }
 
 } // namespace granlift::detail

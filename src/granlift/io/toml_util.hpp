@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <fmt/format.h>
@@ -22,6 +23,7 @@ namespace granlift::detail {
 struct SectionSchema {
   std::string_view name;
   std::vector<std::string_view> keys;
+  std::vector<std::pair<std::string_view, std::string_view>> renamed; // {old key, new key}
 };
 using ConfigSchema = std::vector<SectionSchema>;
 
@@ -119,18 +121,8 @@ template <std::size_t N> std::string format_array(const std::array<double, N> &a
   return s + "]";
 }
 
-// Shared by every config with a [material] section and a time step (run and study).
 void require(bool ok, const std::string &message); // throws InputError(message) if !ok
-Material read_material(const toml::table &root);   // [material], default material (docs/physics.md §2)
-// Positive, physical material values; dt > 0 and at most 0.2 of the Rayleigh time.
-void validate_material_and_dt(const Material &m, double dt);
-std::string material_toml(const Material &m); // "\n[material]\n..." with every key
-
-// [checkpoint] and [checks], the same in both configs.
-inline const SectionSchema kCheckpointSchema{"checkpoint", {"every", "keep"}};
-inline const SectionSchema kChecksSchema{"checks", {"every", "max_overlap_d", "warn_overlap_d"}};
-void read_run_control(const toml::table &root, CheckpointSection &checkpoint,
-                      ChecksSection &checks);
-std::string run_control_toml(const CheckpointSection &checkpoint, const ChecksSection &checks);
+// dt at most 0.2 of the material's Rayleigh time (the per-key checks are in the tables).
+void validate_dt(const Material &m, double dt);
 
 } // namespace granlift::detail

@@ -23,7 +23,7 @@ StudyConfig bench_bed_config(std::uint64_t seed) {
   cfg.study.seed = seed;
   const double d = cfg.material.diameter;
   cfg.study.box_d = {kBenchBoxX / d, kBenchBoxY / d, kBenchBoxZ / d};
-  cfg.skin = 0.1 * d;
+  cfg.neighbor.skin = 0.1 * d;
   return cfg;
 }
 

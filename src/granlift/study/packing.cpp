@@ -31,7 +31,7 @@ fs::path state_file_of(const fs::path &csv) {
 // What the contact history depends on besides the geometry that packing.json checks.
 std::vector<double> material_values(const StudyConfig &cfg) {
   const Material &m = cfg.material;
-  return {m.diameter, m.density, m.young, m.poisson, m.restitution, m.friction, cfg.dt, cfg.skin};
+  return {m.diameter, m.density, m.young, m.poisson, m.restitution, m.friction, cfg.time.dt, cfg.neighbor.skin};
 }
 
 InputError packing_error(const fs::path &csv, const std::string &what) {

@@ -172,9 +172,9 @@ SimulationSetup study_setup(const StudyConfig &cfg, const StudyGeometry &geo) {
   SimulationSetup s;
   s.box = geo.box;
   s.material = cfg.material;
-  s.dt = cfg.dt;
+  s.dt = cfg.time.dt;
   s.gravity = {0.0, 0.0, -kGravity};
-  s.skin = cfg.skin;
+  s.skin = cfg.neighbor.skin;
   s.groups.assign(3, Group{});
   s.groups[kBulk] = Group{Motion::free, {0, 0, 0}, true};
   s.groups[kBottom] = Group{Motion::prescribed, {0, 0, 0}, true};
@@ -264,7 +264,7 @@ void begin_pass(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, doub
   st.wanted = std::int64_t(wanted);
   st.z_lo = z_lo, st.z_hi = z_hi, st.surface_before = lv.surface;
   // Wait for the slab to land: at least the free-fall time from its top to the surface.
-  st.fall_steps = std::int64_t(std::ceil(std::sqrt(2.0 * (z_hi - lv.surface) / kGravity) / cfg.dt));
+  st.fall_steps = std::int64_t(std::ceil(std::sqrt(2.0 * (z_hi - lv.surface) / kGravity) / cfg.time.dt));
   st.steps = 0;
   st.below = 0;
 }
@@ -426,7 +426,7 @@ SettleResult settle(Bed &bed, const StudyConfig &cfg, double threshold, StudyLog
   if (res.settled)
     log.print("{}: settled after {} steps ({:.3g} s): kinetic energy per grain {:.2e} m g d < "
               "{:.1e} over the last {} checks",
-              label, res.steps, double(res.steps) * cfg.dt, res.energy, threshold, s.settle_window);
+              label, res.steps, double(res.steps) * cfg.time.dt, res.energy, threshold, s.settle_window);
   else
     log.warn(fmt::format("{}: not settled after {} steps: kinetic energy per grain {:.2e} m g d "
                          "(threshold {:.1e}); going on",

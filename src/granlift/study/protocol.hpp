@@ -24,7 +24,6 @@
 namespace granlift::study {
 
 inline constexpr std::uint8_t kBulk = 0, kBottom = 1, kLid = 2;
-inline constexpr double kGravity = 9.81; // physics.md §1 [m/s^2]
 
 // Lengths of the study in metres, from the config.
 struct StudyGeometry {

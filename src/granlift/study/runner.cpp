@@ -96,7 +96,7 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo)
   log.print("drive: U0 = {:g} m/s for {:g} D ({:.4g} s, {} steps of {:g} s), steady after {:g} D; "
             "seed {}, polydispersity {:g}, {} threads",
             s.U0, s.displacement_D, s.displacement_D * geo.D / s.U0,
-            std::llround(s.displacement_D * geo.D / (s.U0 * cfg.dt)), cfg.dt, s.steady_after_D,
+            std::llround(s.displacement_D * geo.D / (s.U0 * cfg.time.dt)), cfg.time.dt, s.steady_after_D,
             s.seed, s.polydispersity, omp_get_max_threads());
   if (has_lid(s.mode))
     log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
@@ -282,7 +282,7 @@ private:
     run_.measure = measure_bed(bed(), cfg_, geo_);
     log_measure(log(), cfg_, geo_, run_.measure, bed().sim.step_count());
     run_.n_drive =
-        std::max<std::int64_t>(1, std::llround(s_.displacement_D * geo_.D / (s_.U0 * cfg_.dt)));
+        std::max<std::int64_t>(1, std::llround(s_.displacement_D * geo_.D / (s_.U0 * cfg_.time.dt)));
     run_.step0 = bed().sim.step_count();
     run_.k = 0;
     start_drive(bed().sim, s_.U0);
@@ -293,13 +293,13 @@ private:
 
   void sample_row(std::int64_t k) {
     const auto f = bed().sim.cylinder_force();
-    const double t = double(k) * cfg_.dt;
+    const double t = double(k) * cfg_.time.dt;
     run_.rows.push_back(
         {k, t, s_.U0 * t / geo_.D, f[0], f[2], f[1], bed().sim.cylinder_contacts()});
   }
   void snapshot(std::int64_t k) {
     if (cfg_.output.snapshot_every > 0 && k % cfg_.output.snapshot_every == 0)
-      write_particle_snapshot(session_.out(), bed().sim.particles(), k, double(k) * cfg_.dt);
+      write_particle_snapshot(session_.out(), bed().sim.particles(), k, double(k) * cfg_.time.dt);
   }
 
   // Step 5: the drive, sampling forces, and in the steady window the angular stress and the
@@ -317,7 +317,7 @@ private:
     const auto t_drive = clock_type::now();
     const double drive_wall_before = run_.drive_wall_before;
     for (std::int64_t k = run_.k + 1; k <= n_drive; ++k) {
-      const double disp = s_.U0 * double(k) * cfg_.dt / geo_.D;
+      const double disp = s_.U0 * double(k) * cfg_.time.dt / geo_.D;
       const bool steady = disp >= s_.steady_after_D;
       const bool field_sample = fields_ && steady && k % cfg_.fields.every == 0;
       bed().sim.keep_pair_forces(field_sample);
@@ -423,7 +423,7 @@ nlohmann::json StudyRun::run_json(double wall, double drive_wall, double drive_p
       {"lid_grains", m.lid},
       {"steps", sim.step_count()},
       {"drive_steps", sim.step_count() - run_.step0},
-      {"dt_s", cfg_.dt},
+      {"dt_s", cfg_.time.dt},
       {"wall_s", wall},
       {"drive_wall_s", drive_wall},
       {"particle_steps_per_s", bed().particle_steps / std::max(wall, 1e-9)},
