@@ -232,6 +232,57 @@ inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const 
   bh.fz[i] = on[2];
 }
 
+// Body k's rows [i0, i1) in runs of kBodyRun: a run none of whose grains `reaches` the body
+// (a cheap test, true for a NaN where the contact law must see it) and whose histories with it
+// are all known to be zero is skipped whole; otherwise `each(i)` for every grain. The runs are
+// taken 64 at a time: first which of them to visit, fetching their history lines, then the
+// visits. A block's runs near a body are a few lines of each history array that the hardware
+// prefetcher does not foresee; fetched together, they arrive together instead of one after
+// the other.
+template <class Reaches, class Each>
+[[gnu::always_inline]] inline void visit_body_runs(BodyHistory &hist, std::size_t i0,
+                                                   std::size_t i1, Reaches &&reaches, Each &&each) {
+  constexpr std::size_t kBodyRun = 32, kRunGroup = 64;
+  static_assert(kRunGroup <= 64, "one bit of `visit` per run of the group");
+  const std::uint8_t *kz = hist.known_zero.data();
+  for (std::size_t g = i0; g < i1; g += kBodyRun * kRunGroup) {
+    const std::size_t g1 = std::min(i1, g + kBodyRun * kRunGroup);
+    std::uint64_t visit = 0;
+    for (std::size_t a = g, r = 0; a < g1; a += kBodyRun, ++r) {
+      const std::size_t b = std::min(g1, a + kBodyRun);
+      bool skip = true;
+      for (std::size_t i = a; i < b; ++i)
+        skip &= !reaches(i) & (kz[i] != 0);
+      if (skip)
+        continue;
+      visit |= std::uint64_t(1) << r;
+      for_each_field(hist, [a, b](const FieldInfo &, std::vector<double> &h) {
+        for (std::size_t i = a; i < b; i += 8)
+          __builtin_prefetch(h.data() + i, 1);
+        __builtin_prefetch(h.data() + b - 1, 1);
+      });
+    }
+    for (; visit != 0; visit &= visit - 1) {
+      const std::size_t a = g + kBodyRun * std::size_t(__builtin_ctzll(visit));
+      for (std::size_t i = a, b = std::min(g1, a + kBodyRun); i < b; ++i)
+        each(i);
+    }
+  }
+}
+
+// Gravity on rows [i0, i1), per group, after the bodies.
+inline void add_gravity(const Particles &p, const std::vector<Group> &groups,
+                        const double gravity[3], GrainLoad *load, std::size_t i0, std::size_t i1) {
+  for (std::size_t i = i0; i < i1; ++i) {
+    if (!groups[p.group[i]].gravity)
+      continue;
+    const double m = 1.0 / p.inv_mass[i];
+    load[i].f[0] += m * gravity[0];
+    load[i].f[1] += m * gravity[1];
+    load[i].f[2] += m * gravity[2];
+  }
+}
+
 // Start the loads of rows [i0, i1) with the force and torque of the rigid bodies and gravity
 // (per group), adding to `acc` the grains' forces on the bodies; the pair pass adds the
 // grain-grain contacts afterwards. Each grain adds its bodies in order (walls, then the
@@ -265,56 +316,21 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
     store_body(bh, i, h, on);
     bh.known_zero[i] = 0;
   };
-  // Body k over the rows in runs of kBodyRun: a run none of whose grains `reaches` the body
-  // (a cheap test, true for a NaN where the contact law must see it) and whose histories with
-  // it are all known to be zero is skipped whole; otherwise `each(i)` for every grain.
-  // The runs are taken 64 at a time: first which of them to visit, fetching their history
-  // lines, then the visits. A block's runs near a body are a few lines of each history array
-  // that the hardware prefetcher does not foresee; fetched together, they arrive together
-  // instead of one after the other.
-  constexpr std::size_t kBodyRun = 32, kRunGroup = 64;
-  static_assert(kRunGroup <= 64, "one bit of `visit` per run of the group");
-  const auto runs = [&](std::size_t k, auto &&reaches, auto &&each) {
-    const std::uint8_t *kz = body_hist[k].known_zero.data();
-    for (std::size_t g = i0; g < i1; g += kBodyRun * kRunGroup) {
-      const std::size_t g1 = std::min(i1, g + kBodyRun * kRunGroup);
-      std::uint64_t visit = 0;
-      for (std::size_t a = g, r = 0; a < g1; a += kBodyRun, ++r) {
-        const std::size_t b = std::min(g1, a + kBodyRun);
-        bool skip = true;
-        for (std::size_t i = a; i < b; ++i)
-          skip &= !reaches(i) & (kz[i] != 0);
-        if (skip)
-          continue;
-        visit |= std::uint64_t(1) << r;
-        for_each_field(body_hist[k], [a, b](const FieldInfo &, std::vector<double> &h) {
-          for (std::size_t i = a; i < b; i += 8)
-            __builtin_prefetch(h.data() + i, 1);
-          __builtin_prefetch(h.data() + b - 1, 1);
-        });
-      }
-      for (; visit != 0; visit &= visit - 1) {
-        const std::size_t a = g + kBodyRun * std::size_t(__builtin_ctzll(visit));
-        for (std::size_t i = a, b = std::min(g1, a + kBodyRun); i < b; ++i)
-          each(i);
-      }
-    }
-  };
   for (std::size_t k = 0; k < nw; ++k) {
     const PlaneWall &wall = bodies.walls[k];
     // r - wall_gap, the normal read once: a store in the pass could alias the wall's flag.
     const double sign = wall_normal_z(wall);
     const auto overlap = [&](std::size_t i) { return rad[i] - sign * wall_offset(wall, z[i]); };
-    runs(
-        k, [&](std::size_t i) { return !(overlap(i) <= 0.0); },
+    visit_body_runs(
+        body_hist[k], i0, i1, [&](std::size_t i) { return !(overlap(i) <= 0.0); },
         [&](std::size_t i) { contact(i, k, overlap(i), 0.0, sign, wall.vx, wall.vy); });
   }
   if (bodies.has_cylinder) {
     const Cylinder &cyl = bodies.cylinder;
     const auto axis = [&](std::size_t i) { return cylinder_offset(box, cyl, p.x[i], z[i]); };
     const auto reach = [&](std::size_t i) { return cyl.radius + rad[i]; };
-    runs(
-        nw, [&](std::size_t i) { return axis(i).within(reach(i)); },
+    visit_body_runs(
+        body_hist[nw], i0, i1, [&](std::size_t i) { return axis(i).within(reach(i)); },
         [&](std::size_t i) {
           const AxisOffset a = axis(i);
           if (!a.within(reach(i)))
@@ -323,14 +339,7 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
           contact(i, nw, reach(i) - rho, a.nx(rho), a.nz(rho), 0.0, 0.0);
         });
   }
-  for (std::size_t i = i0; i < i1; ++i) {
-    if (!groups[p.group[i]].gravity)
-      continue;
-    const double m = 1.0 / p.inv_mass[i];
-    load[i].f[0] += m * gravity[0];
-    load[i].f[1] += m * gravity[1];
-    load[i].f[2] += m * gravity[2];
-  }
+  add_gravity(p, groups, gravity, load, i0, i1);
 }
 
 // The sum of the per-block body totals, in block order.

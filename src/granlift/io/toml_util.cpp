@@ -151,6 +151,126 @@ bool valid_utf8(std::string_view t) {
   return true;
 }
 
+class SafeText {
+public:
+  SafeText(std::string_view t, std::string_view source) : t_(t), source_(source) {
+    out_.reserve(t.size());
+  }
+
+  std::string run() {
+    if (t_.starts_with("\xEF\xBB\xBF")) { // the BOM toml++ skips
+      out_ += t_.substr(0, 3);
+      i_ = 3;
+    }
+    while (i_ < t_.size()) {
+      const char c = t_[i_];
+      if (newline_at(i_))
+        copy_newline();
+      else if (c == '#')
+        copy_comment();
+      else if (c == '"' || c == '\'')
+        copy_string(c);
+      else if (byte(i_) >= 0x80)
+        fail("unexpected non-ASCII character outside a string or comment");
+      else
+        out_ += t_[i_++];
+    }
+    return std::move(out_);
+  }
+
+private:
+  [[noreturn]] void fail(std::string_view what) const {
+    std::size_t column = 1;
+    for (std::size_t k = line_start_; k < i_ && k < t_.size(); ++k)
+      if ((static_cast<unsigned char>(t_[k]) & 0xC0) != 0x80)
+        ++column;
+    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source_, line_, column, what));
+  }
+  unsigned byte(std::size_t k) const { return static_cast<unsigned char>(t_[k]); }
+  bool newline_at(std::size_t k) const {
+    return k < t_.size() &&
+           (t_[k] == '\n' || (t_[k] == '\r' && k + 1 < t_.size() && t_[k + 1] == '\n'));
+  }
+  void copy_newline() {
+    if (t_[i_] == '\r')
+      out_ += t_[i_++];
+    out_ += t_[i_++];
+    ++line_;
+    line_start_ = i_;
+  }
+  std::size_t run_of(std::size_t k, char q) const {
+    std::size_t n = 0;
+    while (k + n < t_.size() && t_[k + n] == q)
+      ++n;
+    return n;
+  }
+  // One non-ASCII character inside a string or comment (`kind`: '#', '"' or '\''); a malformed
+  // byte goes through as it is, for toml++ to report.
+  void copy_non_ascii(char kind) {
+    char32_t c = 0;
+    const std::size_t n = std::max<std::size_t>(1, utf8_sequence(t_, i_, c));
+    if (n == 1 || !trips_toml_whitespace_table(c))
+      out_.append(t_.substr(i_, n));
+    else if (kind == '#')
+      out_ += '?';
+    else if (kind == '"')
+      out_ += fmt::format("\\u{:04X}", std::uint32_t(c));
+    else
+      fail(fmt::format("U+{:04X} in a 'literal string' is not supported by this build's TOML "
+                       "parser (toml++ 3.3); write the string in double quotes with \\u{:04X}",
+                       std::uint32_t(c), std::uint32_t(c)));
+    i_ += n;
+  }
+  void copy_comment() {
+    while (i_ < t_.size() && !newline_at(i_)) {
+      if (byte(i_) >= 0x80)
+        copy_non_ascii('#');
+      else
+        out_ += t_[i_++];
+    }
+  }
+  // A string opened by quote `q` at i_, through its closing quotes.
+  void copy_string(char q) {
+    const bool multi = run_of(i_, q) >= 3;
+    const std::size_t open = multi ? 3 : 1;
+    out_.append(t_.substr(i_, open));
+    i_ += open;
+    while (i_ < t_.size()) {
+      if (t_[i_] == q) {
+        // A run of 3 to 5 quotes closes a multi-line string (up to two are content).
+        const std::size_t n = multi ? run_of(i_, q) : 1;
+        const std::size_t take = multi ? std::min<std::size_t>(n, 5) : 1;
+        out_.append(t_.substr(i_, take));
+        i_ += take;
+        if (!multi || n >= 3)
+          return;
+      } else if (newline_at(i_)) {
+        if (!multi)
+          return; // unterminated: toml++ reports it
+        copy_newline();
+      } else if (q == '"' && t_[i_] == '\\') {
+        copy_escape();
+      } else if (byte(i_) >= 0x80) {
+        copy_non_ascii(q);
+      } else {
+        out_ += t_[i_++];
+      }
+    }
+  }
+  void copy_escape() {
+    out_ += t_[i_++];
+    if (i_ < t_.size() && byte(i_) >= 0x80)
+      fail("invalid escape sequence (escapes are \\b \\t \\n \\f \\r \\\" \\\\ \\uXXXX "
+           "\\UXXXXXXXX)");
+    if (i_ < t_.size() && !newline_at(i_))
+      out_ += t_[i_++]; // an escaped quote does not close
+  }
+
+  std::string_view t_, source_;
+  std::string out_;
+  std::size_t i_ = 0, line_ = 1, line_start_ = 0;
+};
+
 // The text handed to toml++, with none of those code points left in it: in comments each
 // becomes '?' (columns stay the same), in "basic strings" a \uXXXX escape (the same value);
 // in 'literal strings' (no escapes) and outside strings and comments (where valid TOML is
@@ -158,105 +278,7 @@ bool valid_utf8(std::string_view t) {
 // and comments are found as TOML delimits them; where a broken document fools that, the worst
 // outcome is an InputError, never a table code point reaching the library. Lines never move.
 std::string toml_safe_text(std::string_view t, std::string_view source) {
-  std::string out;
-  out.reserve(t.size());
-  std::size_t i = 0, line = 1, line_start = 0;
-  const auto fail = [&](std::string_view what) {
-    std::size_t column = 1;
-    for (std::size_t k = line_start; k < i && k < t.size(); ++k)
-      if ((static_cast<unsigned char>(t[k]) & 0xC0) != 0x80)
-        ++column;
-    throw InputError(fmt::format("{}:{}:{}: TOML syntax error: {}", source, line, column, what));
-  };
-  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(t[k]); };
-  const auto newline_at = [&](std::size_t k) {
-    return k < t.size() && (t[k] == '\n' || (t[k] == '\r' && k + 1 < t.size() && t[k + 1] == '\n'));
-  };
-  const auto copy_newline = [&] {
-    if (t[i] == '\r')
-      out += t[i++];
-    out += t[i++];
-    ++line;
-    line_start = i;
-  };
-  const auto run_of = [&](std::size_t k, char q) {
-    std::size_t n = 0;
-    while (k + n < t.size() && t[k + n] == q)
-      ++n;
-    return n;
-  };
-  // Copies one non-ASCII character inside a string or comment; a malformed byte goes through
-  // as it is, for toml++ to report.
-  const auto copy_non_ascii = [&](char kind) {
-    char32_t c = 0;
-    const std::size_t n = std::max<std::size_t>(1, utf8_sequence(t, i, c));
-    if (n == 1 || !trips_toml_whitespace_table(c)) {
-      out.append(t.substr(i, n));
-    } else if (kind == '#') {
-      out += '?';
-    } else if (kind == '"') {
-      out += fmt::format("\\u{:04X}", std::uint32_t(c));
-    } else {
-      fail(fmt::format("U+{:04X} in a 'literal string' is not supported by this build's TOML "
-                       "parser (toml++ 3.3); write the string in double quotes with \\u{:04X}",
-                       std::uint32_t(c), std::uint32_t(c)));
-    }
-    i += n;
-  };
-  if (t.starts_with("\xEF\xBB\xBF")) { // the BOM toml++ skips
-    out += t.substr(0, 3);
-    i = 3;
-  }
-
-  while (i < t.size()) {
-    const char c = t[i];
-    if (newline_at(i)) {
-      copy_newline();
-    } else if (c == '#') {
-      while (i < t.size() && !newline_at(i)) {
-        if (byte(i) >= 0x80)
-          copy_non_ascii('#');
-        else
-          out += t[i++];
-      }
-    } else if (c == '"' || c == '\'') {
-      const bool multi = run_of(i, c) >= 3;
-      const std::size_t open = multi ? 3 : 1;
-      out.append(t.substr(i, open));
-      i += open;
-      while (i < t.size()) {
-        if (t[i] == c) {
-          // A run of 3 to 5 quotes closes a multi-line string (up to two are content).
-          const std::size_t n = multi ? run_of(i, c) : 1;
-          const std::size_t take = multi ? std::min<std::size_t>(n, 5) : 1;
-          out.append(t.substr(i, take));
-          i += take;
-          if (!multi || n >= 3)
-            break;
-        } else if (newline_at(i)) {
-          if (!multi)
-            break; // unterminated: toml++ reports it
-          copy_newline();
-        } else if (c == '"' && t[i] == '\\') {
-          out += t[i++];
-          if (i < t.size() && byte(i) >= 0x80)
-            fail("invalid escape sequence (escapes are \\b \\t \\n \\f \\r \\\" \\\\ \\uXXXX "
-                 "\\UXXXXXXXX)");
-          if (i < t.size() && !newline_at(i))
-            out += t[i++]; // an escaped quote does not close
-        } else if (byte(i) >= 0x80) {
-          copy_non_ascii(c);
-        } else {
-          out += t[i++];
-        }
-      }
-    } else if (byte(i) >= 0x80) {
-      fail("unexpected non-ASCII character outside a string or comment");
-    } else {
-      out += t[i++];
-    }
-  }
-  return out;
+  return SafeText(t, source).run();
 }
 
 } // namespace
