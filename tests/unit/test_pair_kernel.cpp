@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <thread>
 
@@ -63,6 +64,25 @@ struct Cloud {
   }
 };
 
+// Whether a and b hold the same bytes: unlike ==, +0 and -0 differ (and a NaN equals itself).
+template <class T> bool same_bytes(const T &a, const T &b) {
+  return std::memcmp(&a, &b, sizeof(T)) == 0;
+}
+
+// Signed zeros where the law meets them: a third of the springs +0, a third -0, and every
+// fourth grain at rest, so that contacts with a zero spring and a zero relative velocity give
+// tangential forces of -(kt 0 + gt 0) in both builds.
+void put_signed_zeros(Cloud &c) {
+  for (std::size_t q = 0; q < c.list.size(); ++q) {
+    if (q % 3 == 2)
+      continue;
+    const double zero = q % 3 == 0 ? 0.0 : -0.0;
+    c.list.contacts.hx[q] = c.list.contacts.hy[q] = c.list.contacts.hz[q] = zero;
+  }
+  for (std::size_t i = 0; i < c.p.size(); i += 4)
+    c.p.vx[i] = c.p.vy[i] = c.p.vz[i] = c.p.wx[i] = c.p.wy[i] = c.p.wz[i] = 0.0;
+}
+
 template <class Coef> void expect_same_bits(const Cloud &cloud, const Coef &coef) {
   PairList base = cloud.list, fast = cloud.list;
   std::int64_t touching = 0;
@@ -71,12 +91,15 @@ template <class Coef> void expect_same_bits(const Cloud &cloud, const Coef &coef
     EXPECT_EQ(detail::pair_range_avx512(cloud.p, fast, coef, 1e-5, 0, fast.size()), touching);
   }
   ASSERT_GT(touching, 1000);
-  for (std::size_t q = 0; q < base.size(); ++q) {
+  std::size_t differ = 0;
+  for (std::size_t q = 0; q < base.size(); ++q)
     for_each_field_pair(base.contacts, fast.contacts,
-                        [q](const FieldInfo &f, const auto &b, const auto &a) {
-                          ASSERT_EQ(b[q], a[q]) << "pair " << q << ", " << f.name;
+                        [&](const FieldInfo &f, const auto &b, const auto &a) {
+                          if (!same_bytes(b[q], a[q]) && differ++ < 5)
+                            ADD_FAILURE() << "pair " << q << ", " << f.name << ": " << b[q]
+                                          << " against " << a[q];
                         });
-  }
+  EXPECT_EQ(differ, 0u);
 }
 
 TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
@@ -108,6 +131,22 @@ TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
   EXPECT_GT(mixed, 100u);
   expect_same_bits(lid, SpeciesCoefficients{lid.table.grain.data(), lid.table.wall.data(),
                                             lid.p.species.data(), lid.table.count()});
+}
+
+TEST(PairKernel, Avx512BuildKeepsTheSignOfZero) {
+  if (!pair_forces_use_avx512())
+    GTEST_SKIP() << "no AVX-512 on this machine: one build only";
+  Cloud c(false, true);
+  put_signed_zeros(c);
+  const UniformCoefficients coef{c.table.grain[0], c.table.wall[0]};
+  PairList base = c.list;
+  compute_pair_forces(c.p, base, coef, 1e-5, 0, base.size());
+  std::size_t negative_zero = 0; // the case this test is for must occur
+  for (std::size_t q = 0; q < base.size(); ++q)
+    for (const double v : {base.contacts.hx[q], base.contacts.nft_x[q], base.contacts.nft_y[q]})
+      negative_zero += v == 0.0 && std::signbit(v);
+  EXPECT_GT(negative_zero, 10u);
+  expect_same_bits(c, coef);
 }
 
 TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
@@ -142,7 +181,9 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
     for (std::size_t i = 0; i < pb.size(); ++i)
       for (auto member : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::tx,
                           &Particles::ty, &Particles::tz})
-        ASSERT_EQ((pb.*member)[i], (pf.*member)[i]) << "grain " << i << " step " << step;
+        ASSERT_TRUE(same_bytes((pb.*member)[i], (pf.*member)[i]))
+            << "grain " << i << " step " << step << ": " << (pb.*member)[i] << " against "
+            << (pf.*member)[i];
   }
 }
 
