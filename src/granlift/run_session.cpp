@@ -1,6 +1,7 @@
 #include "granlift/run_session.hpp"
 
 #include <chrono>
+#include <stdexcept>
 #include <vector>
 
 #include "granlift/simulation.hpp"
@@ -26,12 +27,18 @@ study::StudyLog &RunSession::open_log() {
   return *log_;
 }
 
+study::StudyLog &RunSession::log() {
+  if (!log_)
+    throw std::logic_error("RunSession::log() before open_log()");
+  return *log_;
+}
+
 void RunSession::start_at(std::int64_t step) { last_checkpoint_ = last_check_ = step; }
 
 void RunSession::checked(const Simulation &sim, bool scheduled) {
   if (const auto warning =
           check_sound(sim, checks_, checkpoint_file_, scheduled ? &health_ : nullptr))
-    log_->warn(*warning);
+    log().warn(*warning);
 }
 
 void RunSession::check(const Simulation &sim) {
@@ -50,14 +57,14 @@ void RunSession::check_point(const Simulation &sim, const std::function<void()> 
     checked(sim, false);
     const auto t0 = std::chrono::steady_clock::now();
     save();
-    log_->print("checkpoint: step {} -> {} ({:.3g} MB, {:.2g} s)", step,
+    log().print("checkpoint: step {} -> {} ({:.3g} MB, {:.2g} s)", step,
                 checkpoint_file_.filename().string(),
                 double(fs::file_size(checkpoint_file_)) / 1048576.0,
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     last_checkpoint_ = step;
   }
   if (sig != 0) {
-    log_->print("stopped by {} at step {}; continue with: granlift run CONFIG --out {} --resume",
+    log().print("stopped by {} at step {}; continue with: granlift run CONFIG --out {} --resume",
                 signal_name(sig), step, out_.string());
     throw Interrupted(sig);
   }

@@ -38,7 +38,8 @@ public:
   // Opens log.txt (appending when resuming): after the checkpoint has been read, so that a
   // refused resume leaves the folder as it was.
   study::StudyLog &open_log();
-  study::StudyLog &log() { return *log_; }
+  // The log opened by open_log; std::logic_error before (a driver's bug, not the user's).
+  study::StudyLog &log();
   // The blow-up checks' findings (a protocol that checkpoints them restores them here).
   HealthRecord &health() { return health_; }
 
