@@ -65,6 +65,15 @@ template <class R> void append_fields(R &r, const R &more) {
   });
 }
 
+// A thread's spare array of element type T for permute_fields: it takes each permuted array's
+// old buffer, so that after the first reordering none allocates (a fresh array of a 16k-grain
+// record is a fresh mmap, its pages faulted in at every rebuild: bench/ab/ab.sh measured
+// 3.7 % of a 2-thread step). One spare per element type and thread stays allocated.
+template <class V> V &permute_scratch() {
+  thread_local V scratch;
+  return scratch;
+}
+
 // Every array reordered so that new index k holds old index order[k] (`order` may be shorter
 // than the arrays: the rest is dropped). The arrays are shared out to the threads, each
 // permuted whole by one thread.
@@ -74,7 +83,8 @@ template <class R> void permute_fields(R &r, const std::vector<std::uint32_t> &o
     std::size_t k = 0;
     for_each_field(rec, [&](const FieldInfo &, auto &v) {
       if (k++ != which) return;
-      std::remove_reference_t<decltype(v)> out(order.size());
+      auto &out = permute_scratch<std::remove_reference_t<decltype(v)>>();
+      out.resize(order.size());
       for (std::size_t q = 0; q < order.size(); ++q) out[q] = v[order[q]];
       v.swap(out);
     });
