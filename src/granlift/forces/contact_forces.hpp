@@ -121,8 +121,8 @@ template <class Coef>
          *hz = list.contacts.hz.data();
   double *fx = list.contacts.fx.data(), *fy = list.contacts.fy.data(),
          *fz = list.contacts.fz.data();
-  double *cx = list.contacts.nft_x.data(), *cy = list.contacts.nft_y.data(),
-         *cz = list.contacts.nft_z.data();
+  double *nftx = list.contacts.nft_x.data(), *nfty = list.contacts.nft_y.data(),
+         *nftz = list.contacts.nft_z.data();
   const double *shx = list.topo.shift_x, *shy = list.topo.shift_y;
   std::int64_t contacts = 0;
 #pragma omp simd reduction(+ : contacts)
@@ -144,9 +144,9 @@ template <class Coef>
     fx[q] = f.f.x;
     fy[q] = f.f.y;
     fz[q] = f.f.z;
-    cx[q] = f.nft.x;
-    cy[q] = f.nft.y;
-    cz[q] = f.nft.z;
+    nftx[q] = f.nft.x;
+    nfty[q] = f.nft.y;
+    nftz[q] = f.nft.z;
   }
   return contacts;
 }
@@ -198,12 +198,12 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
     on_grain[0] = on_grain[1] = on_grain[2] = 0.0;
     return false;
   }
-  const double vrx = v[0] - bvx - r * (w[1] * nz - w[2] * ny);
-  const double vry = v[1] - bvy - r * (w[2] * nx - w[0] * nz);
-  const double vrz = v[2] - r * (w[0] * ny - w[1] * nx);
+  const Lane3<double> n = {nx, ny, nz};
+  // Velocity of the grain's contact point relative to the body: v - v_body - r w x n.
+  const Lane3<double> wn = cross(Lane3<double>{w[0], w[1], w[2]}, n);
+  const Lane3<double> vr = {v[0] - bvx - r * wn.x, v[1] - bvy - r * wn.y, v[2] - r * wn.z};
   Lane3<double> s = {h[0], h[1], h[2]};
-  const ContactForce<double> c =
-      hertz_mindlin(coef.body(i), delta, {nx, ny, nz}, {vrx, vry, vrz}, s, dt);
+  const ContactForce<double> c = hertz_mindlin(coef.body(i), delta, n, vr, s, dt);
   h[0] = s.x;
   h[1] = s.y;
   h[2] = s.z;
@@ -211,9 +211,10 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
   f[1] += c.f.y;
   f[2] += c.f.z;
   // Torque on the grain: (-r n) x Ft.
-  t[0] -= r * (ny * c.ft.z - nz * c.ft.y);
-  t[1] -= r * (nz * c.ft.x - nx * c.ft.z);
-  t[2] -= r * (nx * c.ft.y - ny * c.ft.x);
+  const Lane3<double> nft = cross(n, c.ft);
+  t[0] -= r * nft.x;
+  t[1] -= r * nft.y;
+  t[2] -= r * nft.z;
   body_total[0] -= c.f.x;
   body_total[1] -= c.f.y;
   body_total[2] -= c.f.z;

@@ -108,8 +108,8 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
          *hz = list.contacts.hz.data();
   double *fx = list.contacts.fx.data(), *fy = list.contacts.fy.data(),
          *fz = list.contacts.fz.data();
-  double *cx = list.contacts.nft_x.data(), *cy = list.contacts.nft_y.data(),
-         *cz = list.contacts.nft_z.data();
+  double *nftx = list.contacts.nft_x.data(), *nfty = list.contacts.nft_y.data(),
+         *nftz = list.contacts.nft_z.data();
   // The nine periodic shifts as a 16-entry permutation table.
   const __m512d shx_lo = _mm512_loadu_pd(list.topo.shift_x),
                 shy_lo = _mm512_loadu_pd(list.topo.shift_y);
@@ -159,7 +159,7 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
       for (double *a : {hx, hy, hz})
         _mm512_storeu_pd(a + q, zero);
       if (keep_forces)
-        for (double *a : {fx, fy, fz, cx, cy, cz})
+        for (double *a : {fx, fy, fz, nftx, nfty, nftz})
           _mm512_storeu_pd(a + q, zero);
       for (std::size_t l = 0; l < 8; ++l)
         _mm512_store_pd(rec[q - q0 + l].f, zero);
@@ -180,9 +180,9 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
       f.f.x.store_unaligned(fx + q);
       f.f.y.store_unaligned(fy + q);
       f.f.z.store_unaligned(fz + q);
-      f.nft.x.store_unaligned(cx + q);
-      f.nft.y.store_unaligned(cy + q);
-      f.nft.z.store_unaligned(cz + q);
+      f.nft.x.store_unaligned(nftx + q);
+      f.nft.y.store_unaligned(nfty + q);
+      f.nft.z.store_unaligned(nftz + q);
     }
     transpose6(f.f.x, f.f.y, f.f.z, f.nft.x, f.nft.y, f.nft.z, rec + (q - q0));
   }
