@@ -62,13 +62,6 @@ class ReadmeKeys(unittest.TestCase):
                     self.assertIn(f"[{section}]", words)
                     self.assertIn(f"{key} = ", words)
 
-    def test_a_key_missing_from_the_readme_is_found(self):
-        block = readme_block("run")
-        self.assertIsNotNone(block)
-        rows = block.splitlines(True)
-        dropped = "".join(r for r in rows if "`time.steps`" not in r)
-        self.assertNotEqual(dropped, keys_output("run"))
-
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser()

@@ -1,7 +1,5 @@
 #include "granlift/io/config_table.hpp"
 
-#include "granlift/contact/hertz_mindlin.hpp"
-
 namespace granlift::detail {
 
 namespace fs = std::filesystem;

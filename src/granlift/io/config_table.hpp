@@ -293,11 +293,8 @@ template <class C> using Sections = std::vector<Section<C>>;
 
 template <class C> ConfigSchema schema_of(const Sections<C> &sections) {
   ConfigSchema out;
-  for (const Section<C> &s : sections) {
-    out.push_back({s.name, s.keys, {}});
-    for (const auto &[old_key, new_key] : s.renamed)
-      out.back().renamed.push_back({old_key, new_key});
-  }
+  for (const Section<C> &s : sections)
+    out.push_back({s.name, s.keys, s.renamed});
   return out;
 }
 

@@ -35,7 +35,7 @@ const std::vector<Field<StudySection>> &study_fields() {
                                .need = Need::required}),
       field(&S::D_over_d, "D_over_d",
             {.doc = "cylinder diameter D/d (or cylinder_diameter; one of them)",
-             .default_doc = "required"}),
+             .bounds = positive(), .default_doc = "required"}),
       field(&S::cylinder_diameter, "cylinder_diameter",
             {.unit = "m", .doc = "cylinder diameter D (or D_over_d)", .bounds = positive(),
              .need = Need::derived, .default_doc = "none"}),
@@ -254,8 +254,6 @@ void validate_drive(StudyConfig &c) {
 
 void validate(StudyConfig &c) {
   validate_dt(c.material, c.time.dt);
-  require(c.study.D_over_d > 0,
-          fmt::format("'study.D_over_d' must be > 0, got {}", c.study.D_over_d));
   validate_box(c);
   validate_lid(c);
   validate_drive(c);
