@@ -79,6 +79,78 @@ struct Law8 {
   _mm512_store_pd(o + 56, _mm512_shuffle_f64x2(u3, u7, 0xdd));
 }
 
+// The grain arrays the law reads, once per range.
+struct GrainArrays {
+  const double *x, *y, *z, *vx, *vy, *vz, *wx, *wy, *wz, *rad;
+  std::uint32_t n;
+  explicit GrainArrays(const Particles &p)
+      : x(p.x.data()), y(p.y.data()), z(p.z.data()), vx(p.vx.data()), vy(p.vy.data()),
+        vz(p.vz.data()), wx(p.wx.data()), wy(p.wy.data()), wz(p.wz.data()),
+        rad(p.radius.data()), n(std::uint32_t(p.size())) {}
+};
+
+// The nine periodic shifts as a 16-entry permutation table, and the shift of eight pairs from
+// their image codes.
+struct ShiftTable8 {
+  __m512d x_lo, y_lo, x_hi, y_hi;
+  explicit ShiftTable8(const PairTopology &topo)
+      : x_lo(_mm512_loadu_pd(topo.shift_x)), y_lo(_mm512_loadu_pd(topo.shift_y)),
+        x_hi(_mm512_set_pd(0, 0, 0, 0, 0, 0, 0, topo.shift_x[8])),
+        y_hi(_mm512_set_pd(0, 0, 0, 0, 0, 0, 0, topo.shift_y[8])) {}
+  [[gnu::always_inline]] B x(__m512i code) const {
+    return B(_mm512_permutex2var_pd(x_lo, code, x_hi));
+  }
+  [[gnu::always_inline]] B y(__m512i code) const {
+    return B(_mm512_permutex2var_pd(y_lo, code, y_hi));
+  }
+};
+
+// Grains i and j of pairs q .. q+7 as lanes. The list is sorted by i: the eight pairs almost
+// always belong to rows i0 .. i0+7, whose data is then one contiguous load and a permutation
+// instead of a gather. The j side: scalar loads into the lanes (faster here than the gather
+// instruction).
+struct PairLanes8 {
+  __m256i vi;
+  __m512i code, lane;
+  std::uint32_t i0;
+  bool near;
+  __mmask8 in_store;
+  alignas(32) std::uint32_t jj[8];
+
+  [[gnu::always_inline]] PairLanes8(const PairTopology &topo, std::uint32_t n, std::size_t q)
+      : vi(_mm256_loadu_si256(reinterpret_cast<const __m256i *>(topo.i.data() + q))),
+        code(_mm512_cvtepu8_epi64(
+            _mm_loadl_epi64(reinterpret_cast<const __m128i *>(topo.image.data() + q)))),
+        i0(topo.i[q]), near(topo.i[q + 7] - i0 < 8),
+        in_store(n - i0 >= 8 ? __mmask8(0xff) : __mmask8((1u << (n - i0)) - 1)) {
+    lane = _mm512_cvtepu32_epi64(_mm256_sub_epi32(vi, _mm256_set1_epi32(int(i0))));
+    _mm256_store_si256(reinterpret_cast<__m256i *>(jj),
+                       _mm256_loadu_si256(reinterpret_cast<const __m256i *>(topo.j.data() + q)));
+  }
+  [[gnu::always_inline]] B i(const double *a) const {
+    return B(near ? _mm512_permutexvar_pd(lane, _mm512_maskz_loadu_pd(in_store, a + i0))
+                  : _mm512_i32gather_pd(vi, a, 8));
+  }
+  [[gnu::always_inline]] B j(const double *a) const {
+    return B(_mm512_set_pd(a[jj[7]], a[jj[6]], a[jj[5]], a[jj[4]], a[jj[3]], a[jj[2]], a[jj[1]],
+                           a[jj[0]]));
+  }
+  // x_i - x_j + the periodic shift of each pair.
+  [[gnu::always_inline]] Lane3<B> separation(const GrainArrays &g, const ShiftTable8 &shift) const {
+    return {i(g.x) - j(g.x) + shift.x(code), i(g.y) - j(g.y) + shift.y(code), i(g.z) - j(g.z)};
+  }
+  // The law's input for touching lanes: the separation, radii, relative velocity and spins.
+  [[gnu::always_inline]] GrainPair<B> pair(const GrainArrays &g, const Lane3<B> &d, B ri,
+                                           B rj) const {
+    return {d,
+            ri,
+            rj,
+            {i(g.vx) - j(g.vx), i(g.vy) - j(g.vy), i(g.vz) - j(g.vz)},
+            {i(g.wx), i(g.wy), i(g.wz)},
+            {j(g.wx), j(g.wy), j(g.wz)}};
+  }
+};
+
 // How far ahead the pair loop fetches each of the list's streams (i, j, image, spring): once
 // the list outgrows the caches, the hardware prefetcher alone leaves the loop waiting on
 // memory (docs/performance.md, "Scaling in N").
@@ -91,98 +163,67 @@ template <class T>
                _MM_HINT_T0);
 }
 
+[[gnu::always_inline]] inline void prefetch_pair_streams(const PairList &list, std::size_t q,
+                                                         std::size_t last) {
+  prefetch_ahead(list.contacts.hx.data(), q, last);
+  prefetch_ahead(list.contacts.hy.data(), q, last);
+  prefetch_ahead(list.contacts.hz.data(), q, last);
+  prefetch_ahead(list.topo.i.data(), q, last);
+  prefetch_ahead(list.topo.j.data(), q, last);
+  prefetch_ahead(list.topo.image.data(), q, last);
+}
+
+[[gnu::always_inline]] inline void store8(const Lane3<B> &v, double *x, double *y, double *z,
+                                          std::size_t q) {
+  v.x.store_unaligned(x + q);
+  v.y.store_unaligned(y + q);
+  v.z.store_unaligned(z + q);
+}
+
+// Eight pairs none of which touches: springs, outputs and records are zero.
+[[gnu::always_inline]] inline void store_apart8(ContactState &c, std::size_t q, GrainLoad *rec,
+                                                bool keep_forces) {
+  const Lane3<B> zero = {B(0.0), B(0.0), B(0.0)};
+  store8(zero, c.hx.data(), c.hy.data(), c.hz.data(), q);
+  if (keep_forces) {
+    store8(zero, c.fx.data(), c.fy.data(), c.fz.data(), q);
+    store8(zero, c.nft_x.data(), c.nft_y.data(), c.nft_z.data(), q);
+  }
+  for (std::size_t l = 0; l < 8; ++l)
+    _mm512_store_pd(rec[l].f, _mm512_setzero_pd());
+}
+
 // Pairs [q0, q1) with q1 - q0 a multiple of 8; returns how many touch. The force on i and
 // n x Ft of pair q go to rec[q - q0] as one record, and with `keep_forces` to the pair list as
-// well.
+// well. The law itself is grain_pair (forces/contact_forces.hpp), on eight lanes.
 template <class Coef>
 std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, double dt,
                           std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
-  const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
-  const double *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
-  const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
-  const double *rad = p.radius.data();
-  const std::uint32_t n = std::uint32_t(p.size());
-  const std::uint32_t *il = list.topo.i.data(), *jl = list.topo.j.data();
-  const std::uint8_t *img = list.topo.image.data();
-  double *hx = list.contacts.hx.data(), *hy = list.contacts.hy.data(),
-         *hz = list.contacts.hz.data();
-  double *fx = list.contacts.fx.data(), *fy = list.contacts.fy.data(),
-         *fz = list.contacts.fz.data();
-  double *nftx = list.contacts.nft_x.data(), *nfty = list.contacts.nft_y.data(),
-         *nftz = list.contacts.nft_z.data();
-  // The nine periodic shifts as a 16-entry permutation table.
-  const __m512d shx_lo = _mm512_loadu_pd(list.topo.shift_x),
-                shy_lo = _mm512_loadu_pd(list.topo.shift_y);
-  const __m512d shx_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.topo.shift_x[8]);
-  const __m512d shy_hi = _mm512_set_pd(0, 0, 0, 0, 0, 0, 0, list.topo.shift_y[8]);
+  const GrainArrays g(p);
+  const ShiftTable8 shift(list.topo);
+  ContactState &c = list.contacts;
   const B vdt(dt);
-  const __m512d zero = _mm512_setzero_pd();
   const std::size_t last = list.size() - 1;
   std::int64_t contacts = 0;
   for (std::size_t q = q0; q < q1; q += 8) {
-    prefetch_ahead(hx, q, last);
-    prefetch_ahead(hy, q, last);
-    prefetch_ahead(hz, q, last);
-    prefetch_ahead(il, q, last);
-    prefetch_ahead(jl, q, last);
-    prefetch_ahead(img, q, last);
-    const __m256i vi = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(il + q));
-    const __m256i vj = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(jl + q));
-    const __m512i code =
-        _mm512_cvtepu8_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i *>(img + q)));
-    // The list is sorted by i: the eight pairs almost always belong to rows i0 .. i0+7, whose
-    // data is then one contiguous load and a permutation instead of a gather.
-    const std::uint32_t i0 = il[q];
-    const bool near = il[q + 7] - i0 < 8;
-    const __mmask8 in_store = n - i0 >= 8 ? __mmask8(0xff) : __mmask8((1u << (n - i0)) - 1);
-    const __m512i lane = _mm512_cvtepu32_epi64(_mm256_sub_epi32(vi, _mm256_set1_epi32(int(i0))));
-    const auto gi = [&](const double *a) {
-      return near ? _mm512_permutexvar_pd(lane, _mm512_maskz_loadu_pd(in_store, a + i0))
-                  : _mm512_i32gather_pd(vi, a, 8);
-    };
-    // The j side: scalar loads into the lanes (faster here than the gather instruction).
-    alignas(32) std::uint32_t jj[8];
-    _mm256_store_si256(reinterpret_cast<__m256i *>(jj), vj);
-    const auto gj = [&](const double *a) {
-      return _mm512_set_pd(a[jj[7]], a[jj[6]], a[jj[5]], a[jj[4]], a[jj[3]], a[jj[2]], a[jj[1]],
-                           a[jj[0]]);
-    };
-    // The law itself is grain_pair (forces/contact_forces.hpp), on eight lanes.
-    const Lane3<B> d = {B(gi(x)) - B(gj(x)) + B(_mm512_permutex2var_pd(shx_lo, code, shx_hi)),
-                        B(gi(y)) - B(gj(y)) + B(_mm512_permutex2var_pd(shy_lo, code, shy_hi)),
-                        B(gi(z)) - B(gj(z))};
-    const B ri = gi(rad), rj = gj(rad);
+    prefetch_pair_streams(list, q, last);
+    const PairLanes8 at(list.topo, g.n, q);
+    const Lane3<B> d = at.separation(g, shift);
+    const B ri = at.i(g.rad), rj = at.j(g.rad);
     const lanes::Mask8 touch = pair_touch(d, ri, rj);
     contacts += __builtin_popcount(unsigned(__mmask8(touch)));
     if (!lanes::any(touch)) {
-      // No pair of the eight touches: springs and outputs are zero.
-      for (double *a : {hx, hy, hz})
-        _mm512_storeu_pd(a + q, zero);
-      if (keep_forces)
-        for (double *a : {fx, fy, fz, nftx, nfty, nftz})
-          _mm512_storeu_pd(a + q, zero);
-      for (std::size_t l = 0; l < 8; ++l)
-        _mm512_store_pd(rec[q - q0 + l].f, zero);
+      store_apart8(c, q, rec + (q - q0), keep_forces);
       continue;
     }
-    const GrainPair<B> g = {d,
-                            ri,
-                            rj,
-                            {B(gi(vx)) - B(gj(vx)), B(gi(vy)) - B(gj(vy)), B(gi(vz)) - B(gj(vz))},
-                            {gi(wx), gi(wy), gi(wz)},
-                            {gj(wx), gj(wy), gj(wz)}};
-    Lane3<B> s = {B::load_unaligned(hx + q), B::load_unaligned(hy + q), B::load_unaligned(hz + q)};
-    const PairForce<B> f = grain_pair(law8(coef, q, il, jl), touch, g, s, vdt);
-    s.x.store_unaligned(hx + q);
-    s.y.store_unaligned(hy + q);
-    s.z.store_unaligned(hz + q);
+    Lane3<B> s = {B::load_unaligned(c.hx.data() + q), B::load_unaligned(c.hy.data() + q),
+                  B::load_unaligned(c.hz.data() + q)};
+    const PairForce<B> f = grain_pair(law8(coef, q, list.topo.i.data(), list.topo.j.data()),
+                                      touch, at.pair(g, d, ri, rj), s, vdt);
+    store8(s, c.hx.data(), c.hy.data(), c.hz.data(), q);
     if (keep_forces) {
-      f.f.x.store_unaligned(fx + q);
-      f.f.y.store_unaligned(fy + q);
-      f.f.z.store_unaligned(fz + q);
-      f.nft.x.store_unaligned(nftx + q);
-      f.nft.y.store_unaligned(nfty + q);
-      f.nft.z.store_unaligned(nftz + q);
+      store8(f.f, c.fx.data(), c.fy.data(), c.fz.data(), q);
+      store8(f.nft, c.nft_x.data(), c.nft_y.data(), c.nft_z.data(), q);
     }
     transpose6(f.f.x, f.f.y, f.f.z, f.nft.x, f.nft.y, f.nft.z, rec + (q - q0));
   }
