@@ -284,9 +284,9 @@ CLI::App *add_report_command(CLI::App &app, std::string &dir) {
 
 CLI::App *add_keys_command(CLI::App &app, std::string &which) {
   auto *keys = app.add_subcommand("keys", "list every config key: meaning, unit, default (Markdown)");
-  keys->add_option("config", which, "which config: run (generic) or study")
+  keys->add_option("config", which, "which config: run (generic), study or campaign")
       ->required()
-      ->check(CLI::IsMember({"run", "study"}));
+      ->check(CLI::IsMember({"run", "study", "campaign"}));
   return keys;
 }
 
@@ -399,7 +399,7 @@ int main(int argc, char **argv) {
     if (*report)
       return cmd_report(report_dir);
     if (*keys) {
-      fmt::print("{}", keys_markdown(keys_of == "run" ? run_config_keys() : study_config_keys()));
+      fmt::print("{}", keys_markdown(config_keys(keys_of)));
       return 0;
     }
     return 0;

@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "granlift/io/config_table.hpp"
 #include "granlift/io/errors.hpp"
 #include "granlift/io/suggest.hpp"
 #include "granlift/io/toml_util.hpp"
@@ -22,8 +23,36 @@ namespace {
 using detail::format_double;
 using detail::format_string;
 
-constexpr std::string_view kCampaignKeys[] = {"base", "name", "seeds", "description"};
 constexpr std::string_view kSections[] = {"campaign", "vary", "case"};
+
+// The [campaign] section, from its field table (config_table.hpp).
+struct CampaignSection {
+  fs::path base;
+  std::string name;
+  std::vector<std::int64_t> seeds;
+  std::string description;
+};
+struct CampaignFile {
+  CampaignSection campaign;
+};
+
+const detail::Sections<CampaignFile> &sections() {
+  using detail::field;
+  static const std::vector<detail::Field<CampaignSection>> fields = {
+      field(&CampaignSection::base, "base",
+            {.doc = "the base study config, a path relative to the campaign file",
+             .need = detail::Need::required}),
+      field(&CampaignSection::name, "name",
+            {.doc = "the campaign's name (a non-empty string)", .default_doc = "the file's stem"}),
+      field(&CampaignSection::seeds, "seeds",
+            {.doc = "every case of the product once per seed (study.seed)",
+             .default_doc = "the base's seed"}),
+      field(&CampaignSection::description, "description", {.doc = "what the campaign is for"}),
+  };
+  static const detail::Sections<CampaignFile> s = {
+      detail::section("campaign", &CampaignFile::campaign, fields)};
+  return s;
+}
 constexpr const char *kHTilde = "study.h_tilde_over_D";
 constexpr const char *kBoxD = "study.box_D";
 
@@ -187,7 +216,10 @@ std::string case_name(const CampaignCase &c, const std::vector<Leaf> &leaves, bo
   return sanitize(name);
 }
 
-const toml::table &campaign_section(const toml::table &root, const std::string &source) {
+// The [campaign] section, read and checked by its table; the file's other sections are [vary]
+// and [[case]].
+CampaignSection campaign_section(const toml::table &root, const fs::path &base_dir,
+                                 const std::string &source) {
   for (const auto &[k, v] : root) {
     const std::string_view name = k.str();
     if (std::find(std::begin(kSections), std::end(kSections), name) == std::end(kSections)) {
@@ -196,24 +228,25 @@ const toml::table &campaign_section(const toml::table &root, const std::string &
                                    near.empty() ? "" : fmt::format(" (did you mean [{}]?)", near)));
     }
   }
-  const toml::table *c = root.get_as<toml::table>("campaign");
-  if (c == nullptr) throw InputError(fmt::format("{}: missing section [campaign]", source));
-  for (const auto &[k, v] : *c) {
-    const std::string_view key = k.str();
-    if (std::find(std::begin(kCampaignKeys), std::end(kCampaignKeys), key) ==
-        std::end(kCampaignKeys)) {
-      const std::string_view near = detail::nearest_name(key, kCampaignKeys);
-      throw InputError(fmt::format("{}: unknown key 'campaign.{}'{}", source, key,
-                                   near.empty() ? ""
-                                                : fmt::format(" (did you mean 'campaign.{}'?)", near)));
-    }
+  if (root.get_as<toml::table>("campaign") == nullptr)
+    throw InputError(fmt::format("{}: missing section [campaign]", source));
+  CampaignFile file;
+  try {
+    toml::table only;
+    only.insert("campaign", *root.get_as<toml::table>("campaign"));
+    detail::check_known_keys(only, detail::schema_of(sections()));
+    detail::read_sections(root, base_dir, sections(), file);
+    detail::require(!root["campaign"]["name"] || !file.campaign.name.empty(),
+                    "'campaign.name' must be a non-empty string");
+  } catch (const InputError &e) {
+    throw InputError(fmt::format("{}: {}", source, e.what()));
   }
-  return *c;
+  return file.campaign;
 }
 
 // The product of one [vary] table's lists (and the seeds), as specs in key order; `label` names
 // the table in messages ("vary", or "vary[2]" for the second [[vary]] table).
-std::vector<Spec> one_product(const toml::table *vary, const toml::node *seeds,
+std::vector<Spec> one_product(const toml::table *vary, const toml::array *seeds,
                               const std::string &label, const std::string &source,
                               std::vector<std::string> &keys) {
   std::vector<std::pair<std::string, std::vector<const toml::node *>>> axes;
@@ -234,16 +267,11 @@ std::vector<Spec> one_product(const toml::table *vary, const toml::node *seeds,
     }
   }
   if (seeds) {
-    const toml::array *a = seeds->as_array();
-    if (a == nullptr || a->empty() || !a->is_homogeneous(toml::node_type::integer))
-      throw InputError(fmt::format("{}: 'campaign.seeds' must be a non-empty list of integers, "
-                                   "got {}",
-                                   source, detail::describe(*seeds)));
     if (std::any_of(axes.begin(), axes.end(), [](const auto &ax) { return ax.first == "study.seed"; }))
       throw InputError(fmt::format("{}: give the seeds once: 'campaign.seeds' or '{}.study.seed'",
                                    source, label));
     std::vector<const toml::node *> values;
-    for (const toml::node &n : *a) values.push_back(&n);
+    for (const toml::node &n : *seeds) values.push_back(&n);
     axes.emplace_back("study.seed", std::move(values));
   }
   for (const auto &ax : axes)
@@ -265,9 +293,8 @@ std::vector<Spec> one_product(const toml::table *vary, const toml::node *seeds,
 
 // The products: one [vary] table, or one per [[vary]] table, one after the other; the seeds
 // alone when there is none.
-std::vector<Spec> product_specs(const toml::table &root, const toml::table &camp,
+std::vector<Spec> product_specs(const toml::table &root, const toml::array *seeds,
                                 const std::string &source, std::vector<std::string> &keys) {
-  const toml::node *seeds = camp.get("seeds");
   const toml::node *v = root.get("vary");
   if (v == nullptr) return one_product(nullptr, seeds, "vary", source, keys);
   if (const toml::table *t = v->as_table()) return one_product(t, seeds, "vary", source, keys);
@@ -330,24 +357,10 @@ double nominal_h_tilde_over_D(const StudyConfig &cfg) {
 CampaignConfig parse_campaign(const std::string &toml_text, const fs::path &base_dir,
                               const std::string &source) {
   const toml::table root = detail::parse_toml(toml_text, source);
-  const toml::table &camp = campaign_section(root, source);
+  const CampaignSection camp = campaign_section(root, base_dir, source);
   CampaignConfig cc;
-  const toml::node *base = camp.get("base");
-  if (base == nullptr || !base->is_string() || base->as_string()->get().empty())
-    throw InputError(fmt::format("{}: 'campaign.base' must name the base study config (a path "
-                                 "relative to the campaign file), got {}",
-                                 source, base ? detail::describe(*base) : "nothing"));
-  cc.base = (base_dir / base->as_string()->get()).lexically_normal();
-  cc.name = fs::path(source).stem().string();
-  if (const toml::node *n = camp.get("name")) {
-    if (!n->is_string() || n->as_string()->get().empty())
-      throw InputError(fmt::format("{}: 'campaign.name' must be a non-empty string, got {}", source,
-                                   detail::describe(*n)));
-    cc.name = n->as_string()->get();
-  }
-  if (const toml::node *n = camp.get("description"); n && !n->is_string())
-    throw InputError(fmt::format("{}: 'campaign.description' must be a string, got {}", source,
-                                 detail::describe(*n)));
+  cc.base = camp.base;
+  cc.name = camp.name.empty() ? fs::path(source).stem().string() : camp.name;
   const std::string base_text = detail::read_config_text(cc.base);
   if (!is_study_config(cc.base))
     throw InputError(fmt::format("{}: 'campaign.base' = '{}' is not a study config (no [study] "
@@ -355,7 +368,10 @@ CampaignConfig parse_campaign(const std::string &toml_text, const fs::path &base
                                  source, cc.base.string()));
   const fs::path study_dir = fs::absolute(cc.base).parent_path();
 
-  std::vector<Spec> specs = product_specs(root, camp, source, cc.varied_keys);
+  toml::array seeds;
+  for (const std::int64_t seed : camp.seeds) seeds.push_back(seed);
+  std::vector<Spec> specs =
+      product_specs(root, camp.seeds.empty() ? nullptr : &seeds, source, cc.varied_keys);
   const std::size_t from_product = specs.size();
   for (Spec &s : explicit_specs(root, source, cc.varied_keys)) specs.push_back(std::move(s));
   if (specs.empty())
@@ -389,6 +405,8 @@ CampaignConfig parse_campaign(const std::string &toml_text, const fs::path &base
   }
   return cc;
 }
+
+std::vector<ConfigKey> campaign_config_keys() { return detail::keys_of(sections()); }
 
 CampaignConfig load_campaign(const fs::path &file) {
   const std::string text = detail::read_config_text(file);

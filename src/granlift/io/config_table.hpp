@@ -171,6 +171,19 @@ template <std::size_t N> struct ValueIo<std::array<std::int64_t, N>> {
     return fmt::format("[{}]", fmt::join(v, ", "));
   }
 };
+template <> struct ValueIo<std::vector<std::int64_t>> {
+  static constexpr std::string_view type = "list of integers";
+  static std::vector<std::int64_t> read(const ReadContext &c, std::string_view k,
+                                        const FieldInfo &info) {
+    std::vector<std::int64_t> v = c.reader.integers(k);
+    for (std::size_t i = 0; i < v.size(); ++i)
+      check_bounds(c.reader, k, info.bounds, double(v[i]), fmt::format(" element {}", i));
+    return v;
+  }
+  static std::string text(const std::vector<std::int64_t> &v) {
+    return fmt::format("[{}]", fmt::join(v, ", "));
+  }
+};
 template <class E>
   requires std::is_enum_v<E>
 struct ValueIo<E> {

@@ -364,6 +364,18 @@ std::int64_t SectionReader::to_integer(const toml::node &n, std::string_view k) 
   throw InputError(fmt::format("'{}' must be an integer, got {}", key(k), describe(n)));
 }
 
+std::vector<std::int64_t> SectionReader::integers(std::string_view k) const {
+  const toml::node &n = require(k, "a non-empty list of integers");
+  const toml::array *a = n.as_array();
+  if (a == nullptr || a->empty() || !a->is_homogeneous(toml::node_type::integer))
+    throw InputError(
+        fmt::format("'{}' must be a non-empty list of integers, got {}", key(k), describe(n)));
+  std::vector<std::int64_t> out;
+  for (const toml::node &e : *a)
+    out.push_back(e.as_integer()->get());
+  return out;
+}
+
 std::string SectionReader::to_string(const toml::node &n, std::string_view k) const {
   if (!n.is_string())
     throw InputError(fmt::format("'{}' must be a string, got {}", key(k), describe(n)));

@@ -78,6 +78,9 @@ public:
     return n ? to_string(*n, k) : fallback;
   }
 
+  // A non-empty list of integers.
+  std::vector<std::int64_t> integers(std::string_view k) const;
+
   bool boolean(std::string_view k, bool fallback) const {
     const toml::node *n = find(k);
     if (n == nullptr)
