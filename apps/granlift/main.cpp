@@ -24,6 +24,7 @@
 #include "granlift/io/campaign_config.hpp"
 #include "granlift/io/config.hpp"
 #include "granlift/io/config_keys.hpp"
+#include "granlift/study/summary.hpp"
 #include "granlift/io/errors.hpp"
 #include "granlift/io/study_config.hpp"
 #include "granlift/perf/bench_bed.hpp"
@@ -283,10 +284,11 @@ CLI::App *add_report_command(CLI::App &app, std::string &dir) {
 }
 
 CLI::App *add_keys_command(CLI::App &app, std::string &which) {
-  auto *keys = app.add_subcommand("keys", "list every config key: meaning, unit, default (Markdown)");
-  keys->add_option("config", which, "which config: run (generic), study or campaign")
+  auto *keys = app.add_subcommand(
+      "keys", "list every config key (meaning, unit, default) or summary.json key (Markdown)");
+  keys->add_option("which", which, "run (generic config), study, campaign, or summary (summary.json)")
       ->required()
-      ->check(CLI::IsMember({"run", "study", "campaign"}));
+      ->check(CLI::IsMember({"run", "study", "campaign", "summary"}));
   return keys;
 }
 
@@ -399,7 +401,8 @@ int main(int argc, char **argv) {
     if (*report)
       return cmd_report(report_dir);
     if (*keys) {
-      fmt::print("{}", keys_markdown(config_keys(keys_of)));
+      fmt::print("{}", keys_of == "summary" ? study::summary_keys_markdown()
+                                            : keys_markdown(config_keys(keys_of)));
       return 0;
     }
     return 0;

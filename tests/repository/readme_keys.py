@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """The README's key tables and the config fuzzer's dictionary against the configs' own tables.
 
-`granlift keys run|study|campaign` print every key from the field tables the parsers
+`granlift keys run|study|campaign|summary` print every key from the field tables the parsers
 read (src/granlift/io/config_table.hpp). The README holds each output between the markers
 `<!-- granlift keys WHICH: ... -->` and `<!-- end granlift keys -->`; tests/fuzz/config.dict must
 name every section and key. Fails with the difference; regenerate a README table with
@@ -41,10 +41,10 @@ def table_keys(markdown):
 
 class ReadmeKeys(unittest.TestCase):
     def test_readme_tables_are_the_schema(self):
-        for which, at_least in (("run", 10), ("study", 10), ("campaign", 3)):
+        for which, at_least in (("run", 10), ("study", 10), ("campaign", 3), ("summary", 40)):
             with self.subTest(config=which):
                 expected = keys_output(which)
-                self.assertGreater(len(table_keys(expected)), at_least)
+                self.assertGreater(len(re.findall(r"^\| `", expected, re.M)), at_least)
                 actual = readme_block(which)
                 self.assertIsNotNone(actual, f"README.md has no `granlift keys {which}` block")
                 diff = "".join(difflib.unified_diff(actual.splitlines(True),

@@ -26,6 +26,7 @@
 #include "granlift/study/checkpoint.hpp"
 #include "granlift/study/packing.hpp"
 #include "granlift/study/protocol.hpp"
+#include "granlift/study/summary.hpp"
 
 namespace granlift::study {
 
@@ -38,44 +39,6 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-// The paper's box (Sec. III A), in grain diameters.
-constexpr double kPaperBox[3] = {140, 10, 120};
-
-struct MeanStd {
-  double mean = 0, std = 0;
-  double sem = 0; // standard error of the mean from 10 block means (correlated samples)
-};
-template <class F> MeanStd mean_std(const std::vector<ForceRow> &rows, F &&value) {
-  MeanStd r;
-  if (rows.empty())
-    return r;
-  for (const ForceRow &row : rows)
-    r.mean += value(row);
-  r.mean /= double(rows.size());
-  double ss = 0;
-  for (const ForceRow &row : rows)
-    ss += (value(row) - r.mean) * (value(row) - r.mean);
-  r.std = rows.size() > 1 ? std::sqrt(ss / double(rows.size() - 1)) : 0.0;
-  constexpr std::size_t kBlocks = 10;
-  if (rows.size() >= 2 * kBlocks) {
-    std::vector<double> block(kBlocks, 0.0);
-    const std::size_t per = rows.size() / kBlocks;
-    for (std::size_t b = 0; b < kBlocks; ++b) {
-      for (std::size_t k = b * per; k < (b + 1) * per; ++k)
-        block[b] += value(rows[k]);
-      block[b] /= double(per);
-    }
-    double bm = 0, bs = 0;
-    for (double v : block)
-      bm += v / kBlocks;
-    for (double v : block)
-      bs += (v - bm) * (v - bm);
-    r.sem = std::sqrt(bs / double(kBlocks - 1) / double(kBlocks));
-  } else {
-    r.sem = rows.size() > 1 ? r.std / std::sqrt(double(rows.size())) : 0.0;
-  }
-  return r;
-}
 
 std::string quote_shell(const std::string &s) {
   std::string out = "'";
@@ -162,12 +125,6 @@ void make_figures(StudyLog &log, const StudyConfig &cfg, const fs::path &out,
   else
     log.warn(fmt::format("figures: {} exited with status {}", opt.plot_script.string(), rc));
 }
-
-struct SteadyStats {
-  MeanStd drag, lift, force_y, contacts;
-  std::size_t samples = 0;
-};
-SteadyStats steady_stats(const ForceRows &rows, double steady_after_D);
 
 // The study's protocol (physics.md §3) as its phases, each a method, around a RunSession.
 class StudyRun {
@@ -341,12 +298,10 @@ private:
   }
 
   nlohmann::json results();
-  nlohmann::json measured_json(const SteadyStats &st, const BedMeasure &after);
-  nlohmann::json run_json(double wall, double drive_wall, double drive_pps);
   void write_forces();
   void log_results(const nlohmann::json &j, const SteadyStats &st, double wall, double drive_pps);
-  void write_angular(nlohmann::json &j);
-  void write_fields(nlohmann::json &j);
+  std::optional<AngularSummary> write_angular();
+  std::optional<std::int64_t> write_fields();
 
   const StudyConfig &cfg_;
   const StudySection &s_;
@@ -359,93 +314,6 @@ private:
   std::optional<AngularStress> angular_;
   std::optional<FieldGrid> fields_;
 };
-
-// The steady averages (physics.md §4) over the rows at or after steady_after_D.
-SteadyStats steady_stats(const ForceRows &rows, double steady_after_D) {
-  std::vector<ForceRow> steady;
-  for (std::size_t k = 0; k < rows.size(); ++k)
-    if (rows.displacement[k] >= steady_after_D && rows.step[k] > 0)
-      steady.push_back(rows[k]);
-  return {mean_std(steady, [](const ForceRow &r) { return r.drag; }),
-          mean_std(steady, [](const ForceRow &r) { return r.lift; }),
-          mean_std(steady, [](const ForceRow &r) { return r.force_y; }),
-          mean_std(steady, [](const ForceRow &r) { return double(r.contacts); }), steady.size()};
-}
-
-// summary.json's measured part: the bed, the steady forces and their normalisations.
-nlohmann::json StudyRun::measured_json(const SteadyStats &st, const BedMeasure &after) {
-  const BedMeasure &m = run_.measure;
-  const double L = geo_.Ly, D = geo_.D;
-  const double drag_scale = m.rho_bulk * kGravity * m.h_tilde * D * L;
-  const double buoyancy = m.rho_bulk * kGravity * std::numbers::pi * D * D * L / 4.0;
-  return {
-      {"mode", std::string(mode_name(s_.mode))},
-      {"D_over_d", s_.D_over_d},
-      {"h_over_D", m.h / D},
-      {"h_tilde_over_D", m.h_tilde / D},
-      {"h_tilde_m", m.h_tilde},
-      {"surface_z_m", m.surface},
-      {"phi_bulk", m.phi_bulk},
-      {"phi_bulk_after_drive", after.phi_bulk},
-      {"rho_bulk", m.rho_bulk},
-      {"lid_load_Pa", m.lid_load},
-      {"P0_Pa", m.P0},
-      {"inertial_number", m.inertial_number},
-      {"drag_N", st.drag.mean},
-      {"drag_std_N", st.drag.std},
-      {"drag_sem_N", st.drag.sem},
-      {"lift_N", st.lift.mean},
-      {"lift_std_N", st.lift.std},
-      {"lift_sem_N", st.lift.sem},
-      {"force_y_N", st.force_y.mean},
-      {"contacts_mean", st.contacts.mean},
-      {"Cd", st.drag.mean / drag_scale},
-      {"Cd_std", st.drag.std / drag_scale},
-      {"lift_over_buoyancy", st.lift.mean / buoyancy},
-      {"lift_over_buoyancy_std", st.lift.std / buoyancy},
-      {"lift_over_buoyancy_sem", st.lift.sem / buoyancy},
-      {"Cd_sem", st.drag.sem / drag_scale},
-      {"steady_window_D", s_.steady_after_D},
-      {"steady_window_end_D", run_.rows.back().displacement},
-      {"steady_samples", st.samples},
-  };
-}
-
-// summary.json's run part: sizes, times, the set-up and the blow-up checks' findings.
-nlohmann::json StudyRun::run_json(double wall, double drive_wall, double drive_pps) {
-  const BedMeasure &m = run_.measure;
-  const Simulation &sim = bed().sim;
-  const HealthRecord &health = session_.health();
-  return {
-      {"particles", sim.particles().size()},
-      {"bulk_grains", m.bulk},
-      {"bottom_grains", m.bottom},
-      {"lid_grains", m.lid},
-      {"steps", sim.step_count()},
-      {"drive_steps", sim.step_count() - run_.step0},
-      {"dt_s", cfg_.time.dt},
-      {"wall_s", wall},
-      {"drive_wall_s", drive_wall},
-      {"particle_steps_per_s", bed().particle_steps / std::max(wall, 1e-9)},
-      {"drive_particle_steps_per_s", drive_pps},
-      {"threads", omp_get_max_threads()},
-      {"cylinder_center_x_m", geo_.cx},
-      {"cylinder_center_z_m", geo_.cz},
-      {"cylinder_diameter_m", geo_.D},
-      {"cylinder_length_m", geo_.Ly},
-      {"U0", s_.U0},
-      {"displacement_D", s_.displacement_D},
-      {"box_d", s_.box_d},
-      {"box_over_paper",
-       {s_.box_d[0] / kPaperBox[0], s_.box_d[1] / kPaperBox[1], s_.box_d[2] / kPaperBox[2]}},
-      {"seed", s_.seed},
-      {"polydispersity", s_.polydispersity},
-      {"settled", run_.settled},
-      {"peak_overlap_d", health.peak_overlap},
-      {"peak_overlap_step", health.peak_step},
-      {"max_speed_m_s", health.max_speed},
-  };
-}
 
 void StudyRun::write_forces() {
   write_file_atomic(session_.out() / "forces.csv", record_csv_text(run_.rows));
@@ -484,14 +352,28 @@ nlohmann::json StudyRun::results() {
   const SteadyStats st = steady_stats(run_.rows, s_.steady_after_D);
   const BedMeasure after = measure_bed(bed(), cfg_, geo_);
   const double wall = run_.wall_before + seconds_since(t_start_);
-  nlohmann::json j = measured_json(st, after);
-  j.update(run_json(wall, drive_wall, drive_pps));
+  const Simulation &sim = bed().sim;
   write_forces();
-  write_angular(j);
-  write_fields(j);
+  const nlohmann::json j = summary_json({.cfg = cfg_,
+                                         .geo = geo_,
+                                         .bed = run_.measure,
+                                         .after = after,
+                                         .steady = st,
+                                         .steady_end_D = run_.rows.back().displacement,
+                                         .particles = sim.particles().size(),
+                                         .steps = sim.step_count(),
+                                         .drive_steps = sim.step_count() - run_.step0,
+                                         .wall = wall,
+                                         .drive_wall = drive_wall,
+                                         .particle_steps = double(bed().particle_steps),
+                                         .drive_particle_steps_per_s = drive_pps,
+                                         .threads = omp_get_max_threads(),
+                                         .settled = run_.settled,
+                                         .health = session_.health(),
+                                         .angular = write_angular(),
+                                         .fields_samples = write_fields()});
   log_results(j, st, wall, drive_pps);
   const fs::path &out = session_.out();
-  const Simulation &sim = bed().sim;
   write_file_atomic(out / "summary.json", j.dump(2) + "\n");
   write_particle_csv(out / "final_state.csv", sim.particles());
   if (sim.step_count() % cfg_.output.series_every != 0)
@@ -504,10 +386,10 @@ nlohmann::json StudyRun::results() {
 }
 
 // Angular stress (Eq. A4) and the Eq. (4) model from it.
-void StudyRun::write_angular(nlohmann::json &j) {
+std::optional<AngularSummary> StudyRun::write_angular() {
   const double P0 = run_.measure.P0;
   if (!angular_ || angular_->samples() == 0 || P0 <= 0)
-    return;
+    return std::nullopt;
   angular_->write_csv(session_.out() / "stress_angular.csv", P0);
   const AngularStressResults a = angular_->results();
   std::vector<double> sn(a.sigma_n.size());
@@ -515,24 +397,22 @@ void StudyRun::write_angular(nlohmann::json &j) {
     sn[k] = a.sigma_n[k] / P0;
   const std::size_t M = sn.size();
   // θ = 0 and π fall between two bins: the mean of the two around each.
-  j["sigma_n_front_over_P0"] = 0.5 * (sn[M - 1] + sn[0]);
-  j["sigma_n_rear_over_P0"] = 0.5 * (sn[M / 2 - 1] + sn[M / 2]);
-  j["eq4_lift_over_buoyancy"] = eq4_lift_over_buoyancy(a.theta, sn);
-  j["angular_samples"] = angular_->samples();
+  const AngularSummary out = {0.5 * (sn[M - 1] + sn[0]), 0.5 * (sn[M / 2 - 1] + sn[M / 2]),
+                              eq4_lift_over_buoyancy(a.theta, sn), angular_->samples()};
   log().print("angular stress: {} samples; sigma_n(0)/P0 = {:.3g}, sigma_n(pi)/P0 = {:.3g}, "
               "Eq. (4) lift/buoyancy = {:.3g}",
-              angular_->samples(), double(j["sigma_n_front_over_P0"]),
-              double(j["sigma_n_rear_over_P0"]), double(j["eq4_lift_over_buoyancy"]));
+              out.samples, out.front, out.rear, out.eq4);
+  return out;
 }
 
-void StudyRun::write_fields(nlohmann::json &j) {
+std::optional<std::int64_t> StudyRun::write_fields() {
   if (!fields_ || fields_->samples() == 0)
-    return;
+    return std::nullopt;
   fields_->write(session_.out() / "fields.h5");
-  j["fields_samples"] = fields_->samples();
   log().print("fields: {} samples on {} x {} x {} points (R = {:g} d) -> fields.h5, fields.xdmf",
               fields_->samples(), cfg_.fields.grid[0], cfg_.fields.grid[1], cfg_.fields.grid[2],
               cfg_.fields.window_d);
+  return fields_->samples();
 }
 
 } // namespace
