@@ -181,10 +181,10 @@ double parse_double(std::string_view field, int c, const RowPlace &at) {
   return v;
 }
 
-Particles parse_rows(LineReader &lines) {
+// The header's columns in file order (skipping blank lines and a UTF-8 byte-order mark).
+std::vector<int> read_header(LineReader &lines) {
   const std::string &name = lines.name();
   std::string_view line;
-
   bool have_header = false;
   while (lines.next(line))
     if (!is_blank(line)) {
@@ -195,58 +195,65 @@ Particles parse_rows(LineReader &lines) {
     throw InputError(fmt::format("{}: empty file, expected the header '{}'", name,
                                  fmt::join(column_names, ",")));
   if (lines.number() == 1 && line.starts_with("\xEF\xBB\xBF")) line.remove_prefix(3);
-  const std::vector<int> field_column =
-      parse_header(line, fmt::format("{}:{}", name, lines.number()));
+  return parse_header(line, fmt::format("{}:{}", name, lines.number()));
+}
 
-  Particles p;
-  std::vector<std::pair<std::int64_t, std::size_t>> id_lines;
+// The fields of one row, by column (the file may order them differently).
+std::array<std::string_view, n_columns> split_row(std::string_view line,
+                                                  const std::vector<int> &field_column,
+                                                  const RowPlace &at) {
   std::array<std::string_view, n_columns> fields;
-  while (lines.next(line)) {
-    if (is_blank(line)) continue;
-    const RowPlace at{name, lines.number()};
-    std::size_t n_fields = 0;
-    std::size_t start = 0;
-    while (true) {
-      const auto comma = line.find(',', start);
-      const std::size_t end = comma == std::string_view::npos ? line.size() : comma;
-      if (n_fields < field_column.size())
-        fields[field_column[n_fields]] = trim(line.substr(start, end - start));
-      ++n_fields;
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
-    }
-    if (n_fields != field_column.size())
-      throw InputError(fmt::format("{}:{}: expected {} fields, got {}", name, at.line,
-                                   field_column.size(), n_fields));
-    for (int c = 0; c < n_columns; ++c)
-      if (fields[c].empty())
-        throw InputError(
-            fmt::format("{}:{}: column '{}': empty field", name, at.line, column_names[c]));
-
-    const std::int64_t pid = parse_id(fields[col::id], at);
-    std::array<double, n_columns> v{};
-    for (int c = col::x; c < n_columns; ++c) v[c] = parse_double(fields[c], c, at);
-    for (const int c : {col::diameter, col::density})
-      if (v[c] <= 0)
-        throw InputError(fmt::format("{}:{}: column '{}' must be > 0, got {}", name, at.line,
-                                     column_names[c], fields[c]));
-    // 1/m and 1/I must be finite and non-zero for the integrator (d^3 under- or overflows).
-    const double mass = sphere_mass(v[col::diameter], v[col::density]);
-    const double inertia = 0.1 * mass * v[col::diameter] * v[col::diameter];
-    if (!(std::isfinite(1.0 / mass) && std::isfinite(1.0 / inertia) && std::isfinite(inertia) &&
-          inertia > 0))
-      throw InputError(fmt::format("{}:{}: diameter {} and density {} give a grain mass of {} kg "
-                                   "and moment of inertia {} kg m^2, outside the range of a "
-                                   "double",
-                                   name, at.line, fields[col::diameter], fields[col::density], mass,
-                                   inertia));
-    const double pos[3] = {v[col::x], v[col::y], v[col::z]};
-    const double vel[3] = {v[col::vx], v[col::vy], v[col::vz]};
-    const double omega[3] = {v[col::wx], v[col::wy], v[col::wz]};
-    p.push_back(pid, pos, vel, omega, v[col::diameter], v[col::density]);
-    id_lines.emplace_back(pid, lines.number());
+  std::size_t n_fields = 0;
+  std::size_t start = 0;
+  while (true) {
+    const auto comma = line.find(',', start);
+    const std::size_t end = comma == std::string_view::npos ? line.size() : comma;
+    if (n_fields < field_column.size())
+      fields[field_column[n_fields]] = trim(line.substr(start, end - start));
+    ++n_fields;
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
   }
+  if (n_fields != field_column.size())
+    throw InputError(fmt::format("{}:{}: expected {} fields, got {}", at.file, at.line,
+                                 field_column.size(), n_fields));
+  for (int c = 0; c < n_columns; ++c)
+    if (fields[c].empty())
+      throw InputError(
+          fmt::format("{}:{}: column '{}': empty field", at.file, at.line, column_names[c]));
+  return fields;
+}
 
+// One grain from its fields, checked: positive diameter and density, a mass and moment of
+// inertia the integrator can divide by.
+void add_row(Particles &p, const std::array<std::string_view, n_columns> &fields,
+             const RowPlace &at) {
+  const std::int64_t pid = parse_id(fields[col::id], at);
+  std::array<double, n_columns> v{};
+  for (int c = col::x; c < n_columns; ++c) v[c] = parse_double(fields[c], c, at);
+  for (const int c : {col::diameter, col::density})
+    if (v[c] <= 0)
+      throw InputError(fmt::format("{}:{}: column '{}' must be > 0, got {}", at.file, at.line,
+                                   column_names[c], fields[c]));
+  // 1/m and 1/I must be finite and non-zero for the integrator (d^3 under- or overflows).
+  const double mass = sphere_mass(v[col::diameter], v[col::density]);
+  const double inertia = 0.1 * mass * v[col::diameter] * v[col::diameter];
+  if (!(std::isfinite(1.0 / mass) && std::isfinite(1.0 / inertia) && std::isfinite(inertia) &&
+        inertia > 0))
+    throw InputError(fmt::format("{}:{}: diameter {} and density {} give a grain mass of {} kg "
+                                 "and moment of inertia {} kg m^2, outside the range of a "
+                                 "double",
+                                 at.file, at.line, fields[col::diameter], fields[col::density],
+                                 mass, inertia));
+  const double pos[3] = {v[col::x], v[col::y], v[col::z]};
+  const double vel[3] = {v[col::vx], v[col::vy], v[col::vz]};
+  const double omega[3] = {v[col::wx], v[col::wy], v[col::wz]};
+  p.push_back(pid, pos, vel, omega, v[col::diameter], v[col::density]);
+}
+
+// Each id once: the error names both lines of the first id given twice.
+void check_unique_ids(std::vector<std::pair<std::int64_t, std::size_t>> id_lines,
+                      const std::string &name) {
   std::sort(id_lines.begin(), id_lines.end());
   const auto dup =
       std::adjacent_find(id_lines.begin(), id_lines.end(),
@@ -254,6 +261,20 @@ Particles parse_rows(LineReader &lines) {
   if (dup != id_lines.end())
     throw InputError(fmt::format("{}:{}: duplicate id {} (first on line {})", name,
                                  std::next(dup)->second, dup->first, dup->second));
+}
+
+Particles parse_rows(LineReader &lines) {
+  const std::vector<int> field_column = read_header(lines);
+  Particles p;
+  std::vector<std::pair<std::int64_t, std::size_t>> id_lines;
+  std::string_view line;
+  while (lines.next(line)) {
+    if (is_blank(line)) continue;
+    const RowPlace at{lines.name(), lines.number()};
+    add_row(p, split_row(line, field_column, at), at);
+    id_lines.emplace_back(p.id.back(), lines.number());
+  }
+  check_unique_ids(std::move(id_lines), lines.name());
   return p;
 }
 

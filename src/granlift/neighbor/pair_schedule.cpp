@@ -4,30 +4,30 @@
 
 namespace granlift {
 
-PairSchedule make_schedule(const PairTopology &topo, std::size_t min_rows) {
+namespace {
+
+// Pairs reaching across more than half the rows close the periodic box along the slowest axis
+// of the cell order (the last slab meets the first): they do not shape the blocks and are
+// deferred, like any pair that falls outside its block's window.
+bool near(std::size_t rows, std::uint32_t r, std::uint32_t other) {
+  return (r > other ? r - other : other - r) <= rows / 2;
+}
+
+// The block boundaries: blocks.front() = 0, back() = rows.
+std::vector<std::uint32_t> make_blocks(const PairTopology &topo, std::size_t min_rows) {
   const std::vector<std::uint32_t> &offset = topo.offset, &i = topo.i, &j = topo.j;
   const std::size_t n = topo.rows();
-  PairSchedule out;
-  std::vector<std::uint32_t> &blocks = out.blocks, &segments = out.segments,
-                             &deferred = out.deferred, &deferred_blocks = out.deferred_blocks;
-  std::vector<std::uint8_t> &reads_deferred_j = out.reads_deferred_j;
-  // Pairs reaching across more than half the rows close the periodic box along the slowest
-  // axis of the cell order (the last slab meets the first): they do not shape the blocks and
-  // are deferred below, like any pair that falls outside its block's window.
-  const auto near = [&](std::uint32_t r, std::uint32_t other) {
-    return (r > other ? r - other : other - r) <= n / 2;
-  };
   // low[s]: the lowest row named by the near pairs of rows s and after. A block may start at s
   // only if low[s] >= s: no later pair reaches back across the boundary.
   std::vector<std::uint32_t> low(n + 1, std::uint32_t(n));
   for (std::size_t r = n; r-- > 0;) {
     std::uint32_t m = std::uint32_t(r);
     for (std::uint32_t q = offset[r]; q < offset[r + 1]; ++q)
-      if (near(std::uint32_t(r), j[q]))
+      if (near(n, std::uint32_t(r), j[q]))
         m = std::min(m, j[q]);
     low[r] = std::min(low[r + 1], m);
   }
-  blocks.assign(1, 0);
+  std::vector<std::uint32_t> blocks(1, 0);
   std::size_t start = 0, reach_prev = 0; // reach: one past the highest row a block names
   while (start < n) {
     // The block must reach past what the previous one writes (so that block k-1 writes only
@@ -38,40 +38,60 @@ PairSchedule make_schedule(const PairTopology &topo, std::size_t min_rows) {
     end = std::min(end, n);
     std::size_t reach = end;
     for (std::uint32_t q = offset[start]; q < offset[end]; ++q)
-      if (near(i[q], j[q]))
+      if (near(n, i[q], j[q]))
         reach = std::max<std::size_t>(reach, j[q] + 1);
     blocks.push_back(std::uint32_t(end));
     reach_prev = reach;
     start = end;
   }
-  // At most kMaxSegments segments (what the threads can share), of at least two blocks each.
-  const std::size_t nb = blocks.size() - 1;
+  return blocks;
+}
+
+// At most kMaxSegments segments (what the threads can share), of at least two blocks each.
+std::vector<std::uint32_t> make_segments(std::size_t nb) {
   const std::size_t ns = std::max<std::size_t>(1, std::min(kMaxSegments, nb / 2));
-  segments.assign(1, 0);
+  std::vector<std::uint32_t> segments(1, 0);
   for (std::size_t s = 1; s <= ns; ++s)
     segments.push_back(std::uint32_t(s * nb / ns));
-  for (std::size_t k = 0; k + 1 < blocks.size(); ++k) {
-    const std::uint32_t lo = blocks[k],
-                        hi = k + 2 < blocks.size() ? blocks[k + 2] : std::uint32_t(n);
+  return segments;
+}
+
+// The deferred pairs (j outside their block's window), the blocks holding their j, and which
+// blocks read those blocks' rows.
+void defer_pairs(const PairTopology &topo, PairSchedule &out) {
+  const std::vector<std::uint32_t> &offset = topo.offset, &i = topo.i, &j = topo.j,
+                                   &blocks = out.blocks;
+  const std::size_t n = topo.rows(), nb = out.block_count();
+  for (std::size_t k = 0; k < nb; ++k) {
+    const std::uint32_t lo = blocks[k], hi = k + 2 < blocks.size() ? blocks[k + 2] : std::uint32_t(n);
     for (std::uint32_t q = offset[blocks[k]]; q < offset[blocks[k + 1]]; ++q)
       if (j[q] < lo || j[q] >= hi)
-        deferred.push_back(q);
+        out.deferred.push_back(q);
   }
-  for (const std::uint32_t q : deferred)
-    deferred_blocks.push_back(
+  std::vector<std::uint32_t> &db = out.deferred_blocks;
+  for (const std::uint32_t q : out.deferred)
+    db.push_back(
         std::uint32_t(std::upper_bound(blocks.begin(), blocks.end(), j[q]) - blocks.begin() - 1));
-  std::sort(deferred_blocks.begin(), deferred_blocks.end());
-  deferred_blocks.erase(std::unique(deferred_blocks.begin(), deferred_blocks.end()),
-                        deferred_blocks.end());
+  std::sort(db.begin(), db.end());
+  db.erase(std::unique(db.begin(), db.end()), db.end());
   // A block reads the rows of deferred_blocks if one of its pairs has a member there.
   std::vector<std::uint8_t> deferred_row(n, 0);
-  for (const std::uint32_t b : deferred_blocks)
+  for (const std::uint32_t b : db)
     std::fill(deferred_row.begin() + blocks[b], deferred_row.begin() + blocks[b + 1], 1);
-  reads_deferred_j.assign(nb, 0);
+  out.reads_deferred_j.assign(nb, 0);
   for (std::size_t k = 0; k < nb; ++k)
-    for (std::uint32_t q = offset[blocks[k]]; q < offset[blocks[k + 1]] && !reads_deferred_j[k];
-         ++q)
-      reads_deferred_j[k] = deferred_row[i[q]] | deferred_row[j[q]];
+    for (std::uint32_t q = offset[blocks[k]];
+         q < offset[blocks[k + 1]] && !out.reads_deferred_j[k]; ++q)
+      out.reads_deferred_j[k] = deferred_row[i[q]] | deferred_row[j[q]];
+}
+
+} // namespace
+
+PairSchedule make_schedule(const PairTopology &topo, std::size_t min_rows) {
+  PairSchedule out;
+  out.blocks = make_blocks(topo, min_rows);
+  out.segments = make_segments(out.block_count());
+  defer_pairs(topo, out);
   return out;
 }
 

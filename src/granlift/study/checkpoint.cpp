@@ -66,17 +66,9 @@ std::string first_difference(const std::string &a, const std::string &b) {
   }
 }
 
-} // namespace
-
-void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
-                      const RunState &run, const Bed &bed, const AngularStress *angular,
-                      const FieldGrid *fields) {
-  Archive a;
-  a.put_text("config", results_toml(cfg));
-  std::ostringstream rng;
-  rng << bed.rng;
-  const PackingInfo &info = bed.info;
-  json j = {
+// The run's phase and the protocol's loop states (the force rows go to the archive).
+json run_json(const RunState &run) {
+  return {
       {"phase", int(run.phase)},
       {"prepare",
        {{"stage", int(run.prepare.stage)},
@@ -92,19 +84,85 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
       {"wall_before", run.wall_before},
       {"drive_wall_before", run.drive_wall_before},
       {"health", run.health},
-      {"bed",
-       {{"bottom", {info.bottom_begin, info.bottom_end}},
-        {"lid", {info.lid_begin, info.lid_end}},
-        {"next_id", info.next_id},
-        {"has_cylinder", info.has_cylinder},
-        {"rng", rng.str()},
-        {"series_every", bed.series_every},
-        {"particle_steps", bed.particle_steps},
-        {"settled", bed.settled},
-        {"exact_packing", bed.exact_packing}}},
-      {"angular_samples", angular ? angular->samples() : 0},
-      {"fields_samples", fields ? fields->samples() : 0},
   };
+}
+
+void read_run(const json &j, RunState &r) {
+  r.phase = enum_from_json(j.at("phase"), RunPhase::results, "phase");
+  r.prepare.stage = enum_from_json(j.at("prepare").at("stage"), PrepareStage::done, "stage");
+  r.prepare.pour = j.at("prepare").at("pour").get<PourState>();
+  r.prepare.settle = j.at("prepare").at("settle").get<SettleState>();
+  r.settle_no_gravity = j.at("settle_no_gravity").get<SettleState>();
+  r.settled = j.at("settled");
+  r.measure = j.at("measure").get<BedMeasure>();
+  r.n_drive = j.at("n_drive"), r.step0 = j.at("step0"), r.k = j.at("k");
+  r.particle_steps_drive0 = j.at("particle_steps_drive0");
+  r.wall_before = j.at("wall_before"), r.drive_wall_before = j.at("drive_wall_before");
+  // Checkpoints written before the health record: its findings start afresh.
+  if (j.contains("health")) r.health = j.at("health").get<HealthRecord>();
+}
+
+// The bed besides its engine state: which ids are which, the RNG, the series so far.
+json bed_json(const Bed &bed) {
+  std::ostringstream rng;
+  rng << bed.rng;
+  const PackingInfo &info = bed.info;
+  return {{"bottom", {info.bottom_begin, info.bottom_end}},
+          {"lid", {info.lid_begin, info.lid_end}},
+          {"next_id", info.next_id},
+          {"has_cylinder", info.has_cylinder},
+          {"rng", rng.str()},
+          {"series_every", bed.series_every},
+          {"particle_steps", bed.particle_steps},
+          {"settled", bed.settled},
+          {"exact_packing", bed.exact_packing}};
+}
+
+Bed read_bed(const json &b, const Archive &a, const StudyConfig &cfg, const StudyGeometry &geo) {
+  PackingInfo info;
+  info.bottom_begin = b.at("bottom").at(0), info.bottom_end = b.at("bottom").at(1);
+  info.lid_begin = b.at("lid").at(0), info.lid_end = b.at("lid").at(1);
+  info.next_id = b.at("next_id"), info.has_cylinder = b.at("has_cylinder");
+  Bed bed(Simulation(study_setup(cfg, geo), get_state(a, "sim.")), info, 0);
+  std::istringstream rng(b.at("rng").get<std::string>());
+  rng >> bed.rng;
+  if (rng.fail())
+    throw std::runtime_error("the random-number state is malformed");
+  bed.series_every = b.at("series_every");
+  bed.particle_steps = b.at("particle_steps");
+  bed.settled = b.at("settled");
+  bed.exact_packing = b.at("exact_packing");
+  bed.series = a.text("series");
+  return bed;
+}
+
+// The angular-stress and field sums, when the run has them.
+void read_measurements(const json &j, const Archive &a, Checkpoint &c) {
+  if (j.contains("angular")) {
+    AngularStress::Sums s;
+    s.samples = j.at("angular_samples");
+    s.length = j.at("angular").at("length"), s.diameter = j.at("angular").at("diameter");
+    s.fx = a.doubles("angular.fx"), s.fy = a.doubles("angular.fy");
+    s.fz = a.doubles("angular.fz");
+    c.angular = std::move(s);
+  }
+  if (a.has("fields.sums")) {
+    c.field_sums = a.doubles("fields.sums");
+    c.field_samples = j.at("fields_samples");
+  }
+}
+
+} // namespace
+
+void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
+                      const RunState &run, const Bed &bed, const AngularStress *angular,
+                      const FieldGrid *fields) {
+  Archive a;
+  a.put_text("config", results_toml(cfg));
+  json j = run_json(run);
+  j["bed"] = bed_json(bed);
+  j["angular_samples"] = angular ? angular->samples() : 0;
+  j["fields_samples"] = fields ? fields->samples() : 0;
   if (angular) {
     const AngularStress::Sums s = angular->sums();
     j["angular"] = {{"length", s.length}, {"diameter", s.diameter}};
@@ -130,56 +188,17 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
   } catch (const std::exception &e) {
     throw bad(e.what());
   }
+  const std::string stored = a.text("config"), now = results_toml(cfg);
+  if (stored != now)
+    throw bad("it was written for another config (" + first_difference(stored, now) +
+              "); resume with the config of the run, or start a new run in another folder");
   Checkpoint c;
   try {
-    const std::string stored = a.text("config"), now = results_toml(cfg);
-    if (stored != now)
-      throw bad("it was written for another config (" + first_difference(stored, now) +
-                "); resume with the config of the run, or start a new run in another folder");
     const json j = json::parse(a.text("run"));
-    RunState &r = c.run;
-    r.phase = enum_from_json(j.at("phase"), RunPhase::results, "phase");
-    r.prepare.stage = enum_from_json(j.at("prepare").at("stage"), PrepareStage::done, "stage");
-    r.prepare.pour = j.at("prepare").at("pour").get<PourState>();
-    r.prepare.settle = j.at("prepare").at("settle").get<SettleState>();
-    r.settle_no_gravity = j.at("settle_no_gravity").get<SettleState>();
-    r.settled = j.at("settled");
-    r.measure = j.at("measure").get<BedMeasure>();
-    r.n_drive = j.at("n_drive"), r.step0 = j.at("step0"), r.k = j.at("k");
-    r.particle_steps_drive0 = j.at("particle_steps_drive0");
-    r.wall_before = j.at("wall_before"), r.drive_wall_before = j.at("drive_wall_before");
-    // Checkpoints written before the health record: its findings start afresh.
-    if (j.contains("health")) r.health = j.at("health").get<HealthRecord>();
-    get_fields(a, "rows.", r.rows, "force row");
-
-    const json &b = j.at("bed");
-    PackingInfo info;
-    info.bottom_begin = b.at("bottom").at(0), info.bottom_end = b.at("bottom").at(1);
-    info.lid_begin = b.at("lid").at(0), info.lid_end = b.at("lid").at(1);
-    info.next_id = b.at("next_id"), info.has_cylinder = b.at("has_cylinder");
-    Simulation sim(study_setup(cfg, geo), get_state(a, "sim."));
-    c.bed.emplace(std::move(sim), info, 0);
-    std::istringstream rng(b.at("rng").get<std::string>());
-    rng >> c.bed->rng;
-    if (rng.fail())
-      throw bad("the random-number state is malformed");
-    c.bed->series_every = b.at("series_every");
-    c.bed->particle_steps = b.at("particle_steps");
-    c.bed->settled = b.at("settled");
-    c.bed->exact_packing = b.at("exact_packing");
-    c.bed->series = a.text("series");
-    if (j.contains("angular")) {
-      AngularStress::Sums s;
-      s.samples = j.at("angular_samples");
-      s.length = j.at("angular").at("length"), s.diameter = j.at("angular").at("diameter");
-      s.fx = a.doubles("angular.fx"), s.fy = a.doubles("angular.fy");
-      s.fz = a.doubles("angular.fz");
-      c.angular = std::move(s);
-    }
-    if (a.has("fields.sums")) {
-      c.field_sums = a.doubles("fields.sums");
-      c.field_samples = j.at("fields_samples");
-    }
+    read_run(j, c.run);
+    get_fields(a, "rows.", c.run.rows, "force row");
+    c.bed.emplace(read_bed(j.at("bed"), a, cfg, geo));
+    read_measurements(j, a, c);
   } catch (const InputError &) {
     throw;
   } catch (const std::exception &e) {
