@@ -199,67 +199,77 @@ template <class F> void Simulation::with_coefficients(F &&f) {
   }
 }
 
+template <class Coef>
+void Simulation::start_block(const Coef &coef, double history_dt, bool drift, bool measure,
+                             std::size_t i0, std::size_t i1, std::size_t block, double spent[2]) {
+  const bool timed = omp_get_thread_num() == 0;
+  const double t0 = timed ? omp_get_wtime() : 0.0;
+  // The last step's closing half-kick with this one's opening half, or, if someone looked at
+  // the state in between (finish_kick: the closing kick is done), the opening half alone.
+  const double *rx = measure ? ref_x_.data() : nullptr;
+  if (drift)
+    block_drift_[block] =
+        kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
+                                             ref_y_.data(), ref_z_.data(), scratch_.load.data(),
+                                             i0, i1)
+                      : kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
+                                        ref_y_.data(), ref_z_.data(), i0, i1);
+  const double t1 = timed ? omp_get_wtime() : 0.0;
+  body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
+            history_dt, scratch_.load.data(), i0, i1, block_forces_[block]);
+  if (timed) {
+    spent[0] += t1 - t0;
+    spent[1] += omp_get_wtime() - t1;
+  }
+}
+
+// The largest acceleration of the new forces, for the next step's skin test.
+void Simulation::finish_block(std::size_t i0, std::size_t i1, std::size_t block) {
+  double a2 = 0.0;
+  for (std::size_t i = i0; i < i1; ++i) {
+    const GrainLoad &l = scratch_.load[i];
+    const double f2 = l.f[0] * l.f[0] + l.f[1] * l.f[1] + l.f[2] * l.f[2];
+    a2 = std::max(a2, f2 * p_.inv_mass[i] * p_.inv_mass[i]);
+  }
+  block_accel2_[block] = a2;
+}
+
 void Simulation::compute_forces(bool advance_history, bool drift, bool measure) {
   // Between steps (a new particle set, edited velocities) the forces are refreshed for the new
   // state without advancing the springs a second time for the same step: history dt = 0.
   const double history_dt = advance_history ? setup_.dt : 0.0;
   // Walls may have been given new velocities between steps.
   for (std::size_t k = 0; k < bodies_.walls.size(); ++k) bodies_.walls[k] = setup_.walls[k];
+  // The bodies and gravity start each block's loads inside the pair pass (while its rows are in
+  // cache); their totals are summed per block of the list, then in block order.
+  const std::size_t nb = list_.schedule.block_count();
+  block_forces_.assign(nb, BodyForces{});
+  block_drift_.assign(nb, DriftStats{});
+  block_accel2_.assign(nb, 0.0);
+  for (BodyHistory &bh : body_hist_)
+    bh.known_zero.resize(p_.size(), 0);
+  double spent[2] = {0, 0}; // thread 0's time in the drift and the bodies (the profile's split)
   with_coefficients([&](const auto &coef) {
-    // The bodies and gravity start each block's loads inside the pair pass (while its rows are
-    // in cache); their totals are summed per block of the list, then in block order.
-    const std::size_t nb = list_.schedule.block_count();
-    block_forces_.assign(nb, BodyForces{});
-    block_drift_.assign(nb, DriftStats{});
-    block_accel2_.assign(nb, 0.0);
-    for (BodyHistory &bh : body_hist_)
-      bh.known_zero.resize(p_.size(), 0);
-    double bodies_s = 0, drift_s = 0;  // thread 0's time in them (the profile's split)
     BlockHooks hooks;
     hooks.start = [&](std::size_t i0, std::size_t i1, std::size_t block) {
-      const bool timed = omp_get_thread_num() == 0;
-      const double t0 = timed ? omp_get_wtime() : 0.0;
-      // The last step's closing half-kick with this one's opening half, or, if someone looked
-      // at the state in between (finish_kick: the closing kick is done), the opening half alone.
-      const double *rx = measure ? ref_x_.data() : nullptr;
-      if (drift)
-        block_drift_[block] =
-            kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
-                                                 ref_y_.data(), ref_z_.data(),
-                                                 scratch_.load.data(), i0, i1)
-                          : kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
-                                            ref_y_.data(), ref_z_.data(), i0, i1);
-      const double t1 = timed ? omp_get_wtime() : 0.0;
-      body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
-                history_dt, scratch_.load.data(), i0, i1, block_forces_[block]);
-      if (timed) {
-        drift_s += t1 - t0;
-        bodies_s += omp_get_wtime() - t1;
-      }
+      start_block(coef, history_dt, drift, measure, i0, i1, block, spent);
     };
-    // The largest acceleration of the new forces, for the next step's skin test.
     hooks.finish = [&](std::size_t i0, std::size_t i1, std::size_t block) {
-      double a2 = 0.0;
-      for (std::size_t i = i0; i < i1; ++i) {
-        const GrainLoad &l = scratch_.load[i];
-        const double f2 = l.f[0] * l.f[0] + l.f[1] * l.f[1] + l.f[2] * l.f[2];
-        a2 = std::max(a2, f2 * p_.inv_mass[i] * p_.inv_mass[i]);
-      }
-      block_accel2_[block] = a2;
+      finish_block(i0, i1, block);
     };
     const double t0 = omp_get_wtime();
     pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_, hooks);
-    body_forces_ = sum_body_forces(block_forces_);
-    last_accel2_ = 0.0;
-    for (double a2 : block_accel2_) last_accel2_ = std::max(last_accel2_, a2);
-    times_.bodies += bodies_s;
-    times_.integrate += drift_s;
-    times_.pair_forces += omp_get_wtime() - t0 - bodies_s - drift_s;
-    // Inside a step the closing kick copies the loads into the particles.
-    if (!advance_history) publish_loads(p_, scratch_.load);
-    // compute_forces(true) runs inside step(), before the step count moves on.
-    pair_forces_step_ = scratch_.keep_pair_forces ? step_ + (advance_history ? 1 : 0) : -1;
+    times_.pair_forces += omp_get_wtime() - t0 - spent[0] - spent[1];
   });
+  body_forces_ = sum_body_forces(block_forces_);
+  last_accel2_ = 0.0;
+  for (double a2 : block_accel2_) last_accel2_ = std::max(last_accel2_, a2);
+  times_.bodies += spent[1];
+  times_.integrate += spent[0];
+  // Inside a step the closing kick copies the loads into the particles.
+  if (!advance_history) publish_loads(p_, scratch_.load);
+  // compute_forces(true) runs inside step(), before the step count moves on.
+  pair_forces_step_ = scratch_.keep_pair_forces ? step_ + (advance_history ? 1 : 0) : -1;
 }
 
 void Simulation::step() {

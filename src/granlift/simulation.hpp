@@ -237,6 +237,13 @@ private:
   // `measure` also measures their displacements since the list's build (block_drift_).
   void compute_forces(bool advance_history, bool drift = false, bool measure = true);
   template <class F> void with_coefficients(F &&f);
+  // The pair pass's per-block work (compute_forces): before a block's pairs, its grains' drift
+  // (with `drift`) and body forces and gravity (thread 0 adds its time in each to `spent`:
+  // [drift, bodies]); once its pairs are in, its largest acceleration.
+  template <class Coef>
+  void start_block(const Coef &coef, double history_dt, bool drift, bool measure, std::size_t i0,
+                   std::size_t i1, std::size_t block, double spent[2]);
+  void finish_block(std::size_t i0, std::size_t i1, std::size_t block);
 
   SimulationSetup setup_;
   // The closing half-kick of the last step, if not done yet (see particles()).

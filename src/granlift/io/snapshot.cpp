@@ -67,15 +67,9 @@ std::string xdmf_index(const std::vector<Entry> &entries) {
   return doc.text();
 }
 
-} // namespace
-
-void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::int64_t step,
-                             double time) {
-  const fs::path dir = run_dir / "snapshots";
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec)
-    throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
+// One snapshot file: the grains in id order, vectors as rows of 3.
+void write_snapshot_file(const fs::path &file, const Particles &p, std::int64_t step,
+                         double time) {
   const std::size_t n = p.size();
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t(0));
@@ -97,7 +91,7 @@ void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::i
     const std::size_t i = order[k];
     id[k] = p.id[i], diameter[k] = 2.0 * p.radius[i], group[k] = p.group[i];
   }
-  h5::write_atomic(dir / snapshot_name(step), [&](const h5::File &f) {
+  h5::write_atomic(file, [&](const h5::File &f) {
     const hsize_t rows = n;
     h5::write<std::int64_t>(f, "id", id);
     h5::write<double>(f, "position", triple(p.x, p.y, p.z), {rows, 3});
@@ -110,9 +104,14 @@ void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::i
     const double t[1] = {time};
     h5::write_attribute(f, "time_s", std::span<const double>(t, 1));
   });
+}
 
-  // The index: every snapshot file up to this step, with its time and size from the file.
+// Every snapshot file of `dir` up to `step`, with its time and size from the file (the one at
+// `step` just written: `time`, n grains).
+std::vector<Entry> snapshot_entries(const fs::path &dir, std::int64_t step, double time,
+                                    std::size_t n) {
   std::vector<Entry> entries;
+  std::error_code ec;
   for (const auto &e : fs::directory_iterator(dir, ec)) {
     const std::int64_t s = step_of(e.path().filename().string());
     if (s < 0 || s > step)
@@ -131,7 +130,21 @@ void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::i
   }
   std::sort(entries.begin(), entries.end(),
             [](const Entry &a, const Entry &b) { return a.step < b.step; });
-  write_file_atomic(run_dir / "snapshots.xdmf", xdmf_index(entries));
+  return entries;
+}
+
+} // namespace
+
+void write_particle_snapshot(const fs::path &run_dir, const Particles &p, std::int64_t step,
+                             double time) {
+  const fs::path dir = run_dir / "snapshots";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw std::runtime_error(fmt::format("cannot create {}: {}", dir.string(), ec.message()));
+  write_snapshot_file(dir / snapshot_name(step), p, step, time);
+  write_file_atomic(run_dir / "snapshots.xdmf",
+                    xdmf_index(snapshot_entries(dir, step, time, p.size())));
 }
 
 } // namespace granlift

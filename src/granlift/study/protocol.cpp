@@ -491,67 +491,79 @@ BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeomet
   return m;
 }
 
+namespace {
+
+// Stage bottom: the bed's first grains, the saved packing or the rough bottom; the next stage.
+PrepareStage first_grains(std::optional<Bed> &bed, const StudyConfig &cfg,
+                          const StudyGeometry &geo, StudyLog &log,
+                          const std::function<void(Bed &)> &on_new_bed) {
+  const bool from_packing = !cfg.study.packing_file.empty();
+  if (from_packing) {
+    bed.emplace(load_packing(cfg, geo, log));
+  } else {
+    bed.emplace(make_bottom(cfg, geo));
+    log.print("bottom: {} fixed spheres (square lattice, z jitter {:g} d)",
+              bed->sim.particles().size(), cfg.study.bottom_jitter_d);
+  }
+  if (on_new_bed)
+    on_new_bed(*bed);
+  return from_packing ? PrepareStage::lid : PrepareStage::pour_to_axis;
+}
+
+// Stage settle: the bed comes to rest, unless it is an exact saved state already.
+void settle_bed(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log,
+                SettleState &st) {
+  if (bed.exact_packing) {
+    log.print("settle: not needed (the packing is the settled state itself)");
+    bed.settled = true;
+    return;
+  }
+  const bool from_packing = !cfg.study.packing_file.empty();
+  const char *label = from_packing ? "settle (loaded packing)" : "settle";
+  bed.settled = settle(bed, cfg, cfg.study.settle_energy, log, label, st).settled;
+  if (!from_packing) {
+    const BedMeasure m = measure_bed(bed, cfg, geo);
+    log.print("packing: surface {:.2f} d, h = {:.3f} D (target {:.3f}), phi_bulk = {:.4f}",
+              m.surface / geo.d, m.h / geo.D, cfg.study.depth_over_D, m.phi_bulk);
+  }
+}
+
+} // namespace
+
 void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeometry &geo,
                  StudyLog &log, PrepareState &st, const std::function<void(Bed &)> &on_new_bed) {
-  const bool from_packing = !cfg.study.packing_file.empty();
-  const auto next = [&](PrepareStage stage) {
-    st.stage = stage;
-    st.pour = PourState{};
-    st.settle = SettleState{};
-  };
   while (st.stage != PrepareStage::done) {
+    PrepareStage next = PrepareStage::done;
     switch (st.stage) {
     case PrepareStage::bottom:
-      if (from_packing) {
-        bed.emplace(load_packing(cfg, geo, log));
-      } else {
-        bed.emplace(make_bottom(cfg, geo));
-        log.print("bottom: {} fixed spheres (square lattice, z jitter {:g} d)",
-                  bed->sim.particles().size(), cfg.study.bottom_jitter_d);
-      }
-      if (on_new_bed)
-        on_new_bed(*bed);
-      next(from_packing ? PrepareStage::lid : PrepareStage::pour_to_axis);
+      next = first_grains(bed, cfg, geo, log, on_new_bed);
       break;
     case PrepareStage::pour_to_axis:
       pour_to(*bed, cfg, geo, geo.cz, log, "pour to the axis", st.pour);
-      next(PrepareStage::insert_cylinder);
+      next = PrepareStage::insert_cylinder;
       break;
     case PrepareStage::insert_cylinder:
       insert_cylinder(*bed, geo, log);
-      next(PrepareStage::pour_to_h);
+      next = PrepareStage::pour_to_h;
       break;
     case PrepareStage::pour_to_h:
       pour_to(*bed, cfg, geo, geo.target_surface, log, "pour to h", st.pour);
-      next(PrepareStage::lid);
+      next = PrepareStage::lid;
       break;
     case PrepareStage::lid:
       if (has_lid(cfg.study.mode) && !bed->info.has_lid()) {
         place_lid(*bed, cfg, geo, log);
         bed->exact_packing = false;
       }
-      next(PrepareStage::settle);
+      next = PrepareStage::settle;
       break;
-    case PrepareStage::settle: {
-      if (bed->exact_packing) {
-        log.print("settle: not needed (the packing is the settled state itself)");
-        bed->settled = true;
-        next(PrepareStage::done);
-        break;
-      }
-      const char *label = from_packing ? "settle (loaded packing)" : "settle";
-      bed->settled = settle(*bed, cfg, cfg.study.settle_energy, log, label, st.settle).settled;
-      if (!from_packing) {
-        const BedMeasure m = measure_bed(*bed, cfg, geo);
-        log.print("packing: surface {:.2f} d, h = {:.3f} D (target {:.3f}), phi_bulk = {:.4f}",
-                  m.surface / geo.d, m.h / geo.D, cfg.study.depth_over_D, m.phi_bulk);
-      }
-      next(PrepareStage::done);
+    case PrepareStage::settle:
+      settle_bed(*bed, cfg, geo, log, st.settle);
       break;
-    }
     case PrepareStage::done:
       break;
     }
+    st = PrepareState{next, PourState{}, SettleState{}};
   }
 }
 
