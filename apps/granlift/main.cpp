@@ -401,8 +401,10 @@ int main(int argc, char **argv) {
     if (*report)
       return cmd_report(report_dir);
     if (*keys) {
-      fmt::print("{}", keys_of == "summary" ? study::summary_keys_markdown()
-                                            : keys_markdown(config_keys(keys_of)));
+      fmt::print("{}", keys_of == "summary"    ? study::summary_keys_markdown()
+                       : keys_of == "campaign" ? keys_markdown(campaign_config_keys())
+                       : keys_of == "run"      ? keys_markdown(run_config_keys())
+                                               : keys_markdown(study_config_keys()));
       return 0;
     }
     return 0;

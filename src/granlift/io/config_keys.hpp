@@ -2,7 +2,6 @@
 // The keys of the configs as their tables state them (io/config_table.hpp), for `granlift keys`
 // and the README's key tables (tests/repository/readme_keys.py checks that they agree).
 #include <string>
-#include <string_view>
 #include <vector>
 
 namespace granlift {
@@ -18,8 +17,6 @@ struct ConfigKey {
 std::vector<ConfigKey> run_config_keys();   // `granlift run CONFIG.toml` (io/config.hpp)
 std::vector<ConfigKey> study_config_keys(); // a lift study (io/study_config.hpp)
 std::vector<ConfigKey> campaign_config_keys(); // the [campaign] section (io/campaign_config.hpp)
-// The keys of `which` ("run", "study" or "campaign").
-std::vector<ConfigKey> config_keys(std::string_view which);
 
 // A Markdown table, one row per key: | key | meaning | unit | default |.
 std::string keys_markdown(const std::vector<ConfigKey> &keys);

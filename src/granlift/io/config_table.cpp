@@ -90,16 +90,6 @@ const std::vector<Field<ChecksSection>> &checks_fields() {
 
 namespace granlift {
 
-std::vector<ConfigKey> config_keys(std::string_view which) {
-  if (which == "run")
-    return run_config_keys();
-  if (which == "study")
-    return study_config_keys();
-  if (which == "campaign")
-    return campaign_config_keys();
-  throw InputError(fmt::format("no config is called '{}' (run, study or campaign)", which));
-}
-
 std::string keys_markdown(const std::vector<ConfigKey> &keys) {
   std::string out = "| key | meaning | unit | default |\n|---|---|---|---|\n";
   for (const ConfigKey &k : keys)
