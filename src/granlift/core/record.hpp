@@ -7,6 +7,9 @@
 // reading older checkpoints.
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
+#include <span>
+#include <stdexcept>
 #include <tuple>
 #include <type_traits>
 #include <vector>
@@ -35,10 +38,10 @@ template <class R, class F> void for_each_field(R &r, F &&f) {
              Fields<std::remove_const_t<R>>::all);
 }
 
-// f(info, array of a, array of b) for each field, a and b records of one type.
-template <class R, class F> void for_each_field_pair(R &a, const R &b, F &&f) {
+// f(info, array of a, array of b) for each field, a and b records of one type (a may be const).
+template <class R, class F> void for_each_field_pair(R &a, const std::remove_const_t<R> &b, F &&f) {
   std::apply([&](const auto &...field) { (f(field.info, a.*(field.member), b.*(field.member)), ...); },
-             Fields<R>::all);
+             Fields<std::remove_const_t<R>>::all);
 }
 
 // v resized to n for overwriting (its contents are not kept). Grown with 1/8 headroom, so that
@@ -91,6 +94,45 @@ template <class R> void permute_fields(R &r, const std::vector<std::uint32_t> &o
   };
 #pragma omp parallel for schedule(static)
   for (std::size_t which = 0; which < count; ++which) permute_one(which, r);
+}
+
+// Bytes of one row of R: the sum of its fields' element sizes.
+template <class R> constexpr std::size_t row_bytes() {
+  return std::apply([](const auto &...field) {
+    return (std::size_t(0) + ... + sizeof(typename std::remove_cvref_t<decltype(field)>::value_type));
+  }, Fields<R>::all);
+}
+
+// Rows `rows` of r appended to `out` as bytes, field by field (each field's values of all the
+// rows, in table order): a whole grain, spring or contact, to send to another rank.
+template <class R>
+void pack_rows(const R &r, std::span<const std::uint32_t> rows, std::vector<std::byte> &out) {
+  std::size_t at = out.size();
+  out.resize(at + rows.size() * row_bytes<R>());
+  for_each_field(r, [&](const FieldInfo &, const auto &v) {
+    using T = typename std::remove_cvref_t<decltype(v)>::value_type;
+    for (const std::uint32_t k : rows) {
+      std::memcpy(out.data() + at, &v[k], sizeof(T));
+      at += sizeof(T);
+    }
+  });
+}
+
+// The rows packed by pack_rows, appended to r in their order; returns how many. Throws
+// std::invalid_argument when the bytes are not a whole number of rows.
+template <class R> std::size_t unpack_rows(R &r, std::span<const std::byte> in) {
+  if (in.size() % row_bytes<R>() != 0)
+    throw std::invalid_argument("unpack_rows: not a whole number of rows");
+  const std::size_t n = in.size() / row_bytes<R>();
+  std::size_t at = 0;
+  for_each_field(r, [&](const FieldInfo &, auto &v) {
+    using T = typename std::remove_cvref_t<decltype(v)>::value_type;
+    const std::size_t base = v.size();
+    v.resize(base + n);
+    std::memcpy(v.data() + base, in.data() + at, n * sizeof(T));
+    at += n * sizeof(T);
+  });
+  return n;
 }
 
 // The name of the first field whose length is not n, or nullptr when all are n.
