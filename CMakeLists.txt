@@ -11,6 +11,7 @@ endif()
 option(GRANLIFT_NATIVE "Compile with -march=native (binaries not portable)" OFF)
 option(GRANLIFT_BUILD_TESTS "Build the test suite" ON)
 option(GRANLIFT_BUILD_BENCHMARKS "Build the Google Benchmark micro-benchmarks" ON)
+option(GRANLIFT_MPI "Build the MPI layer (src/granlift/parallel) and its tests where OpenMPI is installed" ON)
 
 find_package(OpenMP REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
@@ -29,6 +30,8 @@ if(NOT TARGET xtl)
 endif()
 
 file(GLOB_RECURSE GRANLIFT_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/granlift/*.cpp)
+# The MPI layer is a library of its own (below): the engine and `granlift` build without MPI.
+list(FILTER GRANLIFT_SOURCES EXCLUDE REGEX "/src/granlift/parallel/")
 # The pair pass also gets an AVX-512 build, chosen at run time (the binary stays portable).
 include(CheckCXXCompilerFlag)
 check_cxx_compiler_flag("-march=x86-64-v4 -mprefer-vector-width=512" GRANLIFT_HAS_AVX512_FLAGS)
@@ -56,6 +59,20 @@ target_compile_options(granlift_engine PRIVATE -Wall -Wextra)
 target_compile_options(granlift_engine PUBLIC -ffp-contract=off -fno-math-errno)
 if(GRANLIFT_NATIVE)
   target_compile_options(granlift_engine PUBLIC -march=native)
+endif()
+
+# The ranks of an MPI run (docs/mpi.md): built where Debian's libopenmpi-dev is installed.
+if(GRANLIFT_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+endif()
+if(MPI_CXX_FOUND)
+  file(GLOB GRANLIFT_PARALLEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/granlift/parallel/*.cpp)
+  add_library(granlift_parallel STATIC ${GRANLIFT_PARALLEL_SOURCES})
+  target_link_libraries(granlift_parallel PUBLIC granlift_engine MPI::MPI_CXX)
+  target_compile_options(granlift_parallel PRIVATE -Wall -Wextra)
+  message(STATUS "granlift: MPI layer with ${MPI_CXX_LIBRARY_VERSION_STRING}")
+else()
+  message(STATUS "granlift: no MPI (install libopenmpi-dev for the MPI layer and its tests)")
 endif()
 
 add_executable(granlift apps/granlift/main.cpp)

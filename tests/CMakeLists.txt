@@ -25,6 +25,20 @@ foreach(tier unit physics invariance)
   endif()
 endforeach()
 
+# The MPI layer on 2 and 3 ranks (oversubscribed on a 2-core machine; root allowed, as in CI).
+if(TARGET granlift_parallel)
+  file(GLOB mpi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
+  add_executable(mpi_tests ${mpi_sources})
+  target_link_libraries(mpi_tests PRIVATE granlift_parallel GTest::gtest)
+  foreach(np 2 3)
+    add_test(NAME mpi_np${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
+                     --allow-run-as-root $<TARGET_FILE:mpi_tests>)
+    set_tests_properties(mpi_np${np} PROPERTIES LABELS invariance TIMEOUT 300
+                         ENVIRONMENT "OMP_NUM_THREADS=1")
+  endforeach()
+endif()
+
 # The plotting script (Debian's python3 with numpy, matplotlib, h5py).
 add_test(NAME analysis_plot_run
          COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis

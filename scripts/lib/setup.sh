@@ -29,8 +29,11 @@ GRANLIFT_APT_PACKAGES=(
 # and its libFuzzer runtime (a Recommends of clang-14, hence listed), ParaView's Python module and
 # a virtual X server for the check that ParaView opens and renders a study's output.
 # The SLURM test (tests/slurm) needs slurm-wlm and munge for its throwaway one-node cluster; the
-# report test opens the report page in headless chromium.
-GRANLIFT_TEST_APT_PACKAGES=(clang libclang-rt-14-dev python3-paraview xvfb slurm-wlm munge chromium)
+# report test opens the report page in headless chromium. The MPI layer (src/granlift/parallel)
+# and its tests under mpirun need OpenMPI (libopenmpi-dev, openmpi-bin); the engine and
+# `granlift` build without it.
+GRANLIFT_TEST_APT_PACKAGES=(clang libclang-rt-14-dev python3-paraview xvfb slurm-wlm munge chromium
+                            libopenmpi-dev openmpi-bin)
 if [[ "${GRANLIFT_TEST_PACKAGES:-0}" == 1 ]]; then
   GRANLIFT_APT_PACKAGES+=("${GRANLIFT_TEST_APT_PACKAGES[@]}")
 fi
