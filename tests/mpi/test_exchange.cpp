@@ -212,7 +212,8 @@ TEST(Ghosts, AreExactlyTheOtherRanksGrainsWithinRangeOfTheSlab) {
   std::vector<HistoryEntry> springs;
   migrate(comm, slabs, mine, none, springs);
   const double range = 1.5 * kLx / kColumns;
-  const Particles g = ghosts(comm, slabs, mine, range);
+  GhostPlan plan;
+  const Particles g = ghosts(comm, slabs, mine, range, plan);
   // Expected: every grain of another rank within range of this slab, as it is there.
   std::map<std::int64_t, Bytes> expected;
   for (std::uint32_t k = 0; k < all.size(); ++k)
@@ -222,6 +223,47 @@ TEST(Ghosts, AreExactlyTheOtherRanksGrainsWithinRangeOfTheSlab) {
   EXPECT_EQ(g.size(), expected.size()); // each once, even where one rank is both neighbours
   if (comm.size() > 1)
     EXPECT_GT(g.size(), 0u);
+}
+
+TEST(Ghosts, FollowTheirOwnersMotionBetweenRebuilds) {
+  const Comm comm;
+  const Slabs slabs = slabs_for(comm);
+  Particles mine = dealt(comm, all_grains(800));
+  std::vector<BodyHistory> none;
+  std::vector<HistoryEntry> springs;
+  migrate(comm, slabs, mine, none, springs);
+  GhostPlan plan;
+  Particles g = ghosts(comm, slabs, mine, 1.5 * kLx / kColumns, plan);
+  const Particles made = g;
+  // The owners move, spin and change speed (as steps do); forces change too, which ghosts
+  // do not need.
+  for (std::size_t i = 0; i < mine.size(); ++i) {
+    mine.x[i] += 1e-5 * double(i % 7), mine.z[i] -= 2e-6, mine.vy[i] *= -1.5;
+    mine.wz[i] += 3.0, mine.fx[i] = 42.0;
+  }
+  update_ghosts(comm, plan, mine, g);
+  // Expected: each ghost as its owner now is, in motion; as it was made otherwise.
+  Bytes b;
+  std::vector<std::uint32_t> rows(mine.size());
+  for (std::uint32_t i = 0; i < rows.size(); ++i)
+    rows[i] = i;
+  pack_rows(mine, rows, b);
+  Particles everyone;
+  for (const Bytes &part : comm.all_gather(b))
+    unpack_rows(everyone, part);
+  std::map<std::int64_t, std::uint32_t> row_of_id;
+  for (std::uint32_t k = 0; k < everyone.size(); ++k)
+    row_of_id[everyone.id[k]] = k;
+  ASSERT_EQ(g.size(), made.size());
+  for (std::size_t k = 0; k < g.size(); ++k) {
+    const std::uint32_t o = row_of_id.at(g.id[k]);
+    for (auto member : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx,
+                        &Particles::vy, &Particles::vz, &Particles::wx, &Particles::wy,
+                        &Particles::wz})
+      ASSERT_EQ((g.*member)[k], (everyone.*member)[o]) << "ghost " << g.id[k];
+    EXPECT_EQ(g.fx[k], made.fx[k]);
+    EXPECT_EQ(g.radius[k], made.radius[k]);
+  }
 }
 
 TEST(Sums, AreAddedInRankOrderWithTheSameBitsEverywhere) {

@@ -136,22 +136,63 @@ MigrationCount migrate(const Comm &comm, const Slabs &slabs, Particles &p,
   return count;
 }
 
-Particles ghosts(const Comm &comm, const Slabs &slabs, const Particles &owned, double range) {
+Particles ghosts(const Comm &comm, const Slabs &slabs, const Particles &owned, double range,
+                 GhostPlan &plan) {
   const int me = comm.rank(), ranks = comm.size();
-  std::vector<std::vector<std::uint32_t>> rows_to(ranks);
+  plan.send_rows.assign(ranks, {});
+  plan.received.assign(ranks, 0);
   for (std::uint32_t i = 0; i < owned.size(); ++i)
     for (int r = 0; r < ranks; ++r)
       if (r != me && slabs.distance(owned.x[i], r) < range)
-        rows_to[r].push_back(i);
+        plan.send_rows[r].push_back(i);
   std::vector<Bytes> out(ranks);
   for (int r = 0; r < ranks; ++r)
-    if (!rows_to[r].empty())
-      pack_rows(owned, rows_to[r], out[r]);
+    if (!plan.send_rows[r].empty())
+      pack_rows(owned, plan.send_rows[r], out[r]);
   const std::vector<Bytes> in = comm.exchange(out);
   Particles g;
   for (int r = 0; r < ranks; ++r)
-    unpack_rows(g, in[r]);
+    plan.received[r] = unpack_rows(g, in[r]);
   return g;
+}
+
+namespace {
+
+// The fields a ghost's motion changes between rebuilds.
+constexpr std::vector<double> Particles::*kMotion[] = {
+    &Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy,
+    &Particles::vz, &Particles::wx, &Particles::wy, &Particles::wz};
+
+} // namespace
+
+void update_ghosts(const Comm &comm, const GhostPlan &plan, const Particles &owned,
+                   Particles &ghosts) {
+  const int ranks = comm.size();
+  std::vector<Bytes> out(ranks);
+  for (int r = 0; r < ranks; ++r) {
+    const std::vector<std::uint32_t> &rows = plan.send_rows[r];
+    out[r].resize(rows.size() * std::size(kMotion) * sizeof(double));
+    std::byte *at = out[r].data();
+    for (const auto member : kMotion)
+      for (const std::uint32_t i : rows) {
+        std::memcpy(at, &(owned.*member)[i], sizeof(double));
+        at += sizeof(double);
+      }
+  }
+  const std::vector<Bytes> in = comm.exchange(out);
+  std::size_t first = 0;
+  for (int r = 0; r < ranks; ++r) {
+    const std::size_t n = plan.received[r];
+    if (in[r].size() != n * std::size(kMotion) * sizeof(double) || first + n > ghosts.size())
+      throw std::runtime_error("a ghost update does not match the ghosts of its plan");
+    const std::byte *at = in[r].data();
+    for (const auto member : kMotion) {
+      if (n > 0)
+        std::memcpy((ghosts.*member).data() + first, at, n * sizeof(double));
+      at += n * sizeof(double);
+    }
+    first += n;
+  }
 }
 
 } // namespace granlift::parallel

@@ -27,8 +27,21 @@ struct MigrationCount {
 MigrationCount migrate(const Comm &comm, const Slabs &slabs, Particles &p,
                        std::vector<BodyHistory> &bodies, std::vector<HistoryEntry> &springs);
 
+// Which owned rows go to which rank as ghosts, fixed from one rebuild to the next; and how many
+// ghosts this rank receives from each.
+struct GhostPlan {
+  std::vector<std::vector<std::uint32_t>> send_rows; // per rank
+  std::vector<std::size_t> received;                 // per rank
+};
+
 // Copies of the other ranks' grains within `range` of this rank's slab along x (the periodic
-// distance), by source rank, each in its order there. On one rank: none.
-Particles ghosts(const Comm &comm, const Slabs &slabs, const Particles &owned, double range);
+// distance), by source rank, each in its order there (every field), and the plan that keeps
+// them up to date. On one rank: none.
+Particles ghosts(const Comm &comm, const Slabs &slabs, const Particles &owned, double range,
+                 GhostPlan &plan);
+// The ghosts' motion (position, velocity, spin) from their owners, as of now: what each step
+// needs of its neighbours between rebuilds. `ghosts` as `ghosts()` made them.
+void update_ghosts(const Comm &comm, const GhostPlan &plan, const Particles &owned,
+                   Particles &ghosts);
 
 } // namespace granlift::parallel
