@@ -34,8 +34,10 @@ if(TARGET granlift_parallel)
     add_test(NAME mpi_np${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
                      --allow-run-as-root $<TARGET_FILE:mpi_tests>)
-    set_tests_properties(mpi_np${np} PROPERTIES LABELS invariance TIMEOUT 300
-                         ENVIRONMENT "OMP_NUM_THREADS=1")
+    # One mpirun at a time; shared memory without cross-memory attach (which containers often
+    # forbid).
+    set_tests_properties(mpi_np${np} PROPERTIES LABELS invariance TIMEOUT 300 RESOURCE_LOCK mpirun
+                         ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
   endforeach()
 endif()
 
