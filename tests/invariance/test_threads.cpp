@@ -1,6 +1,6 @@
 // Thread-count invariance (STYLE habit 5): per-contact forces, reduced per particle in a fixed
-// order, and body totals summed over fixed blocks in block order, give the same bits for 1, 2
-// and 3 threads. A few layers of the benchmark bed, dragged by the bottom wall into a cylinder.
+// order, and body totals summed over fixed blocks in block order, give the same bits for 1, 2,
+// 3, 8 and 16 threads. A few layers of the benchmark bed, dragged by the bottom wall into a cylinder.
 #include <omp.h>
 
 #include <array>
@@ -61,7 +61,7 @@ Record run_with(int threads, const Particles &grains) {
   return r;
 }
 
-TEST(ThreadCount, BedDraggedPastCylinderIsBitwiseIdenticalFor1To3Threads) {
+TEST(ThreadCount, BedDraggedPastCylinderIsBitwiseIdenticalFor1To16Threads) {
   const Particles grains = slab();
   ASSERT_GT(grains.size(), 1000u);
   ASSERT_LT(grains.size(), 2000u);
@@ -77,7 +77,8 @@ TEST(ThreadCount, BedDraggedPastCylinderIsBitwiseIdenticalFor1To3Threads) {
   ASSERT_GT(one.rebuilds, 3);
   ASSERT_GT(test::norm(one.cylinder.back()), 0.0);
 
-  for (int threads : {2, 3}) {
+  // 8 and 16: more threads than this machine's cores and than the list's segments.
+  for (int threads : {2, 3, 8, 16}) {
     SCOPED_TRACE(fmt::format("{} threads against 1", threads));
     const Record r = run_with(threads, grains);
     EXPECT_EQ(r.rebuilds, one.rebuilds);

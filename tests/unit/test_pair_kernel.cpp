@@ -382,7 +382,8 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
     };
     for (auto [threads, slow_first, slow_early] :
          {Case{1, false, false}, Case{2, false, false}, Case{3, false, false},
-          Case{2, true, false}, Case{2, false, true}}) {
+          Case{8, false, false}, Case{16, false, false}, Case{2, true, false},
+          Case{2, false, true}}) {
       omp_set_num_threads(threads);
       Particles p = c.p;
       PairList list = c.list;
