@@ -57,6 +57,9 @@ struct Cloud {
     }
     list.build(box, grid, cells, p.x.data(), p.y.data(), p.z.data(), p.radius.data(), p.size(),
                1.5e-4);
+    // As many segments as the blocks allow (a build gives one per thread): the passes below
+    // run them on any number of threads.
+    list.reschedule(128, kMaxSegments);
     std::uniform_real_distribution<double> spring(-2e-5, 2e-5);
     for (std::size_t q = 0; q < list.size(); ++q)
       list.contacts.hx[q] = spring(rng), list.contacts.hy[q] = spring(rng),
@@ -363,7 +366,7 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
       // Besides the pairs across the periodic boundary, one pair of the first block reaching
       // far ahead (to a row the pass reaches late): deferred too, its j must be started first.
       c.list.topo.j[c.list.topo.offset[5]] = std::uint32_t(c.p.size() * 3 / 4);
-      c.list.reschedule();
+      c.list.reschedule(128, kMaxSegments);
     }
     const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
                                    c.table.count()};
@@ -507,6 +510,59 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
         ASSERT_EQ(results[r].tz[i], results[0].tz[i]);
       }
   }
+}
+
+// Each grain receives its pair forces in list order whatever the segments and the threads:
+// the same bits with the schedule's segments, with one segment (the blocks run in order by one
+// thread) and with the most segments the blocks allow, on 1, 2 and 3 threads. (So the number
+// of segments may follow the machine; and ranks holding part of the list can sum in the same
+// order: docs/mpi.md.)
+TEST(PairForces, EachGrainSumsItsPairsInListOrderWhateverTheSegments) {
+  const Cloud c(true, true, true);
+  const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
+                                 c.table.count()};
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> start(-1e-3, 1e-3);
+  std::vector<GrainLoad> initial(c.p.size());
+  for (GrainLoad &l : initial)
+    for (int a = 0; a < 3; ++a)
+      l.f[a] = l.t[a] = start(rng);
+  const std::size_t nb = c.list.schedule.block_count();
+  ASSERT_GE(c.list.schedule.segments.size(), 4u) << "the long box has several segments";
+  ASSERT_GT(c.list.schedule.deferred.size(), 0u);
+  std::vector<std::vector<std::uint32_t>> layouts = {c.list.schedule.segments, {0, std::uint32_t(nb)}};
+  std::vector<std::uint32_t> most = {0}; // segments of two blocks (a last one of three if odd)
+  for (std::uint32_t k = 2; k + 2 <= nb && most.size() <= kMaxSegments - 1; k += 2)
+    most.push_back(k);
+  most.push_back(std::uint32_t(nb));
+  layouts.push_back(most);
+  Particles reference;
+  for (const auto &segments : layouts)
+    for (int threads : {1, 2, 3}) {
+      omp_set_num_threads(threads);
+      Particles p = c.p;
+      PairList list = c.list;
+      list.schedule.segments = segments;
+      ForceScratch scratch;
+      scratch.keep_pair_forces = threads != 2; // the loads do not depend on it
+      const BlockHooks hooks{[&](std::size_t i0, std::size_t i1, std::size_t) {
+        for (std::size_t i = i0; i < i1; ++i)
+          scratch.load[i] = initial[i];
+      }};
+      pair_forces(p, list, coef, 1e-5, scratch, hooks);
+      publish_loads(p, scratch.load);
+      if (reference.size() == 0) {
+        reference = p;
+        continue;
+      }
+      for (std::size_t i = 0; i < p.size(); ++i)
+        for (auto member : {&Particles::fx, &Particles::fy, &Particles::fz, &Particles::tx,
+                            &Particles::ty, &Particles::tz})
+          ASSERT_TRUE(same_bytes((p.*member)[i], (reference.*member)[i]))
+              << "grain " << i << " with " << segments.size() - 1 << " segments on " << threads
+              << " threads: " << (p.*member)[i] << " against " << (reference.*member)[i];
+    }
+  omp_set_num_threads(1);
 }
 
 } // namespace

@@ -9,9 +9,12 @@
 // order but the last; its last block (which also writes the first rows of the next segment)
 // runs once the next segment's first block has: right after it when the same thread runs both
 // segments, else once the thread running the next one says so (a flag per segment; no two last
-// blocks touch the same grain). A first block's rows so get their own block's pairs, then the
-// previous block's: the same bits for any thread count or schedule, and each block's rows are
-// reached again by the next block to run while they are in cache.
+// blocks touch the same grain). Each grain so receives its pair forces in list order, as one
+// thread running the blocks in order would add them: a segment's first block adds only to the
+// next block's rows when it runs and leaves its pairs' forces in the list; its own rows get
+// them (`own_rows`) right after the previous block, in run_last. The same bits for any thread
+// count and any number of segments, and each block's rows are reached again by the next block
+// to run while they are in cache.
 //
 // Hooks: `start` runs for each block before any pair reaches its rows (for the blocks holding
 // a deferred pair's j, by thread 0 before anything else: a block of another segment reads
@@ -33,13 +36,27 @@ namespace granlift::detail {
 // piece is still in L1 (9 arrays x 256 x 8 B = 18 KB). A multiple of 8 (the AVX-512 width).
 inline constexpr std::size_t kPairPiece = 256;
 
-// `piece(q0, q1, lo, hi)` computes pairs [q0, q1) into the list, adds them to the loads (j only
-// inside the window [lo, hi); the list must then hold the forces of the others) and returns how
-// many touch.
-template <class Piece> class BlockedPass {
+// A piece of a block: pairs [q0, q1), to be added to grain j where j lies in [lo, hi), and to
+// grain i unless !add_i (a segment's first block: its pairs' forces are kept for own_rows, as
+// the piece chooses: in the list or in a buffer of the segment's `slot`, for the block's pairs
+// [block_q0, block_q1)).
+struct PairPiece {
+  std::size_t q0, q1;
+  std::uint32_t lo, hi;
+  bool add_i;
+  std::size_t slot, block_q0, block_q1;
+  std::uint32_t dlo, dhi; // the block's window: a pair whose j lies outside it is deferred
+};
+
+// `piece(PairPiece)` computes the pairs into the list, adds them to the loads as the piece says
+// (the list must hold the forces of the pairs whose j it leaves out) and returns how many
+// touch. `own_rows(PairPiece)` adds the pairs of a piece that `piece` ran without add_i, from
+// the forces it kept, to i and to j where j lies in [lo, hi), as `piece` would have.
+template <class Piece, class OwnRows> class BlockedPass {
 public:
-  [[gnu::always_inline]] BlockedPass(const PairList &list, const BlockHooks &hooks, Piece &piece)
-      : topo_(list.topo), s_(list.schedule), hooks_(hooks), piece_(piece),
+  [[gnu::always_inline]] BlockedPass(const PairList &list, const BlockHooks &hooks, Piece &piece,
+                                     OwnRows &own_rows)
+      : topo_(list.topo), s_(list.schedule), hooks_(hooks), piece_(piece), own_rows_(own_rows),
         nb_(s_.block_count()), ns_(s_.segments.empty() ? 0 : s_.segments.size() - 1),
         nt_(std::size_t(std::max(1, omp_get_max_threads()))),
         early_started_(s_.deferred_blocks.empty()) {
@@ -89,30 +106,47 @@ private:
       hooks_.finish(s_.blocks[b], s_.blocks[b + 1], b);
   }
 
-  // Block k's pairs, piece by piece, with j inside the window of blocks k and k+1.
-  [[gnu::always_inline]] std::int64_t run_block(std::size_t k) {
+  // Block k's pairs, piece by piece, with j inside the window of blocks k and k+1; with
+  // `own_later` (a segment's first block but block 0) only to the rows of block k+1.
+  [[gnu::always_inline]] std::int64_t run_block(std::size_t k, bool own_later) {
     std::int64_t touching = 0;
     if (s_.reads_deferred_j[k])
       while (!early_started_.load(std::memory_order_acquire))
         std::this_thread::yield();
     const std::size_t end = topo_.offset[s_.blocks[k + 1]];
-    const std::uint32_t lo = s_.blocks[k], hi = s_.blocks[std::min(k + 2, nb_)];
-    for (std::size_t q0 = topo_.offset[s_.blocks[k]]; q0 < end; q0 += kPairPiece)
-      touching += piece_(q0, std::min(end, q0 + kPairPiece), lo, hi);
+    const std::size_t begin = topo_.offset[s_.blocks[k]];
+    const std::uint32_t lo = s_.blocks[own_later ? k + 1 : k], hi = s_.blocks[std::min(k + 2, nb_)];
+    for (std::size_t q0 = begin; q0 < end; q0 += kPairPiece)
+      touching += piece_(PairPiece{q0, std::min(end, q0 + kPairPiece), lo, hi, !own_later,
+                                   slot_of(k), begin, end, s_.blocks[k], hi});
     return touching;
   }
 
-  // Segment s's last block, once the next segment's first block has run.
+  // Segment s's last block, once the next segment's first block has run; then that first
+  // block's pairs to its own rows (after this block's, as in list order).
   [[gnu::always_inline]] std::int64_t run_last(std::size_t s) {
     const std::size_t k0 = s_.segments[s], k1 = s_.segments[s + 1];
     if (k0 == k1)
       return 0;
-    const std::int64_t touching = run_block(k1 - 1);
+    const std::int64_t touching = run_block(k1 - 1, false);
     if (k1 - 1 > k0 || k0 == 0) // a later segment's first block is finished by the one before
       finish_block(k1 - 1);
-    if (k1 < nb_)
+    if (k1 < nb_) {
+      // Piece by piece, as the block ran: a row cut by a piece boundary gets its two partial
+      // sums, as in list order.
+      const std::size_t begin = topo_.offset[s_.blocks[k1]], end = topo_.offset[s_.blocks[k1 + 1]];
+      for (std::size_t q0 = begin; q0 < end; q0 += kPairPiece)
+        own_rows_(PairPiece{q0, std::min(end, q0 + kPairPiece), s_.blocks[k1], s_.blocks[k1 + 1],
+                            true, s + 1, begin, end, 0, std::uint32_t(-1)});
       finish_block(k1);
+    }
     return touching;
+  }
+
+  // The segment whose first block is k (0 for any other block).
+  [[gnu::always_inline]] std::size_t slot_of(std::size_t k) const {
+    const auto it = std::lower_bound(s_.segments.begin(), s_.segments.end(), std::uint32_t(k));
+    return it != s_.segments.end() && *it == k ? std::size_t(it - s_.segments.begin()) : 0;
   }
 
   // Thread t owns the run of segments [t ns / nt, (t + 1) ns / nt) (about the grains it owns in
@@ -139,6 +173,7 @@ private:
   const PairSchedule &s_;
   const BlockHooks &hooks_;
   Piece &piece_;
+  OwnRows &own_rows_;
   const std::size_t nb_, ns_, nt_;
   std::atomic<bool> early_started_;
   // Whether each segment's first block has run (its runner sets it; the runner of the previous
@@ -150,7 +185,7 @@ private:
 };
 
 // One thread's part of the pass.
-template <class Piece> class BlockedPass<Piece>::Runner {
+template <class Piece, class OwnRows> class BlockedPass<Piece, OwnRows>::Runner {
 public:
   [[gnu::always_inline]] explicit Runner(BlockedPass &pass) : pass_(pass) {}
 
@@ -197,7 +232,7 @@ private:
       pass_.start_block(k0);
     for (std::size_t k = k0; k + 1 < k1; ++k) {
       pass_.start_block(k + 1);
-      contacts_ += pass_.run_block(k);
+      contacts_ += pass_.run_block(k, k == k0 && k0 > 0);
       if (k == k0)
         pass_.first_ran_[s].store(true, std::memory_order_release);
       // Block k has had its pairs and the block before's (a segment's first block gets the

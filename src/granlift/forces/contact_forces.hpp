@@ -168,6 +168,10 @@ struct ForceScratch {
   // measurements). Without it the AVX-512 build skips those stores: they are most of what the
   // pass writes to memory.
   bool keep_pair_forces = true;
+  // The AVX-512 build's records of each segment's first block (ARCHITECTURE.md "Determinism":
+  // added to its own rows after the block before it), one buffer per segment, kept between
+  // steps.
+  std::vector<std::vector<GrainLoad>> first_block_records;
 };
 
 // The pair pass for each coefficient source: computes every pair of the list into it (springs,

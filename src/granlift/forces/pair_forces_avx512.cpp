@@ -234,7 +234,8 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
 // order, six lanes at a time. rec[q - q0] holds pair q.
 [[gnu::always_inline]] inline void add_pair_records(GrainLoad *load, const double *rad,
                                                     PairList &list, std::size_t q0, std::size_t q1,
-                                                    std::uint32_t lo, std::uint32_t hi,
+                                                    std::uint32_t lo, std::uint32_t hi, bool add_i,
+                                                    std::uint32_t dlo, std::uint32_t dhi,
                                                     const GrainLoad *rec) {
   const std::uint32_t *jl = list.topo.j.data();
   const __m512d minus = _mm512_set1_pd(-1.0);
@@ -248,18 +249,22 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
       const std::uint32_t j = jl[q];
       const __m512d r = _mm512_load_pd(rec[q - q0].f);
       sum = add(sum, r);
-      if (j - lo >= hi - lo) {
+      if (__builtin_expect(j - dlo >= dhi - dlo, 0)) {
         // A deferred pair: the list keeps its force for add_deferred_pairs.
         const GrainLoad &g = rec[q - q0];
         list.contacts.fx[q] = g.f[0], list.contacts.fy[q] = g.f[1], list.contacts.fz[q] = g.f[2];
         list.contacts.nft_x[q] = g.t[0], list.contacts.nft_y[q] = g.t[1],
         list.contacts.nft_z[q] = g.t[2];
-        continue;
       }
       // f_j - f and t_j + (-r_j) c: r times (-1, -1, -1, -r_j, -r_j, -r_j, -1, -1).
+      // Masked, not branched: the window splits a segment's first block unpredictably.
+      const __mmask8 in = j - lo < hi - lo ? __mmask8(0xff) : __mmask8(0);
       const __m512d scale = _mm512_mask_mov_pd(minus, kTorque, _mm512_set1_pd(-rad[j]));
-      _mm512_store_pd(load[j].f, add(_mm512_load_pd(load[j].f), mul(r, scale)));
+      _mm512_mask_store_pd(load[j].f, in,
+                           add(_mm512_maskz_load_pd(in, load[j].f), mul(r, scale)));
     }
+    if (!add_i)
+      continue;
     const __m512d scale = _mm512_mask_mov_pd(_mm512_set1_pd(1.0), kTorque, _mm512_set1_pd(-rad[i]));
     _mm512_store_pd(load[i].f, add(_mm512_load_pd(load[i].f), mul(sum, scale)));
   }
@@ -288,14 +293,30 @@ template <class Coef>
 std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch,
                   const BlockHooks &hooks) {
   std::vector<GrainLoad> &load = scratch.load;
+  // A segment's first block keeps its records for own_rows (each buffer written by the thread
+  // running that block, read after it by the one running the block before).
+  scratch.first_block_records.resize(kMaxSegments);
   return blocked_pair_pass(
       p, list, load, hooks,
-      [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
-        alignas(64) GrainLoad rec[kPairPiece];
+      [&](const PairPiece &pc) {
+        alignas(64) GrainLoad piece_rec[kPairPiece];
+        GrainLoad *rec = piece_rec;
+        if (!pc.add_i) {
+          std::vector<GrainLoad> &kept = scratch.first_block_records[pc.slot];
+          if (pc.q0 == pc.block_q0)
+            resize_for_overwrite(kept, pc.block_q1 - pc.block_q0);
+          rec = kept.data() + (pc.q0 - pc.block_q0);
+        }
         const std::int64_t touching =
-            pair_range_dispatch(p, list, c, dt, q0, q1, rec, scratch.keep_pair_forces);
-        add_pair_records(load.data(), p.radius.data(), list, q0, q1, lo, hi, rec);
+            pair_range_dispatch(p, list, c, dt, pc.q0, pc.q1, rec, scratch.keep_pair_forces);
+        add_pair_records(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, pc.add_i,
+                         pc.dlo, pc.dhi, rec);
         return touching;
+      },
+      [&](const PairPiece &pc) {
+        const GrainLoad *rec = scratch.first_block_records[pc.slot].data() + (pc.q0 - pc.block_q0);
+        add_pair_records(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, true, 0,
+                         std::uint32_t(-1), rec);
       });
 }
 

@@ -25,11 +25,12 @@ namespace granlift::detail {
 // one row are summed in registers and added to grain i once (a chain of stores and reloads of
 // the same grain would serialise the loop). pair_forces_avx512.cpp does the same operations
 // in the same order on whole cache lines. Grain j is left out where it lies outside the
-// block's window [lo, hi) (a deferred pair: add_deferred_pairs adds it).
+// window [lo, hi) (a deferred pair: add_deferred_pairs adds it; or a pair to a segment's first
+// block, added later: BlockedPass), grain i without `add_i`.
 [[gnu::always_inline]] inline void add_pair_forces(GrainLoad *load, const double *rad,
                                                    const PairList &list, std::size_t q0,
                                                    std::size_t q1, std::uint32_t lo,
-                                                   std::uint32_t hi) {
+                                                   std::uint32_t hi, bool add_i = true) {
   const double *pfx = list.contacts.fx.data(), *pfy = list.contacts.fy.data(),
                *pfz = list.contacts.fz.data();
   const double *pcx = list.contacts.nft_x.data(), *pcy = list.contacts.nft_y.data(),
@@ -50,6 +51,8 @@ namespace granlift::detail {
       if (jl[q] - lo < hi - lo)
         add_to_j(load, rad, list, q);
     }
+    if (!add_i)
+      continue;
     GrainLoad &li = load[i];
     const double mri = -rad[i];
     for (int a = 0; a < 3; ++a) {
@@ -68,12 +71,12 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 // The pass: the blocks of the list's schedule on the threads (BlockedPass, blocked_pass.hpp),
 // each piece of pairs through `piece`, then the deferred pairs in order; the totals stay in
 // `load`.
-template <class Piece>
+template <class Piece, class OwnRows>
 [[gnu::always_inline]] inline std::int64_t
 blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load,
-                  const BlockHooks &hooks, Piece &&piece) {
+                  const BlockHooks &hooks, Piece &&piece, OwnRows &&own_rows) {
   load.resize(p.size());
-  BlockedPass<Piece> pass(list, hooks, piece);
+  BlockedPass<Piece, OwnRows> pass(list, hooks, piece, own_rows);
   const std::int64_t contacts = pass.run();
   add_deferred_pairs(load.data(), p.radius.data(), list);
   pass.finish_deferred_blocks();
@@ -85,13 +88,17 @@ template <class Coef>
 [[gnu::always_inline]] inline std::int64_t
 pair_forces_baseline(Particles &p, PairList &list, const Coef &c, double dt,
                      std::vector<GrainLoad> &load, const BlockHooks &hooks) {
-  return blocked_pair_pass(p, list, load, hooks,
-                           [&](std::size_t q0, std::size_t q1, std::uint32_t lo, std::uint32_t hi) {
-                             const std::int64_t touching =
-                                 compute_pair_forces(p, list, c, dt, q0, q1);
-                             add_pair_forces(load.data(), p.radius.data(), list, q0, q1, lo, hi);
-                             return touching;
-                           });
+  // compute_pair_forces leaves every force in the list: own_rows reads them there.
+  return blocked_pair_pass(
+      p, list, load, hooks,
+      [&](const PairPiece &pc) {
+        const std::int64_t touching = compute_pair_forces(p, list, c, dt, pc.q0, pc.q1);
+        add_pair_forces(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, pc.add_i);
+        return touching;
+      },
+      [&](const PairPiece &pc) {
+        add_pair_forces(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi);
+      });
 }
 
 // The AVX-512 build (pair_forces.cpp calls it when the CPU has AVX-512): pairs [q0, q1) into

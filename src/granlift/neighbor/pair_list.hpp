@@ -21,8 +21,11 @@ struct PairList {
   void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
              const double *y, const double *z, const double *radius, std::size_t n,
              double skin);
-  // The schedule again from topo (after filling topo by hand, or with other min_rows).
-  void reschedule(std::size_t min_rows = 128) { schedule = make_schedule(topo, min_rows); }
+  // The schedule again from topo (after filling topo by hand, with other min_rows or another
+  // number of segments: 0, one per thread).
+  void reschedule(std::size_t min_rows = 128, std::size_t segments = 0) {
+    schedule = make_schedule(topo, min_rows, segments);
+  }
 };
 
 } // namespace granlift

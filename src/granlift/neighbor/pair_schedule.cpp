@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <omp.h>
+
 namespace granlift {
 
 namespace {
@@ -47,9 +49,9 @@ std::vector<std::uint32_t> make_blocks(const PairTopology &topo, std::size_t min
   return blocks;
 }
 
-// At most kMaxSegments segments (what the threads can share), of at least two blocks each.
-std::vector<std::uint32_t> make_segments(std::size_t nb) {
-  const std::size_t ns = std::max<std::size_t>(1, std::min(kMaxSegments, nb / 2));
+// `most` segments at the most (and kMaxSegments), of at least two blocks each.
+std::vector<std::uint32_t> make_segments(std::size_t nb, std::size_t most) {
+  const std::size_t ns = std::max<std::size_t>(1, std::min({kMaxSegments, nb / 2, most}));
   std::vector<std::uint32_t> segments(1, 0);
   for (std::size_t s = 1; s <= ns; ++s)
     segments.push_back(std::uint32_t(s * nb / ns));
@@ -87,10 +89,11 @@ void defer_pairs(const PairTopology &topo, PairSchedule &out) {
 
 } // namespace
 
-PairSchedule make_schedule(const PairTopology &topo, std::size_t min_rows) {
+PairSchedule make_schedule(const PairTopology &topo, std::size_t min_rows, std::size_t segments) {
   PairSchedule out;
   out.blocks = make_blocks(topo, min_rows);
-  out.segments = make_segments(out.block_count());
+  out.segments = make_segments(out.block_count(),
+                               segments ? segments : std::size_t(std::max(1, omp_get_max_threads())));
   defer_pairs(topo, out);
   return out;
 }

@@ -12,7 +12,8 @@
 namespace granlift {
 
 // Most segments of the pair pass (PairSchedule::segments): more threads than this share nothing
-// more of it.
+// more of it. The results do not depend on the number of segments (each grain sums its pairs in
+// list order: forces/blocked_pass.hpp).
 inline constexpr std::size_t kMaxSegments = 16;
 
 struct PairSchedule {
@@ -31,7 +32,8 @@ struct PairSchedule {
   std::vector<std::uint8_t> reads_deferred_j;
   // Runs of consecutive blocks for the threads: segment s is blocks [segments[s],
   // segments[s+1]), at least two of them (when there are two segments or more), so that the
-  // last blocks of two segments never write the same grain. Derived from the block count alone.
+  // last blocks of two segments never write the same grain. As many as the threads (a segment's
+  // first block costs a second pass over its adds), within the block count.
   std::vector<std::uint32_t> segments;
 
   std::size_t block_count() const { return blocks.empty() ? 0 : blocks.size() - 1; }
@@ -39,7 +41,8 @@ struct PairSchedule {
 
 // The schedule of a list. min_rows: fewest rows a block gets when the pairs allow it: small
 // enough to balance two threads over a thin bed, large enough that a block is more than its
-// overhead.
-PairSchedule make_schedule(const PairTopology &topo, std::size_t min_rows = 128);
+// overhead. segments: how many at the most (0: one per OpenMP thread).
+PairSchedule make_schedule(const PairTopology &topo, std::size_t min_rows = 128,
+                           std::size_t segments = 0);
 
 } // namespace granlift
