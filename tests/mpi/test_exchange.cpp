@@ -243,14 +243,7 @@ TEST(Ghosts, FollowTheirOwnersMotionBetweenRebuilds) {
   }
   update_ghosts(comm, plan, mine, g);
   // Expected: each ghost as its owner now is, in motion; as it was made otherwise.
-  Bytes b;
-  std::vector<std::uint32_t> rows(mine.size());
-  for (std::uint32_t i = 0; i < rows.size(); ++i)
-    rows[i] = i;
-  pack_rows(mine, rows, b);
-  Particles everyone;
-  for (const Bytes &part : comm.all_gather(b))
-    unpack_rows(everyone, part);
+  const Particles everyone = gathered(comm, mine);
   std::map<std::int64_t, std::uint32_t> row_of_id;
   for (std::uint32_t k = 0; k < everyone.size(); ++k)
     row_of_id[everyone.id[k]] = k;
