@@ -94,6 +94,15 @@ Particles dealt(const Comm &comm, const Particles &all) {
   return mine;
 }
 
+// Grains `all` dealt out and migrated to their owners (no body histories, no springs).
+Particles on_owners(const Comm &comm, const Slabs &slabs, const Particles &all) {
+  Particles mine = dealt(comm, all);
+  std::vector<BodyHistory> none;
+  std::vector<HistoryEntry> springs;
+  migrate(comm, slabs, mine, none, springs);
+  return mine;
+}
+
 TEST(Slabs, EachRankOwnsWholeCellColumnsAndEveryX) {
   const Comm comm;
   const Slabs s = slabs_for(comm);
@@ -108,8 +117,7 @@ TEST(Slabs, EachRankOwnsWholeCellColumnsAndEveryX) {
   }
   EXPECT_EQ(s.owner(-1e-12), s.ranks() - 1); // wrapped
   EXPECT_EQ(s.owner(kLx), 0);
-  // The periodic distance: just below x = 0 is a column's width away from slab 0's far side
-  // only the long way round.
+  // The periodic distance: x = Lx - 1e-4 lies 1e-4 from slab 0, across the periodic face.
   EXPECT_NEAR(s.distance(kLx - 1e-4, 0), 1e-4, 1e-12);
   EXPECT_THROW(Slabs::make(make_box(kLx, kLy, kLz), 1, 2), std::invalid_argument);
 }
@@ -195,7 +203,7 @@ TEST(Migration, TheSpringsOfALeavingGrainGoWithIt) {
     for (std::size_t k = 0; k < part.size() / sizeof(HistoryEntry); ++k) {
       HistoryEntry e;
       std::memcpy(&e, part.data() + k * sizeof(HistoryEntry), sizeof e);
-      const std::int64_t a = std::int64_t(e.key >> 32), c = std::int64_t(e.key & 0xffffffffu);
+      const auto [a, c] = ids_of_key(e.key);
       if (here.count(a) || here.count(c)) {
         ASSERT_TRUE(now.count(e.key)) << "spring " << a << "-" << c;
         EXPECT_EQ(now[e.key], e.sx);
@@ -207,10 +215,7 @@ TEST(Ghosts, AreExactlyTheOtherRanksGrainsWithinRangeOfTheSlab) {
   const Comm comm;
   const Slabs slabs = slabs_for(comm);
   const Particles all = all_grains(800);
-  Particles mine = dealt(comm, all);
-  std::vector<BodyHistory> none;
-  std::vector<HistoryEntry> springs;
-  migrate(comm, slabs, mine, none, springs);
+  const Particles mine = on_owners(comm, slabs, all);
   const double range = 1.5 * kLx / kColumns;
   GhostPlan plan;
   const Particles g = ghosts(comm, slabs, mine, range, plan);
@@ -228,10 +233,7 @@ TEST(Ghosts, AreExactlyTheOtherRanksGrainsWithinRangeOfTheSlab) {
 TEST(Ghosts, FollowTheirOwnersMotionBetweenRebuilds) {
   const Comm comm;
   const Slabs slabs = slabs_for(comm);
-  Particles mine = dealt(comm, all_grains(800));
-  std::vector<BodyHistory> none;
-  std::vector<HistoryEntry> springs;
-  migrate(comm, slabs, mine, none, springs);
+  Particles mine = on_owners(comm, slabs, all_grains(800));
   GhostPlan plan;
   Particles g = ghosts(comm, slabs, mine, 1.5 * kLx / kColumns, plan);
   const Particles made = g;

@@ -307,6 +307,16 @@ TEST(PairList, HoldsExactlyThePairsWithinTheSkinWhateverTheThreads) {
 // as by id keys (save/restore_history): after the grains moved, were re-sorted and listed anew,
 // including the pairs now listed the other way round, the pairs new to the list and those whose
 // spring was zero.
+// A spring's key names its two grains, the smaller id first, up to the largest id a grain can
+// have (2^32 - 1: particle_csv refuses larger).
+TEST(PairList, ASpringKeyGivesBackItsTwoIds) {
+  using Ids = std::pair<std::int64_t, std::int64_t>;
+  EXPECT_EQ(ids_of_key(pair_key(7, 3)), Ids(3, 7));
+  EXPECT_EQ(ids_of_key(pair_key(3, 7)), Ids(3, 7));
+  EXPECT_EQ(ids_of_key(pair_key(0, 0xffffffffLL)), Ids(0, 0xffffffffLL));
+  EXPECT_EQ(ids_of_key(pair_key(0xfffffffeLL, 0xffffffffLL)), Ids(0xfffffffeLL, 0xffffffffLL));
+}
+
 TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
   Cloud c(false, false);
   for (std::size_t q = 0; q < c.list.size(); q += 3)

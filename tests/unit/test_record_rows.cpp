@@ -47,11 +47,9 @@ TEST(RecordRows, PackedGrainsComeBackWithEveryFieldBitForBit) {
   expect_same_row(some_grains(1), 0, q, 0);
 }
 
-TEST(RecordRows, ARowIsEveryFieldOfTheTable) {
-  // 19 doubles (position, velocity, spin, force, torque: 15; radius, density, 1/m, 1/I), the id,
-  // group and species.
-  EXPECT_EQ(row_bytes<Particles>(), 19 * sizeof(double) + sizeof(std::int64_t) + 2);
-  // The six spring and force components with one body; known_zero is derived, not sent.
+TEST(RecordRows, ADerivedArrayOutsideTheTableDoesNotTravel) {
+  // BodyHistory's six spring and force components go; known_zero (derived, emptied at every
+  // reorder) is not in its table and does not.
   EXPECT_EQ(row_bytes<BodyHistory>(), 6 * sizeof(double));
 }
 

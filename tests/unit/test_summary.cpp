@@ -90,7 +90,10 @@ TEST(Summary, SteadyWindowLeavesOutRowZeroAndTheStartUp) {
   EXPECT_NEAR(st.lift.sem, 0.0, 1e-15);
   // Alternating values: each block of 10 has a mean within 0.05 of 2: a small standard error.
   EXPECT_LT(st.drag.sem, 0.02);
-  EXPECT_GT(st.drag.std, 0.49);
+  EXPECT_GT(st.drag.std, 0.49);  // A window from 0 D still leaves row 0 out (its lift of 100 would show in the mean).
+  const SteadyStats from_start = steady_stats(rows, 0.0);
+  EXPECT_EQ(from_start.samples, 200u);
+  EXPECT_DOUBLE_EQ(from_start.lift.mean, 1.0);
 }
 
 TEST(Summary, TheCampaignsColumnsAreSummaryKeys) {

@@ -118,7 +118,7 @@ private:
     const std::uint32_t lo = s_.blocks[own_later ? k + 1 : k], hi = s_.blocks[std::min(k + 2, nb_)];
     for (std::size_t q0 = begin; q0 < end; q0 += kPairPiece)
       touching += piece_(PairPiece{q0, std::min(end, q0 + kPairPiece), lo, hi, !own_later,
-                                   slot_of(k), begin, end, s_.blocks[k], hi});
+                                   own_later ? slot_of(k) : 0, begin, end, s_.blocks[k], hi});
     return touching;
   }
 

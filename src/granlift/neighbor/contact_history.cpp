@@ -9,6 +9,10 @@ std::uint64_t pair_key(std::int64_t a, std::int64_t b) {
   return (lo << 32) | (hi & 0xffffffffu);
 }
 
+std::pair<std::int64_t, std::int64_t> ids_of_key(std::uint64_t key) {
+  return {std::int64_t(key >> 32), std::int64_t(key & 0xffffffffu)};
+}
+
 std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t *id) {
   std::vector<HistoryEntry> out;
   const std::size_t n = list.topo.rows();

@@ -4,6 +4,7 @@
 // the particle set (grains added, removed or edited) carries them by global ids: HistoryEntry.
 // A checkpoint stores the list itself.
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "granlift/neighbor/pair_list.hpp"
@@ -18,6 +19,8 @@ struct HistoryEntry {
 };
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b);
+// The two ids of a key (the smaller first): pair_key's inverse.
+std::pair<std::int64_t, std::int64_t> ids_of_key(std::uint64_t key);
 // Non-zero springs of `list`, sorted by key.
 std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t *id);
 // Set each pair's spring from `saved` (sorted by key); pairs not found keep zero.

@@ -61,7 +61,7 @@ leaving_springs(const std::vector<HistoryEntry> &springs,
                 const std::unordered_map<std::int64_t, int> &leaving, int ranks) {
   std::vector<std::vector<HistoryEntry>> out(ranks);
   for (const HistoryEntry &e : springs) {
-    const std::int64_t a = std::int64_t(e.key >> 32), b = std::int64_t(e.key & 0xffffffffu);
+    const auto [a, b] = ids_of_key(e.key);
     const auto ia = leaving.find(a), ib = leaving.find(b);
     if (ia != leaving.end())
       out[ia->second].push_back(e);

@@ -354,6 +354,8 @@ nlohmann::json StudyRun::results() {
   const double wall = run_.wall_before + seconds_since(t_start_);
   const Simulation &sim = bed().sim;
   write_forces();
+  const std::optional<AngularSummary> angular = write_angular();
+  const std::optional<std::int64_t> field_samples = write_fields();
   const nlohmann::json j = summary_json({.cfg = cfg_,
                                          .geo = geo_,
                                          .bed = run_.measure,
@@ -370,8 +372,8 @@ nlohmann::json StudyRun::results() {
                                          .threads = omp_get_max_threads(),
                                          .settled = run_.settled,
                                          .health = session_.health(),
-                                         .angular = write_angular(),
-                                         .fields_samples = write_fields()});
+                                         .angular = angular,
+                                         .fields_samples = field_samples});
   log_results(j, st, wall, drive_pps);
   const fs::path &out = session_.out();
   write_file_atomic(out / "summary.json", j.dump(2) + "\n");

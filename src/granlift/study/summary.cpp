@@ -49,6 +49,15 @@ template <class F> MeanStd mean_std(const std::vector<ForceRow> &rows, F &&value
   return r;
 }
 
+// The scales of Cd and lift / buoyancy: rho g h~ D L and rho g pi D^2 L / 4.
+double drag_scale(const BedMeasure &m, const StudyGeometry &geo) {
+  return m.rho_bulk * kGravity * m.h_tilde * geo.D * geo.Ly;
+}
+
+double buoyancy(const BedMeasure &m, const StudyGeometry &geo) {
+  return m.rho_bulk * kGravity * std::numbers::pi * geo.D * geo.D * geo.Ly / 4.0;
+}
+
 double Cd_of(const In &in, double drag) { return drag / drag_scale(in.bed, in.geo); }
 double lift_of(const In &in, double lift) { return lift / buoyancy(in.bed, in.geo); }
 
@@ -67,14 +76,6 @@ SteadyStats steady_stats(const ForceRows &rows, double steady_after_D) {
           mean_std(steady, [](const ForceRow &r) { return r.lift; }),
           mean_std(steady, [](const ForceRow &r) { return r.force_y; }),
           mean_std(steady, [](const ForceRow &r) { return double(r.contacts); }), steady.size()};
-}
-
-double drag_scale(const BedMeasure &m, const StudyGeometry &geo) {
-  return m.rho_bulk * kGravity * m.h_tilde * geo.D * geo.Ly;
-}
-
-double buoyancy(const BedMeasure &m, const StudyGeometry &geo) {
-  return m.rho_bulk * kGravity * std::numbers::pi * geo.D * geo.D * geo.Ly / 4.0;
 }
 
 const std::vector<SummaryKey> &summary_keys() {

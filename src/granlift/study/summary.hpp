@@ -72,8 +72,4 @@ nlohmann::json summary_json(const SummaryInputs &in);
 // A Markdown table of the keys, one row each: | key | meaning | unit | (`granlift keys summary`).
 std::string summary_keys_markdown();
 
-// The drag and buoyancy scales of Cd and lift / buoyancy: rho g h~ D L and rho g pi D^2 L / 4.
-double drag_scale(const BedMeasure &m, const StudyGeometry &geo);
-double buoyancy(const BedMeasure &m, const StudyGeometry &geo);
-
 } // namespace granlift::study
