@@ -1,9 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The bench bed (perf/bench_bed.hpp), made once into the build folder before the tests that read
-# it (a fresh build folder: about 20 s on 2 threads; afterwards it is read from the cache).
-add_test(NAME bench_bed_made COMMAND granlift bench-bed --threads 2)
+# The bench bed (perf/bench_bed.hpp), made anew into the build folder before the tests that read
+# it (about 20 s on 2 threads): a cache left by an older engine must not stand in for this one's
+# bed (the fingerprints of `bench` would then check an old bed).
+add_test(NAME bench_bed_made COMMAND granlift bench-bed --remake --threads 2)
 set_tests_properties(bench_bed_made PROPERTIES FIXTURES_SETUP bench_bed LABELS unit
                      TIMEOUT 600)
 

@@ -179,6 +179,7 @@ struct CampaignArgs {
 struct BenchBedArgs {
   std::uint64_t seed = kBenchBedSeed;
   std::string out;
+  bool remake = false;
 };
 
 // `--threads` on `on`: 0 (or none given): OMP_NUM_THREADS, else all cores.
@@ -208,7 +209,7 @@ CLI::App *add_check_command(CLI::App &app, CheckArgs &a) {
 
 CLI::App *add_bench_command(CLI::App &app, BenchOptions &o, int &threads) {
   auto *bench = app.add_subcommand(
-      "bench", "the standard sheared-bed benchmark (the bench bed, 16,029 grains)");
+      "bench", "the standard sheared-bed benchmark (the bench bed, 16,019 grains)");
   bench->add_option("--steps", o.steps, "steps to run")
       ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
   add_threads_option(bench, threads);
@@ -297,6 +298,8 @@ CLI::App *add_bench_bed_command(CLI::App &app, BenchBedArgs &a, int &threads) {
       "bench-bed", "make (once, then cached in the build folder) the benchmark's settled bed");
   bench_bed->add_option("--seed", a.seed, "pouring seed (the benchmark's: 1)");
   bench_bed->add_option("--out", a.out, "also write the bed to this CSV file");
+  bench_bed->add_flag("--remake", a.remake,
+                      "make the bed anew and replace the cached one (the test suite does)");
   add_threads_option(bench_bed, threads);
   return bench_bed;
 }
@@ -395,7 +398,7 @@ int main(int argc, char **argv) {
     if (*bench)
       return bench_command(bench_opt, fs::path(GRANLIFT_SOURCE_DIR) / "bench" / "results.jsonl");
     if (*bench_bed)
-      return bench_bed_command(bed_args.seed, bed_args.out);
+      return bench_bed_command(bed_args.seed, bed_args.out, bed_args.remake);
     if (*campaign)
       return campaign_command(campaign_args, threads);
     if (*report)

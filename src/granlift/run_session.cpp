@@ -24,6 +24,7 @@ RunSession::RunSession(fs::path out, const SessionOptions &opt, const ChecksSect
 
 study::StudyLog &RunSession::open_log() {
   log_.emplace(out_ / "log.txt", opt_.echo);
+  log_->set_progress_file(out_ / "progress.json");
   return *log_;
 }
 

@@ -18,6 +18,7 @@
 #include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/study_config.hpp"
+#include "granlift/study/progress_file.hpp"
 #include "granlift/study/runner.hpp"
 
 namespace granlift::study {
@@ -85,9 +86,10 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
   const fs::path out = dir / "run";
   const nlohmann::json ret = run_study(cfg, out, opt);
 
-  for (const char *name : {"config.resolved.toml", "log.txt", "packing.csv", "packing.json",
-                           "packing.h5", "forces.csv", "summary.json", "final_state.csv",
-                           "series.csv", "stress_angular.csv", "fields.h5", "fields.xdmf"})
+  for (const char *name : {"config.resolved.toml", "log.txt", "progress.json", "packing.csv",
+                           "packing.json", "packing.h5", "forces.csv", "summary.json",
+                           "final_state.csv", "series.csv", "stress_angular.csv", "fields.h5",
+                           "fields.xdmf"})
     EXPECT_TRUE(fs::exists(out / name) && fs::file_size(out / name) > 0) << name;
   for (const auto &e : fs::directory_iterator(out))
     EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos)
@@ -106,6 +108,14 @@ TEST_F(StudyRun, WritesEveryOutputWellFormedAndReusesItsPacking) {
     EXPECT_GE(forces[k][6], 0.0);
   }
   EXPECT_NEAR(forces.back()[2], cfg.study.displacement_D, 1e-6);
+
+  // progress.json: the last progress line, the drive's end.
+  const auto progress = read_progress(out / "progress.json");
+  ASSERT_TRUE(progress);
+  EXPECT_EQ(progress->phase, kDrivePhase);
+  EXPECT_EQ(progress->done, n_drive);
+  EXPECT_EQ(progress->total, n_drive);
+  EXPECT_EQ(progress->left_s, 0.0);
 
   // summary.json: the keys of the issue, finite.
   const nlohmann::json j = nlohmann::json::parse(read(out / "summary.json"));

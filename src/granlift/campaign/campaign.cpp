@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -23,6 +24,7 @@
 #include "granlift/io/errors.hpp"
 #include "granlift/run_control.hpp"
 #include "granlift/study/log.hpp"
+#include "granlift/study/progress_file.hpp"
 
 namespace granlift::campaign {
 
@@ -234,9 +236,8 @@ namespace {
 class CasePool {
 public:
   CasePool(const fs::path &dir, CampaignIndex &index, const CampaignOptions &opt, Layout layout,
-           double rate, double done_ps, double total_ps)
-      : dir_(dir), index_(index), opt_(opt), layout_(layout), rate_(rate), done_ps_(done_ps),
-        total_ps_(total_ps) {}
+           double rate)
+      : dir_(dir), index_(index), opt_(opt), layout_(layout), rate_(rate) {}
 
   // Runs the cases `todo` (indices into the index); throws Interrupted after a signal, once
   // the running cases have stopped (each writes its checkpoint).
@@ -265,6 +266,7 @@ private:
     pid_t pid;
     std::size_t k;
     clock_type::time_point start;
+    double start_ps = -1;  // the case's progress when first read (a resumed case's earlier runs)
   };
 
   void start(std::size_t k) {
@@ -282,7 +284,7 @@ private:
     CaseRecord &c = index_.cases[it->k];
     finish_case(dir_, c, exit_code(wait_status));
     if (c.status == CaseStatus::done)
-      ps_this_session_ += c.estimate.particle_steps();
+      ps_this_session_ += c.estimate.particle_steps() - std::max(0.0, it->start_ps);
     if (opt_.echo)
       fmt::print(stderr, "campaign: case {} {} (exit status {}){}\n", c.name, status_name(c.status),
                  c.exit_status, c.last_line.empty() ? "" : ": " + c.last_line);
@@ -305,29 +307,48 @@ private:
     throw Interrupted(sig);
   }
 
+  // Particle-steps of running case `r` done so far (its first reading kept as its start).
+  double progress_of(Running &r) {
+    const CaseRecord &c = index_.cases[r.k];
+    const double ps = progress_particle_steps(
+        c.estimate, study::read_progress(dir_ / c.folder() / "progress.json"),
+        seconds_since(r.start) * rate_);
+    if (r.start_ps < 0)
+      r.start_ps = ps;
+    return ps;
+  }
+
+  // "campaign: D done, R running, L left; P particle-steps done, elapsed E, about T left", the
+  // time left from the particle-steps left at this session's measured rate (the engine's bench
+  // rate until there is one).
   void progress(bool force) {
     if (!opt_.echo || (!force && seconds_since(last_print_) < opt_.progress_every_s))
       return;
     last_print_ = clock_type::now();
-    double partial = 0;
-    for (const Running &r : running_)
-      partial +=
-          std::min(index_.cases[r.k].estimate.particle_steps(), seconds_since(r.start) * rate_);
+    double running_ps = 0, session_ps = ps_this_session_;
+    for (Running &r : running_) {
+      const double ps = progress_of(r);
+      running_ps += ps;
+      session_ps += ps - r.start_ps;
+    }
     std::map<CaseStatus, int> n;
-    for (const CaseRecord &c : index_.cases)
+    double done_ps = 0, open_ps = 0;
+    for (const CaseRecord &c : index_.cases) {
       ++n[c.status];
-    const double left = std::max(0.0, total_ps_ - ps_this_session_ - partial);
+      (c.status == CaseStatus::done ? done_ps : open_ps) +=
+          c.status == CaseStatus::failed ? 0.0 : c.estimate.particle_steps();
+    }
+    const double left = std::max(0.0, open_ps - running_ps);
     const double elapsed = seconds_since(t0_);
-    const double aggregate = ps_this_session_ + partial > 0 && elapsed > 0
-                                 ? (ps_this_session_ + partial) / elapsed
-                                 : rate_ * double(layout_.jobs);
+    const double aggregate =
+        session_ps > 0 && elapsed > 0 ? session_ps / elapsed : rate_ * double(layout_.jobs);
     fmt::print(stderr,
                "campaign: {} done, {} running, {} left{}; {:.3g} particle-steps done, "
                "elapsed {}, about {} left\n",
                n[CaseStatus::done], running_.size(),
                index_.cases.size() - std::size_t(n[CaseStatus::done]) - running_.size(),
                n[CaseStatus::failed] ? fmt::format(" ({} failed)", n[CaseStatus::failed]) : "",
-               done_ps_ + ps_this_session_ + partial, study::format_duration(elapsed),
+               done_ps + running_ps, study::format_duration(elapsed),
                study::format_duration(left / std::max(aggregate, 1.0)));
   }
 
@@ -335,8 +356,8 @@ private:
   CampaignIndex &index_;
   const CampaignOptions &opt_;
   const Layout layout_;
-  const double rate_, done_ps_, total_ps_;
-  double ps_this_session_ = 0;
+  const double rate_;
+  double ps_this_session_ = 0;  // of the cases done in this session, counted from their start
   std::vector<Running> running_;
   const clock_type::time_point t0_ = clock_type::now();
   clock_type::time_point last_print_ = t0_;
@@ -353,9 +374,6 @@ int run_campaign(const CampaignConfig &cc, const fs::path &dir, const CampaignOp
     if (index.cases[k].status != CaseStatus::done) todo.push_back(k);
   const Layout layout = choose_layout(int(todo.size()), available_cores(), opt.jobs, opt.threads);
   const double rate = todo.empty() ? 0.0 : measured_rate(layout.threads);
-  double total_ps = 0, done_ps = 0;
-  for (const CaseRecord &c : index.cases)
-    (c.status == CaseStatus::done ? done_ps : total_ps) += c.estimate.particle_steps();
   if (opt.echo)
     fmt::print(stderr,
                "campaign {}: {} cases, {} to run, {} at once with {} thread{} each "
@@ -364,7 +382,7 @@ int run_campaign(const CampaignConfig &cc, const fs::path &dir, const CampaignOp
                layout.threads == 1 ? "" : "s", rate, dir.string());
   SignalGuard signals;
   try {
-    CasePool(dir, index, opt, layout, rate, done_ps, total_ps).run(todo);
+    CasePool(dir, index, opt, layout, rate).run(todo);
   } catch (const Interrupted &stop) {
     if (opt.echo)
       fmt::print(stderr,
@@ -401,6 +419,8 @@ void print_dry_run(const CampaignConfig &cc, const CampaignOptions &opt) {
              "particle-steps/s per case, measured on the bench bed): about {}\n",
              total, layout.jobs, layout.threads, layout.threads == 1 ? "" : "s", rate,
              study::format_duration(total / (rate * jobs)));
+  fmt::print("(a lower bound: study cases run 1.5-2.3 times slower per particle-step than the "
+             "bench bed here; see the README)\n");
 }
 
 } // namespace granlift::campaign

@@ -45,4 +45,13 @@ double measured_rate(int threads) {
   return r.particle_steps_per_s;
 }
 
+double progress_particle_steps(const CaseEstimate &e,
+                               const std::optional<study::ProgressRecord> &p, double modeled) {
+  const double prepare = e.particles * e.prepare_steps;
+  if (p && p->phase == study::kDrivePhase && p->total > 0)
+    return prepare +
+           e.particles * e.drive_steps * std::min(1.0, double(p->done) / double(p->total));
+  return std::min(prepare, modeled);
+}
+
 } // namespace granlift::campaign

@@ -3,8 +3,10 @@
 // progress line): its grains and particle-steps from the config, and the engine's rate here
 // measured on the bench bed.
 #include <cstdint>
+#include <optional>
 
 #include "granlift/io/study_config.hpp"
+#include "granlift/study/progress_file.hpp"
 
 namespace granlift::campaign {
 
@@ -19,6 +21,13 @@ struct CaseEstimate {
 // 3,000 steps of landing (the bench bed's three passes took 12,000-14,800 steps); settling
 // about 20,000 steps (measured 15,000-27,000), twice in lid_no_gravity.
 CaseEstimate estimate_case(const StudyConfig &cfg);
+
+// Particle-steps of case `e` done so far, from the case's progress file (nothing when it has
+// none yet): in the drive, the preparation and the drive's share of its exact steps; before it,
+// `modeled` (the time in the case at the engine's rate), at most the preparation's estimate.
+double progress_particle_steps(const CaseEstimate &e,
+                               const std::optional<study::ProgressRecord> &progress,
+                               double modeled);
 
 // Particle-steps per second of the engine on `threads` threads here: a few hundred steps of
 // the bench bed (made first, once, if the build folder has none).

@@ -61,11 +61,12 @@ fs::path bench_bed_file(const fs::path &dir, std::uint64_t seed) {
 
 fs::path default_bench_bed_dir() { return fs::path(GRANLIFT_BINARY_DIR) / "bench-bed"; }
 
-Particles bench_bed(const fs::path &dir, std::uint64_t seed, bool verbose) {
+Particles bench_bed(const fs::path &dir, std::uint64_t seed, bool verbose, bool remake) {
   const fs::path file = bench_bed_file(dir, seed);
-  if (fs::exists(file)) return read_particle_csv(file);
+  if (!remake && fs::exists(file)) return read_particle_csv(file);
   if (verbose)
-    fmt::print(stderr, "bench bed: {} not there yet; making it (seed {})\n", file.string(), seed);
+    fmt::print(stderr, "bench bed: {} {}; making it (seed {})\n", file.string(),
+               remake ? "to be made anew" : "not there yet", seed);
   const Particles bed = make_bench_bed(seed, verbose);
   std::error_code ec;
   fs::create_directories(dir, ec);

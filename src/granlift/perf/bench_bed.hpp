@@ -17,7 +17,7 @@ inline constexpr std::uint64_t kBenchBedSeed = 1;
 inline constexpr double kBenchBedSurfaceD = 35.0;
 // Part of the cache file's name: raise it whenever the recipe (or an engine change that alters
 // its bits) gives another bed, so that an old cache is never taken for the new one.
-inline constexpr int kBenchBedRecipe = 1;
+inline constexpr int kBenchBedRecipe = 2;
 
 // Pours and settles the bed (a minute or two on one core), with progress lines on stderr when
 // `verbose`. Group 0, ids from 1, velocities and spins as settled.
@@ -30,10 +30,13 @@ std::filesystem::path bench_bed_file(const std::filesystem::path &dir,
 // The cache folder compiled in: `bench-bed/` in the build folder.
 std::filesystem::path default_bench_bed_dir();
 
-// The bed of `seed`: read from bench_bed_file(dir, seed) if there, else made and written there
-// atomically (the folder created if needed) and returned. Concurrent callers may both make it;
-// they write the same bits. Throws InputError when the folder cannot be created or written.
+// The bed of `seed`: read from bench_bed_file(dir, seed) if there (and not `remake`), else made
+// and written there atomically (the folder created if needed) and returned. Concurrent callers
+// may both make it; they write the same bits. Throws InputError when the folder cannot be created
+// or written. The test suite remakes it: a cache left by an older engine whose changes altered
+// the bed's bits (kBenchBedRecipe not raised) would otherwise stand in for this engine's bed.
 Particles bench_bed(const std::filesystem::path &dir = default_bench_bed_dir(),
-                    std::uint64_t seed = kBenchBedSeed, bool verbose = true);
+                    std::uint64_t seed = kBenchBedSeed, bool verbose = true,
+                    bool remake = false);
 
 } // namespace granlift

@@ -88,8 +88,8 @@ int bench_command(const BenchOptions &opt, const std::filesystem::path &results)
   return 0;
 }
 
-int bench_bed_command(std::uint64_t seed, const std::string &out) {
-  const Particles bed = bench_bed(default_bench_bed_dir(), seed);
+int bench_bed_command(std::uint64_t seed, const std::string &out, bool remake) {
+  const Particles bed = bench_bed(default_bench_bed_dir(), seed, true, remake);
   const BenchResult r = [&] {
     Simulation sim = make_bed_benchmark(bed);
     return run_benchmark(sim, 1);

@@ -23,6 +23,6 @@ int bench_command(const BenchOptions &opt, const std::filesystem::path &results)
 
 // The cached bed of `seed` (made first if need be): its path, grains and contacts per grain on
 // stdout; with `out`, a copy written there (atomically). Returns the exit status.
-int bench_bed_command(std::uint64_t seed, const std::string &out);
+int bench_bed_command(std::uint64_t seed, const std::string &out, bool remake);
 
 } // namespace granlift

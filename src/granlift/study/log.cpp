@@ -1,5 +1,7 @@
 #include "granlift/study/log.hpp"
 
+#include "granlift/study/progress_file.hpp"
+
 #include <spdlog/logger.h>
 #include <spdlog/sinks/basic_file_sink.h>
 #include <spdlog/sinks/stdout_sinks.h>
@@ -80,6 +82,8 @@ void Progress::update(std::int64_t done, const std::string &extra) {
   log_.print("  {}: {} / {} ({:.1f} %), elapsed {}, about {} left{}", label_, done, total_,
              total_ > 0 ? 100.0 * double(done) / double(total_) : 100.0, format_duration(el),
              format_duration(left), extra.empty() ? "" : ", " + extra);
+  if (!log_.progress_file().empty())
+    write_progress(log_.progress_file(), {label_, done, total_, el, left});
 }
 
 } // namespace granlift::study

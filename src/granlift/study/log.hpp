@@ -30,10 +30,14 @@ public:
   void record(const std::string &text);
   // Every line is flushed as it is written; this is for the lines of other writers to stderr.
   void flush();
+  // Where Progress lines are also recorded (study/progress_file.hpp); empty: nowhere.
+  void set_progress_file(std::filesystem::path file) { progress_file_ = std::move(file); }
+  const std::filesystem::path &progress_file() const { return progress_file_; }
 
 private:
   struct Loggers;
   std::unique_ptr<Loggers> loggers_;
+  std::filesystem::path progress_file_;
 };
 
 std::string format_duration(double seconds);
@@ -43,7 +47,7 @@ class Progress {
 public:
   Progress(StudyLog &log, std::string label, std::int64_t total, double interval = 10.0);
   // A line if `interval` has passed since the last one (or at the end): "label: done / total
-  // (x %), elapsed, about y left" plus `extra`.
+  // (x %), elapsed, about y left" plus `extra`; the same in the log's progress file, if any.
   void update(std::int64_t done, const std::string &extra = {});
   // Counted from `done` on (a resumed run): the estimate uses this session's rate only.
   void starting_at(std::int64_t done) { start_ = done; }
