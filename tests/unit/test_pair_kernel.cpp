@@ -23,8 +23,8 @@ namespace {
 
 // A dense random cloud with random velocities and spins, its pair list and non-zero springs.
 // With `two_kinds`, every third grain is larger and heavier. `long_x` stretches the box (and
-// the number of grains) threefold along x: x becomes the slowest axis of the cell order, so
-// the pairs across its periodic boundary are deferred.
+// the number of grains) threefold along x, the slowest axis of the cell order: more blocks,
+// and the pairs across its periodic boundary (deferred) a smaller share.
 struct Cloud {
   Box box;
   Particles p;
@@ -221,16 +221,20 @@ TEST(PairList, BlocksAndSegmentsNeverLetTwoThreadsWriteOneGrain) {
     for (std::size_t s = 0; s + 1 < seg.size(); ++s)
       if (seg.size() > 2)
         ASSERT_GE(seg[s + 1] - seg[s], 2u) << "segment " << s;
-    // Sorted by cell, the list splits into enough blocks for two threads and more, and only the
-    // pairs across the periodic boundary of the slowest axis are deferred.
+    // Sorted by cell, the list splits into enough blocks for two threads and more, and the
+    // deferred pairs are exactly those across the periodic boundary of x, the slowest axis
+    // (image code (kx + 1) + 3 (ky + 1) with kx != 0).
     if (sorted) {
       EXPECT_GE(b.size(), 5u);
       EXPECT_GE(c.list.schedule.segments.size(), 3u)
           << "two segments or more: work for two threads";
-      EXPECT_LT(c.list.schedule.deferred.size(), c.list.size() / 20);
-    }
-    if (long_x)
+      for (std::uint32_t q = 0; q < c.list.size(); ++q)
+        ASSERT_EQ(c.list.topo.image[q] % 3 != 1,
+                  std::binary_search(c.list.schedule.deferred.begin(),
+                                     c.list.schedule.deferred.end(), q))
+            << "pair " << q;
       EXPECT_GT(c.list.schedule.deferred.size(), 0u);
+    }
     // A block waits for the blocks holding a deferred pair's j exactly when one of its pairs
     // names a row of them.
     const auto in_deferred_block = [&](std::uint32_t row) {
@@ -468,7 +472,7 @@ TEST(PairForces, EveryPairActsOnBothGrainsWhateverTheThreads) {
             std::size_t(std::upper_bound(b.begin(), b.end(), list.topo.j[q]) - b.begin()) - 1;
         std::fill(expected.begin() + b[k], expected.begin() + b[k + 1], 2);
       }
-      EXPECT_EQ(list.schedule.deferred.empty(), !long_x);
+      EXPECT_FALSE(list.schedule.deferred.empty()) << "x slowest: its periodic face's pairs";
       if (long_x)
         ASSERT_GE(ns, 6u) << "enough segments for the others to take some of thread 0's";
       if (slow_first && long_x)

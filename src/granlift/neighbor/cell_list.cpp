@@ -13,6 +13,7 @@ CellGrid CellGrid::of_counts(const double lo[3], const double length[3], const i
     g.n[a] = n[a];
     g.size[a] = length[a] / n[a];
     g.lo[a] = lo[a];
+    g.axis[a] = a;  // x fastest
   }
   return g;
 }
@@ -28,8 +29,10 @@ CellGrid CellGrid::make(const Box &box, double range) {
   if (g.n[0] < 3 || g.n[1] < 3)
     throw std::invalid_argument("the periodic box must be at least 3 interaction ranges (" +
                                 std::to_string(range) + " m) wide in x and y");
-  // Fewest cells fastest, most cells slowest (ties keep x before y before z).
-  std::stable_sort(g.axis, g.axis + 3, [&](int a, int b) { return g.n[a] < g.n[b]; });
+  // x slowest; of y and z the one with fewer cells fastest (ties: y).
+  g.axis[2] = 0;
+  g.axis[0] = g.n[2] < g.n[1] ? 2 : 1;
+  g.axis[1] = 3 - g.axis[0];
   int k = 0;
   for (int a = 0; a < 3; ++a)
     g.stencil[0][a] = 0;

@@ -13,11 +13,12 @@ struct CellGrid {
   int n[3] = {1, 1, 1};
   double size[3] = {1, 1, 1};
   double lo[3] = {0, 0, 0};
-  // Cells are numbered with axis[0] fastest and axis[2] slowest; the slowest is the axis with
-  // the most cells, so that a cell's neighbours lie within one slab across the two shorter
-  // axes of the box (the particles are sorted in this order: what the pair pass reads of
-  // neighbours then stays in cache however long the box).
-  int axis[3] = {0, 1, 2};
+  // Cells are numbered with axis[0] fastest and axis[2] slowest. The slowest is x, so that a
+  // slab of whole cell columns along x (one rank's part of the box, docs/mpi.md) is a run of
+  // the cell order, and a cell's neighbours lie within one slab across y and z (the particles
+  // are sorted in this order: what the pair pass reads of neighbours then stays in cache however
+  // long the box). Of y and z, the one with fewer cells is fastest (ties: y).
+  int axis[3] = {1, 2, 0};  // make's for a box of more cells in z than y; of_counts: x, y, z
   // Own cell plus the 13 neighbours that come later in that order (offsets along x, y, z):
   // each unordered pair of adjacent cells is visited once.
   int stencil[14][3] = {};
