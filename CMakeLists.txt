@@ -79,6 +79,12 @@ add_executable(granlift apps/granlift/main.cpp)
 target_link_libraries(granlift PRIVATE granlift_engine CLI11::CLI11)
 target_compile_definitions(granlift PRIVATE
   GRANLIFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# With the MPI layer, `mpirun -np N granlift bench` runs on N ranks; started on its own, granlift
+# never initialises MPI.
+if(TARGET granlift_parallel)
+  target_link_libraries(granlift PRIVATE granlift_parallel)
+  target_compile_definitions(granlift PRIVATE GRANLIFT_WITH_MPI=1)
+endif()
 
 if(GRANLIFT_BUILD_TESTS)
   enable_testing()

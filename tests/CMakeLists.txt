@@ -26,18 +26,19 @@ foreach(tier unit physics invariance)
   endif()
 endforeach()
 
-# The MPI layer on 2 and 3 ranks (oversubscribed on a 2-core machine; root allowed, as in CI).
+# The MPI layer on 2, 3 and 4 ranks (oversubscribed on a 2-core machine; root allowed, as in CI).
 if(TARGET granlift_parallel)
   file(GLOB mpi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
   add_executable(mpi_tests ${mpi_sources})
   target_link_libraries(mpi_tests PRIVATE granlift_parallel GTest::gtest)
-  foreach(np 2 3)
+  foreach(np 2 3 4)
     add_test(NAME mpi_np${np}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe
                      --allow-run-as-root $<TARGET_FILE:mpi_tests>)
     # One mpirun at a time; shared memory without cross-memory attach (which containers often
     # forbid).
     set_tests_properties(mpi_np${np} PROPERTIES LABELS invariance TIMEOUT 300 RESOURCE_LOCK mpirun
+                         FIXTURES_REQUIRED bench_bed
                          ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
   endforeach()
 endif()
@@ -85,8 +86,12 @@ set_tests_properties(slurm_campaign PROPERTIES LABELS invariance TIMEOUT 600
 # Bitwise fingerprints of the bench run, and of tiny lid, lid_no_gravity and free-surface studies,
 # on 1 and 2 threads, against tests/regression/fingerprints.json: a change that alters results
 # fails here until it records new fingerprints (fingerprints.py --update) and says why.
+# With MPI, the benchmark on 2 and 3 ranks must give the one-rank bits too.
+if(TARGET granlift_parallel)
+  set(fingerprint_ranks --ranks 2,3)
+endif()
 add_test(NAME regression_fingerprints
          COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/regression/fingerprints.py
-                 --binary $<TARGET_FILE:granlift>)
+                 --binary $<TARGET_FILE:granlift> ${fingerprint_ranks})
 set_tests_properties(regression_fingerprints PROPERTIES LABELS regression TIMEOUT 600
-                     FIXTURES_REQUIRED bench_bed)
+                     FIXTURES_REQUIRED bench_bed RESOURCE_LOCK mpirun)

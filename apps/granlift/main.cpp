@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 #include <filesystem>
 #include <fmt/format.h>
 #include <stdexcept>
@@ -31,6 +32,10 @@
 #include "granlift/perf/bench_command.hpp"
 #include "granlift/run_control.hpp"
 #include "granlift/study/runner.hpp"
+#ifdef GRANLIFT_WITH_MPI
+#include "granlift/parallel/bench_ranks.hpp"
+#include "granlift/parallel/launch.hpp"
+#endif
 
 namespace fs = std::filesystem;
 using namespace granlift;
@@ -209,13 +214,15 @@ CLI::App *add_check_command(CLI::App &app, CheckArgs &a) {
 
 CLI::App *add_bench_command(CLI::App &app, BenchOptions &o, int &threads) {
   auto *bench = app.add_subcommand(
-      "bench", "the standard sheared-bed benchmark (the bench bed, 16,019 grains)");
+      "bench", "the standard sheared-bed benchmark (the bench bed, 15,960 grains)");
   bench->add_option("--steps", o.steps, "steps to run")
       ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
   add_threads_option(bench, threads);
   bench->add_option("--state", o.state, "state CSV (default: the bench bed, granlift bench-bed)");
   bench->add_flag("--record", o.record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", o.profile, "print the time spent in each stage");
+  bench->add_option("--tiles-x", o.tiles_x, "copies of the bed along x (weak scaling)")
+      ->check(CLI::Range(1, 256));
   bench->add_option(
       "--final-state", o.final_state,
       "write the state after the last step to this CSV (the regression fingerprints)");
@@ -361,7 +368,18 @@ template <class Command> int with_exit_status(const Command &command) {
 
 } // namespace
 
+// An MPI session when an MPI launcher started this process with several ranks; else none.
+std::shared_ptr<void> start_ranks([[maybe_unused]] int &argc, [[maybe_unused]] char **&argv) {
+#ifdef GRANLIFT_WITH_MPI
+  if (parallel::launched_on_ranks())
+    return std::make_shared<parallel::MpiSession>(argc, argv);
+#endif
+  return nullptr;
+}
+
 int main(int argc, char **argv) {
+  const std::shared_ptr<void> mpi = start_ranks(argc, argv);
+  const bool on_ranks = mpi != nullptr;
   CLI::App app{"granlift: DEM engine and study workflow for forces on objects in granular media"};
   app.require_subcommand(1);
   int threads = 0;
@@ -387,6 +405,14 @@ int main(int argc, char **argv) {
   }
   set_threads(threads, !*campaign);
   return with_exit_status([&] {
+    if (on_ranks) {
+#ifdef GRANLIFT_WITH_MPI
+      if (*bench)
+        return parallel::bench_on_ranks(bench_opt);
+#endif
+      throw InputError("on several MPI ranks only `granlift bench` runs yet (docs/mpi.md); start "
+                       "the other commands without mpirun");
+    }
     if (*run) {
       const RunArgs &a = run_args;
       if (a.resume && a.overwrite)

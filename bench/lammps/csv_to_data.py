@@ -7,7 +7,7 @@ Output: an `Atoms # sphere` section (atom-ID atom-type diameter density x y z) a
 Python's shortest round-trip repr so no precision is lost.
 
 Box: periodic in x and y, so those bounds are the bench box, not the extent of the grains:
-0 <= x < 0.06 m, 0 <= y < 0.015 m. The bench bed (`granlift bench-bed`, seed 1: 16,019
+0 <= x < 0.06 m, 0 <= y < 0.015 m. The bench bed (`granlift bench-bed`, seed 1: 15,960
 grains) fits it: its centres lie about one radius (0.75 mm) and more above the bottom wall at
 z = 0 and below 0.0536 m (the free surface is near 0.054 m), so the default top of the box is
 0.08 m. Every grain is checked against the box before writing.

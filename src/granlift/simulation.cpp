@@ -24,10 +24,16 @@ struct Timer {
 };
 } // namespace
 
-Simulation::Simulation(SimulationSetup setup, Particles particles)
-    : setup_(std::move(setup)), p_(std::move(particles)) {
+Simulation::Simulation(SimulationSetup setup, Particles particles, Domain *domain)
+    : setup_(std::move(setup)), domain_(domain), p_(std::move(particles)) {
   if (setup_.skin <= 0) setup_.skin = 0.1 * setup_.material.diameter;
   if (setup_.groups.empty()) setup_.groups.push_back(Group{});
+  if (domain_) {
+    if (!setup_.spatial_sort)
+      throw std::invalid_argument("a box cut over several parts sorts its grains by cell "
+                                  "(spatial_sort)");
+    fuse_drift_ = false;  // the ghosts' positions must arrive before the pairs that read them
+  }
   check_particles(p_);
   bodies_.walls = setup_.walls;
   bodies_.has_cylinder = setup_.cylinder.has_value();
@@ -128,6 +134,7 @@ void Simulation::refresh_particle_kinds() {
   species_ = assign_species(p_, setup_.material);
   max_radius_ = 0.5 * setup_.material.diameter;
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  if (domain_) max_radius_ = domain_->max_over_parts(max_radius_);  // one grid for every part
   grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
   index_valid_ = false;
 }
@@ -215,8 +222,20 @@ void Simulation::start_block(const Coef &coef, double history_dt, bool drift, bo
                       : kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
                                         ref_y_.data(), ref_z_.data(), i0, i1);
   const double t1 = timed ? omp_get_wtime() : 0.0;
-  body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
-            history_dt, scratch_.load.data(), i0, i1, block_forces_[block]);
+  const auto bodies_of_rows = [&](std::size_t a, std::size_t b, BodyForces &totals) {
+    body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
+              history_dt, scratch_.load.data(), a, b, totals);
+  };
+  if (!domain_) {
+    bodies_of_rows(i0, i1, block_forces_[block]);
+  } else {
+    // The ghosts' loads as their owners', but their forces on the bodies are their owners' part.
+    const std::size_t a = std::clamp(owned_.begin, i0, i1), b = std::clamp(owned_.end, i0, i1);
+    BodyForces ghosts;
+    bodies_of_rows(i0, a, ghosts);
+    bodies_of_rows(a, b, block_forces_[block]);
+    bodies_of_rows(b, i1, ghosts);
+  }
   if (timed) {
     spent[0] += t1 - t0;
     spent[1] += omp_get_wtime() - t1;
@@ -262,6 +281,7 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
     times_.pair_forces += omp_get_wtime() - t0 - spent[0] - spent[1];
   });
   body_forces_ = sum_body_forces(block_forces_);
+  if (domain_) sum_over_parts(*domain_, body_forces_);
   last_accel2_ = 0.0;
   for (double a2 : block_accel2_) last_accel2_ = std::max(last_accel2_, a2);
   times_.bodies += spent[1];
@@ -306,7 +326,9 @@ void Simulation::step() {
     }
     ++fused_steps_;
   } else {
-    {
+    if (domain_) {
+      last_drift_ = drift_part();
+    } else {
       // The previous step's closing half-kick, if pending, goes with this one's opening half.
       Timer t{times_.integrate};
       last_drift_ = kick_pending_ ? kick_kick_drift(p_, setup_.groups, h, dt, ref_x_.data(),
@@ -338,12 +360,18 @@ void Simulation::rebuild() {
 }
 
 void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
+  if (domain_)
+    throw std::logic_error("the particle set of a box cut over several parts cannot change yet");
   Timer t{times_.rebuild};
   sort_and_list();
   restore_history(list_, p_.id.data(), saved);
 }
 
 void Simulation::rebuild_same_grains() {
+  if (domain_) {
+    rebuild_part();
+    return;
+  }
   if (!list_rows_are_grains())
     throw std::logic_error("the pair list's rows are not the grains' (the particle set changed "
                            "without particles_changed())");
@@ -351,6 +379,46 @@ void Simulation::rebuild_same_grains() {
   const RowSprings saved = save_row_springs(list_);
   const std::vector<std::uint32_t> new_row = sort_and_list();
   restore_row_springs(list_, saved, new_row.data());
+}
+
+void Simulation::rebuild_part() {
+  Timer t{times_.rebuild};
+  for (std::size_t i = 0; i < p_.size(); ++i) {  // the columns, hence the owners, of wrapped x
+    p_.x[i] = setup_.box.wrap(0, p_.x[i]);
+    p_.y[i] = setup_.box.wrap(1, p_.y[i]);
+  }
+  std::vector<HistoryEntry> saved;
+  if (!list_.topo.offset.empty())
+    saved = save_history(list_, p_.id.data());
+  domain_->redistribute(grid_, p_, body_hist_, saved, owned_, !distributed_);
+  distributed_ = true;
+  species_ = assign_species(p_, setup_.material);
+  sort_and_list();
+  owned_ = domain_->settle(grid_, p_);
+  restore_history(list_, p_.id.data(), saved);
+}
+
+DriftStats Simulation::drift_part() {
+  Timer t{times_.integrate};
+  const double dt = setup_.dt, h = 0.5 * dt;
+  constexpr std::size_t kChunk = 2048;
+  const std::size_t chunks = (owned_.size() + kChunk - 1) / kChunk;
+  std::vector<DriftStats> parts(chunks);
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const std::size_t i0 = owned_.begin + c * kChunk, i1 = std::min(owned_.end, i0 + kChunk);
+    parts[c] = kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, h, dt, ref_x_.data(),
+                                                    ref_y_.data(), ref_z_.data(),
+                                                    scratch_.load.data(), i0, i1)
+                             : kick_drift_rows(p_, setup_.groups, h, dt, ref_x_.data(),
+                                               ref_y_.data(), ref_z_.data(), i0, i1);
+  }
+  kick_pending_ = false;
+  DriftStats d = max_of(parts);
+  domain_->update_ghosts(p_);
+  d.moved2 = domain_->max_over_parts(d.moved2);
+  d.speed2 = domain_->max_over_parts(d.speed2);
+  return d;
 }
 
 std::vector<std::uint32_t> Simulation::sort_and_list() {
@@ -506,18 +574,26 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
 
 double Simulation::kinetic_energy() const {
   finish_kick();
-  return block_sum(p_.size(), [&](std::size_t i) {
+  const std::size_t o = owned_rows().begin;
+  double e = block_sum(owned_rows().size(), [&](std::size_t k) {
+    const std::size_t i = o + k;
     return 0.5 * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) /
            p_.inv_mass[i];
   });
+  if (domain_) domain_->sum_over_parts(std::span(&e, 1));
+  return e;
 }
 
 double Simulation::rotational_energy() const {
   finish_kick();
-  return block_sum(p_.size(), [&](std::size_t i) {
+  const std::size_t o = owned_rows().begin;
+  double e = block_sum(owned_rows().size(), [&](std::size_t k) {
+    const std::size_t i = o + k;
     return 0.5 * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]) /
            p_.inv_inertia[i];
   });
+  if (domain_) domain_->sum_over_parts(std::span(&e, 1));
+  return e;
 }
 
 std::optional<std::size_t> Simulation::index_of_or_none(std::int64_t id) const {

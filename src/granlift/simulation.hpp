@@ -13,6 +13,7 @@
 #include "granlift/core/box.hpp"
 #include "granlift/core/material.hpp"
 #include "granlift/core/particles.hpp"
+#include "granlift/domain.hpp"
 #include "granlift/forces/coefficients.hpp"
 #include "granlift/forces/contact_forces.hpp"
 #include "granlift/geometry/obstacles.hpp"
@@ -71,7 +72,15 @@ class Simulation {
 public:
   // Throws std::invalid_argument for ids outside [0, 2^32), an unknown group index, more
   // rigid bodies than kMaxBodies, or a box too small for the cell list.
-  Simulation(SimulationSetup setup, Particles particles);
+  //
+  // With a `domain` (domain.hpp; it must outlive the Simulation) this is one part of a box cut
+  // over several processes: every part is given every grain, keeps its own and its ghosts, and
+  // steps its own (owned_rows()). Every part must then make the same calls in the same order
+  // (each step and look that sums over the parts is collective). The grains' trajectories are
+  // the one-process run's, bit for bit. Not yet on several parts: changes of the particle set,
+  // body totals in the one-process run's bits (they agree to round-off), checkpoints (state()
+  // is the part's own).
+  Simulation(SimulationSetup setup, Particles particles, Domain *domain = nullptr);
 
   // Continue exactly from `state` (from state() of a simulation with the same setup: box,
   // material, dt, gravity, skin, sort flag; the groups, walls and cylinder come from the
@@ -93,6 +102,9 @@ public:
     return p_;
   }
   std::size_t particle_count() const { return p_.size(); } // without finishing the kick
+  // The rows of particles() that are this part's own grains (all of them without a domain);
+  // the others are ghosts, whose velocities and forces between steps are not theirs.
+  OwnedRows owned_rows() const { return domain_ ? owned_ : OwnedRows{0, p_.size()}; }
   // The grains' positions and radii, without finishing the kick (the pending half-kick changes only
   // velocities and forces): for samplers that need no more, so that their looks cost nothing.
   struct Positions {
@@ -245,7 +257,17 @@ private:
                    std::size_t i1, std::size_t block, double spent[2]);
   void finish_block(std::size_t i0, std::size_t i1, std::size_t block);
 
+  // The rebuild of a part of a decomposed box: its grains redistributed over the parts, sorted,
+  // listed, their springs from their owners.
+  void rebuild_part();
+  // The opening half of a step on this part's own grains (the pending closing half-kick with
+  // it), then the ghosts from their owners; the displacement test's numbers over all parts.
+  DriftStats drift_part();
+
   SimulationSetup setup_;
+  Domain *domain_ = nullptr;
+  OwnedRows owned_;
+  bool distributed_ = false;  // whether the grains have been redistributed once
   // The closing half-kick of the last step, if not done yet (see particles()).
   void finish_kick() const;
   // Before a change of the grains, groups or bodies: finish_kick, and let the next step not trust

@@ -220,7 +220,7 @@ inline bool clear_of_periodic_faces(const Particles &p, const Box &box) {
   return true;
 }
 
-// The benchmark bed (perf/bench_bed.hpp: box 0.06 x 0.015 x 0.08, 16,019 grains) and its box.
+// The benchmark bed (perf/bench_bed.hpp: box 0.06 x 0.015 x 0.08, 15,960 grains) and its box.
 inline Box bench_box() { return make_box(0.06, 0.015, 0.08); }
 inline Particles bench_bed() {
   return granlift::bench_bed();

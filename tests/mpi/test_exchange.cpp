@@ -12,15 +12,18 @@
 #include <mpi.h>
 
 #include "granlift/parallel/exchange.hpp"
+#include "granlift/parallel/slabs.hpp"
 
 namespace granlift::parallel {
 namespace {
 
-constexpr double kLx = 0.05, kLy = 0.01, kLz = 0.02;
+constexpr double kLx = 0.05, kLy = 0.015, kLz = 0.02;
 constexpr int kColumns = 12; // cell columns along x
 
 // The same grains on every rank (a fixed seed), anywhere in the box, some outside it along x
 // (a drift past the periodic face before the wrap).
+double box_wrapped(double x) { return make_box(kLx, kLy, kLz).wrap(0, x); }
+
 Particles all_grains(std::size_t n) {
   std::mt19937_64 rng(20261222);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -77,8 +80,20 @@ Particles gathered(const Comm &comm, const Particles &mine) {
   return all;
 }
 
-Slabs slabs_for(const Comm &comm) {
-  return Slabs::make(make_box(kLx, kLy, kLz), kColumns, comm.size());
+// The engine's cell grid of the test box: kColumns columns along x.
+CellGrid grid_of() {
+  return CellGrid::make(make_box(kLx, kLy, kLz), 0.999 * kLx / kColumns);
+}
+
+// Each grain's order key: its row in `all`.
+std::vector<std::uint64_t> keys_of(const Particles &mine, const Particles &all) {
+  std::map<std::int64_t, std::uint64_t> row;
+  for (std::uint64_t k = 0; k < all.size(); ++k)
+    row[all.id[k]] = k;
+  std::vector<std::uint64_t> keys;
+  for (const std::int64_t id : mine.id)
+    keys.push_back(row.at(id));
+  return keys;
 }
 
 // Rank r starts with the grains k % size == r: most of them are another rank's.
@@ -94,49 +109,75 @@ Particles dealt(const Comm &comm, const Particles &all) {
   return mine;
 }
 
-// Grains `all` dealt out and migrated to their owners (no body histories, no springs).
-Particles on_owners(const Comm &comm, const Slabs &slabs, const Particles &all) {
+std::vector<int> owners_of(const Slabs &slabs, const CellGrid &grid, const Particles &p) {
+  std::vector<int> dest;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    dest.push_back(slabs.owner(grid, box_wrapped(p.x[i]), p.y[i], p.z[i]));
+  return dest;
+}
+
+// Grains `all` dealt out and migrated to their owners (no body histories, no springs), with
+// their keys.
+Particles on_owners(const Comm &comm, const Slabs &slabs, const Particles &all,
+                    std::vector<std::uint64_t> &keys) {
   Particles mine = dealt(comm, all);
+  keys = keys_of(mine, all);
   std::vector<BodyHistory> none;
   std::vector<HistoryEntry> springs;
-  migrate(comm, slabs, mine, none, springs);
+  migrate(comm, owners_of(slabs, grid_of(), mine), mine, keys, none, springs);
   return mine;
 }
 
-TEST(Slabs, EachRankOwnsWholeCellColumnsAndEveryX) {
+TEST(Slabs, EachRankOwnsARunOfAtLeastThreeWholeCellColumns) {
   const Comm comm;
-  const Slabs s = slabs_for(comm);
+  const CellGrid grid = grid_of();
+  ASSERT_EQ(grid.n[0], kColumns);
+  const Slabs s = Slabs::make(grid, comm.size());
   ASSERT_EQ(s.ranks(), comm.size());
-  const double column = kLx / kColumns;
+  EXPECT_EQ(s.first.front(), 0);
+  EXPECT_EQ(s.columns(), kColumns);
   for (int r = 0; r < s.ranks(); ++r) {
-    const double columns = (s.edge[r + 1] - s.edge[r]) / column;
-    EXPECT_NEAR(columns, std::round(columns), 1e-9) << "slab " << r;
-    EXPECT_GE(std::round(columns), 1.0);
-    EXPECT_EQ(s.owner(0.5 * (s.edge[r] + s.edge[r + 1])), r);
-    EXPECT_EQ(s.distance(s.edge[r], r), 0.0);
+    EXPECT_GE(s.first[r + 1] - s.first[r], kMinSlabColumns);
+    for (int c = s.first[r]; c < s.first[r + 1]; ++c) {
+      EXPECT_EQ(s.owner_of_column(c), r);
+      // A grain in the middle of the column is the column's.
+      EXPECT_EQ(s.owner(grid, (c + 0.5) * kLx / kColumns, 0.5 * kLy, 0.5 * kLz), r);
+    }
   }
-  EXPECT_EQ(s.owner(-1e-12), s.ranks() - 1); // wrapped
-  EXPECT_EQ(s.owner(kLx), 0);
-  // The periodic distance: x = Lx - 1e-4 lies 1e-4 from slab 0, across the periodic face.
-  EXPECT_NEAR(s.distance(kLx - 1e-4, 0), 1e-4, 1e-12);
-  EXPECT_THROW(Slabs::make(make_box(kLx, kLy, kLz), 1, 2), std::invalid_argument);
+  EXPECT_EQ(s.owner_of_column(-1), s.ranks() - 1); // periodic
+  EXPECT_EQ(s.owner_of_column(kColumns), 0);
+  // The ghosts of a slab's edge columns are its neighbours' (each once).
+  int g[2];
+  const int n = s.ghost_ranks(0, g);
+  if (comm.size() == 1)
+    EXPECT_EQ(n, 0);
+  else {
+    ASSERT_EQ(n, 1); // column 0: only the last rank touches it from outside
+    EXPECT_EQ(g[0], s.ranks() - 1);
+    EXPECT_EQ(s.ghost_ranks(1, g), 0); // an inner column of a slab of three or more
+  }
+  EXPECT_THROW(Slabs::make(grid, kColumns / kMinSlabColumns + 1), std::invalid_argument);
 }
 
 TEST(Migration, EachGrainReachesItsOwnerWithEveryFieldBitForBit) {
   const Comm comm;
-  const Slabs slabs = slabs_for(comm);
+  const CellGrid grid = grid_of();
+  const Slabs slabs = Slabs::make(grid, comm.size());
   const Particles all = all_grains(600);
   Particles mine = dealt(comm, all);
+  std::vector<std::uint64_t> keys = keys_of(mine, all);
   std::vector<BodyHistory> bodies = histories_of(mine, 3);
   std::vector<HistoryEntry> springs;
-  const MigrationCount n = migrate(comm, slabs, mine, bodies, springs);
+  const MigrationCount n =
+      migrate(comm, owners_of(slabs, grid, mine), mine, keys, bodies, springs);
   EXPECT_GT(n.sent, 0u);
   for (std::size_t i = 0; i < mine.size(); ++i)
-    ASSERT_EQ(slabs.owner(mine.x[i]), comm.rank()) << "grain " << mine.id[i];
-  // Every grain once, over all ranks, unchanged.
+    ASSERT_EQ(owners_of(slabs, grid, mine)[i], comm.rank()) << "grain " << mine.id[i];
+  // Every grain once, over all ranks, unchanged, with its key.
   const Particles back = gathered(comm, mine);
   EXPECT_EQ(back.size(), all.size());
   EXPECT_EQ(by_id(back), by_id(all));
+  EXPECT_EQ(keys, keys_of(mine, all));
   // The body histories came with their grains.
   for (int b = 0; b < 3; ++b) {
     ASSERT_EQ(bodies[b].sx.size(), mine.size());
@@ -147,37 +188,33 @@ TEST(Migration, EachGrainReachesItsOwnerWithEveryFieldBitForBit) {
     }
   }
   // A second migration has nothing to move.
-  const MigrationCount again = migrate(comm, slabs, mine, bodies, springs);
+  const MigrationCount again =
+      migrate(comm, owners_of(slabs, grid, mine), mine, keys, bodies, springs);
   EXPECT_EQ(again.sent + again.received, 0u);
 }
 
-TEST(Migration, KeptGrainsKeepTheirOrderAndArrivalsComeInRankOrder) {
+TEST(Migration, PutsAllItsGrainsInTheOrderOfTheirKeys) {
   const Comm comm;
-  const Slabs slabs = slabs_for(comm);
+  const Slabs slabs = Slabs::make(grid_of(), comm.size());
   const Particles all = all_grains(300);
-  Particles mine = dealt(comm, all);
-  const Particles before = mine;
-  std::vector<BodyHistory> none;
-  std::vector<HistoryEntry> springs;
-  migrate(comm, slabs, mine, none, springs);
-  // Expected: this rank's own grains in their order, then rank 0's, 1's, ... in theirs.
+  std::vector<std::uint64_t> keys;
+  const Particles mine = on_owners(comm, slabs, all, keys);
+  // Expected: the grains this rank owns, in their order in `all` (their keys).
   std::vector<std::int64_t> expected;
-  for (std::size_t i = 0; i < before.size(); ++i)
-    if (slabs.owner(before.x[i]) == comm.rank())
-      expected.push_back(before.id[i]);
-  for (int r = 0; r < comm.size(); ++r)
-    for (std::uint32_t k = 0; k < all.size(); ++k)
-      if (r != comm.rank() && int(k % std::uint32_t(comm.size())) == r &&
-          slabs.owner(all.x[k]) == comm.rank())
-        expected.push_back(all.id[k]);
+  const std::vector<int> owner = owners_of(slabs, grid_of(), all);
+  for (std::uint32_t k = 0; k < all.size(); ++k)
+    if (owner[k] == comm.rank())
+      expected.push_back(all.id[k]);
   EXPECT_EQ(mine.id, expected);
+  EXPECT_TRUE(std::is_sorted(keys.begin(), keys.end()));
 }
 
 TEST(Migration, TheSpringsOfALeavingGrainGoWithIt) {
   const Comm comm;
-  const Slabs slabs = slabs_for(comm);
+  const Slabs slabs = Slabs::make(grid_of(), comm.size());
   const Particles all = all_grains(200);
   Particles mine = dealt(comm, all);
+  std::vector<std::uint64_t> keys = keys_of(mine, all);
   // A spring between each pair of consecutive grains this rank holds, valued by its key.
   std::vector<HistoryEntry> springs;
   for (std::size_t i = 0; i + 1 < mine.size(); ++i) {
@@ -188,7 +225,7 @@ TEST(Migration, TheSpringsOfALeavingGrainGoWithIt) {
             [](const HistoryEntry &a, const HistoryEntry &b) { return a.key < b.key; });
   const std::vector<HistoryEntry> before = springs;
   std::vector<BodyHistory> none;
-  migrate(comm, slabs, mine, none, springs);
+  migrate(comm, owners_of(slabs, grid_of(), mine), mine, keys, none, springs);
   EXPECT_TRUE(std::is_sorted(springs.begin(), springs.end(),
                              [](const HistoryEntry &a, const HistoryEntry &b) { return a.key < b.key; }));
   // Each grain here has every spring that named it anywhere before (each with its value).
@@ -211,53 +248,112 @@ TEST(Migration, TheSpringsOfALeavingGrainGoWithIt) {
     }
 }
 
-TEST(Ghosts, AreExactlyTheOtherRanksGrainsWithinRangeOfTheSlab) {
+// The rows of this rank's grains that each other rank holds as ghosts: those of the columns
+// next to its slab.
+std::vector<std::vector<std::uint32_t>> ghost_rows_for(const Comm &comm, const Slabs &slabs,
+                                                       const Particles &mine) {
+  std::vector<std::vector<std::uint32_t>> to(comm.size());
+  const CellGrid grid = grid_of();
+  for (std::uint32_t i = 0; i < mine.size(); ++i) {
+    int c[3], g[2];
+    grid.coords_of(box_wrapped(mine.x[i]), mine.y[i], mine.z[i], c);
+    const int n = slabs.ghost_ranks(c[0], g);
+    for (int k = 0; k < n; ++k)
+      to[g[k]].push_back(i);
+  }
+  return to;
+}
+
+TEST(Ghosts, AreTheNeighbourColumnsGrainsEveryFieldInKeyOrder) {
   const Comm comm;
-  const Slabs slabs = slabs_for(comm);
+  const CellGrid grid = grid_of();
+  const Slabs slabs = Slabs::make(grid, comm.size());
   const Particles all = all_grains(800);
-  const Particles mine = on_owners(comm, slabs, all);
-  const double range = 1.5 * kLx / kColumns;
-  GhostPlan plan;
-  const Particles g = ghosts(comm, slabs, mine, range, plan);
-  // Expected: every grain of another rank within range of this slab, as it is there.
-  std::map<std::int64_t, Bytes> expected;
-  for (std::uint32_t k = 0; k < all.size(); ++k)
-    if (slabs.owner(all.x[k]) != comm.rank() && slabs.distance(all.x[k], comm.rank()) < range)
-      expected[all.id[k]] = row_of(all, k);
-  EXPECT_EQ(by_id(g), expected);
-  EXPECT_EQ(g.size(), expected.size()); // each once, even where one rank is both neighbours
+  std::vector<std::uint64_t> keys;
+  const Particles mine = on_owners(comm, slabs, all, keys);
+  const std::vector<BodyHistory> bodies = histories_of(mine, 2);
+  const Copies g = copy_rows(comm, ghost_rows_for(comm, slabs, mine), mine, keys, bodies);
+  // Expected: every grain of another rank in a column next to this slab, as it is there, in
+  // the order of `all`.
+  const int lo = slabs.first[comm.rank()] - 1, hi = slabs.first[comm.rank() + 1];
+  std::vector<std::int64_t> expected;
+  std::map<std::int64_t, Bytes> rows;
+  for (std::uint32_t k = 0; k < all.size(); ++k) {
+    int c[3];
+    grid.coords_of(box_wrapped(all.x[k]), all.y[k], all.z[k], c);
+    const bool next = c[0] == (lo + kColumns) % kColumns || c[0] == hi % kColumns;
+    if (slabs.owner_of_column(c[0]) != comm.rank() && next) {
+      expected.push_back(all.id[k]);
+      rows[all.id[k]] = row_of(all, k);
+    }
+  }
+  EXPECT_EQ(g.grains.id, expected); // each once, even where one rank is both neighbours
+  EXPECT_EQ(by_id(g.grains), rows);
+  EXPECT_EQ(g.keys, keys_of(g.grains, all));
+  ASSERT_EQ(g.bodies.size(), 2u);
+  for (std::size_t i = 0; i < g.grains.size(); ++i)
+    EXPECT_EQ(g.bodies[1].sx[i], double(g.grains.id[i]) + 0.25);
   if (comm.size() > 1)
-    EXPECT_GT(g.size(), 0u);
+    EXPECT_GT(g.grains.size(), 0u);
 }
 
 TEST(Ghosts, FollowTheirOwnersMotionBetweenRebuilds) {
   const Comm comm;
-  const Slabs slabs = slabs_for(comm);
-  Particles mine = on_owners(comm, slabs, all_grains(800));
-  GhostPlan plan;
-  Particles g = ghosts(comm, slabs, mine, 1.5 * kLx / kColumns, plan);
-  const Particles made = g;
+  const Slabs slabs = Slabs::make(grid_of(), comm.size());
+  const Particles all = all_grains(800);
+  std::vector<std::uint64_t> keys;
+  Particles here = on_owners(comm, slabs, all, keys);
+  const std::size_t owned = here.size();
+  const std::vector<BodyHistory> none;
+  const Copies g = copy_rows(comm, ghost_rows_for(comm, slabs, here), here, keys, none);
+  // One array: the owned grains, then the ghosts, by owner.
+  here.append(g.grains);
+  std::vector<std::vector<std::uint32_t>> ghosts(comm.size());
+  const std::vector<int> owner = owners_of(slabs, grid_of(), here);
+  for (std::uint32_t i = std::uint32_t(owned); i < here.size(); ++i)
+    ghosts[owner[i]].push_back(i);
+  const GhostPlan plan = plan_ghosts(comm, here, ghosts);
+  const Particles made = here;
   // The owners move, spin and change speed (as steps do); forces change too, which ghosts
   // do not need.
-  for (std::size_t i = 0; i < mine.size(); ++i) {
-    mine.x[i] += 1e-5 * double(i % 7), mine.z[i] -= 2e-6, mine.vy[i] *= -1.5;
-    mine.wz[i] += 3.0, mine.fx[i] = 42.0;
+  for (std::size_t i = 0; i < owned; ++i) {
+    here.x[i] += 1e-5 * double(i % 7), here.z[i] -= 2e-6, here.vy[i] *= -1.5;
+    here.wz[i] += 3.0, here.fx[i] = 42.0;
   }
-  update_ghosts(comm, plan, mine, g);
+  update_ghosts(comm, plan, here);
   // Expected: each ghost as its owner now is, in motion; as it was made otherwise.
-  const Particles everyone = gathered(comm, mine);
+  Particles own = here;
+  std::vector<std::uint32_t> first(owned);
+  for (std::uint32_t i = 0; i < owned; ++i)
+    first[i] = i;
+  own.permute(first);
+  const Particles everyone = gathered(comm, own);
   std::map<std::int64_t, std::uint32_t> row_of_id;
   for (std::uint32_t k = 0; k < everyone.size(); ++k)
     row_of_id[everyone.id[k]] = k;
-  ASSERT_EQ(g.size(), made.size());
-  for (std::size_t k = 0; k < g.size(); ++k) {
-    const std::uint32_t o = row_of_id.at(g.id[k]);
+  for (std::size_t k = owned; k < here.size(); ++k) {
+    const std::uint32_t o = row_of_id.at(here.id[k]);
     for (auto member : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx,
                         &Particles::vy, &Particles::vz, &Particles::wx, &Particles::wy,
                         &Particles::wz})
-      ASSERT_EQ((g.*member)[k], (everyone.*member)[o]) << "ghost " << g.id[k];
-    EXPECT_EQ(g.fx[k], made.fx[k]);
-    EXPECT_EQ(g.radius[k], made.radius[k]);
+      ASSERT_EQ((here.*member)[k], (everyone.*member)[o]) << "ghost " << here.id[k];
+    EXPECT_EQ(here.fx[k], made.fx[k]);
+    EXPECT_EQ(here.radius[k], made.radius[k]);
+  }
+  // A plan asking a rank for a grain it does not own is refused (by that rank).
+  // Each rank asks the next one for one of its own grains of an inner column, which the next
+  // rank holds not even as a ghost.
+  if (comm.size() > 1) {
+    const std::vector<std::vector<std::uint32_t>> to = ghost_rows_for(comm, slabs, own);
+    std::uint32_t inner = 0;
+    while (std::any_of(to.begin(), to.end(), [&](const auto &rows) {
+      return std::find(rows.begin(), rows.end(), inner) != rows.end();
+    }))
+      ++inner;
+    ASSERT_LT(inner, owned);
+    std::vector<std::vector<std::uint32_t>> wrong = ghosts;
+    wrong[(comm.rank() + 1) % comm.size()].push_back(inner);
+    EXPECT_THROW(plan_ghosts(comm, here, wrong), std::runtime_error);
   }
 }
 

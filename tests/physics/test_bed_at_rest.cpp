@@ -3,7 +3,7 @@
 // y 0..0.015, z 0..0.08, periodic in x, y), bottom PlaneWall at z = 0 at rest, g = -9.81,
 // dt = 1e-5 s, grains from the bench bed (perf/bench_bed.hpp).
 //
-// Only the lower part of the bed is used (z < 10.5 mm: 7 layers, about 3,100 of the 16,019 grains),
+// Only the lower part of the bed is used (z < 10.5 mm: 7 layers, about 3,100 of the 15,960 grains),
 // because the full bed does not settle in affordable time. Measured in Release on one core
 // (about 4.6 million particle-steps/s on the full bed): the full bed starts with the bottom
 // force at 0.88 W and rings in its vertical mode (period 25 ms) with the bottom force swinging

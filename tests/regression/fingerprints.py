@@ -10,6 +10,10 @@ with the ones recorded in tests/regression/fingerprints.json.
     fingerprints.py --binary build/granlift            # check (the CTest `regression_fingerprints`)
     fingerprints.py --binary build/granlift --quick    # also the quick study (a few minutes)
     fingerprints.py --binary build/granlift --update   # record new fingerprints
+    fingerprints.py --binary build/granlift --ranks 2,3  # also the benchmark under mpirun
+
+With --ranks, `mpirun -np N granlift bench` (a binary built with MPI) must write the same
+final_state.csv as one rank: a box cut over N ranks steps every grain as the whole box does.
 
 A change that alters results must say so and why in its commit, and record the new
 fingerprints with --update. Exit status: 0 match, 1 mismatch, 2 a case could not run.
@@ -40,6 +44,7 @@ CASES = {
     "tiny-free_surface": ["run", TINY, "--out", "{out}", "--set", "study.mode=free_surface"],
 }
 QUICK_CASES = {"quick": ["run", QUICK, "--out", "{out}", "--set", "output.plots=false"]}
+RANK_CASES = ("bench-2000-steps",)  # the cases that run on several ranks
 FILES = ["final_state.csv", "forces.csv", "series.csv", "stress_angular.csv"]
 
 
@@ -103,6 +108,24 @@ def run_case(binary, args, threads, tmp):
     return prints
 
 
+def run_on_ranks(binary, args, ranks, tmp):
+    """The case under mpirun on `ranks` ranks of one thread (oversubscribed, root allowed)."""
+    out = tempfile.mkdtemp(prefix="ranks_", dir=tmp)
+    cmd = (["mpirun", "-np", str(ranks), "--oversubscribe", "--allow-run-as-root", "-x",
+            "OMP_NUM_THREADS=1", binary] + [a.format(out=out) for a in args])
+    env = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none")
+    done = subprocess.run(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          universal_newlines=True, env=env)
+    if done.returncode != 0:
+        raise RuntimeError("%s failed (%d):\n%s" % (" ".join(cmd), done.returncode,
+                                                     done.stdout[-3000:]))
+    if not any(line.split()[:2] == ["ranks", str(ranks)] for line in done.stdout.splitlines()
+               if line.strip()):
+        raise RuntimeError("%s did not run on %d ranks (a binary without MPI?):\n%s"
+                           % (" ".join(cmd), ranks, done.stdout[-2000:]))
+    return fingerprint(out)
+
+
 def measure(binary, cases):
     """{case: prints}; raises when thread counts disagree."""
     result, problems = {}, []
@@ -124,6 +147,8 @@ def main():
     parser.add_argument("--binary", default=os.environ.get("GRANLIFT_BINARY", ""))
     parser.add_argument("--quick", action="store_true", help="also the quick study")
     parser.add_argument("--update", action="store_true", help="record the fingerprints")
+    parser.add_argument("--ranks", default="",
+                        help="rank counts (e.g. 2,3) on which the benchmark must match one rank")
     args = parser.parse_args()
     if not args.binary or not os.access(args.binary, os.X_OK):
         print("fingerprints: no granlift binary (--binary or GRANLIFT_BINARY)", file=sys.stderr)
@@ -131,6 +156,12 @@ def main():
     cases = dict(CASES, **(QUICK_CASES if args.quick else {}))
     try:
         measured, problems = measure(args.binary, cases)
+        rank_counts = [int(r) for r in args.ranks.split(",") if r]
+        with tempfile.TemporaryDirectory(prefix="granlift_fingerprints_") as tmp:
+            for name in RANK_CASES:
+                for ranks in rank_counts:
+                    if run_on_ranks(args.binary, CASES[name], ranks, tmp) != measured[name]:
+                        problems.append("%s: on %d ranks not the result of one" % (name, ranks))
     except RuntimeError as err:
         print("fingerprints: %s" % err, file=sys.stderr)
         return 2
@@ -157,8 +188,9 @@ def main():
     for line in problems:
         print("fingerprints: " + line, file=sys.stderr)
     if not problems:
-        print("fingerprints: %d cases on %s threads match" % (len(measured),
-                                                             " and ".join(map(str, THREADS))))
+        print("fingerprints: %d cases on %s threads match%s"
+              % (len(measured), " and ".join(map(str, THREADS)),
+                 "; the benchmark on %s ranks too" % args.ranks if args.ranks else ""))
     return 1 if problems else 0
 
 

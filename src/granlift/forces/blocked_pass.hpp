@@ -116,9 +116,11 @@ private:
     const std::size_t end = topo_.offset[s_.blocks[k + 1]];
     const std::size_t begin = topo_.offset[s_.blocks[k]];
     const std::uint32_t lo = s_.blocks[own_later ? k + 1 : k], hi = s_.blocks[std::min(k + 2, nb_)];
-    for (std::size_t q0 = begin; q0 < end; q0 += kPairPiece)
-      touching += piece_(PairPiece{q0, std::min(end, q0 + kPairPiece), lo, hi, !own_later,
-                                   own_later ? slot_of(k) : 0, begin, end, s_.blocks[k], hi});
+    for (std::size_t q0 = begin, q1; q0 < end; q0 = q1) {
+      q1 = piece_end(q0, end);
+      touching += piece_(PairPiece{q0, q1, lo, hi, !own_later, own_later ? slot_of(k) : 0, begin,
+                                   end, s_.blocks[k], hi});
+    }
     return touching;
   }
 
@@ -132,15 +134,29 @@ private:
     if (k1 - 1 > k0 || k0 == 0) // a later segment's first block is finished by the one before
       finish_block(k1 - 1);
     if (k1 < nb_) {
-      // Piece by piece, as the block ran: a row cut by a piece boundary gets its two partial
-      // sums, as in list order.
+      // Piece by piece, as the block ran.
       const std::size_t begin = topo_.offset[s_.blocks[k1]], end = topo_.offset[s_.blocks[k1 + 1]];
-      for (std::size_t q0 = begin; q0 < end; q0 += kPairPiece)
-        own_rows_(PairPiece{q0, std::min(end, q0 + kPairPiece), s_.blocks[k1], s_.blocks[k1 + 1],
-                            true, s + 1, begin, end, 0, std::uint32_t(-1)});
+      for (std::size_t q0 = begin, q1; q0 < end; q0 = q1) {
+        q1 = piece_end(q0, end);
+        own_rows_(PairPiece{q0, q1, s_.blocks[k1], s_.blocks[k1 + 1], true, s + 1, begin, end, 0,
+                            std::uint32_t(-1)});
+      }
       finish_block(k1);
     }
     return touching;
+  }
+
+  // The end of the piece of a block's pairs [q0, end) that starts at q0: as many whole rows as
+  // fit in kPairPiece pairs, a row longer than that alone and cut every kPairPiece pairs from
+  // its start. A row's grain gets its row's pairs as one partial sum per piece, so how a row is
+  // cut must depend on the row alone, not on where its block starts: then each grain's sum is
+  // the same on any part of a decomposed box (docs/mpi.md) as in the whole.
+  [[gnu::always_inline]] std::size_t piece_end(std::size_t q0, std::size_t end) const {
+    const std::size_t limit = q0 + kPairPiece;
+    if (limit >= end)
+      return end;
+    const std::size_t row_start = topo_.offset[topo_.i[limit]];
+    return row_start > q0 ? row_start : limit;
   }
 
   // The segment whose first block is k (0 for any other block).

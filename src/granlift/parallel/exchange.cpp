@@ -2,58 +2,16 @@
 
 #include <algorithm>
 #include <cstring>
+#include <numeric>
 #include <span>
 #include <stdexcept>
 #include <unordered_map>
 
+#include "granlift/parallel/message.hpp"
+
 namespace granlift::parallel {
 
 namespace {
-
-// A message: blocks of bytes, each preceded by its length.
-void put_block(Bytes &out, const Bytes &block) {
-  const std::uint64_t n = block.size();
-  const auto *b = reinterpret_cast<const std::byte *>(&n);
-  out.insert(out.end(), b, b + sizeof n);
-  out.insert(out.end(), block.begin(), block.end());
-}
-
-class BlockReader {
-public:
-  explicit BlockReader(const Bytes &in) : in_(in) {}
-  std::span<const std::byte> next() {
-    std::uint64_t n = 0;
-    if (at_ + sizeof n > in_.size())
-      throw std::runtime_error("a truncated message between ranks");
-    std::memcpy(&n, in_.data() + at_, sizeof n);
-    at_ += sizeof n;
-    if (n > in_.size() - at_)
-      throw std::runtime_error("a truncated message between ranks");
-    const std::span<const std::byte> block(in_.data() + at_, n);
-    at_ += n;
-    return block;
-  }
-
-private:
-  const Bytes &in_;
-  std::size_t at_ = 0;
-};
-
-Bytes spring_bytes(const std::vector<HistoryEntry> &s) {
-  Bytes b(s.size() * sizeof(HistoryEntry));
-  if (!s.empty())
-    std::memcpy(b.data(), s.data(), b.size());
-  return b;
-}
-
-void append_springs(std::vector<HistoryEntry> &out, std::span<const std::byte> b) {
-  if (b.size() % sizeof(HistoryEntry) != 0)
-    throw std::runtime_error("a malformed spring message between ranks");
-  const std::size_t at = out.size();
-  out.resize(at + b.size() / sizeof(HistoryEntry));
-  if (!b.empty())
-    std::memcpy(out.data() + at, b.data(), b.size());
-}
 
 // The springs naming a grain that leaves, per destination rank.
 std::vector<std::vector<HistoryEntry>>
@@ -71,31 +29,72 @@ leaving_springs(const std::vector<HistoryEntry> &springs,
   return out;
 }
 
-// `springs` with `more` merged in, sorted by key, each key once (the entry already here kept).
-void merge_springs(std::vector<HistoryEntry> &springs, std::vector<HistoryEntry> more) {
-  const auto by_key = [](const HistoryEntry &x, const HistoryEntry &y) { return x.key < y.key; };
-  std::stable_sort(more.begin(), more.end(), by_key);
-  const std::size_t mid = springs.size();
-  springs.insert(springs.end(), more.begin(), more.end());
-  std::inplace_merge(springs.begin(), springs.begin() + std::ptrdiff_t(mid), springs.end(), by_key);
-  springs.erase(std::unique(springs.begin(), springs.end(),
-                            [](const HistoryEntry &x, const HistoryEntry &y) { return x.key == y.key; }),
-                springs.end());
+// Rows `rows` of the grains, their keys and every body history, as one message.
+Bytes rows_message(const std::vector<std::uint32_t> &rows, const Particles &p,
+                   const std::vector<std::uint64_t> &keys, const std::vector<BodyHistory> &bodies) {
+  Bytes out, block;
+  pack_rows(p, rows, block);
+  put_block(out, block);
+  std::vector<std::uint64_t> k(rows.size());
+  for (std::size_t n = 0; n < rows.size(); ++n)
+    k[n] = keys[rows[n]];
+  put_block(out, bytes_of(k));
+  for (const BodyHistory &h : bodies) {
+    block.clear();
+    pack_rows(h, rows, block);
+    put_block(out, block);
+  }
+  return out;
+}
+
+// rows_message's rows appended to the grains, keys and body histories.
+void append_rows(BlockReader &reader, Particles &p, std::vector<std::uint64_t> &keys,
+                 std::vector<BodyHistory> &bodies) {
+  const std::size_t n = unpack_rows(p, reader.next());
+  append_values(keys, reader.next());
+  if (keys.size() != p.size())
+    throw std::runtime_error("a message's order keys do not match its grains");
+  for (BodyHistory &h : bodies)
+    if (unpack_rows(h, reader.next()) != n)
+      throw std::runtime_error("a body history message does not match its grains");
+}
+
+// The rows in the order of their keys (a stable sort: the earlier row first on a tie).
+std::vector<std::uint32_t> order_of(const std::vector<std::uint64_t> &keys) {
+  std::vector<std::uint32_t> order(keys.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+  return order;
 }
 
 } // namespace
 
-MigrationCount migrate(const Comm &comm, const Slabs &slabs, Particles &p,
-                       std::vector<BodyHistory> &bodies, std::vector<HistoryEntry> &springs) {
+void put_in_key_order(Particles &p, std::vector<std::uint64_t> &keys,
+                      std::vector<BodyHistory> &bodies) {
+  const std::vector<std::uint32_t> order = order_of(keys);
+  p.permute(order);
+  for (BodyHistory &h : bodies)
+    permute_fields(h, order);
+  std::vector<std::uint64_t> sorted(keys.size());
+  for (std::size_t n = 0; n < order.size(); ++n)
+    sorted[n] = keys[order[n]];
+  keys.swap(sorted);
+}
+
+MigrationCount migrate(const Comm &comm, const std::vector<int> &dest, Particles &p,
+                       std::vector<std::uint64_t> &keys, std::vector<BodyHistory> &bodies,
+                       std::vector<HistoryEntry> &springs) {
   const int me = comm.rank(), ranks = comm.size();
+  if (dest.size() != p.size() || keys.size() != p.size())
+    throw std::invalid_argument("migrate: one destination and one key per grain");
   std::vector<std::vector<std::uint32_t>> rows_to(ranks);
   std::vector<std::uint32_t> keep;
   std::unordered_map<std::int64_t, int> leaving;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
-    const int owner = slabs.owner(p.x[i]);
-    (owner == me ? keep : rows_to[owner]).push_back(i);
-    if (owner != me)
-      leaving.emplace(p.id[i], owner);
+    (dest[i] == me ? keep : rows_to[dest[i]]).push_back(i);
+    if (dest[i] != me)
+      leaving.emplace(p.id[i], dest[i]);
   }
   const std::vector<std::vector<HistoryEntry>> springs_to = leaving_springs(springs, leaving, ranks);
   std::vector<Bytes> out(ranks);
@@ -104,18 +103,15 @@ MigrationCount migrate(const Comm &comm, const Slabs &slabs, Particles &p,
     if (r == me || rows_to[r].empty())
       continue;
     count.sent += rows_to[r].size();
-    Bytes block;
-    pack_rows(p, rows_to[r], block);
-    put_block(out[r], block);
-    for (const BodyHistory &h : bodies) {
-      block.clear();
-      pack_rows(h, rows_to[r], block);
-      put_block(out[r], block);
-    }
-    put_block(out[r], spring_bytes(springs_to[r]));
+    out[r] = rows_message(rows_to[r], p, keys, bodies);
+    put_block(out[r], bytes_of(springs_to[r]));
   }
   const std::vector<Bytes> in = comm.exchange(out);
   p.permute(keep);
+  std::vector<std::uint64_t> kept_keys(keep.size());
+  for (std::size_t n = 0; n < keep.size(); ++n)
+    kept_keys[n] = keys[keep[n]];
+  keys.swap(kept_keys);
   for (BodyHistory &h : bodies) {
     permute_fields(h, keep);
     h.known_zero.clear();
@@ -125,35 +121,70 @@ MigrationCount migrate(const Comm &comm, const Slabs &slabs, Particles &p,
     if (in[r].empty())
       continue;
     BlockReader reader(in[r]);
-    const std::size_t n = unpack_rows(p, reader.next());
-    count.received += n;
-    for (BodyHistory &h : bodies)
-      if (unpack_rows(h, reader.next()) != n)
-        throw std::runtime_error("a body history message does not match its grains");
-    append_springs(received, reader.next());
+    const std::size_t before = p.size();
+    append_rows(reader, p, keys, bodies);
+    count.received += p.size() - before;
+    append_values(received, reader.next());
   }
+  put_in_key_order(p, keys, bodies);
   merge_springs(springs, std::move(received));
   return count;
 }
 
-Particles ghosts(const Comm &comm, const Slabs &slabs, const Particles &owned, double range,
-                 GhostPlan &plan) {
-  const int me = comm.rank(), ranks = comm.size();
-  plan.send_rows.assign(ranks, {});
-  plan.received.assign(ranks, 0);
-  for (std::uint32_t i = 0; i < owned.size(); ++i)
-    for (int r = 0; r < ranks; ++r)
-      if (r != me && slabs.distance(owned.x[i], r) < range)
-        plan.send_rows[r].push_back(i);
+Copies copy_rows(const Comm &comm, const std::vector<std::vector<std::uint32_t>> &to,
+                 const Particles &p, const std::vector<std::uint64_t> &keys,
+                 const std::vector<BodyHistory> &bodies) {
+  const int ranks = comm.size();
   std::vector<Bytes> out(ranks);
   for (int r = 0; r < ranks; ++r)
-    if (!plan.send_rows[r].empty())
-      pack_rows(owned, plan.send_rows[r], out[r]);
+    if (r != comm.rank() && !to[r].empty())
+      out[r] = rows_message(to[r], p, keys, bodies);
   const std::vector<Bytes> in = comm.exchange(out);
-  Particles g;
+  Copies c;
+  c.bodies.resize(bodies.size());
   for (int r = 0; r < ranks; ++r)
-    plan.received[r] = unpack_rows(g, in[r]);
-  return g;
+    if (!in[r].empty()) {
+      BlockReader reader(in[r]);
+      append_rows(reader, c.grains, c.keys, c.bodies);
+    }
+  put_in_key_order(c.grains, c.keys, c.bodies);
+  return c;
+}
+
+GhostPlan plan_ghosts(const Comm &comm, const Particles &p,
+                      const std::vector<std::vector<std::uint32_t>> &ghosts) {
+  const int ranks = comm.size();
+  GhostPlan plan;
+  plan.recv_rows = ghosts;
+  plan.send_rows.assign(ranks, {});
+  std::vector<Bytes> out(ranks);
+  for (int r = 0; r < ranks; ++r) {
+    std::vector<std::int64_t> ids;
+    for (const std::uint32_t i : ghosts[r])
+      ids.push_back(p.id[i]);
+    out[r] = bytes_of(ids);
+  }
+  const std::vector<Bytes> in = comm.exchange(out);
+  std::vector<char> ghost(p.size(), 0);
+  for (const auto &rows : ghosts)
+    for (const std::uint32_t i : rows)
+      ghost[i] = 1;
+  std::unordered_map<std::int64_t, std::uint32_t> row_of;  // of this rank's own grains
+  for (std::uint32_t i = 0; i < p.size(); ++i)
+    if (!ghost[i])
+      row_of.emplace(p.id[i], i);
+  for (int r = 0; r < ranks; ++r) {
+    std::vector<std::int64_t> wanted;
+    append_values(wanted, in[r]);
+    for (const std::int64_t id : wanted) {
+      const auto it = row_of.find(id);
+      if (it == row_of.end())
+        throw std::runtime_error("rank " + std::to_string(r) + " holds a ghost of grain " +
+                                 std::to_string(id) + ", which its owner does not have");
+      plan.send_rows[r].push_back(it->second);
+    }
+  }
+  return plan;
 }
 
 namespace {
@@ -165,8 +196,7 @@ constexpr std::vector<double> Particles::*kMotion[] = {
 
 } // namespace
 
-void update_ghosts(const Comm &comm, const GhostPlan &plan, const Particles &owned,
-                   Particles &ghosts) {
+void update_ghosts(const Comm &comm, const GhostPlan &plan, Particles &p) {
   const int ranks = comm.size();
   std::vector<Bytes> out(ranks);
   for (int r = 0; r < ranks; ++r) {
@@ -175,23 +205,21 @@ void update_ghosts(const Comm &comm, const GhostPlan &plan, const Particles &own
     std::byte *at = out[r].data();
     for (const auto member : kMotion)
       for (const std::uint32_t i : rows) {
-        std::memcpy(at, &(owned.*member)[i], sizeof(double));
+        std::memcpy(at, &(p.*member)[i], sizeof(double));
         at += sizeof(double);
       }
   }
   const std::vector<Bytes> in = comm.exchange(out);
-  std::size_t first = 0;
   for (int r = 0; r < ranks; ++r) {
-    const std::size_t n = plan.received[r];
-    if (in[r].size() != n * std::size(kMotion) * sizeof(double) || first + n > ghosts.size())
+    const std::vector<std::uint32_t> &rows = plan.recv_rows[r];
+    if (in[r].size() != rows.size() * std::size(kMotion) * sizeof(double))
       throw std::runtime_error("a ghost update does not match the ghosts of its plan");
     const std::byte *at = in[r].data();
-    for (const auto member : kMotion) {
-      if (n > 0)
-        std::memcpy((ghosts.*member).data() + first, at, n * sizeof(double));
-      at += n * sizeof(double);
-    }
-    first += n;
+    for (const auto member : kMotion)
+      for (const std::uint32_t i : rows) {
+        std::memcpy(&(p.*member)[i], at, sizeof(double));
+        at += sizeof(double);
+      }
   }
 }
 

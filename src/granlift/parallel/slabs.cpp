@@ -1,40 +1,45 @@
 #include "granlift/parallel/slabs.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <stdexcept>
 #include <string>
 
 namespace granlift::parallel {
 
-Slabs Slabs::make(const Box &box, int columns, int ranks) {
-  if (ranks < 1 || columns < ranks)
-    throw std::invalid_argument("cannot cut " + std::to_string(columns) + " cell columns into " +
-                                std::to_string(ranks) + " slabs of at least one each");
+Slabs Slabs::make(const CellGrid &grid, int ranks) {
+  const int columns = grid.n[0];
+  if (ranks < 1 || columns < kMinSlabColumns * ranks)
+    throw std::invalid_argument(
+        "cannot cut the box's " + std::to_string(columns) + " cell columns along x into " +
+        std::to_string(ranks) + " slabs of at least " + std::to_string(kMinSlabColumns) +
+        " each: use at most " + std::to_string(std::max(1, columns / kMinSlabColumns)) +
+        " ranks for this box");
   Slabs s;
-  s.box = box;
-  const double width = box.length(0) / columns;
-  for (int r = 0; r <= ranks; ++r) {
-    const long column = long(r) * columns / ranks;
-    s.edge.push_back(r == ranks ? box.hi[0] : box.lo[0] + width * double(column));
-  }
+  for (int r = 0; r <= ranks; ++r)
+    s.first.push_back(int(long(r) * columns / ranks));
   return s;
 }
 
-int Slabs::owner(double x) const {
-  const double w = box.wrap(0, x);
-  const auto it = std::upper_bound(edge.begin(), edge.end(), w);
-  return std::clamp(int(it - edge.begin()) - 1, 0, ranks() - 1);
+int Slabs::owner_of_column(int c) const {
+  const int n = columns();
+  c = ((c % n) + n) % n;
+  return int(std::upper_bound(first.begin(), first.end(), c) - first.begin()) - 1;
 }
 
-double Slabs::distance(double x, int r) const {
-  const double w = box.wrap(0, x), lo = edge[r], hi = edge[r + 1], L = box.length(0);
-  if (w >= lo && w < hi)
-    return 0.0;
-  // Below the slab or above it, each the shorter way round the periodic box.
-  const double below = w < lo ? lo - w : lo + L - w;
-  const double above = w >= hi ? w - hi : w + L - hi;
-  return std::min(below, above);
+int Slabs::owner(const CellGrid &grid, double x, double y, double z) const {
+  int c[3];
+  grid.coords_of(x, y, z, c);
+  return owner_of_column(c[0]);
+}
+
+int Slabs::ghost_ranks(int c, int out[2]) const {
+  const int own = owner_of_column(c), below = owner_of_column(c - 1),
+            above = owner_of_column(c + 1);
+  int n = 0;
+  for (const int r : {std::min(below, above), std::max(below, above)})
+    if (r != own && (n == 0 || out[n - 1] != r))
+      out[n++] = r;
+  return n;
 }
 
 } // namespace granlift::parallel

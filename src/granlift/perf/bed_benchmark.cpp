@@ -5,7 +5,8 @@
 
 namespace granlift {
 
-Simulation make_bed_benchmark(const Particles &bed, int tiles_x, int tiles_y, double z_cut) {
+Simulation make_bed_benchmark(const Particles &bed, int tiles_x, int tiles_y, double z_cut,
+                              Domain *domain) {
   SimulationSetup s;
   s.box.lo[0] = s.box.lo[1] = s.box.lo[2] = 0.0;
   s.box.hi[0] = kBenchBoxX * tiles_x;
@@ -26,7 +27,7 @@ Simulation make_bed_benchmark(const Particles &bed, int tiles_x, int tiles_y, do
         const double w[3] = {bed.wx[i], bed.wy[i], bed.wz[i]};
         p.push_back(next_id++, pos, vel, w, 2.0 * bed.radius[i], bed.density[i]);
       }
-  Simulation sim(std::move(s), std::move(p));
+  Simulation sim(std::move(s), std::move(p), domain);
   sim.keep_pair_forces(false);  // as in a study between its samples
   return sim;
 }

@@ -16,8 +16,9 @@ inline constexpr double kBenchBoxX = 0.06, kBenchBoxY = 0.015, kBenchBoxZ = 0.08
 // grains with z < z_cut. A cut bed is a valid bed on the plane but not at rest: relieved of its
 // overburden it rebounds, loses most of its contacts for a few hundred steps and settles back
 // slowly (the bed cut at 7 mm: 4.5 contacts per grain, 0.5 after 500 steps, 3.9 after 3,000).
+// With a `domain`, this process's part of it (Simulation's constructor).
 Simulation make_bed_benchmark(const Particles &bed, int tiles_x = 1, int tiles_y = 1,
-                              double z_cut = kBenchBoxZ);
+                              double z_cut = kBenchBoxZ, Domain *domain = nullptr);
 
 struct BenchResult {
   std::size_t particles = 0;

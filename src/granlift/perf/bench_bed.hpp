@@ -17,7 +17,7 @@ inline constexpr std::uint64_t kBenchBedSeed = 1;
 inline constexpr double kBenchBedSurfaceD = 35.0;
 // Part of the cache file's name: raise it whenever the recipe (or an engine change that alters
 // its bits) gives another bed, so that an old cache is never taken for the new one.
-inline constexpr int kBenchBedRecipe = 2;
+inline constexpr int kBenchBedRecipe = 3;
 
 // Pours and settles the bed (a minute or two on one core), with progress lines on stderr when
 // `verbose`. Group 0, ids from 1, velocities and spins as settled.

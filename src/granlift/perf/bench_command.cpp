@@ -75,7 +75,7 @@ int bench_command(const BenchOptions &opt, const std::filesystem::path &results)
   const Particles bed = opt.state.empty() ? bench_bed() : read_particle_csv(opt.state);
   if (opt.scale)
     return bench_scale(bed, opt.steps, opt.rounds, opt.profile);
-  Simulation sim = make_bed_benchmark(bed);
+  Simulation sim = make_bed_benchmark(bed, opt.tiles_x);
   const BenchResult r = run_benchmark(sim, opt.steps);
   if (!opt.final_state.empty())
     write_particle_csv(opt.final_state, sim.particles());

@@ -15,6 +15,7 @@ struct BenchOptions {
   bool scale = false;         // the scaling curve instead (perf/bench_scale.hpp)
   int rounds = 1;             // with scale: runs of every size
   std::string final_state;    // where to write the state after the last step; empty: nowhere
+  int tiles_x = 1;            // copies of the bed along x (perf/bed_benchmark.hpp)
 };
 
 // Runs the benchmark and prints its report on stdout; with `record`, appends the result as one

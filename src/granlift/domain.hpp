@@ -1,0 +1,73 @@
+#pragma once
+// One part of a box cut over several processes (docs/mpi.md): what a Simulation that steps only
+// its own grains needs of the other parts. parallel/slab_domain.hpp implements it over MPI
+// ranks; a Simulation without one holds the whole box, and the engine knows nothing of MPI.
+//
+// A part owns the grains of a run of whole cell columns along x (the slowest axis of the cell
+// order, neighbor/cell_list.hpp) and holds copies, ghosts, of the grains of the columns on
+// either side. Its rows are kept in the order the one-process run would give them restricted to
+// its grains, so that each grain's force is the same sum in the same order (docs/mpi.md "The
+// target").
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "granlift/core/particles.hpp"
+#include "granlift/forces/contact_forces.hpp"
+#include "granlift/neighbor/cell_list.hpp"
+#include "granlift/neighbor/contact_history.hpp"
+
+namespace granlift {
+
+// The rows [begin, end) of a part's arrays that are its own grains.
+struct OwnedRows {
+  std::size_t begin = 0, end = 0;
+  std::size_t size() const { return end - begin; }
+};
+
+class Domain {
+public:
+  virtual ~Domain() = default;
+
+  // At a rebuild, before the sort by cell (positions wrapped into the box). On entry the rows
+  // `owned` of `p` and of each body history are this part's grains in the order of the last
+  // rebuild, and `springs` (sorted by key) holds the springs of its pair list. On the first
+  // call (`first`) every part holds every grain of the box, in one order, all rows owned.
+  // On return `p` and the body histories hold the grains this part owns now and its ghosts, in
+  // the order that the one-process run's rows had before this sort; `springs` holds the springs
+  // of every pair that names a grain this part owns now, from the grain's owner.
+  virtual void redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
+                            std::vector<HistoryEntry> &springs, OwnedRows owned, bool first) = 0;
+  // After the sort: this part's own rows (a run: its region is whole cell columns), and the
+  // plan by which update_ghosts fills the others. Throws std::logic_error if they are not a run.
+  virtual OwnedRows settle(const CellGrid &grid, const Particles &p) = 0;
+  // Each step after the drift: the ghost rows' positions, velocities and spins from their
+  // owners.
+  virtual void update_ghosts(Particles &p) = 0;
+  // The largest of `v` over the parts, on every part.
+  virtual double max_over_parts(double v) const = 0;
+  // Each element summed over the parts in part order: the same bits on every part.
+  virtual void sum_over_parts(std::span<double> v) const = 0;
+  // This part's index and how many there are.
+  virtual int part() const = 0;
+  virtual int parts() const = 0;
+};
+
+// The bodies' totals of every part (forces and contact counts), summed in part order.
+inline void sum_over_parts(const Domain &d, BodyForces &f) {
+  double v[4 * kMaxBodies];
+  for (std::size_t k = 0; k < kMaxBodies; ++k) {
+    for (int a = 0; a < 3; ++a)
+      v[4 * k + a] = f.force[k][a];
+    v[4 * k + 3] = double(f.contacts[k]);
+  }
+  d.sum_over_parts(v);
+  for (std::size_t k = 0; k < kMaxBodies; ++k) {
+    for (int a = 0; a < 3; ++a)
+      f.force[k][a] = v[4 * k + a];
+    f.contacts[k] = std::int64_t(v[4 * k + 3]);
+  }
+}
+
+} // namespace granlift

@@ -1,0 +1,134 @@
+// A box cut over 2 and 3 ranks (parallel/slab_domain.hpp) steps its grains as the one-process
+// run does, bit for bit: the bench bed, cut low so that it rebounds (grains cross the slabs'
+// faces, the list is rebuilt, contacts open and close), and sheared by its bottom plane.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+
+#include <fmt/format.h>
+
+#include <gtest/gtest.h>
+
+#include "granlift/core/record.hpp"
+#include "granlift/parallel/slab_domain.hpp"
+#include "granlift/perf/bed_benchmark.hpp"
+#include "granlift/perf/bench_bed.hpp"
+
+namespace granlift::parallel {
+namespace {
+
+// Every rank's own grains, gathered and put in id order.
+Particles owned_in_id_order(const Comm &comm, const Simulation &sim) {
+  const Particles &p = sim.particles();
+  const OwnedRows o = sim.owned_rows();
+  std::vector<std::uint32_t> rows;
+  for (std::size_t i = o.begin; i < o.end; ++i)
+    rows.push_back(std::uint32_t(i));
+  Bytes b;
+  pack_rows(p, rows, b);
+  Particles all;
+  for (const Bytes &part : comm.all_gather(b))
+    unpack_rows(all, part);
+  std::vector<std::uint32_t> order(all.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](auto a, auto c) { return all.id[a] < all.id[c]; });
+  all.permute(order);
+  return all;
+}
+
+Particles in_id_order(const Simulation &sim) {
+  Particles p = sim.particles();
+  std::vector<std::uint32_t> order(p.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(), [&](auto a, auto c) { return p.id[a] < p.id[c]; });
+  p.permute(order);
+  return p;
+}
+
+// "" when every field of every grain has the same bits; else how many grains differ, the first
+// of them and its largest difference of position.
+std::string difference(const Particles &a, const Particles &b) {
+  if (a.id != b.id)
+    return fmt::format("other grains: {} against {}", a.size(), b.size());
+  std::size_t differ = 0, first = 0;
+  double dx = 0;
+  for (std::uint32_t i = 0; i < a.size(); ++i) {
+    Bytes ra, rb;
+    const std::uint32_t one[1] = {i};
+    pack_rows(a, one, ra);
+    pack_rows(b, one, rb);
+    if (ra == rb)
+      continue;
+    if (differ++ == 0)
+      first = i;
+    dx = std::max({dx, std::abs(a.x[i] - b.x[i]), std::abs(a.y[i] - b.y[i]),
+                   std::abs(a.z[i] - b.z[i])});
+  }
+  if (differ == 0)
+    return "";
+  std::string fields;
+  for (auto [name, member] :
+       {std::pair{"v", &Particles::vx}, {"v", &Particles::vy}, {"v", &Particles::vz},
+        {"w", &Particles::wx}, {"w", &Particles::wy}, {"w", &Particles::wz},
+        {"f", &Particles::fx}, {"f", &Particles::fy}, {"f", &Particles::fz},
+        {"t", &Particles::tx}, {"t", &Particles::ty}, {"t", &Particles::tz}})
+    if ((a.*member)[first] != (b.*member)[first])
+      fields += fmt::format(" {} {:.17g}/{:.17g}", name, (a.*member)[first], (b.*member)[first]);
+  return fmt::format("{} of {} grains differ (the first: id {} at x {:.5g} z {:.4g},{}), positions by up "
+                     "to {:.3g} m",
+                     differ, a.size(), a.id[first], a.x[first], a.z[first], fields, dx);
+}
+
+TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
+  const Comm comm;
+  const Particles bed = bench_bed(default_bench_bed_dir(), kBenchBedSeed, false);
+  constexpr double kCut = 7e-3;  // about 3,000 grains, rebounding
+  Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
+  SlabDomain domain(comm);
+  Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
+  const std::size_t n = one.particle_count();
+  EXPECT_EQ(difference(owned_in_id_order(comm, part), in_id_order(one)), "") << "at the start";
+  for (int chunk = 0; chunk < 6; ++chunk) {
+    one.run(100);
+    part.run(100);
+    ASSERT_EQ(difference(owned_in_id_order(comm, part), in_id_order(one)), "")
+        << "after " << one.step_count() << " steps";
+  }
+  ASSERT_EQ(part.rebuilds(), one.rebuilds());
+  EXPECT_GT(one.rebuilds(), 3);
+  // Grains crossed the faces between the slabs.
+  const std::vector<double> moved =
+      comm.sum_in_rank_order(std::vector<double>{double(domain.halo().migrated)});
+  if (comm.size() > 1)
+    EXPECT_GT(moved[0], 0.0);
+  EXPECT_EQ(comm.sum_in_rank_order(std::vector<double>{double(domain.halo().owned)})[0],
+            double(n));
+  // The bottom plane's force: the same sum over other partial sums, so to round-off.
+  for (int a = 0; a < 3; ++a)
+    EXPECT_NEAR(part.wall_force(0)[a], one.wall_force(0)[a],
+                1e-12 * std::abs(one.wall_force(0)[2]))
+        << "axis " << a;
+  EXPECT_EQ(part.wall_contacts(0), one.wall_contacts(0));
+  EXPECT_NEAR(part.kinetic_energy(), one.kinetic_energy(), 1e-12 * one.kinetic_energy());
+}
+
+TEST(DecomposedRun, KeepsItsBitsOnMoreThreadsPerRank) {
+  const Comm comm;
+  const Particles bed = bench_bed(default_bench_bed_dir(), kBenchBedSeed, false);
+  constexpr double kCut = 5e-3;
+  Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
+  one.run(200);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(3);
+  SlabDomain domain(comm);
+  Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
+  part.run(200);
+  omp_set_num_threads(threads);
+  EXPECT_EQ(difference(owned_in_id_order(comm, part), in_id_order(one)), "");
+}
+
+} // namespace
+} // namespace granlift::parallel
