@@ -17,13 +17,18 @@
 #include "granlift/forces/contact_forces.hpp"
 #include "granlift/neighbor/cell_list.hpp"
 #include "granlift/neighbor/contact_history.hpp"
+#include "granlift/neighbor/pair_topology.hpp"
 
 namespace granlift {
 
-// The rows [begin, end) of a part's arrays that are its own grains.
-struct OwnedRows {
-  std::size_t begin = 0, end = 0;
-  std::size_t size() const { return end - begin; }
+// The rows of a part's arrays that are its own grains (a run: neighbor/pair_topology.hpp).
+using OwnedRows = RowRange;
+
+// After a sort: a part's own rows, and among them the run that no other part holds as ghosts
+// (the others, its first and last columns, go to its neighbours every step).
+struct PartRows {
+  OwnedRows owned;
+  RowRange interior;
 };
 
 class Domain {
@@ -39,14 +44,15 @@ public:
   // of every pair that names a grain this part owns now, from the grain's owner.
   virtual void redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
                             std::vector<HistoryEntry> &springs, OwnedRows owned, bool first) = 0;
-  // After the sort: this part's own rows (a run: its region is whole cell columns), and the
-  // plan by which update_ghosts fills the others. Throws std::logic_error if they are not a run.
-  virtual OwnedRows settle(const CellGrid &grid, const Particles &p) = 0;
+  // After the sort: this part's own rows (a run: its region is whole cell columns) and their
+  // interior, and the plan by which update_ghosts fills the others. Throws std::logic_error if
+  // they are not runs.
+  virtual PartRows settle(const CellGrid &grid, const Particles &p) = 0;
   // Each step after the drift: the ghost rows' positions, velocities and spins from their
   // owners.
   virtual void update_ghosts(Particles &p) = 0;
-  // The largest of `v` over the parts, on every part.
-  virtual double max_over_parts(double v) const = 0;
+  // Each element of `v` the largest over the parts, on every part.
+  virtual void max_over_parts(std::span<double> v) const = 0;
   // Each element summed over the parts in part order: the same bits on every part.
   virtual void sum_over_parts(std::span<double> v) const = 0;
   // This part's index and how many there are.

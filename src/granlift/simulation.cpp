@@ -32,7 +32,6 @@ Simulation::Simulation(SimulationSetup setup, Particles particles, Domain *domai
     if (!setup_.spatial_sort)
       throw std::invalid_argument("a box cut over several parts sorts its grains by cell "
                                   "(spatial_sort)");
-    fuse_drift_ = false;  // the ghosts' positions must arrive before the pairs that read them
   }
   check_particles(p_);
   bodies_.walls = setup_.walls;
@@ -134,7 +133,7 @@ void Simulation::refresh_particle_kinds() {
   species_ = assign_species(p_, setup_.material);
   max_radius_ = 0.5 * setup_.material.diameter;
   for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
-  if (domain_) max_radius_ = domain_->max_over_parts(max_radius_);  // one grid for every part
+  if (domain_) domain_->max_over_parts(std::span(&max_radius_, 1));  // one grid for every part
   grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
   index_valid_ = false;
 }
@@ -214,13 +213,16 @@ void Simulation::start_block(const Coef &coef, double history_dt, bool drift, bo
   // The last step's closing half-kick with this one's opening half, or, if someone looked at
   // the state in between (finish_kick: the closing kick is done), the opening half alone.
   const double *rx = measure ? ref_x_.data() : nullptr;
+  // On a part, the pass drifts its interior rows (drift_sent_rows did the others).
+  const std::size_t d0 = domain_ ? std::clamp(interior_.begin, i0, i1) : i0,
+                    d1 = domain_ ? std::clamp(interior_.end, d0, i1) : i1;
   if (drift)
     block_drift_[block] =
         kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
                                              ref_y_.data(), ref_z_.data(), scratch_.load.data(),
-                                             i0, i1)
+                                             d0, d1)
                       : kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
-                                        ref_y_.data(), ref_z_.data(), i0, i1);
+                                        ref_y_.data(), ref_z_.data(), d0, d1);
   const double t1 = timed ? omp_get_wtime() : 0.0;
   const auto bodies_of_rows = [&](std::size_t a, std::size_t b, BodyForces &totals) {
     body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
@@ -229,12 +231,14 @@ void Simulation::start_block(const Coef &coef, double history_dt, bool drift, bo
   if (!domain_) {
     bodies_of_rows(i0, i1, block_forces_[block]);
   } else {
-    // The ghosts' loads as their owners', but their forces on the bodies are their owners' part.
+    // A ghost's load is its owner's business (its motion comes from there): it starts at zero
+    // and gathers what its pairs give it, unused.
     const std::size_t a = std::clamp(owned_.begin, i0, i1), b = std::clamp(owned_.end, i0, i1);
-    BodyForces ghosts;
-    bodies_of_rows(i0, a, ghosts);
+    std::fill(scratch_.load.begin() + std::ptrdiff_t(i0), scratch_.load.begin() + std::ptrdiff_t(a),
+              GrainLoad{});
     bodies_of_rows(a, b, block_forces_[block]);
-    bodies_of_rows(b, i1, ghosts);
+    std::fill(scratch_.load.begin() + std::ptrdiff_t(b), scratch_.load.begin() + std::ptrdiff_t(i1),
+              GrainLoad{});
   }
   if (timed) {
     spent[0] += t1 - t0;
@@ -244,6 +248,10 @@ void Simulation::start_block(const Coef &coef, double history_dt, bool drift, bo
 
 // The largest acceleration of the new forces, for the next step's skin test.
 void Simulation::finish_block(std::size_t i0, std::size_t i1, std::size_t block) {
+  if (domain_) {  // a ghost's load is not its force
+    i0 = std::clamp(owned_.begin, i0, i1);
+    i1 = std::clamp(owned_.end, i0, i1);
+  }
   double a2 = 0.0;
   for (std::size_t i = i0; i < i1; ++i) {
     const GrainLoad &l = scratch_.load[i];
@@ -313,8 +321,14 @@ void Simulation::step() {
   const bool fuse = fuse_drift_ && fusable_ && within(moved_bound_ + grow);
   if (fuse) {
     const bool measure = unmeasured_ + 1 >= measure_every_ || !within(moved_bound_ + 2.0 * grow);
+    if (domain_)
+      drift_sent_rows(measure);
     compute_forces(true, true, measure);
     last_drift_ = max_of(block_drift_);
+    if (domain_) {
+      last_drift_ = max_of({last_drift_, sent_drift_});
+      motion_over_parts();
+    }
     if (measure) {
       if (last_drift_.moved2 > half_skin * half_skin)
         throw std::logic_error("a grain moved further than the skin test's bound allows");
@@ -344,6 +358,8 @@ void Simulation::step() {
     moved_bound_ = std::sqrt(last_drift_.moved2);
     unmeasured_ = 0;
     compute_forces(true);
+    if (domain_)
+      motion_over_parts();
   }
   kick_pending_ = true; // the closing half-kick: finish_kick() or the next step
   fusable_ = true;
@@ -393,8 +409,11 @@ void Simulation::rebuild_part() {
   domain_->redistribute(grid_, p_, body_hist_, saved, owned_, !distributed_);
   distributed_ = true;
   species_ = assign_species(p_, setup_.material);
-  sort_and_list();
-  owned_ = domain_->settle(grid_, p_);
+  sort_grains();
+  const PartRows rows = domain_->settle(grid_, p_);
+  owned_ = rows.owned;
+  interior_ = rows.interior;
+  list_grains(owned_);  // no pair between two ghosts: their forces are their owners' business
   restore_history(list_, p_.id.data(), saved);
 }
 
@@ -416,12 +435,43 @@ DriftStats Simulation::drift_part() {
   kick_pending_ = false;
   DriftStats d = max_of(parts);
   domain_->update_ghosts(p_);
-  d.moved2 = domain_->max_over_parts(d.moved2);
-  d.speed2 = domain_->max_over_parts(d.speed2);
-  return d;
+  double both[2] = {d.moved2, d.speed2};
+  domain_->max_over_parts(both);
+  return {both[0], both[1]};
+}
+
+void Simulation::drift_sent_rows(bool measure) {
+  Timer t{times_.integrate};
+  const double dt = setup_.dt, h = 0.5 * dt;
+  const double *rx = measure ? ref_x_.data() : nullptr;
+  sent_drift_ = {};
+  for (const RowRange r : {RowRange{owned_.begin, interior_.begin},
+                           RowRange{interior_.end, owned_.end}})
+    if (r.end > r.begin)
+      sent_drift_ = max_of(
+          {sent_drift_,
+           kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, h, dt, rx, ref_y_.data(),
+                                                ref_z_.data(), scratch_.load.data(), r.begin,
+                                                r.end)
+                         : kick_drift_rows(p_, setup_.groups, h, dt, rx, ref_y_.data(),
+                                           ref_z_.data(), r.begin, r.end)});
+  domain_->update_ghosts(p_);
+}
+
+void Simulation::motion_over_parts() {
+  double m[3] = {last_drift_.moved2, last_drift_.speed2, last_accel2_};
+  domain_->max_over_parts(m);
+  last_drift_ = {m[0], m[1]};
+  last_accel2_ = m[2];
 }
 
 std::vector<std::uint32_t> Simulation::sort_and_list() {
+  std::vector<std::uint32_t> new_row = sort_grains();
+  list_grains();
+  return new_row;
+}
+
+std::vector<std::uint32_t> Simulation::sort_grains() {
   for (auto &h : body_hist_) h.known_zero.clear();  // the grains are about to be reordered
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
@@ -443,13 +493,16 @@ std::vector<std::uint32_t> Simulation::sort_and_list() {
     for (std::size_t k = 0; k < n; ++k) cells_.order[k] = std::uint32_t(k);
     index_valid_ = false;
   }
+  return new_row;
+}
+
+void Simulation::list_grains(RowRange rows) {
   list_.build(setup_.box, grid_, cells_, p_.x.data(), p_.y.data(), p_.z.data(),
-              p_.radius.data(), n, setup_.skin);
+              p_.radius.data(), p_.size(), setup_.skin, rows);
   ref_x_ = p_.x;
   ref_y_ = p_.y;
   ref_z_ = p_.z;
   ++rebuilds_;
-  return new_row;
 }
 
 std::array<double, 3> Simulation::cylinder_force() const {

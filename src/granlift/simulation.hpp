@@ -241,6 +241,10 @@ private:
   // Wrap, sort and list the grains (the rebuilds' common part; springs zero): returns the new
   // row of each old row.
   std::vector<std::uint32_t> sort_and_list();
+  // sort_and_list's parts: wrap and sort (returning the new row of each old row), then list the
+  // pairs with a grain in `rows` and take the reference positions.
+  std::vector<std::uint32_t> sort_grains();
+  void list_grains(RowRange rows = {});
   void check_particles(const Particles &p) const;
   void refresh_particle_kinds();
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
@@ -263,10 +267,18 @@ private:
   // The opening half of a step on this part's own grains (the pending closing half-kick with
   // it), then the ghosts from their owners; the displacement test's numbers over all parts.
   DriftStats drift_part();
+  // In a step that drifts inside the pair pass: the same for the own grains that other parts
+  // hold as ghosts, first (their new positions must reach those parts before the pass), then
+  // the ghosts from their owners. The pass drifts the interior rows.
+  void drift_sent_rows(bool measure);
+  // The skin test's numbers of this step (drift and acceleration), the largest over the parts.
+  void motion_over_parts();
 
   SimulationSetup setup_;
   Domain *domain_ = nullptr;
   OwnedRows owned_;
+  RowRange interior_;           // of owned_, the rows no other part holds as ghosts
+  DriftStats sent_drift_;       // drift_sent_rows' numbers
   bool distributed_ = false;  // whether the grains have been redistributed once
   // The closing half-kick of the last step, if not done yet (see particles()).
   void finish_kick() const;

@@ -99,6 +99,9 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
   }
   ASSERT_EQ(part.rebuilds(), one.rebuilds());
   EXPECT_GT(one.rebuilds(), 3);
+  // Most steps drifted inside the pair pass (the sent rows first), some before it.
+  EXPECT_GT(part.fused_steps(), 300);
+  EXPECT_LT(part.fused_steps(), part.step_count());
   // Grains crossed the faces between the slabs.
   const std::vector<double> moved =
       comm.sum_in_rank_order(std::vector<double>{double(domain.halo().migrated)});

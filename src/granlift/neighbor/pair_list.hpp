@@ -16,11 +16,11 @@ struct PairList {
 
   std::size_t size() const { return topo.size(); }
 
-  // List all pairs closer than r_i + r_j + skin (PairTopology::build), every pair's contact
-  // state zero, and schedule it.
+  // List all pairs closer than r_i + r_j + skin with a grain in `rows` (PairTopology::build),
+  // every pair's contact state zero, and schedule it.
   void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
              const double *y, const double *z, const double *radius, std::size_t n,
-             double skin);
+             double skin, RowRange rows = {});
   // The schedule again from topo (after filling topo by hand, with other min_rows or another
   // number of segments: 0, one per thread).
   void reschedule(std::size_t min_rows = 128, std::size_t segments = 0) {

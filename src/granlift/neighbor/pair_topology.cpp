@@ -50,15 +50,16 @@ struct StencilCells {
 template <class Visit>
 void visit_neighbours(std::uint32_t i, const StencilCells &st, const CellList &cells,
                       const double *x, const double *y, const double *z, const double *radius,
-                      double skin, Visit &&visit) {
+                      double skin, RowRange rows, Visit &&visit) {
   const double xi = x[i], yi = y[i], zi = z[i], ri = radius[i];
+  const bool own = rows.has(i);
   for (int k = 0; k < st.count; ++k) {
     const std::uint32_t nc = st.index[k];
     const bool same = (nc == st.cell);
     const double sx = st.sx[k], sy = st.sy[k];
     for (std::uint32_t q = cells.start[nc]; q < cells.start[nc + 1]; ++q) {
       const std::uint32_t jj = cells.order[q];
-      if (same && jj <= i)
+      if ((same && jj <= i) || (!own && !rows.has(jj)))
         continue;
       const double dx = xi - x[jj] + sx, dy = yi - y[jj] + sy, dz = zi - z[jj];
       const double cut = ri + radius[jj] + skin;
@@ -71,7 +72,7 @@ void visit_neighbours(std::uint32_t i, const StencilCells &st, const CellList &c
 
 void PairTopology::build(const Box &box, const CellGrid &grid, const CellList &cells,
                          const double *x, const double *y, const double *z, const double *radius,
-                         std::size_t n, double skin) {
+                         std::size_t n, double skin, RowRange rows) {
   for (int kx = -1; kx <= 1; ++kx)
     for (int ky = -1; ky <= 1; ++ky) {
       shift_x[(kx + 1) + 3 * (ky + 1)] = -kx * box.length(0);
@@ -102,7 +103,7 @@ void PairTopology::build(const Box &box, const CellGrid &grid, const CellList &c
       const std::size_t before = cj.size();
       if (cells.cell[i] != st.cell)
         st.set(cells.cell[i], box, grid);
-      visit_neighbours(std::uint32_t(i), st, cells, x, y, z, radius, skin,
+      visit_neighbours(std::uint32_t(i), st, cells, x, y, z, radius, skin, rows,
                        [&](std::uint32_t jj, std::uint8_t code) {
                          cj.push_back(jj);
                          ci.push_back(code);

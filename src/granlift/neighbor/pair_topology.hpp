@@ -17,6 +17,14 @@ inline std::pair<std::size_t, std::size_t> row_chunk(std::size_t c, std::size_t 
   return {c * k, std::min(n, (c + 1) * k)};
 }
 
+// A run of rows [begin, end): a part's own grains in a box cut over several parts
+// (domain.hpp), whose pair list leaves out the pairs between two of its ghosts. By default all.
+struct RowRange {
+  std::size_t begin = 0, end = std::size_t(-1);
+  std::size_t size() const { return end - begin; }
+  bool has(std::size_t r) const { return r >= begin && r < end; }
+};
+
 struct PairTopology {
   // Pairs of row i are offset[i] .. offset[i+1]-1; each pair appears once (i first).
   std::vector<std::uint32_t> offset;
@@ -28,9 +36,11 @@ struct PairTopology {
   std::size_t size() const { return j.size(); }
   std::size_t rows() const { return offset.empty() ? 0 : offset.size() - 1; }
 
-  // List all pairs closer than r_i + r_j + skin. Positions must lie in the box in x and y.
+  // List all pairs closer than r_i + r_j + skin with a grain in `rows`. Positions must lie in
+  // the box in x and y.
   void build(const Box &box, const CellGrid &grid, const CellList &cells, const double *x,
-             const double *y, const double *z, const double *radius, std::size_t n, double skin);
+             const double *y, const double *z, const double *radius, std::size_t n, double skin,
+             RowRange rows = {});
 };
 
 } // namespace granlift

@@ -86,6 +86,13 @@ int run_bench(const BenchOptions &opt) {
              100.0 * update.mean / wall, 100.0 * update.max / wall);
   fmt::print("migration + ghosts     {:.1f} % of the wall time at rebuilds\n",
              100.0 * rebuild.mean / wall);
+  if (opt.profile) {
+    const StageTimes &t = sim.stage_times();
+    fmt::print("rank 0's time (s): pair forces {:.3f}, walls+gravity {:.3f}, integration {:.3f} "
+               "(ghost updates {:.3f} of it), list build+sort {:.3f} (migration and ghosts {:.3f} "
+               "of it)\n",
+               t.pair_forces, t.bodies, t.integrate, h.update_s, t.rebuild, h.rebuild_s);
+  }
   if (!opt.final_state.empty())
     write_particle_csv(opt.final_state, all);
   return 0;

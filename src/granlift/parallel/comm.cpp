@@ -78,19 +78,46 @@ std::vector<Bytes> Comm::all_gather(std::span<const std::byte> mine) const {
 }
 
 std::vector<double> Comm::sum_in_rank_order(std::span<const double> mine) const {
-  const std::vector<Bytes> all =
-      all_gather(std::span(reinterpret_cast<const std::byte *>(mine.data()), mine.size_bytes()));
+  const int n = count_of(mine.size());
+  std::vector<double> all(mine.size() * std::size_t(size_));
+  check(MPI_Allgather(mine.data(), n, MPI_DOUBLE, all.data(), n, MPI_DOUBLE, comm_),
+        "MPI_Allgather");
   std::vector<double> sum(mine.size(), 0.0);
-  for (const Bytes &b : all) {
-    if (b.size() != mine.size_bytes())
-      throw std::invalid_argument("Comm::sum_in_rank_order: ranks gave different lengths");
-    for (std::size_t k = 0; k < sum.size(); ++k) {
-      double v;
-      std::memcpy(&v, b.data() + k * sizeof(double), sizeof(double));
-      sum[k] += v;
-    }
-  }
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t k = 0; k < sum.size(); ++k)
+      sum[k] += all[std::size_t(r) * mine.size() + k];
   return sum;
+}
+
+void Comm::max_in_place(std::span<double> v) const {
+  check(MPI_Allreduce(MPI_IN_PLACE, v.data(), count_of(v.size()), MPI_DOUBLE, MPI_MAX, comm_),
+        "MPI_Allreduce");
+}
+
+std::vector<Bytes> Comm::exchange_sized(const std::vector<Bytes> &out,
+                                        const std::vector<std::size_t> &in_bytes) const {
+  if (out.size() != std::size_t(size_) || in_bytes.size() != std::size_t(size_))
+    throw std::invalid_argument("Comm::exchange_sized: one entry per rank");
+  constexpr int kTag = 17;
+  std::vector<Bytes> in(size_);
+  std::vector<MPI_Request> requests;
+  for (int r = 0; r < size_; ++r)
+    if (r != rank_ && in_bytes[r] > 0) {
+      in[r].resize(in_bytes[r]);
+      requests.emplace_back();
+      check(MPI_Irecv(in[r].data(), count_of(in_bytes[r]), MPI_BYTE, r, kTag, comm_,
+                      &requests.back()),
+            "MPI_Irecv");
+    }
+  for (int r = 0; r < size_; ++r)
+    if (r != rank_ && !out[r].empty()) {
+      requests.emplace_back();
+      check(MPI_Isend(out[r].data(), count_of(out[r].size()), MPI_BYTE, r, kTag, comm_,
+                      &requests.back()),
+            "MPI_Isend");
+    }
+  check(MPI_Waitall(int(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
+  return in;
 }
 
 void Comm::barrier() const { check(MPI_Barrier(comm_), "MPI_Barrier"); }

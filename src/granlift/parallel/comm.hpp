@@ -23,10 +23,17 @@ public:
   // out[r]: the bytes for rank r (out.size() == size(); empty for none). Returns in[r], the
   // bytes rank r sent this one.
   std::vector<Bytes> exchange(const std::vector<Bytes> &out) const;
+  // exchange() where each rank knows how many bytes it gets from each (in_bytes[r]): one round
+  // of messages between the ranks that have something to say, no collective (the ghosts'
+  // update every step).
+  std::vector<Bytes> exchange_sized(const std::vector<Bytes> &out,
+                                    const std::vector<std::size_t> &in_bytes) const;
   // Every rank's `mine`, at every rank, in rank order.
   std::vector<Bytes> all_gather(std::span<const std::byte> mine) const;
-  // The sum over ranks of each element, added in rank order on every rank: the same bits on
-  // every rank and for any timing.
+  // Each element the largest over the ranks, in place (a maximum has no order).
+  void max_in_place(std::span<double> v) const;
+  // The sum over ranks of each element (the same length on every rank), added in rank order on
+  // every rank: the same bits on every rank and for any timing.
   std::vector<double> sum_in_rank_order(std::span<const double> mine) const;
   void barrier() const;
 

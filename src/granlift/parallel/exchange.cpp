@@ -209,7 +209,10 @@ void update_ghosts(const Comm &comm, const GhostPlan &plan, Particles &p) {
         at += sizeof(double);
       }
   }
-  const std::vector<Bytes> in = comm.exchange(out);
+  std::vector<std::size_t> in_bytes(ranks);
+  for (int r = 0; r < ranks; ++r)
+    in_bytes[r] = plan.recv_rows[r].size() * std::size(kMotion) * sizeof(double);
+  const std::vector<Bytes> in = comm.exchange_sized(out, in_bytes);
   for (int r = 0; r < ranks; ++r) {
     const std::vector<std::uint32_t> &rows = plan.recv_rows[r];
     if (in[r].size() != rows.size() * std::size(kMotion) * sizeof(double))

@@ -121,14 +121,15 @@ void SlabDomain::redistribute(const CellGrid &grid, Particles &p, std::vector<Bo
   halo_.rebuild_s += seconds_since(t0);
 }
 
-OwnedRows SlabDomain::settle(const CellGrid &grid, const Particles &p) {
+PartRows SlabDomain::settle(const CellGrid &grid, const Particles &p) {
   const auto t0 = clock_type::now();
   const int me = comm_.rank();
   std::vector<std::vector<std::uint32_t>> ghosts(comm_.size());
   OwnedRows own{p.size(), 0};
-  std::size_t n = 0;
+  RowRange inner{p.size(), 0};
+  std::size_t n = 0, n_inner = 0;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
-    const int owner = slabs_->owner_of_column(column_of(grid, p, i));
+    const int c = column_of(grid, p, i), owner = slabs_->owner_of_column(c);
     if (owner != me) {
       ghosts[owner].push_back(i);
       continue;
@@ -136,17 +137,25 @@ OwnedRows SlabDomain::settle(const CellGrid &grid, const Particles &p) {
     own.begin = std::min<std::size_t>(own.begin, i);
     own.end = i + 1;
     ++n;
+    int others[2];
+    if (slabs_->ghost_ranks(c, others) == 0) {
+      inner.begin = std::min<std::size_t>(inner.begin, i);
+      inner.end = i + 1;
+      ++n_inner;
+    }
   }
   if (n == 0)
     own = {0, 0};
-  if (own.size() != n)
+  if (n_inner == 0)
+    inner = {own.begin, own.begin};
+  if (own.size() != n || inner.size() != n_inner)
     throw std::logic_error("rank " + std::to_string(me) +
                            ": its own grains are not a run of rows after the sort by cell");
   plan_ = plan_ghosts(comm_, p, ghosts);
   halo_.owned = n;
   halo_.ghosts = p.size() - n;
   halo_.rebuild_s += seconds_since(t0);
-  return own;
+  return {own, inner};
 }
 
 void SlabDomain::update_ghosts(Particles &p) {
@@ -154,17 +163,6 @@ void SlabDomain::update_ghosts(Particles &p) {
   parallel::update_ghosts(comm_, plan_, p);
   ++halo_.updates;
   halo_.update_s += seconds_since(t0);
-}
-
-double SlabDomain::max_over_parts(double v) const {
-  double m = v;
-  for (const Bytes &b : comm_.all_gather(std::span(reinterpret_cast<const std::byte *>(&v),
-                                                   sizeof v))) {
-    double x = 0;
-    std::memcpy(&x, b.data(), sizeof x);
-    m = std::max(m, x);
-  }
-  return m;
 }
 
 void SlabDomain::sum_over_parts(std::span<double> v) const {

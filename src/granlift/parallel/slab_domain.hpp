@@ -31,9 +31,9 @@ public:
 
   void redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
                     std::vector<HistoryEntry> &springs, OwnedRows owned, bool first) override;
-  OwnedRows settle(const CellGrid &grid, const Particles &p) override;
+  PartRows settle(const CellGrid &grid, const Particles &p) override;
   void update_ghosts(Particles &p) override;
-  double max_over_parts(double v) const override;
+  void max_over_parts(std::span<double> v) const override { comm_.max_in_place(v); }
   void sum_over_parts(std::span<double> v) const override;
   int part() const override { return comm_.rank(); }
   int parts() const override { return comm_.size(); }
