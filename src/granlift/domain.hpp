@@ -35,19 +35,24 @@ class Domain {
 public:
   virtual ~Domain() = default;
 
+  // Where every part holds every grain of a box alike (a start, a resume), at the positions
+  // (x, y, z) of n grains: the rows this part keeps, its own and its ghosts, ascending.
+  virtual std::vector<std::uint32_t> first_rows(const CellGrid &grid, const double *x,
+                                                const double *y, const double *z,
+                                                std::size_t n) = 0;
   // At a rebuild, before the sort by cell (positions wrapped into the box). On entry the rows
   // `owned` of `p` and of each body history are this part's grains in the order of the last
-  // rebuild, and `springs` (sorted by key) holds the springs of its pair list. On the first
-  // call (`first`) every part holds every grain of the box, in one order, all rows owned.
-  // On return `p` and the body histories hold the grains this part owns now and its ghosts, in
-  // the order that the one-process run's rows had before this sort; `springs` holds the springs
-  // of every pair that names a grain this part owns now, from the grain's owner.
+  // rebuild, and `springs` (sorted by key) holds the springs of its pair list. On return `p`
+  // and the body histories hold the grains this part owns now and its ghosts, in the order that
+  // the one-process run's rows had before this sort; `springs` holds the springs of every pair
+  // that names a grain this part owns now, from the grain's owner.
   virtual void redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
-                            std::vector<HistoryEntry> &springs, OwnedRows owned, bool first) = 0;
-  // After the sort: this part's own rows (a run: its region is whole cell columns) and their
-  // interior, and the plan by which update_ghosts fills the others. Throws std::logic_error if
-  // they are not runs.
-  virtual PartRows settle(const CellGrid &grid, const Particles &p) = 0;
+                            std::vector<HistoryEntry> &springs, OwnedRows owned) = 0;
+  // After the sort, by the grains' positions (x, y, z) at it: this part's own rows (a run: its
+  // region is whole cell columns) and their interior, and the plan by which update_ghosts fills
+  // the others. Throws std::logic_error if they are not runs.
+  virtual PartRows settle(const CellGrid &grid, const Particles &p, const double *x,
+                          const double *y, const double *z) = 0;
   // Each step after the drift: the ghost rows' positions, velocities and spins from their
   // owners.
   virtual void update_ghosts(Particles &p) = 0;
@@ -55,6 +60,12 @@ public:
   virtual void max_over_parts(std::span<double> v) const = 0;
   // Each element summed over the parts in part order: the same bits on every part.
   virtual void sum_over_parts(std::span<double> v) const = 0;
+  // Every part's rows (its own: the caller passes them), appended in part order, on every part:
+  // the grains with their body histories, and plain values (one or more per grain).
+  virtual void gather(Particles &p, std::vector<BodyHistory> &bodies) const = 0;
+  virtual void gather(std::vector<double> &v) const = 0;
+  // Every part's springs, on every part, sorted by key, each key once.
+  virtual void gather(std::vector<HistoryEntry> &springs) const = 0;
   // This part's index and how many there are.
   virtual int part() const = 0;
   virtual int parts() const = 0;

@@ -46,8 +46,8 @@ Simulation::Simulation(SimulationSetup setup, Particles particles, Domain *domai
   compute_forces(false);
 }
 
-Simulation::Simulation(SimulationSetup setup, SimulationState state)
-    : setup_(std::move(setup)), p_(std::move(state.particles)) {
+Simulation::Simulation(SimulationSetup setup, SimulationState state, Domain *domain)
+    : setup_(std::move(setup)), domain_(domain), p_(std::move(state.particles)) {
   if (setup_.skin <= 0) setup_.skin = 0.1 * setup_.material.diameter;
   setup_.groups = std::move(state.groups);
   setup_.walls = std::move(state.walls);
@@ -89,6 +89,92 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state)
   rebuilds_ = state.rebuilds;
   pair_contacts_ = state.pair_contacts;
   refresh_particle_kinds();
+  if (domain_) {
+    if (!setup_.spatial_sort)
+      throw std::invalid_argument("a box cut over several parts sorts its grains by cell "
+                                  "(spatial_sort)");
+    deal_out_state();
+  }
+}
+
+void Simulation::keep_rows(const std::vector<std::uint32_t> &rows, bool refs) {
+  p_.permute(rows);
+  for (auto &h : body_hist_) {
+    permute_fields(h, rows);
+    h.known_zero.clear();
+  }
+  if (refs)
+    for (std::vector<double> *r : {&ref_x_, &ref_y_, &ref_z_}) {
+      std::vector<double> kept(rows.size());
+      for (std::size_t k = 0; k < rows.size(); ++k)
+        kept[k] = (*r)[rows[k]];
+      r->swap(kept);
+    }
+  index_valid_ = false;
+}
+
+void Simulation::deal_out_state() {
+  const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
+  keep_rows(domain_->first_rows(grid_, ref_x_.data(), ref_y_.data(), ref_z_.data(), p_.size()),
+            true);
+  distributed_ = true;
+  species_ = assign_species(p_, setup_.material);
+  // The rows are in the cell order of the reference positions (the last rebuild's sort).
+  const std::size_t n = p_.size();
+  cells_.build(grid_, ref_x_.data(), ref_y_.data(), ref_z_.data(), n);
+  for (std::size_t k = 0; k < n; ++k)
+    if (cells_.order[k] != k)
+      throw std::invalid_argument("inconsistent simulation state: the grains are not in the cell "
+                                  "order of their reference positions");
+  const PartRows rows = domain_->settle(grid_, p_, ref_x_.data(), ref_y_.data(), ref_z_.data());
+  owned_ = rows.owned;
+  interior_ = rows.interior;
+  list_.build(setup_.box, grid_, cells_, ref_x_.data(), ref_y_.data(), ref_z_.data(),
+              p_.radius.data(), n, setup_.skin, owned_);
+  restore_history(list_, p_.id.data(), saved);
+}
+
+SimulationState Simulation::gathered_state() const {
+  std::vector<std::uint32_t> own(owned_.size());
+  for (std::size_t k = 0; k < own.size(); ++k)
+    own[k] = std::uint32_t(owned_.begin + k);
+  SimulationState s;
+  s.step = step_;
+  s.rebuilds = rebuilds_;
+  s.groups = setup_.groups;
+  s.walls = setup_.walls;
+  s.cylinder = setup_.cylinder;
+  s.body_forces = body_forces_;
+  s.particles = p_;
+  s.particles.permute(own);
+  s.body_history = body_hist_;
+  std::vector<double> refs;
+  for (const std::uint32_t i : own) {
+    refs.insert(refs.end(), {ref_x_[i], ref_y_[i], ref_z_[i]});
+  }
+  for (auto &h : s.body_history) {
+    permute_fields(h, own);
+    h.known_zero.clear();
+  }
+  std::vector<HistoryEntry> springs = save_history(list_, p_.id.data());
+  domain_->gather(s.particles, s.body_history);
+  domain_->gather(refs);
+  domain_->gather(springs);
+  const std::size_t n = s.particles.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    s.ref_x.push_back(refs[3 * i]);
+    s.ref_y.push_back(refs[3 * i + 1]);
+    s.ref_z.push_back(refs[3 * i + 2]);
+  }
+  // The one-process list: the pairs listed from the reference positions (where the last rebuild
+  // listed them), their springs by id.
+  CellList cells;
+  cells.build(grid_, s.ref_x.data(), s.ref_y.data(), s.ref_z.data(), n);
+  s.pairs.build(setup_.box, grid_, cells, s.ref_x.data(), s.ref_y.data(), s.ref_z.data(),
+                s.particles.radius.data(), n, setup_.skin);
+  restore_history(s.pairs, s.particles.id.data(), springs);
+  s.pair_contacts = touching_pairs(s.particles, s.pairs.topo);
+  return s;
 }
 
 void Simulation::finish_kick() const {
@@ -101,6 +187,8 @@ void Simulation::finish_kick() const {
 
 SimulationState Simulation::state() const {
   finish_kick();
+  if (domain_)
+    return gathered_state();
   SimulationState s;
   s.step = step_;
   s.rebuilds = rebuilds_;
@@ -406,11 +494,15 @@ void Simulation::rebuild_part() {
   std::vector<HistoryEntry> saved;
   if (!list_.topo.offset.empty())
     saved = save_history(list_, p_.id.data());
-  domain_->redistribute(grid_, p_, body_hist_, saved, owned_, !distributed_);
-  distributed_ = true;
+  if (distributed_) {
+    domain_->redistribute(grid_, p_, body_hist_, saved, owned_);
+  } else {  // every part holds every grain
+    keep_rows(domain_->first_rows(grid_, p_.x.data(), p_.y.data(), p_.z.data(), p_.size()), false);
+    distributed_ = true;
+  }
   species_ = assign_species(p_, setup_.material);
   sort_grains();
-  const PartRows rows = domain_->settle(grid_, p_);
+  const PartRows rows = domain_->settle(grid_, p_, p_.x.data(), p_.y.data(), p_.z.data());
   owned_ = rows.owned;
   interior_ = rows.interior;
   list_grains(owned_);  // no pair between two ghosts: their forces are their owners' business

@@ -84,13 +84,16 @@ public:
 
   // Continue exactly from `state` (from state() of a simulation with the same setup: box,
   // material, dt, gravity, skin, sort flag; the groups, walls and cylinder come from the
-  // state). Throws std::invalid_argument if the arrays do not fit together.
-  Simulation(SimulationSetup setup, SimulationState state);
+  // state). Throws std::invalid_argument if the arrays do not fit together. With a `domain`,
+  // this part of it (every part given the same state), whatever number of parts made it.
+  Simulation(SimulationSetup setup, SimulationState state, Domain *domain = nullptr);
 
   void step();
   void run(std::int64_t steps);
 
-  // A copy of the whole dynamic state (for a checkpoint).
+  // A copy of the whole dynamic state (for a checkpoint). On a part of a decomposed box, the
+  // whole box's, gathered from every part (collective): the one-process run's state, but for
+  // the pair forces of its last step (not kept in a state).
   SimulationState state() const;
 
   // The state at the end of the last step. A step leaves its closing half-kick pending (the
@@ -273,6 +276,14 @@ private:
   void drift_sent_rows(bool measure);
   // The skin test's numbers of this step (drift and acceleration), the largest over the parts.
   void motion_over_parts();
+  // Keep rows `rows` of the grains, their body histories and (with `refs`) the reference
+  // positions.
+  void keep_rows(const std::vector<std::uint32_t> &rows, bool refs);
+  // A part's share of a whole box's state (the constructor from a state): its rows, the cells
+  // and list of the state's last rebuild (from its reference positions), the springs by id.
+  void deal_out_state();
+  // state() on a part: the whole box's, gathered.
+  SimulationState gathered_state() const;
 
   SimulationSetup setup_;
   Domain *domain_ = nullptr;

@@ -11,8 +11,10 @@
 #include <fmt/format.h>
 
 #include <gtest/gtest.h>
+#include <mpi.h>
 
 #include "granlift/core/record.hpp"
+#include "granlift/neighbor/contact_history.hpp"
 #include "granlift/parallel/slab_domain.hpp"
 #include "granlift/perf/bed_benchmark.hpp"
 #include "granlift/perf/bench_bed.hpp"
@@ -131,6 +133,68 @@ TEST(DecomposedRun, KeepsItsBitsOnMoreThreadsPerRank) {
   part.run(200);
   omp_set_num_threads(threads);
   EXPECT_EQ(difference(owned_in_id_order(comm, part), in_id_order(one)), "");
+}
+
+// A pair list's springs by id pair.
+std::vector<HistoryEntry> springs_of(const SimulationState &s) {
+  return save_history(s.pairs, s.particles.id.data());
+}
+
+bool same_springs(const std::vector<HistoryEntry> &a, const std::vector<HistoryEntry> &b) {
+  return a.size() == b.size() &&
+         std::equal(a.begin(), a.end(), b.begin(), [](const HistoryEntry &x, const HistoryEntry &y) {
+           return x.key == y.key && x.sx == y.sx && x.sy == y.sy && x.sz == y.sz;
+         });
+}
+
+TEST(DecomposedRun, ItsStateIsTheOneProcessStateAndResumesOnAnyRankCount) {
+  const Comm world;
+  const Particles bed = bench_bed(default_bench_bed_dir(), kBenchBedSeed, false);
+  constexpr double kCut = 7e-3;
+  Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
+  SlabDomain domain(world);
+  Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
+  one.run(300);
+  part.run(300);
+  // The gathered state is the one-process state: rows, reference positions, body histories,
+  // the pair list and its springs (the per-pair forces of the last step are not state).
+  const SimulationState a = one.state(), b = part.state();
+  EXPECT_EQ(b.step, a.step);
+  EXPECT_EQ(b.rebuilds, a.rebuilds);
+  EXPECT_EQ(b.pair_contacts, a.pair_contacts);
+  EXPECT_EQ(difference(b.particles, a.particles), "");
+  EXPECT_EQ(b.particles.id, a.particles.id) << "the rows in the one-process order";
+  EXPECT_TRUE(b.ref_x == a.ref_x && b.ref_y == a.ref_y && b.ref_z == a.ref_z);
+  ASSERT_EQ(b.body_history.size(), a.body_history.size());
+  for (std::size_t k = 0; k < a.body_history.size(); ++k)
+    EXPECT_TRUE(b.body_history[k].sx == a.body_history[k].sx &&
+                b.body_history[k].sz == a.body_history[k].sz &&
+                b.body_history[k].fz == a.body_history[k].fz)
+        << "body " << k;
+  EXPECT_EQ(b.pairs.topo.i, a.pairs.topo.i);
+  EXPECT_EQ(b.pairs.topo.j, a.pairs.topo.j);
+  EXPECT_EQ(b.pairs.topo.image, a.pairs.topo.image);
+  EXPECT_TRUE(same_springs(springs_of(b), springs_of(a)));
+  one.run(300);
+  // Resumed on 1 to all of the ranks (the first m of them), and on one process without a
+  // domain: each continues as the uninterrupted run.
+  for (int m = 1; m <= world.size(); ++m) {
+    MPI_Comm sub = MPI_COMM_NULL;
+    MPI_Comm_split(MPI_COMM_WORLD, world.rank() < m ? 0 : MPI_UNDEFINED, world.rank(), &sub);
+    if (sub != MPI_COMM_NULL) {
+      const Comm c(sub);
+      SlabDomain d(c);
+      Simulation resumed(one.setup(), b, &d);
+      resumed.run(300);
+      EXPECT_EQ(difference(owned_in_id_order(c, resumed), in_id_order(one)), "")
+          << "resumed on " << m << " ranks";
+      MPI_Comm_free(&sub);
+    }
+    world.barrier();
+  }
+  Simulation alone(one.setup(), b);
+  alone.run(300);
+  EXPECT_EQ(difference(in_id_order(alone), in_id_order(one)), "") << "resumed on one process";
 }
 
 } // namespace

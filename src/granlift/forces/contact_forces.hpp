@@ -76,6 +76,19 @@ template <class T>
   return dot(d, d) < rsum * rsum;
 }
 
+// How many pairs of `topo` touch at the grains' positions now, at the separation the pair pass
+// computes: the count a pass returns.
+inline std::int64_t touching_pairs(const Particles &p, const PairTopology &topo) {
+  std::int64_t n = 0;
+  for (std::size_t q = 0; q < topo.size(); ++q) {
+    const std::uint32_t i = topo.i[q], j = topo.j[q];
+    const Lane3<double> d = {p.x[i] - p.x[j] + topo.shift_x[topo.image[q]],
+                             p.y[i] - p.y[j] + topo.shift_y[topo.image[q]], p.z[i] - p.z[j]};
+    n += pair_touch(d, p.radius[i], p.radius[j]) ? 1 : 0;
+  }
+  return n;
+}
+
 template <class T> struct PairForce {
   Lane3<T> f;   // force on i [N]
   Lane3<T> nft; // n x Ft [N]

@@ -15,6 +15,7 @@
 #include "granlift/parallel/slab_domain.hpp"
 #include "granlift/perf/bed_benchmark.hpp"
 #include "granlift/perf/bench_bed.hpp"
+#include "granlift/perf/machine.hpp"
 
 namespace granlift::parallel {
 
@@ -68,6 +69,7 @@ int run_bench(const BenchOptions &opt) {
   const HaloCounts &h = domain.halo();
   const Spread ghosts = spread(comm, double(h.ghosts)), owned = spread(comm, double(h.owned));
   const Spread update = spread(comm, h.update_s), rebuild = spread(comm, h.rebuild_s);
+  const Spread memory = spread(comm, rss_bytes() / double(std::max<std::size_t>(h.owned, 1)));
   const Particles all = gather_owned(comm, sim);
   if (comm.rank() != 0)
     return 0;
@@ -86,6 +88,8 @@ int run_bench(const BenchOptions &opt) {
              100.0 * update.mean / wall, 100.0 * update.max / wall);
   fmt::print("migration + ghosts     {:.1f} % of the wall time at rebuilds\n",
              100.0 * rebuild.mean / wall);
+  fmt::print("memory per grain       {:.0f} bytes resident per own grain (most {:.0f})\n",
+             memory.mean, memory.max);
   if (opt.profile) {
     const StageTimes &t = sim.stage_times();
     fmt::print("rank 0's time (s): pair forces {:.3f}, walls+gravity {:.3f}, integration {:.3f} "

@@ -1,5 +1,7 @@
 #include "granlift/parallel/slab_domain.hpp"
 
+#include "granlift/parallel/message.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstring>
@@ -64,30 +66,27 @@ Copies SlabDomain::ghosts_of(const CellGrid &grid, const Particles &p,
   return copy_rows(comm_, to, p, keys, bodies);
 }
 
+std::vector<std::uint32_t> SlabDomain::first_rows(const CellGrid &grid, const double *x,
+                                                  const double *y, const double *z,
+                                                  std::size_t n) {
+  const Slabs &s = slabs_of(grid);
+  const int me = comm_.rank();
+  std::vector<std::uint32_t> held;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    int c[3], ranks[2];
+    grid.coords_of(x[i], y[i], z[i], c);
+    const int k = s.ghost_ranks(c[0], ranks);
+    if (s.owner_of_column(c[0]) == me || std::find(ranks, ranks + k, me) != ranks + k)
+      held.push_back(i);
+  }
+  return held;
+}
+
 void SlabDomain::redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
-                              std::vector<HistoryEntry> &springs, OwnedRows owned, bool first) {
+                              std::vector<HistoryEntry> &springs, OwnedRows owned) {
   const auto t0 = clock_type::now();
   const Slabs &s = slabs_of(grid);
   const int me = comm_.rank();
-  if (first) {
-    // Every rank holds every grain in one order: its own and its ghosts keep that order.
-    std::vector<std::uint32_t> mine, held;
-    for (std::uint32_t i = 0; i < p.size(); ++i) {
-      const int c = column_of(grid, p, i);
-      int ranks[2];
-      const int n = s.ghost_ranks(c, ranks);
-      if (s.owner_of_column(c) == me)
-        mine.push_back(i), held.push_back(i);
-      else if (std::find(ranks, ranks + n, me) != ranks + n)
-        held.push_back(i);
-    }
-    Particles own = p;
-    own.permute(mine);
-    keep_springs_naming(own, springs);
-    keep_rows(held, p, bodies);
-    halo_.rebuild_s += seconds_since(t0);
-    return;
-  }
   // 1. This rank's own grains, keyed by their row in the one-process order.
   std::vector<std::uint32_t> rows(owned.size());
   for (std::size_t k = 0; k < rows.size(); ++k)
@@ -121,7 +120,8 @@ void SlabDomain::redistribute(const CellGrid &grid, Particles &p, std::vector<Bo
   halo_.rebuild_s += seconds_since(t0);
 }
 
-PartRows SlabDomain::settle(const CellGrid &grid, const Particles &p) {
+PartRows SlabDomain::settle(const CellGrid &grid, const Particles &p, const double *x,
+                            const double *y, const double *z) {
   const auto t0 = clock_type::now();
   const int me = comm_.rank();
   std::vector<std::vector<std::uint32_t>> ghosts(comm_.size());
@@ -129,7 +129,9 @@ PartRows SlabDomain::settle(const CellGrid &grid, const Particles &p) {
   RowRange inner{p.size(), 0};
   std::size_t n = 0, n_inner = 0;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
-    const int c = column_of(grid, p, i), owner = slabs_->owner_of_column(c);
+    int at[3];
+    grid.coords_of(x[i], y[i], z[i], at);
+    const int c = at[0], owner = slabs_->owner_of_column(c);
     if (owner != me) {
       ghosts[owner].push_back(i);
       continue;
@@ -163,6 +165,46 @@ void SlabDomain::update_ghosts(Particles &p) {
   parallel::update_ghosts(comm_, plan_, p);
   ++halo_.updates;
   halo_.update_s += seconds_since(t0);
+}
+
+void SlabDomain::gather(Particles &p, std::vector<BodyHistory> &bodies) const {
+  std::vector<std::uint32_t> rows(p.size());
+  for (std::uint32_t i = 0; i < rows.size(); ++i)
+    rows[i] = i;
+  Bytes mine, block;
+  pack_rows(p, rows, block);
+  put_block(mine, block);
+  for (const BodyHistory &h : bodies) {
+    block.clear();
+    pack_rows(h, rows, block);
+    put_block(mine, block);
+  }
+  Particles all;
+  std::vector<BodyHistory> all_bodies(bodies.size());
+  for (const Bytes &part : comm_.all_gather(mine)) {
+    BlockReader reader(part);
+    const std::size_t n = unpack_rows(all, reader.next());
+    for (BodyHistory &h : all_bodies)
+      if (unpack_rows(h, reader.next()) != n)
+        throw std::runtime_error("a gathered body history does not match its grains");
+  }
+  p = std::move(all);
+  bodies = std::move(all_bodies);
+}
+
+void SlabDomain::gather(std::vector<double> &v) const {
+  std::vector<double> all;
+  for (const Bytes &part : comm_.all_gather(bytes_of(v)))
+    append_values(all, part);
+  v = std::move(all);
+}
+
+void SlabDomain::gather(std::vector<HistoryEntry> &springs) const {
+  std::vector<HistoryEntry> all;
+  for (const Bytes &part : comm_.all_gather(bytes_of(springs)))
+    append_values(all, part);
+  springs.clear();
+  merge_springs(springs, std::move(all));
 }
 
 void SlabDomain::sum_over_parts(std::span<double> v) const {

@@ -29,12 +29,18 @@ class SlabDomain final : public Domain {
 public:
   explicit SlabDomain(const Comm &comm) : comm_(comm) {}
 
+  std::vector<std::uint32_t> first_rows(const CellGrid &grid, const double *x, const double *y,
+                                        const double *z, std::size_t n) override;
   void redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
-                    std::vector<HistoryEntry> &springs, OwnedRows owned, bool first) override;
-  PartRows settle(const CellGrid &grid, const Particles &p) override;
+                    std::vector<HistoryEntry> &springs, OwnedRows owned) override;
+  PartRows settle(const CellGrid &grid, const Particles &p, const double *x, const double *y,
+                  const double *z) override;
   void update_ghosts(Particles &p) override;
   void max_over_parts(std::span<double> v) const override { comm_.max_in_place(v); }
   void sum_over_parts(std::span<double> v) const override;
+  void gather(Particles &p, std::vector<BodyHistory> &bodies) const override;
+  void gather(std::vector<double> &v) const override;
+  void gather(std::vector<HistoryEntry> &springs) const override;
   int part() const override { return comm_.rank(); }
   int parts() const override { return comm_.size(); }
 

@@ -1,5 +1,7 @@
 #include "granlift/perf/machine.hpp"
 
+#include <unistd.h>
+
 #include <sys/resource.h>
 
 #include <fstream>
@@ -19,6 +21,14 @@ double peak_rss_bytes() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);
   return double(u.ru_maxrss) * 1024.0;
+}
+
+double rss_bytes() {
+  std::ifstream statm("/proc/self/statm");
+  double pages = 0, resident = 0;
+  if (!(statm >> pages >> resident))
+    return 0.0;
+  return resident * double(sysconf(_SC_PAGESIZE));
 }
 
 } // namespace granlift

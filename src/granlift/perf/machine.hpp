@@ -9,5 +9,7 @@ std::string machine_description();
 
 // The process's peak resident set size so far [bytes].
 double peak_rss_bytes();
+// Its resident set size now [bytes] (/proc/self/statm; 0 where there is none).
+double rss_bytes();
 
 } // namespace granlift
