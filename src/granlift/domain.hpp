@@ -41,13 +41,16 @@ public:
                                                 const double *y, const double *z,
                                                 std::size_t n) = 0;
   // At a rebuild, before the sort by cell (positions wrapped into the box). On entry the rows
-  // `owned` of `p` and of each body history are this part's grains in the order of the last
-  // rebuild, and `springs` (sorted by key) holds the springs of its pair list. On return `p`
-  // and the body histories hold the grains this part owns now and its ghosts, in the order that
-  // the one-process run's rows had before this sort; `springs` holds the springs of every pair
+  // `own` of `p` and of each body history (ascending) are this part's grains in the order of
+  // the last rebuild (those removed since left out), `added` the grains added since (the same
+  // on every part, after all the others in the one-process order; their body histories zero),
+  // and `springs` (sorted by key) holds the springs of this part's pair list. On return `p` and
+  // the body histories hold the grains this part owns now and its ghosts, in the order that the
+  // one-process run's rows had before this sort; `springs` holds the springs of every pair
   // that names a grain this part owns now, from the grain's owner.
   virtual void redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
-                            std::vector<HistoryEntry> &springs, OwnedRows owned) = 0;
+                            std::vector<HistoryEntry> &springs,
+                            const std::vector<std::uint32_t> &own, const Particles &added) = 0;
   // After the sort, by the grains' positions (x, y, z) at it: this part's own rows (a run: its
   // region is whole cell columns) and their interior, and the plan by which update_ghosts fills
   // the others. Throws std::logic_error if they are not runs.

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <string>
 #include <tuple>
+#include <unordered_set>
 
 #include <fmt/format.h>
 
@@ -134,47 +135,35 @@ void Simulation::deal_out_state() {
   restore_history(list_, p_.id.data(), saved);
 }
 
-SimulationState Simulation::gathered_state() const {
+void Simulation::gather_state(SimulationState &s) const {
   std::vector<std::uint32_t> own(owned_.size());
   for (std::size_t k = 0; k < own.size(); ++k)
     own[k] = std::uint32_t(owned_.begin + k);
-  SimulationState s;
-  s.step = step_;
-  s.rebuilds = rebuilds_;
-  s.groups = setup_.groups;
-  s.walls = setup_.walls;
-  s.cylinder = setup_.cylinder;
-  s.body_forces = body_forces_;
-  s.particles = p_;
   s.particles.permute(own);
-  s.body_history = body_hist_;
-  std::vector<double> refs;
-  for (const std::uint32_t i : own) {
-    refs.insert(refs.end(), {ref_x_[i], ref_y_[i], ref_z_[i]});
-  }
   for (auto &h : s.body_history) {
     permute_fields(h, own);
     h.known_zero.clear();
   }
+  std::vector<double> refs;
+  for (const std::uint32_t i : own)
+    refs.insert(refs.end(), {ref_x_[i], ref_y_[i], ref_z_[i]});
   std::vector<HistoryEntry> springs = save_history(list_, p_.id.data());
   domain_->gather(s.particles, s.body_history);
   domain_->gather(refs);
   domain_->gather(springs);
   const std::size_t n = s.particles.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    s.ref_x.push_back(refs[3 * i]);
-    s.ref_y.push_back(refs[3 * i + 1]);
-    s.ref_z.push_back(refs[3 * i + 2]);
-  }
+  s.ref_x.resize(n), s.ref_y.resize(n), s.ref_z.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    s.ref_x[i] = refs[3 * i], s.ref_y[i] = refs[3 * i + 1], s.ref_z[i] = refs[3 * i + 2];
   // The one-process list: the pairs listed from the reference positions (where the last rebuild
   // listed them), their springs by id.
   CellList cells;
   cells.build(grid_, s.ref_x.data(), s.ref_y.data(), s.ref_z.data(), n);
+  s.pairs = PairList{};
   s.pairs.build(setup_.box, grid_, cells, s.ref_x.data(), s.ref_y.data(), s.ref_z.data(),
                 s.particles.radius.data(), n, setup_.skin);
   restore_history(s.pairs, s.particles.id.data(), springs);
   s.pair_contacts = touching_pairs(s.particles, s.pairs.topo);
-  return s;
 }
 
 void Simulation::finish_kick() const {
@@ -187,8 +176,6 @@ void Simulation::finish_kick() const {
 
 SimulationState Simulation::state() const {
   finish_kick();
-  if (domain_)
-    return gathered_state();
   SimulationState s;
   s.step = step_;
   s.rebuilds = rebuilds_;
@@ -203,6 +190,8 @@ SimulationState Simulation::state() const {
   s.ref_x = ref_x_;
   s.ref_y = ref_y_;
   s.ref_z = ref_z_;
+  if (domain_)
+    gather_state(s);
   return s;
 }
 
@@ -232,6 +221,13 @@ void Simulation::add_particles(const Particles &more) {
   for (std::size_t k = 0; k < more.size(); ++k)
     if (index_of_or_none(more.id[k]))
       throw std::invalid_argument("particle id " + std::to_string(more.id[k]) + " already exists");
+  if (domain_) {  // every part is given the same grains; each keeps its own and its ghosts
+    for (double r : more.radius) max_radius_ = std::max(max_radius_, r);
+    grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
+    rebuild_part(nullptr, more);
+    compute_forces(false);
+    return;
+  }
   const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
   p_.append(more);
   for (auto &h : body_hist_) h.resize(p_.size());
@@ -243,6 +239,10 @@ void Simulation::add_particles(const Particles &more) {
 void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
   before_change();
   if (ids.empty()) return;
+  if (domain_) {
+    remove_on_part(ids);
+    return;
+  }
   const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
   std::vector<char> drop(p_.size(), 0);
   for (std::int64_t id : ids) drop[index_of(id)] = 1;
@@ -253,6 +253,30 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
   for (auto &h : body_hist_) permute_fields(h, keep);
   refresh_particle_kinds();
   rebuild_with(saved);
+  compute_forces(false);
+}
+
+void Simulation::remove_on_part(const std::vector<std::int64_t> &ids) {
+  const std::unordered_set<std::int64_t> gone(ids.begin(), ids.end());
+  std::vector<std::uint32_t> own;
+  double found = 0, radius = 0.5 * setup_.material.diameter;
+  for (std::size_t i = owned_.begin; i < owned_.end; ++i) {
+    if (gone.count(p_.id[i])) {
+      ++found;
+      continue;
+    }
+    own.push_back(std::uint32_t(i));
+    radius = std::max(radius, p_.radius[i]);
+  }
+  domain_->sum_over_parts(std::span(&found, 1));
+  if (found != double(gone.size()))
+    throw std::out_of_range("remove_particles: " + std::to_string(gone.size() - std::size_t(found)) +
+                            " of the ids name no particle");
+  // The grid of the grains that remain, as one process would have it.
+  domain_->max_over_parts(std::span(&radius, 1));
+  max_radius_ = radius;
+  grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
+  rebuild_part(&own);
   compute_forces(false);
 }
 
@@ -277,6 +301,11 @@ void Simulation::particles_changed() {
         "remove_particles()");
   check_particles(p_);
   refresh_particle_kinds();
+  if (domain_) {  // every part made the same edit of its rows: its ghosts come anew from owners
+    rebuild_part();
+    compute_forces(false);
+    return;
+  }
   // The edit may have reordered the grains or changed their ids: the springs go by id pair.
   rebuild_with(save_history(list_, p_.id.data()));
   compute_forces(false);
@@ -464,8 +493,6 @@ void Simulation::rebuild() {
 }
 
 void Simulation::rebuild_with(const std::vector<HistoryEntry> &saved) {
-  if (domain_)
-    throw std::logic_error("the particle set of a box cut over several parts cannot change yet");
   Timer t{times_.rebuild};
   sort_and_list();
   restore_history(list_, p_.id.data(), saved);
@@ -485,17 +512,26 @@ void Simulation::rebuild_same_grains() {
   restore_row_springs(list_, saved, new_row.data());
 }
 
-void Simulation::rebuild_part() {
+void Simulation::rebuild_part(const std::vector<std::uint32_t> *own, const Particles &added) {
   Timer t{times_.rebuild};
-  for (std::size_t i = 0; i < p_.size(); ++i) {  // the columns, hence the owners, of wrapped x
-    p_.x[i] = setup_.box.wrap(0, p_.x[i]);
-    p_.y[i] = setup_.box.wrap(1, p_.y[i]);
-  }
+  const auto wrap = [&](Particles &p) {  // the columns, hence the owners, of wrapped x
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      p.x[i] = setup_.box.wrap(0, p.x[i]);
+      p.y[i] = setup_.box.wrap(1, p.y[i]);
+    }
+  };
+  wrap(p_);
   std::vector<HistoryEntry> saved;
   if (!list_.topo.offset.empty())
     saved = save_history(list_, p_.id.data());
   if (distributed_) {
-    domain_->redistribute(grid_, p_, body_hist_, saved, owned_);
+    std::vector<std::uint32_t> all_own;
+    if (!own)
+      for (std::size_t i = owned_.begin; i < owned_.end; ++i)
+        all_own.push_back(std::uint32_t(i));
+    Particles more = added;
+    wrap(more);
+    domain_->redistribute(grid_, p_, body_hist_, saved, own ? *own : all_own, more);
   } else {  // every part holds every grain
     keep_rows(domain_->first_rows(grid_, p_.x.data(), p_.y.data(), p_.z.data(), p_.size()), false);
     distributed_ = true;

@@ -77,9 +77,9 @@ public:
   // over several processes: every part is given every grain, keeps its own and its ghosts, and
   // steps its own (owned_rows()). Every part must then make the same calls in the same order
   // (each step and look that sums over the parts is collective). The grains' trajectories are
-  // the one-process run's, bit for bit. Not yet on several parts: changes of the particle set,
-  // body totals in the one-process run's bits (they agree to round-off), checkpoints (state()
-  // is the part's own).
+  // the one-process run's, bit for bit; changes of the particle set and edits are made on every
+  // part alike (add_particles given the same grains everywhere). Not yet on several parts: body
+  // totals in the one-process run's bits (they agree to round-off).
   Simulation(SimulationSetup setup, Particles particles, Domain *domain = nullptr);
 
   // Continue exactly from `state` (from state() of a simulation with the same setup: box,
@@ -265,8 +265,11 @@ private:
   void finish_block(std::size_t i0, std::size_t i1, std::size_t block);
 
   // The rebuild of a part of a decomposed box: its grains redistributed over the parts, sorted,
-  // listed, their springs from their owners.
-  void rebuild_part();
+  // listed, their springs from their owners. `own`: the rows of its own grains that remain (by
+  // default all of them), `added`: the grains added to the box (the same on every part).
+  void rebuild_part(const std::vector<std::uint32_t> *own = nullptr, const Particles &added = {});
+  // remove_particles on a part: its own grains that remain, redistributed.
+  void remove_on_part(const std::vector<std::int64_t> &ids);
   // The opening half of a step on this part's own grains (the pending closing half-kick with
   // it), then the ghosts from their owners; the displacement test's numbers over all parts.
   DriftStats drift_part();
@@ -282,8 +285,8 @@ private:
   // A part's share of a whole box's state (the constructor from a state): its rows, the cells
   // and list of the state's last rebuild (from its reference positions), the springs by id.
   void deal_out_state();
-  // state() on a part: the whole box's, gathered.
-  SimulationState gathered_state() const;
+  // state() on a part: `s`, this part's, made the whole box's, gathered.
+  void gather_state(SimulationState &s) const;
 
   SimulationSetup setup_;
   Domain *domain_ = nullptr;

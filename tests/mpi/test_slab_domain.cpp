@@ -22,23 +22,14 @@
 namespace granlift::parallel {
 namespace {
 
-// Every rank's own grains, gathered and put in id order.
-Particles owned_in_id_order(const Comm &comm, const Simulation &sim) {
-  const Particles &p = sim.particles();
-  const OwnedRows o = sim.owned_rows();
-  std::vector<std::uint32_t> rows;
-  for (std::size_t i = o.begin; i < o.end; ++i)
-    rows.push_back(std::uint32_t(i));
-  Bytes b;
-  pack_rows(p, rows, b);
-  Particles all;
-  for (const Bytes &part : comm.all_gather(b))
-    unpack_rows(all, part);
-  std::vector<std::uint32_t> order(all.size());
+// Every rank's own grains, gathered (Simulation::state) and put in id order.
+Particles owned_in_id_order(const Simulation &sim) {
+  Particles p = sim.state().particles;
+  std::vector<std::uint32_t> order(p.size());
   std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(), [&](auto a, auto c) { return all.id[a] < all.id[c]; });
-  all.permute(order);
-  return all;
+  std::sort(order.begin(), order.end(), [&](auto a, auto c) { return p.id[a] < p.id[c]; });
+  p.permute(order);
+  return p;
 }
 
 Particles in_id_order(const Simulation &sim) {
@@ -84,19 +75,25 @@ std::string difference(const Particles &a, const Particles &b) {
                      differ, a.size(), a.id[first], a.x[first], a.z[first], fields, dx);
 }
 
+// The bench bed, read once.
+const Particles &the_bed() {
+  static const Particles bed = bench_bed(default_bench_bed_dir(), kBenchBedSeed, false);
+  return bed;
+}
+
 TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
   const Comm comm;
-  const Particles bed = bench_bed(default_bench_bed_dir(), kBenchBedSeed, false);
+  const Particles &bed = the_bed();
   constexpr double kCut = 7e-3;  // about 3,000 grains, rebounding
   Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
   SlabDomain domain(comm);
   Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
   const std::size_t n = one.particle_count();
-  EXPECT_EQ(difference(owned_in_id_order(comm, part), in_id_order(one)), "") << "at the start";
+  EXPECT_EQ(difference(owned_in_id_order(part), in_id_order(one)), "") << "at the start";
   for (int chunk = 0; chunk < 6; ++chunk) {
     one.run(100);
     part.run(100);
-    ASSERT_EQ(difference(owned_in_id_order(comm, part), in_id_order(one)), "")
+    ASSERT_EQ(difference(owned_in_id_order(part), in_id_order(one)), "")
         << "after " << one.step_count() << " steps";
   }
   ASSERT_EQ(part.rebuilds(), one.rebuilds());
@@ -122,7 +119,7 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
 
 TEST(DecomposedRun, KeepsItsBitsOnMoreThreadsPerRank) {
   const Comm comm;
-  const Particles bed = bench_bed(default_bench_bed_dir(), kBenchBedSeed, false);
+  const Particles &bed = the_bed();
   constexpr double kCut = 5e-3;
   Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
   one.run(200);
@@ -132,7 +129,7 @@ TEST(DecomposedRun, KeepsItsBitsOnMoreThreadsPerRank) {
   Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
   part.run(200);
   omp_set_num_threads(threads);
-  EXPECT_EQ(difference(owned_in_id_order(comm, part), in_id_order(one)), "");
+  EXPECT_EQ(difference(owned_in_id_order(part), in_id_order(one)), "");
 }
 
 // A pair list's springs by id pair.
@@ -149,7 +146,7 @@ bool same_springs(const std::vector<HistoryEntry> &a, const std::vector<HistoryE
 
 TEST(DecomposedRun, ItsStateIsTheOneProcessStateAndResumesOnAnyRankCount) {
   const Comm world;
-  const Particles bed = bench_bed(default_bench_bed_dir(), kBenchBedSeed, false);
+  const Particles &bed = the_bed();
   constexpr double kCut = 7e-3;
   Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
   SlabDomain domain(world);
@@ -186,7 +183,7 @@ TEST(DecomposedRun, ItsStateIsTheOneProcessStateAndResumesOnAnyRankCount) {
       SlabDomain d(c);
       Simulation resumed(one.setup(), b, &d);
       resumed.run(300);
-      EXPECT_EQ(difference(owned_in_id_order(c, resumed), in_id_order(one)), "")
+      EXPECT_EQ(difference(owned_in_id_order(resumed), in_id_order(one)), "")
           << "resumed on " << m << " ranks";
       MPI_Comm_free(&sub);
     }
@@ -195,6 +192,42 @@ TEST(DecomposedRun, ItsStateIsTheOneProcessStateAndResumesOnAnyRankCount) {
   Simulation alone(one.setup(), b);
   alone.run(300);
   EXPECT_EQ(difference(in_id_order(alone), in_id_order(one)), "") << "resumed on one process";
+}
+
+TEST(DecomposedRun, AddsAndRemovesGrainsAsTheOneProcessRunDoes) {
+  const Comm comm;
+  const Particles &bed = the_bed();
+  constexpr double kCut = 5e-3;
+  Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
+  SlabDomain domain(comm);
+  Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
+  const auto both = [&](auto &&change) {
+    change(one);
+    change(part);
+  };
+  const std::int64_t n0 = std::int64_t(one.particle_count());  // ids 1 .. n0
+  both([](Simulation &s) { s.run(100); });
+  // A layer poured on top: the bed's grains from 5 to 6.5 mm, 1.5 mm higher, falling.
+  Particles layer;
+  for (std::size_t i = 0; i < bed.size(); ++i)
+    if (bed.z[i] >= kCut && bed.z[i] < kCut + 1.5e-3) {
+      const double pos[3] = {bed.x[i], bed.y[i], bed.z[i] + 1.5e-3}, vel[3] = {0, 0, -0.05},
+                   w[3] = {0, 0, 0};
+      layer.push_back(std::int64_t(1000000 + i), pos, vel, w, 2.0 * bed.radius[i], bed.density[i]);
+    }
+  ASSERT_GT(layer.size(), 300u);
+  both([&](Simulation &s) { s.add_particles(layer); });
+  both([](Simulation &s) { s.run(150); });
+  // Every seventh grain of the bed taken away, wherever it is.
+  std::vector<std::int64_t> gone;
+  for (std::int64_t id = 7; id <= n0; id += 7)
+    gone.push_back(id);
+  both([&](Simulation &s) { s.remove_particles(gone); });
+  both([](Simulation &s) { s.run(150); });
+  EXPECT_EQ(difference(owned_in_id_order(part), in_id_order(one)), "");
+  EXPECT_EQ(part.rebuilds(), one.rebuilds());
+  // An id that is nowhere is refused on every rank alike.
+  EXPECT_THROW(part.remove_particles({99999999}), std::out_of_range);
 }
 
 } // namespace

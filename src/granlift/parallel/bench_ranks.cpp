@@ -21,21 +21,6 @@ namespace granlift::parallel {
 
 namespace {
 
-// Every rank's own grains gathered on every rank, in rank order: the one-rank run's rows.
-Particles gather_owned(const Comm &comm, const Simulation &sim) {
-  const Particles &p = sim.particles();
-  const OwnedRows o = sim.owned_rows();
-  std::vector<std::uint32_t> rows;
-  for (std::size_t i = o.begin; i < o.end; ++i)
-    rows.push_back(std::uint32_t(i));
-  Bytes b;
-  pack_rows(p, rows, b);
-  Particles all;
-  for (const Bytes &part : comm.all_gather(b))
-    unpack_rows(all, part);
-  return all;
-}
-
 // The largest and the mean over the ranks of `v`.
 struct Spread {
   double max = 0, mean = 0;
@@ -70,7 +55,7 @@ int run_bench(const BenchOptions &opt) {
   const Spread ghosts = spread(comm, double(h.ghosts)), owned = spread(comm, double(h.owned));
   const Spread update = spread(comm, h.update_s), rebuild = spread(comm, h.rebuild_s);
   const Spread memory = spread(comm, rss_bytes() / double(std::max<std::size_t>(h.owned, 1)));
-  const Particles all = gather_owned(comm, sim);
+  const Particles all = sim.state().particles;  // the one-rank rows (collective)
   if (comm.rank() != 0)
     return 0;
   const double rate = double(particles) * double(opt.steps) / wall;

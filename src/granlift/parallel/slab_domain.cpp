@@ -83,33 +83,44 @@ std::vector<std::uint32_t> SlabDomain::first_rows(const CellGrid &grid, const do
 }
 
 void SlabDomain::redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
-                              std::vector<HistoryEntry> &springs, OwnedRows owned) {
+                              std::vector<HistoryEntry> &springs,
+                              const std::vector<std::uint32_t> &own, const Particles &added) {
   const auto t0 = clock_type::now();
   const Slabs &s = slabs_of(grid);
   const int me = comm_.rank();
   // 1. This rank's own grains, keyed by their row in the one-process order.
-  std::vector<std::uint32_t> rows(owned.size());
-  for (std::size_t k = 0; k < rows.size(); ++k)
-    rows[k] = std::uint32_t(owned.begin + k);
-  keep_rows(rows, p, bodies);
+  keep_rows(own, p, bodies);
   keep_springs_naming(p, springs);
   const std::uint64_t count = p.size();
-  std::uint64_t offset = 0;
+  std::uint64_t offset = 0, total = 0;
   const auto counts = comm_.all_gather(
       std::span(reinterpret_cast<const std::byte *>(&count), sizeof count));
-  for (int r = 0; r < me; ++r) {
+  for (int r = 0; r < comm_.size(); ++r) {
     std::uint64_t n = 0;
     std::memcpy(&n, counts[r].data(), sizeof n);
-    offset += n;
+    offset += r < me ? n : 0;
+    total += n;
   }
   std::vector<std::uint64_t> keys(p.size());
   for (std::size_t i = 0; i < keys.size(); ++i)
     keys[i] = offset + i;
-  // 2. Each to the rank whose slab holds it now, with its springs and body rows.
+  // 2. Each to the rank whose slab holds it now, with its springs and body rows; of the grains
+  // added, those in this slab (after all the others).
   std::vector<int> dest(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
     dest[i] = s.owner_of_column(column_of(grid, p, i));
   halo_.migrated += migrate(comm_, dest, p, keys, bodies, springs).sent;
+  std::vector<std::uint32_t> mine;
+  for (std::uint32_t k = 0; k < added.size(); ++k)
+    if (s.owner_of_column(column_of(grid, added, k)) == me)
+      mine.push_back(k);
+  Particles arriving = added;
+  arriving.permute(mine);
+  p.append(arriving);
+  for (const std::uint32_t k : mine)
+    keys.push_back(total + k);
+  for (BodyHistory &h : bodies)
+    h.resize(p.size());
   // 3. The ghosts, and everything in the order of the keys.
   Copies g = ghosts_of(grid, p, keys, bodies);
   p.append(g.grains);

@@ -32,7 +32,8 @@ public:
   std::vector<std::uint32_t> first_rows(const CellGrid &grid, const double *x, const double *y,
                                         const double *z, std::size_t n) override;
   void redistribute(const CellGrid &grid, Particles &p, std::vector<BodyHistory> &bodies,
-                    std::vector<HistoryEntry> &springs, OwnedRows owned) override;
+                    std::vector<HistoryEntry> &springs, const std::vector<std::uint32_t> &own,
+                    const Particles &added) override;
   PartRows settle(const CellGrid &grid, const Particles &p, const double *x, const double *y,
                   const double *z) override;
   void update_ghosts(Particles &p) override;
