@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "granlift/core/particles.hpp"
@@ -69,6 +70,8 @@ public:
   virtual void gather(std::vector<double> &v) const = 0;
   // Every part's springs, on every part, sorted by key, each key once.
   virtual void gather(std::vector<HistoryEntry> &springs) const = 0;
+  // The first non-empty of the parts' texts, in part order, on every part ("" if none).
+  virtual std::string first_text(const std::string &mine) const = 0;
   // This part's index and how many there are.
   virtual int part() const = 0;
   virtual int parts() const = 0;

@@ -385,7 +385,8 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
   // Walls may have been given new velocities between steps.
   for (std::size_t k = 0; k < bodies_.walls.size(); ++k) bodies_.walls[k] = setup_.walls[k];
   // The bodies and gravity start each block's loads inside the pair pass (while its rows are in
-  // cache); their totals are summed per block of the list, then in block order.
+  // cache); their totals are summed per block of the list, then in block order (and over the
+  // parts in part order: equal to the one-process totals to round-off).
   const std::size_t nb = list_.schedule.block_count();
   block_forces_.assign(nb, BodyForces{});
   block_drift_.assign(nb, DriftStats{});
@@ -670,11 +671,12 @@ std::string velocity_of(const Particles &p, std::size_t i) {
   return fmt::format("velocity ({:.3g}, {:.3g}, {:.3g}) m/s", p.vx[i], p.vy[i], p.vz[i]);
 }
 
-// Non-finite values and grains out of the box (r.failure), and the fastest grain (returned).
-std::size_t scan_grains(const Particles &p, const Box &box, StateReport &r) {
-  std::size_t fastest = 0;
+// Non-finite values and grains out of the box (r.failure), and the fastest grain (returned),
+// among the grains of `rows`.
+std::size_t scan_grains(const Particles &p, const Box &box, StateReport &r, RowRange rows) {
+  std::size_t fastest = rows.begin;
   const std::string head = fmt::format("step {}: ", r.step);
-  for (std::size_t i = 0; i < p.size() && !r.failure; ++i) {
+  for (std::size_t i = rows.begin; i < rows.end && !r.failure; ++i) {
     const double v[] = {p.x[i],  p.y[i],  p.z[i],  p.vx[i], p.vy[i], p.vz[i],
                         p.wx[i], p.wy[i], p.wz[i], p.fx[i], p.fy[i], p.fz[i]};
     if (!std::all_of(std::begin(v), std::end(v), [](double a) { return std::isfinite(a); }))
@@ -690,14 +692,15 @@ std::size_t scan_grains(const Particles &p, const Box &box, StateReport &r) {
   return fastest;
 }
 
-// The deepest contact, as a fraction of the smaller diameter (of the grain's, with a body).
+// The deepest contact, as a fraction of the smaller diameter (of the grain's, with a body), of
+// the pairs listed on the rows `rows` and their grains' contacts with the bodies.
 void deepest_contact(const Particles &p, const SimulationSetup &setup, const PairTopology &topo,
-                     StateReport &r) {
+                     StateReport &r, RowRange rows) {
   const auto deeper = [&](double fraction, auto &&describe) {
     if (fraction > r.peak_overlap)
       r.peak_overlap = fraction, r.peak_contact = describe();
   };
-  for (std::size_t i = 0; i < p.size(); ++i)
+  for (std::size_t i = rows.begin; i < rows.end; ++i)
     for (std::uint32_t q = topo.offset[i]; q < topo.offset[i + 1]; ++q) {
       const std::uint32_t j = topo.j[q];
       const double dx = p.x[i] - p.x[j] + topo.shift_x[topo.image[q]];
@@ -707,7 +710,7 @@ void deepest_contact(const Particles &p, const SimulationSetup &setup, const Pai
       deeper(overlap / (2.0 * std::min(p.radius[i], p.radius[j])),
              [&] { return fmt::format("between {} and {}", grain_at(p, i), grain_at(p, j)); });
     }
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  for (std::size_t i = rows.begin; i < rows.end; ++i) {
     const double diameter = 2.0 * p.radius[i];
     for (std::size_t k = 0; k < setup.walls.size(); ++k) {
       const PlaneWall &w = setup.walls[k];
@@ -728,10 +731,39 @@ void deepest_contact(const Particles &p, const SimulationSetup &setup, const Pai
 
 StateReport Simulation::inspect(double max_overlap_fraction) const {
   finish_kick();
+  // On a part, each stage's findings over all parts: the first part's failure (the rows are in
+  // part order, so the one-process run's first), the part's description that holds the maximum.
+  const auto first_of_parts = [&](std::optional<std::string> &text) {
+    if (!domain_) return;
+    std::string t = domain_->first_text(text.value_or(""));
+    text = t.empty() ? std::nullopt : std::optional<std::string>(std::move(t));
+  };
+  const auto most_of_parts = [&](double &v, std::string &what) {
+    if (!domain_) return;
+    double m = v;
+    domain_->max_over_parts(std::span(&m, 1));
+    what = domain_->first_text(v == m ? what : std::string());
+    v = m;
+  };
+  const RowRange rows = owned_rows();
   StateReport r;
   r.step = step_;
-  const std::size_t fastest = scan_grains(p_, setup_.box, r);
+  const std::size_t fastest = scan_grains(p_, setup_.box, r, rows);
+  if (domain_) {
+    // A failure stops the scan at its grain: the speeds are those of the grains before it in the
+    // one-process order (this part's own up to it, the parts' before it).
+    double first = r.failure ? -double(domain_->part()) : -double(domain_->parts());
+    domain_->max_over_parts(std::span(&first, 1));
+    if (-first < double(domain_->parts())) {
+      double v = double(domain_->part()) <= -first ? r.max_speed : 0.0;
+      domain_->max_over_parts(std::span(&v, 1));
+      r.max_speed = v;
+    }
+  }
+  first_of_parts(r.failure);
   if (r.failure) return r;
+  std::string fastest_grain = rows.size() > 0 ? grain_at(p_, fastest) : std::string();
+  most_of_parts(r.max_speed, fastest_grain);
   // Faster than any contact can stop short of the overlap limit: energy from nowhere.
   const TableI coeff = table_one(setup_.material);
   const double d = setup_.material.diameter;
@@ -742,10 +774,11 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
         fmt::format("step {}: {} moves at {:.3g} m/s, faster than {:.3g} m/s, the impact "
                     "speed at which a contact reaches the overlap limit ({:g} d): energy "
                     "from no physical source",
-                    step_, grain_at(p_, fastest), r.max_speed, r.speed_limit, max_overlap_fraction);
+                    step_, fastest_grain, r.max_speed, r.speed_limit, max_overlap_fraction);
     return r;
   }
-  deepest_contact(p_, setup_, list_.topo, r);
+  deepest_contact(p_, setup_, list_.topo, r, rows);
+  most_of_parts(r.peak_overlap, r.peak_contact);
   if (r.peak_overlap > max_overlap_fraction)
     r.failure = fmt::format("step {}: overlap {:.3g} of the smaller diameter {} (limit {:g}: the "
                             "grains are passing through each other, where no contact law holds)",

@@ -145,7 +145,8 @@ public:
   // the default grain would reach max_overlap_fraction d, i.e. energy without a source; an
   // overlap above max_overlap_fraction of the smaller diameter, grain-grain, or of the grain's
   // diameter, grain-body), with the step and the ids and positions of the offender; the
-  // deepest contact and the fastest grain either way. O(particles + pairs).
+  // deepest contact and the fastest grain either way. O(particles + pairs). On a part of a
+  // decomposed box, collective: the whole box's report (the one-process run's).
   StateReport inspect(double max_overlap_fraction) const;
 
   double kinetic_energy() const;     // sum of m v^2 / 2 [J]

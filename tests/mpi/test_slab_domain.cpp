@@ -108,13 +108,45 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
     EXPECT_GT(moved[0], 0.0);
   EXPECT_EQ(comm.sum_in_rank_order(std::vector<double>{double(domain.halo().owned)})[0],
             double(n));
-  // The bottom plane's force: the same sum over other partial sums, so to round-off.
+  // The bottom plane's force: the same sum over other partial sums (per block, then over the
+  // ranks), so to round-off.
   for (int a = 0; a < 3; ++a)
     EXPECT_NEAR(part.wall_force(0)[a], one.wall_force(0)[a],
                 1e-12 * std::abs(one.wall_force(0)[2]))
         << "axis " << a;
+  EXPECT_GT(one.wall_contacts(0), 100);
   EXPECT_EQ(part.wall_contacts(0), one.wall_contacts(0));
   EXPECT_NEAR(part.kinetic_energy(), one.kinetic_energy(), 1e-12 * one.kinetic_energy());
+}
+
+TEST(DecomposedRun, ItsBlowUpChecksReportWhatTheOneProcessRunReports) {
+  const Comm comm;
+  Simulation one = make_bed_benchmark(the_bed(), 1, 1, 7e-3);
+  SlabDomain domain(comm);
+  Simulation part = make_bed_benchmark(the_bed(), 1, 1, 7e-3, &domain);
+  one.run(50);
+  part.run(50);
+  const auto same = [](const StateReport &a, const StateReport &b) {
+    EXPECT_EQ(a.failure, b.failure);
+    EXPECT_EQ(a.peak_overlap, b.peak_overlap);
+    EXPECT_EQ(a.peak_contact, b.peak_contact);
+    EXPECT_EQ(a.max_speed, b.max_speed);
+  };
+  same(part.inspect(0.1), one.inspect(0.1));
+  // A grain whose speed is no longer finite, and one too fast: found wherever it is.
+  for (Simulation *s : {&one, &part}) {
+    Particles &p = s->edit_particles();
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.id[i] == 1500)
+        p.vx[i] = 400.0;
+      if (p.id[i] == 900)
+        p.vy[i] = std::nan("");
+    }
+  }
+  const StateReport a = one.inspect(0.1), b = part.inspect(0.1);
+  ASSERT_TRUE(a.failure);
+  EXPECT_NE(a.failure->find("grain 900"), std::string::npos) << *a.failure;
+  same(b, a);
 }
 
 TEST(DecomposedRun, KeepsItsBitsOnMoreThreadsPerRank) {

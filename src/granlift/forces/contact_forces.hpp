@@ -40,9 +40,9 @@ template <> struct Fields<BodyHistory> {
       Field<H, double>{&H::sx, {"sx", "m", "tangential spring of the grain on the body"}},
       Field<H, double>{&H::sy, {"sy", "m", "tangential spring of the grain on the body"}},
       Field<H, double>{&H::sz, {"sz", "m", "tangential spring of the grain on the body"}},
-      Field<H, double>{&H::fx, {"fx", "N", "force of the grain on the body, this step"}},
-      Field<H, double>{&H::fy, {"fy", "N", "force of the grain on the body, this step"}},
-      Field<H, double>{&H::fz, {"fz", "N", "force of the grain on the body, this step"}},
+      Field<H, double>{&H::fx, {"fx", "N", "force of the body on the grain, this step"}},
+      Field<H, double>{&H::fy, {"fy", "N", "force of the body on the grain, this step"}},
+      Field<H, double>{&H::fz, {"fz", "N", "force of the body on the grain, this step"}},
   };
 };
 

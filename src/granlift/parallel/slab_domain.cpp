@@ -218,6 +218,14 @@ void SlabDomain::gather(std::vector<HistoryEntry> &springs) const {
   merge_springs(springs, std::move(all));
 }
 
+std::string SlabDomain::first_text(const std::string &mine) const {
+  for (const Bytes &b : comm_.all_gather(std::span(reinterpret_cast<const std::byte *>(mine.data()),
+                                                   mine.size())))
+    if (!b.empty())
+      return std::string(reinterpret_cast<const char *>(b.data()), b.size());
+  return {};
+}
+
 void SlabDomain::sum_over_parts(std::span<double> v) const {
   const std::vector<double> s = comm_.sum_in_rank_order(v);
   std::copy(s.begin(), s.end(), v.begin());

@@ -42,6 +42,7 @@ public:
   void gather(Particles &p, std::vector<BodyHistory> &bodies) const override;
   void gather(std::vector<double> &v) const override;
   void gather(std::vector<HistoryEntry> &springs) const override;
+  std::string first_text(const std::string &mine) const override;
   int part() const override { return comm_.rank(); }
   int parts() const override { return comm_.size(); }
 
