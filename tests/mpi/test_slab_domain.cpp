@@ -1,4 +1,4 @@
-// A box cut over 2 and 3 ranks (parallel/slab_domain.hpp) steps its grains as the one-process
+// A box cut over 2, 3 and 4 ranks (parallel/slab_domain.hpp) steps its grains as the one-process
 // run does, bit for bit: the bench bed, cut low so that it rebounds (grains cross the slabs'
 // faces, the list is rebuilt, contacts open and close), and sheared by its bottom plane.
 #include <omp.h>
@@ -81,13 +81,20 @@ const Particles &the_bed() {
   return bed;
 }
 
+// The bench bed cut at `cut` (so that it rebounds): on one process, and as this rank's part of
+// a box over `comm`.
+struct OneAndPart {
+  SlabDomain domain;
+  Simulation one, part;
+  OneAndPart(const Comm &comm, double cut)
+      : domain(comm), one(make_bed_benchmark(the_bed(), 1, 1, cut)),
+        part(make_bed_benchmark(the_bed(), 1, 1, cut, &domain)) {}
+};
+
 TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
   const Comm comm;
-  const Particles &bed = the_bed();
-  constexpr double kCut = 7e-3;  // about 3,000 grains, rebounding
-  Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
-  SlabDomain domain(comm);
-  Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
+  OneAndPart runs(comm, 7e-3);  // about 2,000 grains
+  Simulation &one = runs.one, &part = runs.part;
   const std::size_t n = one.particle_count();
   EXPECT_EQ(difference(owned_in_id_order(part), in_id_order(one)), "") << "at the start";
   for (int chunk = 0; chunk < 6; ++chunk) {
@@ -103,10 +110,10 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
   EXPECT_LT(part.fused_steps(), part.step_count());
   // Grains crossed the faces between the slabs.
   const std::vector<double> moved =
-      comm.sum_in_rank_order(std::vector<double>{double(domain.halo().migrated)});
+      comm.sum_in_rank_order(std::vector<double>{double(runs.domain.halo().migrated)});
   if (comm.size() > 1)
     EXPECT_GT(moved[0], 0.0);
-  EXPECT_EQ(comm.sum_in_rank_order(std::vector<double>{double(domain.halo().owned)})[0],
+  EXPECT_EQ(comm.sum_in_rank_order(std::vector<double>{double(runs.domain.halo().owned)})[0],
             double(n));
   // The bottom plane's force: the same sum over other partial sums (per block, then over the
   // ranks), so to round-off.
@@ -121,9 +128,8 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
 
 TEST(DecomposedRun, ItsBlowUpChecksReportWhatTheOneProcessRunReports) {
   const Comm comm;
-  Simulation one = make_bed_benchmark(the_bed(), 1, 1, 7e-3);
-  SlabDomain domain(comm);
-  Simulation part = make_bed_benchmark(the_bed(), 1, 1, 7e-3, &domain);
+  OneAndPart runs(comm, 7e-3);
+  Simulation &one = runs.one, &part = runs.part;
   one.run(50);
   part.run(50);
   const auto same = [](const StateReport &a, const StateReport &b) {
@@ -178,11 +184,8 @@ bool same_springs(const std::vector<HistoryEntry> &a, const std::vector<HistoryE
 
 TEST(DecomposedRun, ItsStateIsTheOneProcessStateAndResumesOnAnyRankCount) {
   const Comm world;
-  const Particles &bed = the_bed();
-  constexpr double kCut = 7e-3;
-  Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
-  SlabDomain domain(world);
-  Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
+  OneAndPart runs(world, 7e-3);
+  Simulation &one = runs.one, &part = runs.part;
   one.run(300);
   part.run(300);
   // The gathered state is the one-process state: rows, reference positions, body histories,
@@ -230,9 +233,8 @@ TEST(DecomposedRun, AddsAndRemovesGrainsAsTheOneProcessRunDoes) {
   const Comm comm;
   const Particles &bed = the_bed();
   constexpr double kCut = 5e-3;
-  Simulation one = make_bed_benchmark(bed, 1, 1, kCut);
-  SlabDomain domain(comm);
-  Simulation part = make_bed_benchmark(bed, 1, 1, kCut, &domain);
+  OneAndPart runs(comm, kCut);
+  Simulation &one = runs.one, &part = runs.part;
   const auto both = [&](auto &&change) {
     change(one);
     change(part);
