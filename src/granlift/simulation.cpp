@@ -634,6 +634,14 @@ void Simulation::list_grains(RowRange rows) {
   ++rebuilds_;
 }
 
+std::int64_t Simulation::pair_contacts() const {
+  if (!domain_)
+    return pair_contacts_;
+  double n = double(touching_pairs(p_, list_.topo, owned_));
+  domain_->sum_over_parts(std::span(&n, 1));
+  return std::int64_t(n);
+}
+
 std::array<double, 3> Simulation::cylinder_force() const {
   if (!bodies_.has_cylinder) return {0, 0, 0};
   return body_forces_.force[bodies_.walls.size()];

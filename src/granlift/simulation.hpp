@@ -130,7 +130,9 @@ public:
   double time() const { return step_ * setup_.dt; }
   std::int64_t rebuilds() const { return rebuilds_; }
   std::size_t pair_count() const { return list_.size(); }
-  std::int64_t pair_contacts() const { return pair_contacts_; }
+  // Grain-grain pairs in contact at the last force computation. On a part of a decomposed box,
+  // collective: the whole box's count (each pair counted by the part owning its row's grain).
+  std::int64_t pair_contacts() const;
   const StageTimes &stage_times() const { return times_; }
 
   // Force the grains exert on wall k / on the cylinder, and their contact counts, this step.

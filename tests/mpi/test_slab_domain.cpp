@@ -105,6 +105,8 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
   }
   ASSERT_EQ(part.rebuilds(), one.rebuilds());
   EXPECT_GT(one.rebuilds(), 3);
+  EXPECT_EQ(part.pair_contacts(), one.pair_contacts());
+  EXPECT_GT(one.pair_contacts(), 100);  // the rebounding bed: about 650 at 600 steps
   // Most steps drifted inside the pair pass (the sent rows first), some before it.
   EXPECT_GT(part.fused_steps(), 300);
   EXPECT_LT(part.fused_steps(), part.step_count());

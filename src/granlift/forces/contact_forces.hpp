@@ -76,16 +76,19 @@ template <class T>
   return dot(d, d) < rsum * rsum;
 }
 
-// How many pairs of `topo` touch at the grains' positions now, at the separation the pair pass
-// computes: the count a pass returns.
-inline std::int64_t touching_pairs(const Particles &p, const PairTopology &topo) {
+// How many pairs of `topo` listed on the rows `rows` touch at the grains' positions now, at the
+// separation the pair pass computes: over all rows, the count a pass returns.
+inline std::int64_t touching_pairs(const Particles &p, const PairTopology &topo,
+                                   RowRange rows = {}) {
   std::int64_t n = 0;
-  for (std::size_t q = 0; q < topo.size(); ++q) {
-    const std::uint32_t i = topo.i[q], j = topo.j[q];
-    const Lane3<double> d = {p.x[i] - p.x[j] + topo.shift_x[topo.image[q]],
-                             p.y[i] - p.y[j] + topo.shift_y[topo.image[q]], p.z[i] - p.z[j]};
-    n += pair_touch(d, p.radius[i], p.radius[j]) ? 1 : 0;
-  }
+  const std::size_t end = std::min(rows.end, topo.rows());
+  for (std::size_t i = rows.begin; i < end; ++i)
+    for (std::uint32_t q = topo.offset[i]; q < topo.offset[i + 1]; ++q) {
+      const std::uint32_t j = topo.j[q];
+      const Lane3<double> d = {p.x[i] - p.x[j] + topo.shift_x[topo.image[q]],
+                               p.y[i] - p.y[j] + topo.shift_y[topo.image[q]], p.z[i] - p.z[j]};
+      n += pair_touch(d, p.radius[i], p.radius[j]) ? 1 : 0;
+    }
   return n;
 }
 
