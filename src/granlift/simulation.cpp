@@ -99,11 +99,7 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state, Domain *dom
 }
 
 void Simulation::keep_rows(const std::vector<std::uint32_t> &rows, bool refs) {
-  p_.permute(rows);
-  for (auto &h : body_hist_) {
-    permute_fields(h, rows);
-    h.known_zero.clear();
-  }
+  permute_grains(p_, body_hist_, rows);
   if (refs)
     for (std::vector<double> *r : {&ref_x_, &ref_y_, &ref_z_}) {
       std::vector<double> kept(rows.size());
@@ -133,17 +129,14 @@ void Simulation::deal_out_state() {
   list_.build(setup_.box, grid_, cells_, ref_x_.data(), ref_y_.data(), ref_z_.data(),
               p_.radius.data(), n, setup_.skin, owned_);
   restore_history(list_, p_.id.data(), saved);
+  pair_contacts_ = touching_pairs(p_, list_.topo);  // as a pass over this list counts them
 }
 
 void Simulation::gather_state(SimulationState &s) const {
   std::vector<std::uint32_t> own(owned_.size());
   for (std::size_t k = 0; k < own.size(); ++k)
     own[k] = std::uint32_t(owned_.begin + k);
-  s.particles.permute(own);
-  for (auto &h : s.body_history) {
-    permute_fields(h, own);
-    h.known_zero.clear();
-  }
+  permute_grains(s.particles, s.body_history, own);
   std::vector<double> refs;
   for (const std::uint32_t i : own)
     refs.insert(refs.end(), {ref_x_[i], ref_y_[i], ref_z_[i]});
@@ -159,7 +152,6 @@ void Simulation::gather_state(SimulationState &s) const {
   // listed them), their springs by id.
   CellList cells;
   cells.build(grid_, s.ref_x.data(), s.ref_y.data(), s.ref_z.data(), n);
-  s.pairs = PairList{};
   s.pairs.build(setup_.box, grid_, cells, s.ref_x.data(), s.ref_y.data(), s.ref_z.data(),
                 s.particles.radius.data(), n, setup_.skin);
   restore_history(s.pairs, s.particles.id.data(), springs);
@@ -186,12 +178,14 @@ SimulationState Simulation::state() const {
   s.particles = p_;
   s.body_history = body_hist_;
   s.body_forces = body_forces_;
+  if (domain_) {  // the pair list and reference positions: the whole box's, made from the parts'
+    gather_state(s);
+    return s;
+  }
   s.pairs = list_;
   s.ref_x = ref_x_;
   s.ref_y = ref_y_;
   s.ref_z = ref_z_;
-  if (domain_)
-    gather_state(s);
   return s;
 }
 
@@ -208,11 +202,16 @@ void Simulation::check_particles(const Particles &p) const {
 
 void Simulation::refresh_particle_kinds() {
   species_ = assign_species(p_, setup_.material);
-  max_radius_ = 0.5 * setup_.material.diameter;
-  for (double r : p_.radius) max_radius_ = std::max(max_radius_, r);
+  double largest = 0;
+  for (double r : p_.radius) largest = std::max(largest, r);
+  size_grid(largest);
+  index_valid_ = false;
+}
+
+void Simulation::size_grid(double largest_radius) {
+  max_radius_ = std::max(0.5 * setup_.material.diameter, largest_radius);
   if (domain_) domain_->max_over_parts(std::span(&max_radius_, 1));  // one grid for every part
   grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
-  index_valid_ = false;
 }
 
 void Simulation::add_particles(const Particles &more) {
@@ -222,8 +221,9 @@ void Simulation::add_particles(const Particles &more) {
     if (index_of_or_none(more.id[k]))
       throw std::invalid_argument("particle id " + std::to_string(more.id[k]) + " already exists");
   if (domain_) {  // every part is given the same grains; each keeps its own and its ghosts
-    for (double r : more.radius) max_radius_ = std::max(max_radius_, r);
-    grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
+    double largest = max_radius_;
+    for (double r : more.radius) largest = std::max(largest, r);
+    size_grid(largest);
     rebuild_part(nullptr, more);
     compute_forces(false);
     return;
@@ -249,8 +249,7 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
   std::vector<std::uint32_t> keep;
   for (std::size_t i = 0; i < p_.size(); ++i)
     if (!drop[i]) keep.push_back(std::uint32_t(i));
-  p_.permute(keep);
-  for (auto &h : body_hist_) permute_fields(h, keep);
+  permute_grains(p_, body_hist_, keep);
   refresh_particle_kinds();
   rebuild_with(saved);
   compute_forces(false);
@@ -259,7 +258,7 @@ void Simulation::remove_particles(const std::vector<std::int64_t> &ids) {
 void Simulation::remove_on_part(const std::vector<std::int64_t> &ids) {
   const std::unordered_set<std::int64_t> gone(ids.begin(), ids.end());
   std::vector<std::uint32_t> own;
-  double found = 0, radius = 0.5 * setup_.material.diameter;
+  double found = 0, radius = 0;
   for (std::size_t i = owned_.begin; i < owned_.end; ++i) {
     if (gone.count(p_.id[i])) {
       ++found;
@@ -272,10 +271,7 @@ void Simulation::remove_on_part(const std::vector<std::int64_t> &ids) {
   if (found != double(gone.size()))
     throw std::out_of_range("remove_particles: " + std::to_string(gone.size() - std::size_t(found)) +
                             " of the ids name no particle");
-  // The grid of the grains that remain, as one process would have it.
-  domain_->max_over_parts(std::span(&radius, 1));
-  max_radius_ = radius;
-  grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
+  size_grid(radius);  // of the grains that remain, as one process would have it
   rebuild_part(&own);
   compute_forces(false);
 }
@@ -329,17 +325,11 @@ void Simulation::start_block(const Coef &coef, double history_dt, bool drift, bo
   const double t0 = timed ? omp_get_wtime() : 0.0;
   // The last step's closing half-kick with this one's opening half, or, if someone looked at
   // the state in between (finish_kick: the closing kick is done), the opening half alone.
-  const double *rx = measure ? ref_x_.data() : nullptr;
   // On a part, the pass drifts its interior rows (drift_sent_rows did the others).
   const std::size_t d0 = domain_ ? std::clamp(interior_.begin, i0, i1) : i0,
                     d1 = domain_ ? std::clamp(interior_.end, d0, i1) : i1;
   if (drift)
-    block_drift_[block] =
-        kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
-                                             ref_y_.data(), ref_z_.data(), scratch_.load.data(),
-                                             d0, d1)
-                      : kick_drift_rows(p_, setup_.groups, 0.5 * setup_.dt, setup_.dt, rx,
-                                        ref_y_.data(), ref_z_.data(), d0, d1);
+    block_drift_[block] = drift_rows(d0, d1, measure);
   const double t1 = timed ? omp_get_wtime() : 0.0;
   const auto bodies_of_rows = [&](std::size_t a, std::size_t b, BodyForces &totals) {
     body_rows(p_, setup_.box, bodies_, body_hist_, setup_.groups, setup_.gravity.data(), coef,
@@ -444,7 +434,7 @@ void Simulation::step() {
     compute_forces(true, true, measure);
     last_drift_ = max_of(block_drift_);
     if (domain_) {
-      last_drift_ = max_of({last_drift_, sent_drift_});
+      last_drift_ = max_of(last_drift_, sent_drift_);
       motion_over_parts();
     }
     if (measure) {
@@ -546,20 +536,24 @@ void Simulation::rebuild_part(const std::vector<std::uint32_t> *own, const Parti
   restore_history(list_, p_.id.data(), saved);
 }
 
+DriftStats Simulation::drift_rows(std::size_t i0, std::size_t i1, bool measure) {
+  const double dt = setup_.dt, h = 0.5 * dt;
+  const double *rx = measure ? ref_x_.data() : nullptr;
+  return kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, h, dt, rx, ref_y_.data(),
+                                              ref_z_.data(), scratch_.load.data(), i0, i1)
+                       : kick_drift_rows(p_, setup_.groups, h, dt, rx, ref_y_.data(),
+                                         ref_z_.data(), i0, i1);
+}
+
 DriftStats Simulation::drift_part() {
   Timer t{times_.integrate};
-  const double dt = setup_.dt, h = 0.5 * dt;
   constexpr std::size_t kChunk = 2048;
   const std::size_t chunks = (owned_.size() + kChunk - 1) / kChunk;
   std::vector<DriftStats> parts(chunks);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
     const std::size_t i0 = owned_.begin + c * kChunk, i1 = std::min(owned_.end, i0 + kChunk);
-    parts[c] = kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, h, dt, ref_x_.data(),
-                                                    ref_y_.data(), ref_z_.data(),
-                                                    scratch_.load.data(), i0, i1)
-                             : kick_drift_rows(p_, setup_.groups, h, dt, ref_x_.data(),
-                                               ref_y_.data(), ref_z_.data(), i0, i1);
+    parts[c] = drift_rows(i0, i1, true);
   }
   kick_pending_ = false;
   DriftStats d = max_of(parts);
@@ -571,19 +565,8 @@ DriftStats Simulation::drift_part() {
 
 void Simulation::drift_sent_rows(bool measure) {
   Timer t{times_.integrate};
-  const double dt = setup_.dt, h = 0.5 * dt;
-  const double *rx = measure ? ref_x_.data() : nullptr;
-  sent_drift_ = {};
-  for (const RowRange r : {RowRange{owned_.begin, interior_.begin},
-                           RowRange{interior_.end, owned_.end}})
-    if (r.end > r.begin)
-      sent_drift_ = max_of(
-          {sent_drift_,
-           kick_pending_ ? kick_kick_drift_rows(p_, setup_.groups, h, dt, rx, ref_y_.data(),
-                                                ref_z_.data(), scratch_.load.data(), r.begin,
-                                                r.end)
-                         : kick_drift_rows(p_, setup_.groups, h, dt, rx, ref_y_.data(),
-                                           ref_z_.data(), r.begin, r.end)});
+  sent_drift_ = max_of(drift_rows(owned_.begin, interior_.begin, measure),
+                       drift_rows(interior_.end, owned_.end, measure));
   domain_->update_ghosts(p_);
 }
 
@@ -611,8 +594,7 @@ std::vector<std::uint32_t> Simulation::sort_grains() {
   std::vector<std::uint32_t> new_row(n);
   for (std::size_t k = 0; k < n; ++k) new_row[k] = std::uint32_t(k);
   if (setup_.spatial_sort) {
-    p_.permute(cells_.order);
-    for (auto &h : body_hist_) permute_fields(h, cells_.order);
+    permute_grains(p_, body_hist_, cells_.order);
     std::vector<std::uint32_t> cell(n);
     for (std::size_t k = 0; k < n; ++k) {
       cell[k] = cells_.cell[cells_.order[k]];
@@ -637,7 +619,10 @@ void Simulation::list_grains(RowRange rows) {
 std::int64_t Simulation::pair_contacts() const {
   if (!domain_)
     return pair_contacts_;
-  double n = double(touching_pairs(p_, list_.topo, owned_));
+  // The pass counted every listed pair; those listed on the ghost rows (before and after the own
+  // ones) are counted by their row grain's owner.
+  double n = double(pair_contacts_ - touching_pairs(p_, list_.topo, {0, owned_.begin}) -
+                    touching_pairs(p_, list_.topo, {owned_.end, p_.size()}));
   domain_->sum_over_parts(std::span(&n, 1));
   return std::int64_t(n);
 }
@@ -794,28 +779,27 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
   return r;
 }
 
-double Simulation::kinetic_energy() const {
-  finish_kick();
-  const std::size_t o = owned_rows().begin;
-  double e = block_sum(owned_rows().size(), [&](std::size_t k) {
-    const std::size_t i = o + k;
-    return 0.5 * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) /
-           p_.inv_mass[i];
-  });
+template <class Term> double Simulation::sum_over_own(Term &&term) const {
+  const OwnedRows own = owned_rows();
+  double e = block_sum(own.size(), [&](std::size_t k) { return term(own.begin + k); });
   if (domain_) domain_->sum_over_parts(std::span(&e, 1));
   return e;
 }
 
+double Simulation::kinetic_energy() const {
+  finish_kick();
+  return sum_over_own([&](std::size_t i) {
+    return 0.5 * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) /
+           p_.inv_mass[i];
+  });
+}
+
 double Simulation::rotational_energy() const {
   finish_kick();
-  const std::size_t o = owned_rows().begin;
-  double e = block_sum(owned_rows().size(), [&](std::size_t k) {
-    const std::size_t i = o + k;
+  return sum_over_own([&](std::size_t i) {
     return 0.5 * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]) /
            p_.inv_inertia[i];
   });
-  if (domain_) domain_->sum_over_parts(std::span(&e, 1));
-  return e;
 }
 
 std::optional<std::size_t> Simulation::index_of_or_none(std::int64_t id) const {

@@ -253,6 +253,11 @@ private:
   void list_grains(RowRange rows = {});
   void check_particles(const Particles &p) const;
   void refresh_particle_kinds();
+  // The sum of term(i) over this part's own rows, in fixed blocks, then over the parts.
+  template <class Term> double sum_over_own(Term &&term) const;
+  // The cell grid for grains of radius up to `largest_radius` (and the default grain's; on a
+  // part, the largest over the parts: one grid for all).
+  void size_grid(double largest_radius);
   std::optional<std::size_t> index_of_or_none(std::int64_t id) const;
   // Forces of the current positions. In a step (`advance_history`) the springs advance by dt;
   // with `drift` the pair pass first kicks and drifts each block's grains (see step()), and with
@@ -276,6 +281,9 @@ private:
   // The opening half of a step on this part's own grains (the pending closing half-kick with
   // it), then the ghosts from their owners; the displacement test's numbers over all parts.
   DriftStats drift_part();
+  // The opening half of a step for rows [i0, i1) (with the pending closing half-kick if any):
+  // kick and drift, measuring the displacements from the reference positions with `measure`.
+  DriftStats drift_rows(std::size_t i0, std::size_t i1, bool measure);
   // In a step that drifts inside the pair pass: the same for the own grains that other parts
   // hold as ghosts, first (their new positions must reach those parts before the pass), then
   // the ghosts from their owners. The pass drifts the interior rows.

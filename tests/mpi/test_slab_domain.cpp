@@ -89,6 +89,10 @@ struct OneAndPart {
   OneAndPart(const Comm &comm, double cut)
       : domain(comm), one(make_bed_benchmark(the_bed(), 1, 1, cut)),
         part(make_bed_benchmark(the_bed(), 1, 1, cut, &domain)) {}
+  void run(std::int64_t steps) {
+    one.run(steps);
+    part.run(steps);
+  }
 };
 
 TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
@@ -98,8 +102,7 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
   const std::size_t n = one.particle_count();
   EXPECT_EQ(difference(owned_in_id_order(part), in_id_order(one)), "") << "at the start";
   for (int chunk = 0; chunk < 6; ++chunk) {
-    one.run(100);
-    part.run(100);
+    runs.run(100);
     ASSERT_EQ(difference(owned_in_id_order(part), in_id_order(one)), "")
         << "after " << one.step_count() << " steps";
   }
@@ -132,8 +135,7 @@ TEST(DecomposedRun, ItsBlowUpChecksReportWhatTheOneProcessRunReports) {
   const Comm comm;
   OneAndPart runs(comm, 7e-3);
   Simulation &one = runs.one, &part = runs.part;
-  one.run(50);
-  part.run(50);
+  runs.run(50);
   const auto same = [](const StateReport &a, const StateReport &b) {
     EXPECT_EQ(a.failure, b.failure);
     EXPECT_EQ(a.peak_overlap, b.peak_overlap);
@@ -188,8 +190,7 @@ TEST(DecomposedRun, ItsStateIsTheOneProcessStateAndResumesOnAnyRankCount) {
   const Comm world;
   OneAndPart runs(world, 7e-3);
   Simulation &one = runs.one, &part = runs.part;
-  one.run(300);
-  part.run(300);
+  runs.run(300);
   // The gathered state is the one-process state: rows, reference positions, body histories,
   // the pair list and its springs (the per-pair forces of the last step are not state).
   const SimulationState a = one.state(), b = part.state();

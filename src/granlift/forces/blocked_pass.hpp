@@ -116,11 +116,10 @@ private:
     const std::size_t end = topo_.offset[s_.blocks[k + 1]];
     const std::size_t begin = topo_.offset[s_.blocks[k]];
     const std::uint32_t lo = s_.blocks[own_later ? k + 1 : k], hi = s_.blocks[std::min(k + 2, nb_)];
-    for (std::size_t q0 = begin, q1; q0 < end; q0 = q1) {
-      q1 = piece_end(q0, end);
+    for_each_piece(begin, end, [&](std::size_t q0, std::size_t q1) {
       touching += piece_(PairPiece{q0, q1, lo, hi, !own_later, own_later ? slot_of(k) : 0, begin,
                                    end, s_.blocks[k], hi});
-    }
+    });
     return touching;
   }
 
@@ -136,11 +135,10 @@ private:
     if (k1 < nb_) {
       // Piece by piece, as the block ran.
       const std::size_t begin = topo_.offset[s_.blocks[k1]], end = topo_.offset[s_.blocks[k1 + 1]];
-      for (std::size_t q0 = begin, q1; q0 < end; q0 = q1) {
-        q1 = piece_end(q0, end);
+      for_each_piece(begin, end, [&](std::size_t q0, std::size_t q1) {
         own_rows_(PairPiece{q0, q1, s_.blocks[k1], s_.blocks[k1 + 1], true, s + 1, begin, end, 0,
                             std::uint32_t(-1)});
-      }
+      });
       finish_block(k1);
     }
     return touching;
@@ -157,6 +155,14 @@ private:
       return end;
     const std::size_t row_start = topo_.offset[topo_.i[limit]];
     return row_start > q0 ? row_start : limit;
+  }
+  // f(q0, q1) for each piece of a block's pairs [begin, end), in order.
+  template <class F>
+  [[gnu::always_inline]] void for_each_piece(std::size_t begin, std::size_t end, F &&f) const {
+    for (std::size_t q0 = begin, q1; q0 < end; q0 = q1) {
+      q1 = piece_end(q0, end);
+      f(q0, q1);
+    }
   }
 
   // The segment whose first block is k (0 for any other block).

@@ -46,6 +46,17 @@ template <> struct Fields<BodyHistory> {
   };
 };
 
+// The grains reordered, or some of them kept (`order`: the old row of each new row), with their
+// rows of every body history; known_zero, derived from the old rows, is forgotten.
+inline void permute_grains(Particles &p, std::vector<BodyHistory> &bodies,
+                           const std::vector<std::uint32_t> &order) {
+  p.permute(order);
+  for (BodyHistory &h : bodies) {
+    permute_fields(h, order);
+    h.known_zero.clear();
+  }
+}
+
 // The rigid bodies of a step: plane walls first, then the optional cylinder.
 struct Bodies {
   std::vector<PlaneWall> walls;

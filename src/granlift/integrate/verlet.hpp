@@ -2,6 +2,7 @@
 // Velocity Verlet for translation and rotation (physics.md §2), with the kinematic groups of physics.md §3.
 // A step is kick(dt/2), drift(dt), forces, kick(dt/2); the damping forces see the half-step
 // velocities, as in LAMMPS and LIGGGHTS.
+#include <algorithm>
 #include <vector>
 
 #include "granlift/core/particles.hpp"
@@ -18,6 +19,9 @@ struct DriftStats {
   double moved2 = 0, speed2 = 0;
 };
 DriftStats max_of(const std::vector<DriftStats> &parts);
+inline DriftStats max_of(const DriftStats &a, const DriftStats &b) {
+  return {std::max(a.moved2, b.moved2), std::max(a.speed2, b.speed2)};
+}
 
 // The first half of a step in one pass: kick(h) then drift(dt).
 DriftStats kick_drift(Particles &p, const std::vector<Group> &groups, double h, double dt,

@@ -55,7 +55,9 @@ int run_bench(const BenchOptions &opt) {
   const Spread ghosts = spread(comm, double(h.ghosts)), owned = spread(comm, double(h.owned));
   const Spread update = spread(comm, h.update_s), rebuild = spread(comm, h.rebuild_s);
   const Spread memory = spread(comm, rss_bytes() / double(std::max<std::size_t>(h.owned, 1)));
-  const Particles all = sim.state().particles;  // the one-rank rows (collective)
+  Particles all;
+  if (!opt.final_state.empty())
+    all = sim.state().particles;  // the one-rank rows (collective)
   if (comm.rank() != 0)
     return 0;
   const double rate = double(particles) * double(opt.steps) / wall;

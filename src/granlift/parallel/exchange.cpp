@@ -29,34 +29,25 @@ leaving_springs(const std::vector<HistoryEntry> &springs,
   return out;
 }
 
-// Rows `rows` of the grains, their keys and every body history, as one message.
+// Rows `rows` of the grains, their body histories and their keys, as one message.
 Bytes rows_message(const std::vector<std::uint32_t> &rows, const Particles &p,
                    const std::vector<std::uint64_t> &keys, const std::vector<BodyHistory> &bodies) {
-  Bytes out, block;
-  pack_rows(p, rows, block);
-  put_block(out, block);
+  Bytes out;
+  put_grain_rows(out, rows, p, bodies);
   std::vector<std::uint64_t> k(rows.size());
   for (std::size_t n = 0; n < rows.size(); ++n)
     k[n] = keys[rows[n]];
   put_block(out, bytes_of(k));
-  for (const BodyHistory &h : bodies) {
-    block.clear();
-    pack_rows(h, rows, block);
-    put_block(out, block);
-  }
   return out;
 }
 
-// rows_message's rows appended to the grains, keys and body histories.
+// rows_message's rows appended to the grains, body histories and keys.
 void append_rows(BlockReader &reader, Particles &p, std::vector<std::uint64_t> &keys,
                  std::vector<BodyHistory> &bodies) {
-  const std::size_t n = unpack_rows(p, reader.next());
+  take_grain_rows(reader, p, bodies);
   append_values(keys, reader.next());
   if (keys.size() != p.size())
     throw std::runtime_error("a message's order keys do not match its grains");
-  for (BodyHistory &h : bodies)
-    if (unpack_rows(h, reader.next()) != n)
-      throw std::runtime_error("a body history message does not match its grains");
 }
 
 // The rows in the order of their keys (a stable sort: the earlier row first on a tie).
@@ -70,12 +61,30 @@ std::vector<std::uint32_t> order_of(const std::vector<std::uint64_t> &keys) {
 
 } // namespace
 
+void put_grain_rows(Bytes &out, const std::vector<std::uint32_t> &rows, const Particles &p,
+                    const std::vector<BodyHistory> &bodies) {
+  Bytes block;
+  pack_rows(p, rows, block);
+  put_block(out, block);
+  for (const BodyHistory &h : bodies) {
+    block.clear();
+    pack_rows(h, rows, block);
+    put_block(out, block);
+  }
+}
+
+std::size_t take_grain_rows(BlockReader &reader, Particles &p, std::vector<BodyHistory> &bodies) {
+  const std::size_t n = unpack_rows(p, reader.next());
+  for (BodyHistory &h : bodies)
+    if (unpack_rows(h, reader.next()) != n)
+      throw std::runtime_error("a body history message does not match its grains");
+  return n;
+}
+
 void put_in_key_order(Particles &p, std::vector<std::uint64_t> &keys,
                       std::vector<BodyHistory> &bodies) {
   const std::vector<std::uint32_t> order = order_of(keys);
-  p.permute(order);
-  for (BodyHistory &h : bodies)
-    permute_fields(h, order);
+  permute_grains(p, bodies, order);
   std::vector<std::uint64_t> sorted(keys.size());
   for (std::size_t n = 0; n < order.size(); ++n)
     sorted[n] = keys[order[n]];
@@ -107,15 +116,11 @@ MigrationCount migrate(const Comm &comm, const std::vector<int> &dest, Particles
     put_block(out[r], bytes_of(springs_to[r]));
   }
   const std::vector<Bytes> in = comm.exchange(out);
-  p.permute(keep);
+  permute_grains(p, bodies, keep);
   std::vector<std::uint64_t> kept_keys(keep.size());
   for (std::size_t n = 0; n < keep.size(); ++n)
     kept_keys[n] = keys[keep[n]];
   keys.swap(kept_keys);
-  for (BodyHistory &h : bodies) {
-    permute_fields(h, keep);
-    h.known_zero.clear();
-  }
   std::vector<HistoryEntry> received;
   for (int r = 0; r < ranks; ++r) {
     if (in[r].empty())

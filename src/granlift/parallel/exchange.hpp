@@ -12,6 +12,7 @@
 #include "granlift/forces/contact_forces.hpp"
 #include "granlift/neighbor/contact_history.hpp"
 #include "granlift/parallel/comm.hpp"
+#include "granlift/parallel/message.hpp"
 
 namespace granlift::parallel {
 
@@ -40,6 +41,13 @@ struct Copies {
 Copies copy_rows(const Comm &comm, const std::vector<std::vector<std::uint32_t>> &to,
                  const Particles &p, const std::vector<std::uint64_t> &keys,
                  const std::vector<BodyHistory> &bodies);
+
+// Rows `rows` of the grains and of every body history appended to a message, as grains travel;
+// and such rows taken from a message, appended to `p` and `bodies` (how many; throws
+// std::runtime_error for rows that do not match).
+void put_grain_rows(Bytes &out, const std::vector<std::uint32_t> &rows, const Particles &p,
+                    const std::vector<BodyHistory> &bodies);
+std::size_t take_grain_rows(BlockReader &reader, Particles &p, std::vector<BodyHistory> &bodies);
 
 // The grains, their keys and body-history rows put in the order of the keys (a stable sort).
 void put_in_key_order(Particles &p, std::vector<std::uint64_t> &keys,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <unordered_set>
@@ -18,12 +19,6 @@ double seconds_since(clock_type::time_point t0) {
   return std::chrono::duration<double>(clock_type::now() - t0).count();
 }
 
-int column_of(const CellGrid &grid, const Particles &p, std::size_t i) {
-  int c[3];
-  grid.coords_of(p.x[i], p.y[i], p.z[i], c);
-  return c[0];
-}
-
 // The springs that name one of `p`'s grains (the others, of pairs between two ghosts, were
 // never kept up to date here).
 void keep_springs_naming(const Particles &p, std::vector<HistoryEntry> &springs) {
@@ -32,15 +27,6 @@ void keep_springs_naming(const Particles &p, std::vector<HistoryEntry> &springs)
     const auto [a, b] = ids_of_key(e.key);
     return !ids.count(a) && !ids.count(b);
   });
-}
-
-void keep_rows(const std::vector<std::uint32_t> &rows, Particles &p,
-               std::vector<BodyHistory> &bodies) {
-  p.permute(rows);
-  for (BodyHistory &h : bodies) {
-    permute_fields(h, rows);
-    h.known_zero.clear();
-  }
 }
 
 } // namespace
@@ -59,7 +45,7 @@ Copies SlabDomain::ghosts_of(const CellGrid &grid, const Particles &p,
   std::vector<std::vector<std::uint32_t>> to(comm_.size());
   for (std::uint32_t i = 0; i < p.size(); ++i) {
     int ranks[2];
-    const int n = slabs_->ghost_ranks(column_of(grid, p, i), ranks);
+    const int n = slabs_->ghost_ranks(Slabs::column(grid, p.x[i], p.y[i], p.z[i]), ranks);
     for (int k = 0; k < n; ++k)
       to[ranks[k]].push_back(i);
   }
@@ -73,10 +59,10 @@ std::vector<std::uint32_t> SlabDomain::first_rows(const CellGrid &grid, const do
   const int me = comm_.rank();
   std::vector<std::uint32_t> held;
   for (std::uint32_t i = 0; i < n; ++i) {
-    int c[3], ranks[2];
-    grid.coords_of(x[i], y[i], z[i], c);
-    const int k = s.ghost_ranks(c[0], ranks);
-    if (s.owner_of_column(c[0]) == me || std::find(ranks, ranks + k, me) != ranks + k)
+    const int c = Slabs::column(grid, x[i], y[i], z[i]);
+    int ranks[2];
+    const int k = s.ghost_ranks(c, ranks);
+    if (s.owner_of_column(c) == me || std::find(ranks, ranks + k, me) != ranks + k)
       held.push_back(i);
   }
   return held;
@@ -89,7 +75,7 @@ void SlabDomain::redistribute(const CellGrid &grid, Particles &p, std::vector<Bo
   const Slabs &s = slabs_of(grid);
   const int me = comm_.rank();
   // 1. This rank's own grains, keyed by their row in the one-process order.
-  keep_rows(own, p, bodies);
+  permute_grains(p, bodies, own);
   keep_springs_naming(p, springs);
   const std::uint64_t count = p.size();
   std::uint64_t offset = 0, total = 0;
@@ -108,11 +94,11 @@ void SlabDomain::redistribute(const CellGrid &grid, Particles &p, std::vector<Bo
   // added, those in this slab (after all the others).
   std::vector<int> dest(p.size());
   for (std::size_t i = 0; i < p.size(); ++i)
-    dest[i] = s.owner_of_column(column_of(grid, p, i));
+    dest[i] = s.owner(grid, p.x[i], p.y[i], p.z[i]);
   halo_.migrated += migrate(comm_, dest, p, keys, bodies, springs).sent;
   std::vector<std::uint32_t> mine;
   for (std::uint32_t k = 0; k < added.size(); ++k)
-    if (s.owner_of_column(column_of(grid, added, k)) == me)
+    if (s.owner(grid, added.x[k], added.y[k], added.z[k]) == me)
       mine.push_back(k);
   Particles arriving = added;
   arriving.permute(mine);
@@ -140,9 +126,7 @@ PartRows SlabDomain::settle(const CellGrid &grid, const Particles &p, const doub
   RowRange inner{p.size(), 0};
   std::size_t n = 0, n_inner = 0;
   for (std::uint32_t i = 0; i < p.size(); ++i) {
-    int at[3];
-    grid.coords_of(x[i], y[i], z[i], at);
-    const int c = at[0], owner = slabs_->owner_of_column(c);
+    const int c = Slabs::column(grid, x[i], y[i], z[i]), owner = slabs_->owner_of_column(c);
     if (owner != me) {
       ghosts[owner].push_back(i);
       continue;
@@ -180,24 +164,14 @@ void SlabDomain::update_ghosts(Particles &p) {
 
 void SlabDomain::gather(Particles &p, std::vector<BodyHistory> &bodies) const {
   std::vector<std::uint32_t> rows(p.size());
-  for (std::uint32_t i = 0; i < rows.size(); ++i)
-    rows[i] = i;
-  Bytes mine, block;
-  pack_rows(p, rows, block);
-  put_block(mine, block);
-  for (const BodyHistory &h : bodies) {
-    block.clear();
-    pack_rows(h, rows, block);
-    put_block(mine, block);
-  }
+  std::iota(rows.begin(), rows.end(), 0u);
+  Bytes mine;
+  put_grain_rows(mine, rows, p, bodies);
   Particles all;
   std::vector<BodyHistory> all_bodies(bodies.size());
   for (const Bytes &part : comm_.all_gather(mine)) {
     BlockReader reader(part);
-    const std::size_t n = unpack_rows(all, reader.next());
-    for (BodyHistory &h : all_bodies)
-      if (unpack_rows(h, reader.next()) != n)
-        throw std::runtime_error("a gathered body history does not match its grains");
+    take_grain_rows(reader, all, all_bodies);
   }
   p = std::move(all);
   bodies = std::move(all_bodies);

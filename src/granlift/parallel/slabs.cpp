@@ -26,10 +26,14 @@ int Slabs::owner_of_column(int c) const {
   return int(std::upper_bound(first.begin(), first.end(), c) - first.begin()) - 1;
 }
 
-int Slabs::owner(const CellGrid &grid, double x, double y, double z) const {
+int Slabs::column(const CellGrid &grid, double x, double y, double z) {
   int c[3];
   grid.coords_of(x, y, z, c);
-  return owner_of_column(c[0]);
+  return c[0];
+}
+
+int Slabs::owner(const CellGrid &grid, double x, double y, double z) const {
+  return owner_of_column(column(grid, x, y, z));
 }
 
 int Slabs::ghost_ranks(int c, int out[2]) const {

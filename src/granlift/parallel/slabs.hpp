@@ -24,7 +24,8 @@ struct Slabs {
   int columns() const { return first.back(); }
   // The rank owning column c (taken modulo the columns).
   int owner_of_column(int c) const;
-  // The rank owning the grain at (x, y, z): its cell's column.
+  // The cell column of the grain at (x, y, z) (its cell's x index), and the rank owning it.
+  static int column(const CellGrid &grid, double x, double y, double z);
   int owner(const CellGrid &grid, double x, double y, double z) const;
   // The other ranks whose slabs touch column c (the owners of c - 1 and c + 1, periodic), each
   // once, ascending: the ranks that hold the grains of column c as ghosts. Returns how many it
