@@ -45,7 +45,7 @@ SUMMARY_KEYS = [
     "U0", "seed", "box_d", "particles", "drag_N", "drag_sem_N", "Cd", "Cd_std", "Cd_sem",
     "lift_N", "lift_over_buoyancy", "lift_over_buoyancy_std", "lift_over_buoyancy_sem",
     "sigma_n_front_over_P0", "sigma_n_rear_over_P0", "eq4_lift_over_buoyancy",
-    "steady_window_D", "steady_window_end_D", "wall_s", "threads",
+    "steady_window_D", "steady_window_end_D", "wall_s", "threads", "ranks",
 ]
 TEXT_KEYS = {"mode"}
 # Inputs that config.resolved.toml's [study] section gives when summary.json lacks them.

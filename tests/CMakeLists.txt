@@ -41,6 +41,13 @@ if(TARGET granlift_parallel)
                          FIXTURES_REQUIRED bench_bed
                          ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_MCA_btl_vader_single_copy_mechanism=none")
   endforeach()
+  # `mpirun -np N granlift run`: the study and the generic run on 2 and 3 ranks give the
+  # one-process files bit for bit, and resume on another rank count.
+  add_test(NAME mpi_runs_on_ranks
+           COMMAND /usr/bin/python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/mpi
+                   -p "test_*.py")
+  set_tests_properties(mpi_runs_on_ranks PROPERTIES LABELS invariance TIMEOUT 600
+                       RESOURCE_LOCK mpirun ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>")
 endif()
 
 # The plotting script (Debian's python3 with numpy, matplotlib, h5py).

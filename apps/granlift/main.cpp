@@ -76,19 +76,23 @@ void set_threads(int threads, bool bind) {
   if (bind) bind_threads();
 }
 
+// `domain`: this rank's part of the box under mpirun, else none.
 int cmd_run(const std::string &config_path, const std::string &out_dir,
-            const std::vector<std::string> &overrides, bool resume, bool overwrite) {
+            const std::vector<std::string> &overrides, bool resume, bool overwrite,
+            Domain *domain = nullptr) {
   // A [study] section makes it the lift study of physics.md §3-4 (study/runner.hpp).
   if (is_study_config(config_path, overrides)) {
     study::StudyRunOptions opt;
     opt.plot_script = fs::path(GRANLIFT_SOURCE_DIR) / "analysis" / "plot_run.py";
     opt.resume = resume;
     opt.overwrite = overwrite;
+    opt.domain = domain;
     return study::run_study_command(config_path, out_dir, overrides, opt);
   }
   GenericRunOptions opt;
   opt.resume = resume;
   opt.overwrite = overwrite;
+  opt.domain = domain;
   run_generic(load_run_config(config_path, overrides), out_dir.empty() ? fs::path("out") : fs::path(out_dir), opt);
   return 0;
 }
@@ -339,29 +343,38 @@ int campaign_command(const CampaignArgs &a, int threads) {
 
 // Runs `command`, turning what it throws into a message on stderr and the exit status of its
 // kind (README): 128 + signal, 3 blow-up, 2 bad input, 4 output not written, 1 otherwise.
-template <class Command> int with_exit_status(const Command &command) {
+// `rank`: under mpirun this process's rank; the errors that every rank meets alike (the same
+// input, collective checks and writes: on_parts.hpp) are said by rank 0 only. `alike`: set
+// to whether the error is one of those (every rank stops with it).
+template <class Command> int with_exit_status(const Command &command, int rank, bool &alike) {
+  alike = true;
+  const auto say = [&](bool every_rank_alike, const char *what, const char *text) {
+    alike = every_rank_alike;
+    if (rank == 0)
+      std::fprintf(stderr, "granlift: %s%s\n", what, text);
+    else if (!every_rank_alike)
+      std::fprintf(stderr, "granlift (rank %d): %s%s\n", rank, what, text);
+  };
   try {
     return command();
   } catch (const Interrupted &e) {
-    std::fprintf(stderr,
-                 "granlift: stopped by signal %d; checkpoint written, continue with "
-                 "--resume\n",
-                 e.signal);
+    say(true, "", fmt::format("stopped by signal {}; checkpoint written, continue with --resume",
+                              e.signal).c_str());
     return 128 + e.signal;
   } catch (const BlowUp &e) {
-    std::fprintf(stderr, "granlift: %s\n", e.what());
+    say(true, "", e.what());
     return kExitBlowUp;
   } catch (const InputError &e) {
-    std::fprintf(stderr, "granlift: error: %s\n", e.what());
+    say(true, "error: ", e.what());
     return kExitInput;
   } catch (const OutputError &e) {
-    std::fprintf(stderr, "granlift: error: %s\n", e.what());
+    say(true, "error: ", e.what());
     return kExitOutput;
   } catch (const std::invalid_argument &e) {
-    std::fprintf(stderr, "granlift: error: %s\n", e.what());
+    say(false, "error: ", e.what());
     return kExitInput;
   } catch (const std::exception &e) {
-    std::fprintf(stderr, "granlift: failed: %s\n", e.what());
+    say(false, "failed: ", e.what());
     return 1;
   }
 }
@@ -375,6 +388,15 @@ std::shared_ptr<void> start_ranks([[maybe_unused]] int &argc, [[maybe_unused]] c
     return std::make_shared<parallel::MpiSession>(argc, argv);
 #endif
   return nullptr;
+}
+
+// This process's MPI rank when on several ranks, else 0.
+int rank_of([[maybe_unused]] bool on_ranks) {
+#ifdef GRANLIFT_WITH_MPI
+  if (on_ranks)
+    return parallel::world_rank();
+#endif
+  return 0;
 }
 
 int main(int argc, char **argv) {
@@ -404,19 +426,25 @@ int main(int argc, char **argv) {
     return app.exit(e) == 0 ? 0 : kExitInput;
   }
   set_threads(threads, !*campaign);
-  return with_exit_status([&] {
+  bool alike = true;
+  const int status = with_exit_status([&] {
+    if (*run && run_args.resume && run_args.overwrite)
+      throw InputError("--resume and --overwrite exclude each other");
     if (on_ranks) {
 #ifdef GRANLIFT_WITH_MPI
       if (*bench)
         return parallel::bench_on_ranks(bench_opt);
+      if (*run)
+        return parallel::with_slab_domain([&](Domain &d) {
+          const RunArgs &a = run_args;
+          return cmd_run(a.config, a.out, a.overrides, a.resume, a.overwrite, &d);
+        });
 #endif
-      throw InputError("on several MPI ranks only `granlift bench` runs yet (docs/mpi.md); start "
-                       "the other commands without mpirun");
+      throw InputError("on several MPI ranks only `granlift run` and `granlift bench` run "
+                       "(docs/mpi.md); start the other commands without mpirun");
     }
     if (*run) {
       const RunArgs &a = run_args;
-      if (a.resume && a.overwrite)
-        throw InputError("--resume and --overwrite exclude each other");
       return cmd_run(a.config, a.out, a.overrides, a.resume, a.overwrite);
     }
     if (*check)
@@ -437,5 +465,11 @@ int main(int argc, char **argv) {
       return 0;
     }
     return 0;
-  });
+  }, rank_of(on_ranks), alike);
+#ifdef GRANLIFT_WITH_MPI
+  // A rank that stops on its own may leave others waiting for it in a collective: end them all.
+  if (on_ranks && status != 0 && !alike)
+    parallel::abort_ranks(status);
+#endif
+  return status;
 }

@@ -1,7 +1,5 @@
 #include "granlift/generic_run.hpp"
 
-#include <omp.h>
-
 #include <chrono>
 #include <string>
 
@@ -14,6 +12,7 @@
 #include "granlift/io/series.hpp"
 #include "granlift/io/snapshot.hpp"
 #include "granlift/io/state_archive.hpp"
+#include "granlift/on_parts.hpp"
 #include "granlift/run_control.hpp"
 #include "granlift/run_session.hpp"
 #include "granlift/study/log.hpp"
@@ -65,14 +64,14 @@ struct GenericRun {
   std::string series;
 };
 
-GenericRun resume_generic(const RunConfig &cfg, const fs::path &checkpoint) {
+GenericRun resume_generic(const RunConfig &cfg, const fs::path &checkpoint, Domain *domain) {
   try {
     const Archive a = Archive::read(checkpoint, kFormat, kVersion);
     if (a.text("config") != results_toml(cfg))
       throw InputError(fmt::format("cannot resume from {}: it was written for another config "
                                    "(resume with the config of the run)",
                                    checkpoint.string()));
-    return {Simulation(run_setup(cfg), get_state(a, "sim.")), a.text("series")};
+    return {Simulation(run_setup(cfg), get_state(a, "sim."), domain), a.text("series")};
   } catch (const InputError &) {
     throw;
   } catch (const std::exception &e) {
@@ -80,12 +79,12 @@ GenericRun resume_generic(const RunConfig &cfg, const fs::path &checkpoint) {
   }
 }
 
-GenericRun start_generic(const RunConfig &cfg, const fs::path &out) {
+GenericRun start_generic(const RunConfig &cfg, const fs::path &out, Domain *domain) {
   Particles particles = read_particle_csv(cfg.particles.file);
   SimulationSetup setup = run_setup(cfg);
   check_particles_in_box(particles, setup.box);
-  write_file_atomic(out / "config.resolved.toml", to_toml(cfg));
-  GenericRun run{Simulation(std::move(setup), std::move(particles)), {}};
+  lead_writes(domain, [&] { write_file_atomic(out / "config.resolved.toml", to_toml(cfg)); });
+  GenericRun run{Simulation(std::move(setup), std::move(particles), domain), {}};
   // Grains sunk into the wall or the cylinder (grain-grain overlaps were checked on reading).
   if (const auto what = run.sim.inspect(cfg.checks.max_overlap_d).failure)
     throw InputError(fmt::format("'particles.file' {}: the initial state is refused: {}",
@@ -98,27 +97,34 @@ void save_generic(const RunConfig &cfg, const GenericRun &run, const fs::path &c
   Archive a;
   a.put_text("config", results_toml(cfg));
   a.put_text("series", run.series);
-  put_state(a, "sim.", run.sim.state());
-  a.write(checkpoint, kFormat, kVersion);
+  put_state(a, "sim.", run.sim.state());  // collective on a part
+  lead_writes(run.sim.domain(), [&] { a.write(checkpoint, kFormat, kVersion); });
+}
+
+// The particles as a snapshot file of step `step` (collective on a part; the lead writes).
+void snapshot(const fs::path &out, const Simulation &sim, std::int64_t step) {
+  const Particles &all = sim.all_particles();
+  lead_writes(sim.domain(), [&] { write_particle_snapshot(out, all, step, double(step) * sim.setup().dt); });
 }
 
 } // namespace
 
 void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOptions &opt) {
-  RunSession session(out, {opt.resume, opt.overwrite, opt.echo}, cfg.checks, cfg.checkpoint,
+  RunSession session(out, {opt.resume, opt.overwrite, opt.echo, opt.domain}, cfg.checks, cfg.checkpoint,
                      {"config.resolved.toml", "series.csv", "final_state.csv", "snapshots.xdmf"},
                      {"snapshots"});
   GenericRun run =
-      session.resuming() ? resume_generic(cfg, session.checkpoint_file()) : start_generic(cfg, out);
+      session.resuming() ? resume_generic(cfg, session.checkpoint_file(), opt.domain)
+                         : start_generic(cfg, out, opt.domain);
   Simulation &sim = run.sim;
   study::StudyLog &log = session.open_log();
   sim.keep_pair_forces(false); // a generic run measures no pair forces
   const std::int64_t first = sim.step_count() + 1, steps = cfg.time.steps;
-  log.print("granlift run: {} particles, {} steps of {:g} s, {} threads{}", sim.particles().size(),
-            steps, cfg.time.dt, omp_get_max_threads(),
+  log.print("granlift run: {} particles, {} steps of {:g} s, {}{}", sim.box_grain_count(), steps,
+            cfg.time.dt, layout_text(opt.domain),
             session.resuming() ? fmt::format(", resumed at step {}", first - 1) : "");
   if (first == 1 && cfg.output.snapshot_every > 0)
-    write_particle_snapshot(out, sim.particles(), 0, 0.0);
+    snapshot(out, sim, 0);
   session.start_at(first - 1);
   study::Progress progress(log, "steps", steps, 5.0);
   progress.starting_at(first - 1);
@@ -128,7 +134,7 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
     if (s % cfg.output.series_every == 0 || s == steps)
       run.series += series_row(sim);
     if (cfg.output.snapshot_every > 0 && s % cfg.output.snapshot_every == 0)
-      write_particle_snapshot(out, sim.particles(), s, sim.time());
+      snapshot(out, sim, s);
     progress.update(s);
     if (s < steps)
       session.check_point(sim, [&] { save_generic(cfg, run, session.checkpoint_file()); });
@@ -136,8 +142,11 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
       session.check(sim);
   }
   const double wall = std::chrono::duration<double>(clock_type::now() - t0).count();
-  write_file_atomic(out / "series.csv", run.series);
-  write_particle_csv(out / "final_state.csv", sim.particles());
+  const Particles &final_state = sim.all_particles();
+  lead_writes(opt.domain, [&] {
+    write_file_atomic(out / "series.csv", run.series);
+    write_particle_csv(out / "final_state.csv", final_state);
+  });
   session.finish();
   const HealthRecord &record = session.health();
   if (record.peak_step >= 0)
@@ -145,7 +154,7 @@ void run_generic(const RunConfig &cfg, const fs::path &out, const GenericRunOpti
               "grain {:.3g} m/s at step {}",
               record.peak_overlap, record.peak_step, record.max_speed, record.max_speed_step);
   log.print("done in {}: {:.3g} particle-steps/s; wrote {}", study::format_duration(wall),
-            wall > 0 ? double(sim.particles().size()) * double(steps - first + 1) / wall : 0.0,
+            wall > 0 ? double(sim.box_grain_count()) * double(steps - first + 1) / wall : 0.0,
             out.string());
 }
 

@@ -17,6 +17,9 @@ SimulationSetup run_setup(const RunConfig &cfg);
 struct GenericRunOptions {
   bool resume = false, overwrite = false;
   bool echo = true; // progress lines on stderr
+  // This process's part of a box cut over several processes (domain.hpp), or none: every part
+  // runs the same steps, the lead part writes the files (on_parts.hpp).
+  Domain *domain = nullptr;
 };
 
 void run_generic(const RunConfig &cfg, const std::filesystem::path &out,

@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "granlift/on_parts.hpp"
 #include "granlift/simulation.hpp"
 
 namespace granlift {
@@ -19,10 +20,16 @@ RunSession::RunSession(fs::path out, const SessionOptions &opt, const ChecksSect
   std::vector<const char *> all(files);
   all.push_back("log.txt");
   all.push_back("checkpoint.h5");
-  prepare_run_folder(out_, opt.resume, opt.overwrite, all, std::vector<const char *>(dirs));
+  const std::vector<const char *> folders(dirs);
+  lead_writes(opt.domain,
+              [&] { prepare_run_folder(out_, opt.resume, opt.overwrite, all, folders); });
 }
 
 study::StudyLog &RunSession::open_log() {
+  if (!is_lead(opt_.domain)) {  // the lead part's log says it all
+    log_.emplace(fs::path{}, false);
+    return *log_;
+  }
   log_.emplace(out_ / "log.txt", opt_.echo);
   log_->set_progress_file(out_ / "progress.json");
   return *log_;
@@ -53,15 +60,16 @@ void RunSession::check(const Simulation &sim) {
 void RunSession::check_point(const Simulation &sim, const std::function<void()> &save) {
   const std::int64_t step = sim.step_count();
   check(sim);
-  const int sig = pending_signal();
+  const int sig = max_over_parts(opt_.domain, pending_signal());  // every part stops here
   if (sig != 0 || (checkpoint_.every > 0 && step - last_checkpoint_ >= checkpoint_.every)) {
     checked(sim, false);
     const auto t0 = std::chrono::steady_clock::now();
     save();
-    log().print("checkpoint: step {} -> {} ({:.3g} MB, {:.2g} s)", step,
-                checkpoint_file_.filename().string(),
-                double(fs::file_size(checkpoint_file_)) / 1048576.0,
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    if (is_lead(opt_.domain))
+      log().print("checkpoint: step {} -> {} ({:.3g} MB, {:.2g} s)", step,
+                  checkpoint_file_.filename().string(),
+                  double(fs::file_size(checkpoint_file_)) / 1048576.0,
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     last_checkpoint_ = step;
   }
   if (sig != 0) {
@@ -72,7 +80,7 @@ void RunSession::check_point(const Simulation &sim, const std::function<void()> 
 }
 
 void RunSession::finish() {
-  if (checkpoint_.keep)
+  if (checkpoint_.keep || !is_lead(opt_.domain))
     return;
   std::error_code ec;
   fs::remove(checkpoint_file_, ec);

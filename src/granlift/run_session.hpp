@@ -10,6 +10,7 @@
 #include <initializer_list>
 #include <optional>
 
+#include "granlift/domain.hpp"
 #include "granlift/io/config.hpp"
 #include "granlift/run_control.hpp"
 #include "granlift/study/log.hpp"
@@ -22,6 +23,9 @@ struct SessionOptions {
   bool resume = false;    // continue from the folder's checkpoint.h5
   bool overwrite = false; // replace a previous run's files
   bool echo = true;       // the log on stderr as well
+  // The part of a decomposed box this process runs (on_parts.hpp), or none: only the lead part
+  // prepares the folder and writes the log; the signals stop every part at the same step.
+  const Domain *domain = nullptr;
 };
 
 class RunSession {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -81,6 +82,7 @@ Simulation::Simulation(SimulationSetup setup, SimulationState state, Domain *dom
   body_hist_ = std::move(state.body_history);
   for (auto &h : body_hist_) h.known_zero.clear();
   body_forces_ = state.body_forces;
+  forces_summed_ = false;  // summed again from the body histories, as the run never stopped
   list_ = std::move(state.pairs);
   list_.reschedule();
   ref_x_ = std::move(state.ref_x);
@@ -110,6 +112,26 @@ void Simulation::keep_rows(const std::vector<std::uint32_t> &rows, bool refs) {
   index_valid_ = false;
 }
 
+void Simulation::take_part_rows(const PartRows &rows) {
+  owned_ = rows.owned;
+  interior_ = rows.interior;
+  double n = double(owned_.size());
+  domain_->sum_over_parts(std::span(&n, 1));
+  box_grains_ = std::size_t(n);
+}
+
+const Particles &Simulation::all_particles() const {
+  finish_kick();
+  if (!domain_) return p_;
+  std::vector<std::uint32_t> own(owned_.size());
+  std::iota(own.begin(), own.end(), std::uint32_t(owned_.begin));
+  std::vector<BodyHistory> none;
+  all_ = p_;
+  permute_grains(all_, none, own);
+  domain_->gather(all_, none);
+  return all_;
+}
+
 void Simulation::deal_out_state() {
   const std::vector<HistoryEntry> saved = save_history(list_, p_.id.data());
   keep_rows(domain_->first_rows(grid_, ref_x_.data(), ref_y_.data(), ref_z_.data(), p_.size()),
@@ -123,9 +145,7 @@ void Simulation::deal_out_state() {
     if (cells_.order[k] != k)
       throw std::invalid_argument("inconsistent simulation state: the grains are not in the cell "
                                   "order of their reference positions");
-  const PartRows rows = domain_->settle(grid_, p_, ref_x_.data(), ref_y_.data(), ref_z_.data());
-  owned_ = rows.owned;
-  interior_ = rows.interior;
+  take_part_rows(domain_->settle(grid_, p_, ref_x_.data(), ref_y_.data(), ref_z_.data()));
   list_.build(setup_.box, grid_, cells_, ref_x_.data(), ref_y_.data(), ref_z_.data(),
               p_.radius.data(), n, setup_.skin, owned_);
   restore_history(list_, p_.id.data(), saved);
@@ -177,7 +197,7 @@ SimulationState Simulation::state() const {
   s.cylinder = setup_.cylinder;
   s.particles = p_;
   s.body_history = body_hist_;
-  s.body_forces = body_forces_;
+  s.body_forces = body_totals();
   if (domain_) {  // the pair list and reference positions: the whole box's, made from the parts'
     gather_state(s);
     return s;
@@ -375,8 +395,8 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
   // Walls may have been given new velocities between steps.
   for (std::size_t k = 0; k < bodies_.walls.size(); ++k) bodies_.walls[k] = setup_.walls[k];
   // The bodies and gravity start each block's loads inside the pair pass (while its rows are in
-  // cache); their totals are summed per block of the list, then in block order (and over the
-  // parts in part order: equal to the one-process totals to round-off).
+  // cache); their contacts are counted per block of the list (and over the parts), their forces
+  // summed from the body histories when asked (body_totals).
   const std::size_t nb = list_.schedule.block_count();
   block_forces_.assign(nb, BodyForces{});
   block_drift_.assign(nb, DriftStats{});
@@ -396,8 +416,9 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
     pair_contacts_ = pair_forces(p_, list_, coef, history_dt, scratch_, hooks);
     times_.pair_forces += omp_get_wtime() - t0 - spent[0] - spent[1];
   });
-  body_forces_ = sum_body_forces(block_forces_);
+  body_forces_ = sum_body_counts(block_forces_);
   if (domain_) sum_over_parts(*domain_, body_forces_);
+  forces_summed_ = false;
   last_accel2_ = 0.0;
   for (double a2 : block_accel2_) last_accel2_ = std::max(last_accel2_, a2);
   times_.bodies += spent[1];
@@ -529,9 +550,7 @@ void Simulation::rebuild_part(const std::vector<std::uint32_t> *own, const Parti
   }
   species_ = assign_species(p_, setup_.material);
   sort_grains();
-  const PartRows rows = domain_->settle(grid_, p_, p_.x.data(), p_.y.data(), p_.z.data());
-  owned_ = rows.owned;
-  interior_ = rows.interior;
+  take_part_rows(domain_->settle(grid_, p_, p_.x.data(), p_.y.data(), p_.z.data()));
   list_grains(owned_);  // no pair between two ghosts: their forces are their owners' business
   restore_history(list_, p_.id.data(), saved);
 }
@@ -627,9 +646,20 @@ std::int64_t Simulation::pair_contacts() const {
   return std::int64_t(n);
 }
 
+const BodyForces &Simulation::body_totals() const {
+  if (forces_summed_) return body_forces_;
+  std::vector<double> lists;
+  const OwnedRows own = owned_rows();
+  append_body_contacts(body_hist_, own.begin, own.end, lists);
+  if (domain_) domain_->gather(lists);  // in part order: the one-process rows
+  sum_body_contacts(lists, body_hist_.size(), body_forces_);
+  forces_summed_ = true;
+  return body_forces_;
+}
+
 std::array<double, 3> Simulation::cylinder_force() const {
   if (!bodies_.has_cylinder) return {0, 0, 0};
-  return body_forces_.force[bodies_.walls.size()];
+  return body_totals().force[bodies_.walls.size()];
 }
 
 std::int64_t Simulation::cylinder_contacts() const {
@@ -779,16 +809,17 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
   return r;
 }
 
-template <class Term> double Simulation::sum_over_own(Term &&term) const {
-  const OwnedRows own = owned_rows();
-  double e = block_sum(own.size(), [&](std::size_t k) { return term(own.begin + k); });
-  if (domain_) domain_->sum_over_parts(std::span(&e, 1));
-  return e;
+template <class Term> double Simulation::sum_over_grains(Term &&term) const {
+  if (!domain_) return block_sum(p_.size(), term);
+  std::vector<double> terms(owned_.size());
+  for (std::size_t k = 0; k < terms.size(); ++k) terms[k] = term(owned_.begin + k);
+  domain_->gather(terms);  // in part order: the one-process rows
+  return block_sum(terms.size(), [&](std::size_t k) { return terms[k]; });
 }
 
 double Simulation::kinetic_energy() const {
   finish_kick();
-  return sum_over_own([&](std::size_t i) {
+  return sum_over_grains([&](std::size_t i) {
     return 0.5 * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]) /
            p_.inv_mass[i];
   });
@@ -796,7 +827,7 @@ double Simulation::kinetic_energy() const {
 
 double Simulation::rotational_energy() const {
   finish_kick();
-  return sum_over_own([&](std::size_t i) {
+  return sum_over_grains([&](std::size_t i) {
     return 0.5 * (p_.wx[i] * p_.wx[i] + p_.wy[i] * p_.wy[i] + p_.wz[i] * p_.wz[i]) /
            p_.inv_inertia[i];
   });

@@ -105,6 +105,15 @@ public:
     return p_;
   }
   std::size_t particle_count() const { return p_.size(); } // without finishing the kick
+  // Every grain of the box in the one-process run's rows: particles() without a domain; on a
+  // part, every part's own rows gathered (collective: a copy, made anew at each call). For the
+  // looks of a protocol that read the whole box (levels, pouring, the lid, outputs).
+  const Particles &all_particles() const;
+  // The grains in the whole box: particle_count() without a domain; on a part, the parts' own
+  // grains together (counted at each change of the particle set and rebuild).
+  std::size_t box_grain_count() const { return domain_ ? box_grains_ : p_.size(); }
+  // The part of a decomposed box that this simulation steps; none for the whole box.
+  const Domain *domain() const { return domain_; }
   // The rows of particles() that are this part's own grains (all of them without a domain);
   // the others are ghosts, whose velocities and forces between steps are not theirs.
   OwnedRows owned_rows() const { return domain_ ? owned_ : OwnedRows{0, p_.size()}; }
@@ -136,7 +145,10 @@ public:
   const StageTimes &stage_times() const { return times_; }
 
   // Force the grains exert on wall k / on the cylinder, and their contact counts, this step.
-  std::array<double, 3> wall_force(std::size_t k) const { return body_forces_.force[k]; }
+  // A force is the sum over the grains in contact in row order (from the body histories, once
+  // per step): the same bits on any thread count and, on a part of a decomposed box
+  // (collective), the one-process run's.
+  std::array<double, 3> wall_force(std::size_t k) const { return body_totals().force[k]; }
   std::array<double, 3> cylinder_force() const;
   std::int64_t wall_contacts(std::size_t k) const { return body_forces_.contacts[k]; }
   std::int64_t cylinder_contacts() const;
@@ -151,6 +163,8 @@ public:
   // decomposed box, collective: the whole box's report (the one-process run's).
   StateReport inspect(double max_overlap_fraction) const;
 
+  // Sums over the grains in fixed blocks of rows, the same bits on any thread count and, on a
+  // part of a decomposed box (collective), the one-process run's.
   double kinetic_energy() const;     // sum of m v^2 / 2 [J]
   double rotational_energy() const;  // sum of I w^2 / 2 [J]
 
@@ -203,12 +217,14 @@ public:
                              " were not kept (Simulation::keep_pair_forces)");
   }
   // Every grain-grain pair in contact this step: visit(i, j, branch, force) with the array
-  // indices, branch = x_i - x_j (periodic image applied) and the force on i [N]. Throws as
-  // require_pair_forces() if this step did not keep them.
+  // indices, branch = x_i - x_j (periodic image applied) and the force on i [N], in row order
+  // and each row's pairs in list order. Throws as require_pair_forces() if this step did not
+  // keep them. On a part of a decomposed box, the pairs listed in its own rows: over the parts,
+  // in part order, the one-process run's pairs in its order, each once.
   template <class Visit> void for_each_pair_contact(Visit &&visit) const {
     require_pair_forces();
-    const std::size_t n = p_.size();
-    for (std::size_t i = 0; i < n; ++i)
+    const OwnedRows own = owned_rows();
+    for (std::size_t i = own.begin; i < own.end; ++i)
       for (std::uint32_t q = list_.topo.offset[i]; q < list_.topo.offset[i + 1]; ++q) {
         if (list_.contacts.fx[q] == 0.0 && list_.contacts.fy[q] == 0.0 &&
             list_.contacts.fz[q] == 0.0)
@@ -221,11 +237,12 @@ public:
         visit(i, std::size_t(j), branch, force);
       }
   }
-  // Every grain in contact with body k (walls first, then the cylinder) this step:
-  // visit(i, force of the body on the grain [N]).
+  // Every grain in contact with body k (walls first, then the cylinder) this step, in row
+  // order: visit(i, force of the body on the grain [N]). On a part, its own grains.
   template <class Visit> void for_each_body_contact(std::size_t k, Visit &&visit) const {
     const BodyHistory &h = body_hist_.at(k);
-    for (std::size_t i = 0; i < p_.size(); ++i)
+    const OwnedRows own = owned_rows();
+    for (std::size_t i = own.begin; i < own.end; ++i)
       if (h.fx[i] != 0.0 || h.fy[i] != 0.0 || h.fz[i] != 0.0) {
         const double force[3] = {h.fx[i], h.fy[i], h.fz[i]};
         visit(i, force);
@@ -253,8 +270,9 @@ private:
   void list_grains(RowRange rows = {});
   void check_particles(const Particles &p) const;
   void refresh_particle_kinds();
-  // The sum of term(i) over this part's own rows, in fixed blocks, then over the parts.
-  template <class Term> double sum_over_own(Term &&term) const;
+  // The sum of term(i) over the box's grains in fixed blocks of rows (on a part, its own rows'
+  // terms gathered first: the one-process run's sum).
+  template <class Term> double sum_over_grains(Term &&term) const;
   // The cell grid for grains of radius up to `largest_radius` (and the default grain's; on a
   // part, the largest over the parts: one grid for all).
   void size_grid(double largest_radius);
@@ -304,6 +322,10 @@ private:
   OwnedRows owned_;
   RowRange interior_;           // of owned_, the rows no other part holds as ghosts
   DriftStats sent_drift_;       // drift_sent_rows' numbers
+  std::size_t box_grains_ = 0;  // box_grain_count() on a part
+  mutable Particles all_;       // all_particles() on a part
+  // On a part, after its rows were settled: owned_, interior_ and box_grains_ (collective).
+  void take_part_rows(const PartRows &rows);
   bool distributed_ = false;  // whether the grains have been redistributed once
   // The closing half-kick of the last step, if not done yet (see particles()).
   void finish_kick() const;
@@ -328,8 +350,12 @@ private:
   std::vector<double> ref_x_, ref_y_, ref_z_;
   mutable std::unordered_map<std::int64_t, std::size_t> index_;
   mutable bool index_valid_ = false;
-  BodyForces body_forces_;
-  std::vector<BodyForces> block_forces_;  // body totals per block of the pair list
+  // The bodies' contact counts of the last force computation, and their forces once summed
+  // (body_totals).
+  mutable BodyForces body_forces_;
+  mutable bool forces_summed_ = false;
+  const BodyForces &body_totals() const;
+  std::vector<BodyForces> block_forces_;  // body contact counts per block of the pair list
   // The last step's motion, for the next one's skin test (step()): its largest squared
   // displacement since the list was built (if measured) and squared drift speed, and the
   // largest squared acceleration |F|/m of its forces; per block of the list while the pass

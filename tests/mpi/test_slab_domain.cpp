@@ -120,15 +120,14 @@ TEST(DecomposedRun, StepsEveryGrainAsTheOneProcessRunBitForBit) {
     EXPECT_GT(moved[0], 0.0);
   EXPECT_EQ(comm.sum_in_rank_order(std::vector<double>{double(runs.domain.halo().owned)})[0],
             double(n));
-  // The bottom plane's force: the same sum over other partial sums (per block, then over the
-  // ranks), so to round-off.
+  // The bottom plane's force and the energies: sums in row order over the grains, the ranks'
+  // terms gathered, so bit for bit.
   for (int a = 0; a < 3; ++a)
-    EXPECT_NEAR(part.wall_force(0)[a], one.wall_force(0)[a],
-                1e-12 * std::abs(one.wall_force(0)[2]))
-        << "axis " << a;
+    EXPECT_EQ(part.wall_force(0)[a], one.wall_force(0)[a]) << "axis " << a;
   EXPECT_GT(one.wall_contacts(0), 100);
   EXPECT_EQ(part.wall_contacts(0), one.wall_contacts(0));
-  EXPECT_NEAR(part.kinetic_energy(), one.kinetic_energy(), 1e-12 * one.kinetic_energy());
+  EXPECT_EQ(part.kinetic_energy(), one.kinetic_energy());
+  EXPECT_EQ(part.rotational_energy(), one.rotational_energy());
 }
 
 TEST(DecomposedRun, ItsBlowUpChecksReportWhatTheOneProcessRunReports) {

@@ -4,16 +4,17 @@
 Each case is run on 1 and 2 threads; its fingerprint is the SHA-256 of each output it writes
 (final_state.csv, forces.csv, series.csv, stress_angular.csv, the datasets of fields.h5, and
 summary.json without its timing keys: wall
-seconds, rates, thread count). The fingerprints must agree across thread counts and
+seconds, rates, thread and rank counts). The fingerprints must agree across thread counts and
 with the ones recorded in tests/regression/fingerprints.json.
 
     fingerprints.py --binary build/granlift            # check (the CTest `regression_fingerprints`)
     fingerprints.py --binary build/granlift --quick    # also the quick study (a few minutes)
     fingerprints.py --binary build/granlift --update   # record new fingerprints
-    fingerprints.py --binary build/granlift --ranks 2,3  # also the benchmark under mpirun
+    fingerprints.py --binary build/granlift --ranks 2,3  # also every case under mpirun
 
-With --ranks, `mpirun -np N granlift bench` (a binary built with MPI) must write the same
-final_state.csv as one rank: a box cut over N ranks steps every grain as the whole box does.
+With --ranks, `mpirun -np N granlift bench` and `mpirun -np N granlift run` of the tiny studies
+(a binary built with MPI) must give the one-process fingerprints: a box cut over N ranks steps
+every grain as the whole box does, and measures and writes what the whole box gives.
 
 A change that alters results must say so and why in its commit, and record the new
 fingerprints with --update. Exit status: 0 match, 1 mismatch, 2 a case could not run.
@@ -44,7 +45,7 @@ CASES = {
     "tiny-free_surface": ["run", TINY, "--out", "{out}", "--set", "study.mode=free_surface"],
 }
 QUICK_CASES = {"quick": ["run", QUICK, "--out", "{out}", "--set", "output.plots=false"]}
-RANK_CASES = ("bench-2000-steps",)  # the cases that run on several ranks
+RANK_CASES = tuple(CASES)  # the cases that run on several ranks
 FILES = ["final_state.csv", "forces.csv", "series.csv", "stress_angular.csv"]
 
 
@@ -70,7 +71,7 @@ def fields_digest(path):
 
 def is_timing(key):
     """summary.json keys that depend on the machine and the thread count, not on the result."""
-    return key.endswith("wall_s") or key.endswith("_per_s") or key == "threads"
+    return key.endswith("wall_s") or key.endswith("_per_s") or key in ("threads", "ranks")
 
 
 def summary_digest(path):
@@ -119,8 +120,9 @@ def run_on_ranks(binary, args, ranks, tmp):
     if done.returncode != 0:
         raise RuntimeError("%s failed (%d):\n%s" % (" ".join(cmd), done.returncode,
                                                      done.stdout[-3000:]))
-    if not any(line.split()[:2] == ["ranks", str(ranks)] for line in done.stdout.splitlines()
-               if line.strip()):
+    said = done.stdout.splitlines()
+    if not any(line.split()[:2] == ["ranks", str(ranks)] or "%d ranks x" % ranks in line
+               for line in said):
         raise RuntimeError("%s did not run on %d ranks (a binary without MPI?):\n%s"
                            % (" ".join(cmd), ranks, done.stdout[-2000:]))
     return fingerprint(out)
@@ -148,7 +150,7 @@ def main():
     parser.add_argument("--quick", action="store_true", help="also the quick study")
     parser.add_argument("--update", action="store_true", help="record the fingerprints")
     parser.add_argument("--ranks", default="",
-                        help="rank counts (e.g. 2,3) on which the benchmark must match one rank")
+                        help="rank counts (e.g. 2,3) on which every case must match one process")
     args = parser.parse_args()
     if not args.binary or not os.access(args.binary, os.X_OK):
         print("fingerprints: no granlift binary (--binary or GRANLIFT_BINARY)", file=sys.stderr)
@@ -190,7 +192,7 @@ def main():
     if not problems:
         print("fingerprints: %d cases on %s threads match%s"
               % (len(measured), " and ".join(map(str, THREADS)),
-                 "; the benchmark on %s ranks too" % args.ranks if args.ranks else ""))
+                 "; on %s ranks too" % args.ranks if args.ranks else ""))
     return 1 if problems else 0
 
 

@@ -67,9 +67,11 @@ TEST(BodyRows, SkippingGrainsAwayFromTheBodiesChangesNothing) {
         body_rows(c.p, c.box, c.bodies, r->hist, c.groups, gravity, coef, 1e-5, r->load.data(),
                   i0, std::min(c.p.size(), i0 + 173), r->acc);
     }
+    std::vector<double> fast_forces, full_forces;
+    append_body_contacts(fast.hist, 0, c.p.size(), fast_forces);
+    append_body_contacts(full.hist, 0, c.p.size(), full_forces);
+    ASSERT_EQ(fast_forces, full_forces);
     for (std::size_t k = 0; k < c.bodies.count(); ++k) {
-      for (int a = 0; a < 3; ++a)
-        ASSERT_EQ(fast.acc.force[k][a], full.acc.force[k][a]) << "body " << k;
       ASSERT_EQ(fast.acc.contacts[k], full.acc.contacts[k]) << "body " << k;
       const BodyHistory &f = fast.hist[k], &g = full.hist[k];
       for (std::size_t i = 0; i < c.p.size(); ++i) {

@@ -27,7 +27,7 @@ struct Fixture {
   HealthRecord health;
 
   SummaryInputs inputs(std::optional<AngularSummary> angular, std::optional<std::int64_t> fields) {
-    return {cfg, geo, bed, bed, steady, 0.4, 580, 1000, 400, 2.0, 1.0, 1.0e6, 4.0e5, 1, true,
+    return {cfg, geo, bed, bed, steady, 0.4, 580, 1000, 400, 2.0, 1.0, 1.0e6, 4.0e5, 1, 1, true,
             health, angular, fields};
   }
 };

@@ -72,6 +72,38 @@ struct BodyForces {
   std::int64_t contacts[kMaxBodies] = {};
 };
 
+// For each body k of `hist` in turn, the grains of rows [i0, i1) in contact with it (a force
+// on the grain), in row order: their count, then each one's force on the grain (3 values),
+// appended to `out`.
+inline void append_body_contacts(const std::vector<BodyHistory> &hist, std::size_t i0,
+                                 std::size_t i1, std::vector<double> &out) {
+  for (const BodyHistory &h : hist) {
+    const std::size_t count_at = out.size();
+    out.push_back(0.0);
+    for (std::size_t i = i0; i < i1; ++i)
+      if (h.fx[i] != 0.0 || h.fy[i] != 0.0 || h.fz[i] != 0.0) {
+        out.insert(out.end(), {h.fx[i], h.fy[i], h.fz[i]});
+        out[count_at] += 1.0;
+      }
+  }
+}
+
+// The bodies' forces from lists of append_body_contacts (`bodies` bodies each, one list after
+// another): each body's total, starting from zero, less each force on a grain in list order.
+// Rows in row order, whatever blocks, threads or parts listed them: one sum, the same bits.
+inline void sum_body_contacts(const std::vector<double> &lists, std::size_t bodies,
+                              BodyForces &totals) {
+  for (std::size_t k = 0; k < bodies; ++k)
+    totals.force[k] = {0.0, 0.0, 0.0};
+  for (std::size_t at = 0; at < lists.size();)
+    for (std::size_t k = 0; k < bodies; ++k) {
+      const std::size_t n = std::size_t(lists[at++]);
+      for (std::size_t c = 0; c < n; ++c, at += 3)
+        for (int a = 0; a < 3; ++a)
+          totals.force[k][a] -= lists[at + a];
+    }
+}
+
 // One pair of grains as the pair law reads it, per lane: the offset x_i - x_j (periodic image
 // applied), the radii, v_i - v_j and both spins.
 template <class T> struct GrainPair {
@@ -217,13 +249,14 @@ std::int64_t pair_forces(Particles &p, PairList &list, const PairwiseCoefficient
 // Whether pair_forces runs the AVX-512 build on this machine.
 bool pair_forces_use_avx512();
 
-// Contact of grain i with a body; adds to (f, t) and to the body's total. Returns true if in
-// contact. n points from the body into the grain, the body moves at (bvx, bvy, 0).
+// Contact of grain i with a body; adds to (f, t) and gives the body's force on the grain.
+// Returns true if in contact. n points from the body into the grain, the body moves at
+// (bvx, bvy, 0).
 template <class Coef>
 [[gnu::always_inline]] inline bool
 body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double ny, double nz,
              double bvx, double bvy, const double *v, const double *w, double r, double *h,
-             double dt, double *f, double *t, double *body_total, double *on_grain) {
+             double dt, double *f, double *t, double *on_grain) {
   if (delta <= 0.0) {
     h[0] = h[1] = h[2] = 0.0;
     on_grain[0] = on_grain[1] = on_grain[2] = 0.0;
@@ -246,9 +279,6 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
   t[0] -= r * nft.x;
   t[1] -= r * nft.y;
   t[2] -= r * nft.z;
-  body_total[0] -= c.f.x;
-  body_total[1] -= c.f.y;
-  body_total[2] -= c.f.z;
   on_grain[0] = c.f.x;
   on_grain[1] = c.f.y;
   on_grain[2] = c.f.z;
@@ -316,7 +346,8 @@ inline void add_gravity(const Particles &p, const std::vector<Group> &groups,
 }
 
 // Start the loads of rows [i0, i1) with the force and torque of the rigid bodies and gravity
-// (per group), adding to `acc` the grains' forces on the bodies; the pair pass adds the
+// (per group), counting in `acc` the grains in contact with each body (their forces on the
+// bodies are summed from the body histories: sum_body_contacts); the pair pass adds the
 // grain-grain contacts afterwards. Each grain adds its bodies in order (walls, then the
 // cylinder), then gravity. A grain away from a body whose history with it is known to be zero
 // reads and writes nothing of it.
@@ -343,7 +374,7 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
     const double v[3] = {p.vx[i], p.vy[i], p.vz[i]}, w[3] = {p.wx[i], p.wy[i], p.wz[i]};
     double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]}, on[3];
     if (body_contact(coef, std::uint32_t(i), delta, nx, 0.0, nz, bvx, bvy, v, w, rad[i], h, dt,
-                     load[i].f, load[i].t, acc.force[k].data(), on))
+                     load[i].f, load[i].t, on))
       ++acc.contacts[k];
     store_body(bh, i, h, on);
     bh.known_zero[i] = 0;
@@ -374,15 +405,12 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
   add_gravity(p, groups, gravity, load, i0, i1);
 }
 
-// The sum of the per-block body totals, in block order.
-inline BodyForces sum_body_forces(const std::vector<BodyForces> &partial) {
+// The per-block contact counts of the bodies, summed.
+inline BodyForces sum_body_counts(const std::vector<BodyForces> &partial) {
   BodyForces total;
   for (const BodyForces &part : partial)
-    for (std::size_t k = 0; k < kMaxBodies; ++k) {
-      for (int a = 0; a < 3; ++a)
-        total.force[k][a] += part.force[k][a];
+    for (std::size_t k = 0; k < kMaxBodies; ++k)
       total.contacts[k] += part.contacts[k];
-    }
   return total;
 }
 

@@ -115,14 +115,17 @@ void AngularStress::sample(const Simulation &sim) {
   if (!cyl)
     throw std::logic_error("angular stress: the simulation has no cylinder");
   const Box &box = sim.setup().box;
-  begin(box.length(1), 2.0 * cyl->radius);
   const Simulation::Positions p = sim.positions();
+  std::vector<double> contacts;  // θ and the force on the cylinder, in row order
   sim.for_each_body_contact(sim.cylinder_body(), [&](std::size_t i, const double *on_grain) {
     const AxisOffset o = cylinder_offset(box, *cyl, p.x[i], p.z[i]);
-    const double theta = angle_of(o.dx, o.dz);
-    const double on_cylinder[3] = {-on_grain[0], -on_grain[1], -on_grain[2]};
-    add(theta, on_cylinder);
+    contacts.insert(contacts.end(), {angle_of(o.dx, o.dz), -on_grain[0], -on_grain[1], -on_grain[2]});
   });
+  if (const Domain *d = sim.domain())
+    d->gather(contacts);  // every part's, in part order: the one-process rows, the same sums
+  begin(box.length(1), 2.0 * cyl->radius);
+  for (std::size_t k = 0; k < contacts.size(); k += 4)
+    add(contacts[k], &contacts[k + 1]);
   ++samples_;
 }
 

@@ -191,35 +191,42 @@ void FieldGrid::add_contact(const double from[3], const double branch[3], const 
   }
 }
 
-void FieldGrid::sample(const Simulation &sim) {
-  // What could throw or change state does so here, before the threads: the check that this
-  // step kept its pair forces, and settling the state (particles()).
-  sim.require_pair_forces();
-  const Particles &p = sim.particles();
-#pragma omp parallel
-  sample_layers(sim, p, Layers{omp_get_num_threads(), omp_get_thread_num()});
-  end_sample();
+namespace {
+
+// Appends `mine` to `all`, on a part of a decomposed box every part's `mine` in part order.
+void append_gathered(const Simulation &sim, std::vector<double> &mine, std::vector<double> &all) {
+  if (const Domain *d = sim.domain())
+    d->gather(mine);
+  all.insert(all.end(), mine.begin(), mine.end());
+  mine.clear();
 }
 
-void FieldGrid::sample_layers(const Simulation &sim, const Particles &p, Layers mine) {
+} // namespace
+
+FieldGrid::SampleTerms FieldGrid::sample_terms(const Simulation &sim) {
+  const Particles &p = sim.particles();
   const Box &box = sim.setup().box;
-  for (std::size_t i = 0; i < p.size(); ++i) {
+  SampleTerms t;
+  std::vector<double> mine;
+  for (std::size_t i = sim.owned_rows().begin; i < sim.owned_rows().end; ++i) {
     const double r = p.radius[i];
-    const double x[3] = {p.x[i], p.y[i], p.z[i]}, v[3] = {p.vx[i], p.vy[i], p.vz[i]};
-    add_grain(x, v, r, p.density[i] * 4.0 / 3.0 * std::numbers::pi * r * r * r, mine);
+    mine.insert(mine.end(), {p.x[i], p.y[i], p.z[i], p.vx[i], p.vy[i], p.vz[i], r,
+                             p.density[i] * 4.0 / 3.0 * std::numbers::pi * r * r * r});
   }
-  sim.for_each_pair_contact(
-      [&](std::size_t i, std::size_t, const double *branch, const double *force) {
-        const double x[3] = {p.x[i], p.y[i], p.z[i]};
-        add_contact(x, branch, force, mine);
-      });
+  append_gathered(sim, mine, t.grains);
+  const auto contact = [&](std::size_t i, const double l[3], const double *force) {
+    mine.insert(mine.end(), {p.x[i], p.y[i], p.z[i], l[0], l[1], l[2], force[0], force[1], force[2]});
+  };
+  sim.for_each_pair_contact([&](std::size_t i, std::size_t, const double *branch,
+                                const double *force) { contact(i, branch, force); });
+  append_gathered(sim, mine, t.contacts);
   const auto &walls = sim.setup().walls;
   for (std::size_t k = 0; k < walls.size(); ++k) {
-    const PlaneWall &wall = walls[k];
     sim.for_each_body_contact(k, [&](std::size_t i, const double *force) {
-      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {0.0, 0.0, wall_offset(wall, p.z[i])};
-      add_contact(x, l, force, mine);
+      const double l[3] = {0.0, 0.0, wall_offset(walls[k], p.z[i])};
+      contact(i, l, force);
     });
+    append_gathered(sim, mine, t.contacts);
   }
   if (const auto &cyl = sim.setup().cylinder) {
     sim.for_each_body_contact(sim.cylinder_body(), [&](std::size_t i, const double *force) {
@@ -228,9 +235,32 @@ void FieldGrid::sample_layers(const Simulation &sim, const Particles &p, Layers 
       if (!(rho > 0))
         return;
       const double s = 1.0 - cyl->radius / rho; // centre minus the nearest surface point
-      const double x[3] = {p.x[i], p.y[i], p.z[i]}, l[3] = {s * o.dx, 0.0, s * o.dz};
-      add_contact(x, l, force, mine);
+      const double l[3] = {s * o.dx, 0.0, s * o.dz};
+      contact(i, l, force);
     });
+    append_gathered(sim, mine, t.contacts);
+  }
+  return t;
+}
+
+void FieldGrid::sample(const Simulation &sim) {
+  // What could throw, change state or talk to other parts does so here, before the threads:
+  // the check that this step kept its pair forces, settling the state, the gathers.
+  sim.require_pair_forces();
+  const SampleTerms terms = sample_terms(sim);
+#pragma omp parallel
+  sample_layers(terms, Layers{omp_get_num_threads(), omp_get_thread_num()});
+  end_sample();
+}
+
+void FieldGrid::sample_layers(const SampleTerms &t, Layers mine) {
+  for (std::size_t k = 0; k < t.grains.size(); k += 8) {
+    const double *g = &t.grains[k];
+    add_grain(g, g + 3, g[6], g[7], mine);
+  }
+  for (std::size_t k = 0; k < t.contacts.size(); k += 9) {
+    const double *c = &t.contacts[k];
+    add_contact(c, c + 3, c + 6, mine);
   }
 }
 

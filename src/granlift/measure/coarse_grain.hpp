@@ -93,7 +93,8 @@ public:
   // One sample of the current state: every grain, every grain-grain contact and every
   // contact with the walls and the cylinder. In parallel over the grid's z layers (thread t of
   // nt fills the layers c with c % nt == t), so every point gets its terms in the same order
-  // on any thread count: the same sums to the bit.
+  // on any thread count: the same sums to the bit. On a part of a decomposed box, collective:
+  // every part's terms gathered in the one-process order, the one-process sums on every part.
   void sample(const Simulation &sim);
 
   // The pieces of a sample, for synthetic data: add grains and contacts, then end_sample().
@@ -133,8 +134,15 @@ private:
   void add_grain(const double x[3], const double v[3], double radius, double mass, Layers mine);
   void add_contact(const double from[3], const double branch[3], const double force[3],
                    Layers mine);
-  // One sample's terms in the layers `mine`; `p` is sim's settled particles.
-  void sample_layers(const Simulation &sim, const Particles &p, Layers mine);
+  // One sample's terms in the one-process order: the grains (x, v, radius, mass: 8 values
+  // each), then the contacts (from, branch, force: 9 values each) grain-grain, with each wall,
+  // with the cylinder.
+  struct SampleTerms {
+    std::vector<double> grains, contacts;
+  };
+  static SampleTerms sample_terms(const Simulation &sim);
+  // A sample's terms in the layers `mine`.
+  void sample_layers(const SampleTerms &terms, Layers mine);
 
   static constexpr int kAcc = 20; // V, m, m v (3), m v v (6), f l (9)
   double *acc(std::size_t point) { return &acc_[point * kAcc]; }

@@ -5,6 +5,9 @@
 #include <cstdlib>
 #include <string>
 
+#include "granlift/parallel/comm.hpp"
+#include "granlift/parallel/slab_domain.hpp"
+
 namespace granlift::parallel {
 
 bool launched_on_ranks() {
@@ -17,5 +20,18 @@ bool launched_on_ranks() {
 MpiSession::MpiSession(int &argc, char **&argv) { MPI_Init(&argc, &argv); }
 
 MpiSession::~MpiSession() { MPI_Finalize(); }
+
+int world_rank() { return Comm().rank(); }
+
+int with_slab_domain(const std::function<int(Domain &)> &run) {
+  const Comm comm;
+  SlabDomain domain(comm);
+  return run(domain);
+}
+
+void abort_ranks(int code) {
+  MPI_Abort(MPI_COMM_WORLD, code);
+  std::exit(code);  // MPI_Abort does not return; this is for the compiler
+}
 
 } // namespace granlift::parallel

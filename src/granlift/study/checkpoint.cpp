@@ -10,6 +10,7 @@
 #include "granlift/io/errors.hpp"
 #include "granlift/io/record_archive.hpp"
 #include "granlift/io/state_archive.hpp"
+#include "granlift/on_parts.hpp"
 
 namespace granlift {
 // What the blow-up checks have seen (run_control.hpp), field by field.
@@ -118,12 +119,13 @@ json bed_json(const Bed &bed) {
           {"exact_packing", bed.exact_packing}};
 }
 
-Bed read_bed(const json &b, const Archive &a, const StudyConfig &cfg, const StudyGeometry &geo) {
+Bed read_bed(const json &b, const Archive &a, const StudyConfig &cfg, const StudyGeometry &geo,
+             Domain *domain) {
   PackingInfo info;
   info.bottom_begin = b.at("bottom").at(0), info.bottom_end = b.at("bottom").at(1);
   info.lid_begin = b.at("lid").at(0), info.lid_end = b.at("lid").at(1);
   info.next_id = b.at("next_id"), info.has_cylinder = b.at("has_cylinder");
-  Bed bed(Simulation(study_setup(cfg, geo), get_state(a, "sim.")), info, 0);
+  Bed bed(Simulation(study_setup(cfg, geo), get_state(a, "sim."), domain), info, 0);
   std::istringstream rng(b.at("rng").get<std::string>());
   rng >> bed.rng;
   if (rng.fail())
@@ -173,12 +175,12 @@ void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
   a.put_text("run", j.dump());
   a.put_text("series", bed.series);
   put_fields(a, "rows.", run.rows);
-  put_state(a, "sim.", bed.sim.state());
-  a.write(file, kCheckpointFormat, kCheckpointVersion);
+  put_state(a, "sim.", bed.sim.state());  // collective on a part
+  lead_writes(bed.sim.domain(), [&] { a.write(file, kCheckpointFormat, kCheckpointVersion); });
 }
 
 Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
-                           const StudyGeometry &geo) {
+                           const StudyGeometry &geo, Domain *domain) {
   const auto bad = [&](const std::string &what) {
     return InputError(fmt::format("cannot resume from {}: {}", file.string(), what));
   };
@@ -197,7 +199,7 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
     const json j = json::parse(a.text("run"));
     read_run(j, c.run);
     get_fields(a, "rows.", c.run.rows, "force row");
-    c.bed.emplace(read_bed(j.at("bed"), a, cfg, geo));
+    c.bed.emplace(read_bed(j.at("bed"), a, cfg, geo, domain));
     read_measurements(j, a, c);
   } catch (const InputError &) {
     throw;

@@ -102,12 +102,14 @@ struct Checkpoint {
   long field_samples = 0;
 };
 
+// On the parts of a decomposed box: collective (the whole box's state), the lead part writes.
 void write_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
                       const RunState &run, const Bed &bed, const AngularStress *angular,
                       const FieldGrid *fields);
 // Throws InputError naming the file when it cannot be read, is damaged (checksum), or was
-// written for another config (the first differing line is named).
+// written for another config (the first differing line is named). With a `domain`, the bed
+// is this process's part of the box, whatever number of parts wrote the checkpoint.
 Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig &cfg,
-                           const StudyGeometry &geo);
+                           const StudyGeometry &geo, Domain *domain = nullptr);
 
 } // namespace granlift::study

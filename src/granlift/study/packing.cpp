@@ -13,6 +13,7 @@
 #include "granlift/io/errors.hpp"
 #include "granlift/io/particle_csv.hpp"
 #include "granlift/io/state_archive.hpp"
+#include "granlift/on_parts.hpp"
 
 namespace granlift::study {
 
@@ -42,7 +43,7 @@ InputError packing_error(const fs::path &csv, const std::string &what) {
 
 void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyConfig &cfg,
                   const StudyGeometry &geo) {
-  write_particle_csv(csv, bed.sim.particles());
+  const SimulationState state = bed.sim.state();  // collective on a part
   const std::optional<Cylinder> &cyl = bed.sim.setup().cylinder;
   nlohmann::json j = {
       {"format", "granlift-packing-1"},
@@ -64,13 +65,16 @@ void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyC
   };
   // The whole engine state, contact history included: a drive from it starts from exactly this
   // bed, with no settling again (load_packing).
-  Archive a;
-  put_state(a, "sim.", bed.sim.state());
-  a.put("material", material_values(cfg));
-  a.write(state_file_of(csv), kPackingStateFormat, kPackingStateVersion);
-  fs::path meta = csv;
-  meta.replace_extension(".json");
-  write_file_atomic(meta, j.dump(2) + "\n");
+  lead_writes(bed.sim.domain(), [&] {
+    write_particle_csv(csv, state.particles);
+    Archive a;
+    put_state(a, "sim.", state);
+    a.put("material", material_values(cfg));
+    a.write(state_file_of(csv), kPackingStateFormat, kPackingStateVersion);
+    fs::path meta = csv;
+    meta.replace_extension(".json");
+    write_file_atomic(meta, j.dump(2) + "\n");
+  });
 }
 
 namespace {
@@ -150,19 +154,20 @@ PackingInfo packing_info(const nlohmann::json &j, const fs::path &csv, const Stu
 
 // The exact state (packing.h5), when it is there and was made with this material and dt.
 std::optional<Bed> restore_exact(const fs::path &csv, const PackingInfo &info,
-                                 const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
+                                 const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log,
+                                 Domain *domain) {
   const fs::path state_file = state_file_of(csv);
   if (!fs::exists(state_file))
     return std::nullopt;
   try {
     const Archive a = Archive::read(state_file, kPackingStateFormat, kPackingStateVersion);
     if (a.doubles("material") == material_values(cfg)) {
-      Simulation sim(study_setup(cfg, geo), get_state(a, "sim."));
+      Simulation sim(study_setup(cfg, geo), get_state(a, "sim."), domain);
       Bed bed(std::move(sim), info, cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
       bed.exact_packing = true;
       bed.start_series(cfg.output.series_every);
       log.print("packing: {} grains restored exactly (contact history included) from {}",
-                bed.sim.particles().size(), state_file.string());
+                bed.sim.box_grain_count(), state_file.string());
       return bed;
     }
     log.print("packing: {} was made with another material, dt or skin: starting from the "
@@ -177,7 +182,7 @@ std::optional<Bed> restore_exact(const fs::path &csv, const PackingInfo &info,
 
 // The bed from the particle file, its groups from the id ranges, the cylinder added.
 Bed bed_from_particles(const fs::path &csv, const PackingInfo &info, const StudyConfig &cfg,
-                       const StudyGeometry &geo, StudyLog &log) {
+                       const StudyGeometry &geo, StudyLog &log, Domain *domain) {
   Particles p = read_particle_csv(csv);
   check_particles_in_box(p, geo.box);
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -189,17 +194,18 @@ Bed bed_from_particles(const fs::path &csv, const PackingInfo &info, const Study
     else
       p.group[i] = kBulk;
   }
-  Simulation sim = make_study_simulation(cfg, geo, std::move(p));
+  Simulation sim = make_study_simulation(cfg, geo, std::move(p), domain);
   sim.set_cylinder(geo.cylinder());
   Bed bed(std::move(sim), info, cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
   bed.start_series(cfg.output.series_every);
-  log.print("packing: {} grains read from {}", bed.sim.particles().size(), csv.string());
+  log.print("packing: {} grains read from {}", bed.sim.box_grain_count(), csv.string());
   return bed;
 }
 
 } // namespace
 
-Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
+Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log,
+                 Domain *domain) {
   const fs::path csv = cfg.study.packing_file;
   fs::path meta_path = csv;
   meta_path.replace_extension(".json");
@@ -212,9 +218,9 @@ Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log
     throw packing_error(csv,
                         fmt::format("malformed {}: {}", meta_path.filename().string(), e.what()));
   }
-  if (std::optional<Bed> exact = restore_exact(csv, info, cfg, geo, log))
+  if (std::optional<Bed> exact = restore_exact(csv, info, cfg, geo, log, domain))
     return std::move(*exact);
-  return bed_from_particles(csv, info, cfg, geo, log);
+  return bed_from_particles(csv, info, cfg, geo, log, domain);
 }
 
 } // namespace granlift::study

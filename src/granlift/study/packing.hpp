@@ -12,10 +12,13 @@ namespace granlift::study {
 // id ranges of the groups, the box, the material and the cylinder, and the whole engine state
 // (same name, extension .h5: contact history included) from which load_packing restarts
 // exactly, without settling again, when the material, dt and skin are the same.
+// On the parts of a decomposed box: collective, the lead part writes.
 void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyConfig &cfg,
                   const StudyGeometry &geo);
 // Throws InputError naming 'study.packing_file' when a file is missing or the packing does not
 // match the config (box, grain diameter and density, cylinder, lid density).
-Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log);
+// With a `domain`, the bed is this process's part of the box (every part reads the files).
+Bed load_packing(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log,
+                 Domain *domain = nullptr);
 
 } // namespace granlift::study

@@ -38,7 +38,7 @@ std::size_t count_group(const Particles &p, std::uint8_t g) {
 
 BedLevels levels_of(const Bed &bed, const StudyGeometry &geo) {
   const Simulation &sim = bed.sim;
-  return measure_levels(sim.particles(), geo.box, sim.setup().cylinder, kBulk, geo.d, geo.floor,
+  return measure_levels(sim.all_particles(), geo.box, sim.setup().cylinder, kBulk, geo.d, geo.floor,
                         3.0 * geo.d);
 }
 
@@ -56,7 +56,7 @@ double highest_top(const Particles &p, double floor) {
 // diameter wide (neighbor/cell_list.hpp) finds the neighbours.
 Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double z_lo,
                         double z_hi, std::size_t wanted) {
-  const Particles &p = bed.sim.particles();
+  const Particles &p = bed.sim.all_particles();
   const double d = geo.d, dmax = max_diameter(cfg), poly = cfg.study.polydispersity;
   const double gap = 1e-3 * d; // keep new grains strictly apart
   // The grid spans x, y and [zb, z_hi + dmax], zb = z_lo - dmax.
@@ -153,7 +153,7 @@ Bed::Bed(Simulation s, PackingInfo i, std::uint64_t seed) : sim(std::move(s)), i
 
 void Bed::step() {
   sim.step();
-  particle_steps += double(sim.particle_count());
+  particle_steps += double(sim.box_grain_count());
   if (series_every > 0 && sim.step_count() % series_every == 0)
     series += series_row(sim);
 }
@@ -184,11 +184,11 @@ SimulationSetup study_setup(const StudyConfig &cfg, const StudyGeometry &geo) {
 }
 
 Simulation make_study_simulation(const StudyConfig &cfg, const StudyGeometry &geo,
-                                 Particles particles) {
-  return Simulation(study_setup(cfg, geo), std::move(particles));
+                                 Particles particles, Domain *domain) {
+  return Simulation(study_setup(cfg, geo), std::move(particles), domain);
 }
 
-Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo) {
+Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo, Domain *domain) {
   const double d = geo.d;
   const int nx = std::max(1, int(std::floor(geo.Lx / d + 1e-9)));
   const int ny = std::max(1, int(std::floor(geo.Ly / d + 1e-9)));
@@ -207,7 +207,7 @@ Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo) {
   info.bottom_begin = 0;
   info.bottom_end = id;
   info.next_id = id;
-  Bed bed(make_study_simulation(cfg, geo, std::move(p)), info, cfg.study.seed);
+  Bed bed(make_study_simulation(cfg, geo, std::move(p), domain), info, cfg.study.seed);
   // The pouring draws continue the bottom's stream from a distinct seed.
   bed.rng.seed(cfg.study.seed ^ 0x9e3779b97f4a7c15ULL);
   bed.start_series(cfg.output.series_every);
@@ -215,7 +215,7 @@ Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo) {
 }
 
 double energy_per_grain(const Bed &bed, const StudyConfig &cfg) {
-  const Particles &p = bed.sim.particles();
+  const Particles &p = bed.sim.all_particles();
   const std::size_t mobile = p.size() - count_group(p, kBottom);
   if (mobile == 0)
     return 0.0;
@@ -241,7 +241,7 @@ void begin_pass(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, doub
       v -= geo.Ly * disc_area_between(cyl->radius, cyl->cz, a, b);
     return std::max(v, 0.0);
   };
-  const double z_lo = highest_top(bed.sim.particles(), geo.floor) + 0.25 * d;
+  const double z_lo = highest_top(bed.sim.all_particles(), geo.floor) + 0.25 * d;
   const double z_hi = std::min(geo.Lz - 0.25 * d, z_lo + s.pour_slab_d * d);
   if (z_hi - z_lo < 2 * dmax)
     throw std::runtime_error(fmt::format(
@@ -312,7 +312,7 @@ void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double 
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         log.print("{}: surface at {:.2f} d (target {:.2f} d) after {} pass{}, {} grains, {}", label,
                   lv.surface / d, target_z / d, st.pass, st.pass == 1 ? "" : "es",
-                  bed.sim.particles().size(), format_duration(took));
+                  bed.sim.box_grain_count(), format_duration(took));
         return;
       }
       if (st.pass >= 200)
@@ -325,12 +325,12 @@ void pour_to(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double 
     log.print("{} pass {}: {} grains inserted in [{:.1f}, {:.1f}] d (wanted {}), {} steps, "
               "surface was {:.2f} d, now {} grains",
               label, st.pass, st.inserted, st.z_lo / d, st.z_hi / d, st.wanted, st.steps,
-              st.surface_before / d, bed.sim.particles().size());
+              st.surface_before / d, bed.sim.box_grain_count());
   }
 }
 
 std::size_t insert_cylinder(Bed &bed, const StudyGeometry &geo, StudyLog &log) {
-  const Particles &p = bed.sim.particles();
+  const Particles &p = bed.sim.all_particles();
   const Cylinder c = geo.cylinder();
   std::vector<std::int64_t> drop;
   for (std::size_t i = 0; i < p.size(); ++i) {
@@ -349,7 +349,7 @@ std::size_t insert_cylinder(Bed &bed, const StudyGeometry &geo, StudyLog &log) {
 }
 
 double place_lid(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log) {
-  const Particles &p = bed.sim.particles();
+  const Particles &p = bed.sim.all_particles();
   const double d = geo.d, r = 0.5 * d;
   const int nx = std::max(1, int(std::floor(geo.Lx / d + 1e-9)));
   const int ny = std::max(1, int(std::floor(geo.Ly / d + 1e-9)));
@@ -456,9 +456,10 @@ void start_drive(Simulation &sim, double U0) {
 }
 
 BedMeasure measure_bed(const Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo) {
-  const Particles &p = bed.sim.particles();
+  const Particles &p = bed.sim.all_particles();
   BedMeasure m;
-  const BedLevels lv = levels_of(bed, geo);
+  const BedLevels lv = measure_levels(p, geo.box, bed.sim.setup().cylinder, kBulk, geo.d,
+                                      geo.floor, 3.0 * geo.d);
   m.surface = lv.surface;
   m.phi_bulk = lv.phi_bulk;
   m.rho_bulk = m.phi_bulk * cfg.material.density;
@@ -496,14 +497,14 @@ namespace {
 // Stage bottom: the bed's first grains, the saved packing or the rough bottom; the next stage.
 PrepareStage first_grains(std::optional<Bed> &bed, const StudyConfig &cfg,
                           const StudyGeometry &geo, StudyLog &log,
-                          const std::function<void(Bed &)> &on_new_bed) {
+                          const std::function<void(Bed &)> &on_new_bed, Domain *domain) {
   const bool from_packing = !cfg.study.packing_file.empty();
   if (from_packing) {
-    bed.emplace(load_packing(cfg, geo, log));
+    bed.emplace(load_packing(cfg, geo, log, domain));
   } else {
-    bed.emplace(make_bottom(cfg, geo));
+    bed.emplace(make_bottom(cfg, geo, domain));
     log.print("bottom: {} fixed spheres (square lattice, z jitter {:g} d)",
-              bed->sim.particles().size(), cfg.study.bottom_jitter_d);
+              bed->sim.box_grain_count(), cfg.study.bottom_jitter_d);
   }
   if (on_new_bed)
     on_new_bed(*bed);
@@ -531,12 +532,13 @@ void settle_bed(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stud
 } // namespace
 
 void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeometry &geo,
-                 StudyLog &log, PrepareState &st, const std::function<void(Bed &)> &on_new_bed) {
+                 StudyLog &log, PrepareState &st, const std::function<void(Bed &)> &on_new_bed,
+                 Domain *domain) {
   while (st.stage != PrepareStage::done) {
     PrepareStage next = PrepareStage::done;
     switch (st.stage) {
     case PrepareStage::bottom:
-      next = first_grains(bed, cfg, geo, log, on_new_bed);
+      next = first_grains(bed, cfg, geo, log, on_new_bed, domain);
       break;
     case PrepareStage::pour_to_axis:
       pour_to(*bed, cfg, geo, geo.cz, log, "pour to the axis", st.pour);

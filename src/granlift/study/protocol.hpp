@@ -79,15 +79,16 @@ SimulationSetup study_setup(const StudyConfig &cfg, const StudyGeometry &geo);
 
 // A simulation of the study's box, material, dt and groups, holding `particles`; a plane at
 // z = 0 below the bottom layer is a safety floor only (no grain touches it unless one slips
-// through the bottom layer: series.csv's bottom columns show it).
+// through the bottom layer: series.csv's bottom columns show it). With a `domain`, this
+// process's part of the box (every part given the same particles; domain.hpp).
 Simulation make_study_simulation(const StudyConfig &cfg, const StudyGeometry &geo,
-                                 Particles particles);
+                                 Particles particles, Domain *domain = nullptr);
 
 // Step 1: the bottom monolayer, a square lattice of spheres of diameter d with spacing
 // Lx / floor(Lx / d) >= d (touching neighbours when Lx, Ly are whole numbers of d), centres at
 // z = d/2 + u j d with u uniform in [0, 1] and j = bottom_jitter_d: a rough bottom whose
 // hollows lock the first layer of grains and entrain the bed.
-Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo);
+Bed make_bottom(const StudyConfig &cfg, const StudyGeometry &geo, Domain *domain = nullptr);
 
 // Kinetic energy per grain (all but the bottom layer) in units of m g d of a bulk grain.
 double energy_per_grain(const Bed &bed, const StudyConfig &cfg);
@@ -177,10 +178,13 @@ struct PrepareState {
   PourState pour;
   SettleState settle;
 };
-// Runs the stages from state.stage on; `bed` is empty at stage 0 and filled by it.
+// Runs the stages from state.stage on; `bed` is empty at stage 0 and filled by it (on
+// `domain`'s part of the box, if any). On the parts of a decomposed box every part runs the
+// same stages: each look at the whole bed (levels, pouring, the lid) sees every grain
+// (Simulation::all_particles), so every part draws and adds the same grains.
 void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeometry &geo,
                  StudyLog &log, PrepareState &state,
-                 const std::function<void(Bed &)> &on_new_bed = {});
+                 const std::function<void(Bed &)> &on_new_bed = {}, Domain *domain = nullptr);
 // Without checkpoints: the bed prepared from scratch or from the packing file.
 Bed prepare_bed(const StudyConfig &cfg, const StudyGeometry &geo, StudyLog &log);
 

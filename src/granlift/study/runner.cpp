@@ -21,6 +21,7 @@
 #include "granlift/io/snapshot.hpp"
 #include "granlift/measure/angular_stress.hpp"
 #include "granlift/measure/coarse_grain.hpp"
+#include "granlift/on_parts.hpp"
 #include "granlift/run_control.hpp"
 #include "granlift/run_session.hpp"
 #include "granlift/study/checkpoint.hpp"
@@ -47,7 +48,8 @@ std::string quote_shell(const std::string &s) {
   return out + "'";
 }
 
-void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo) {
+void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
+                const Domain *domain) {
   const StudySection &s = cfg.study;
   log.print("granlift study: mode {}, D/d = {:.4g} (D = {:.4g} m), target h/D = {:.4g}, axis "
             "at {:.4g} D",
@@ -57,10 +59,10 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo)
             s.box_d[0], s.box_d[1], s.box_d[2], geo.Lx, geo.Ly, geo.Lz, s.box_d[0] / kPaperBox[0],
             s.box_d[1] / kPaperBox[1], s.box_d[2] / kPaperBox[2], geo.Lx / geo.D);
   log.print("drive: U0 = {:g} m/s for {:g} D ({:.4g} s, {} steps of {:g} s), steady after {:g} D; "
-            "seed {}, polydispersity {:g}, {} threads",
+            "seed {}, polydispersity {:g}, {}",
             s.U0, s.displacement_D, s.displacement_D * geo.D / s.U0,
             std::llround(s.displacement_D * geo.D / (s.U0 * cfg.time.dt)), cfg.time.dt, s.steady_after_D,
-            s.seed, s.polydispersity, omp_get_max_threads());
+            s.seed, s.polydispersity, layout_text(domain));
   if (has_lid(s.mode))
     log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
   for (const std::string &w : cfg.warnings)
@@ -131,7 +133,7 @@ class StudyRun {
 public:
   StudyRun(const StudyConfig &cfg, const fs::path &out, const StudyRunOptions &opt)
       : cfg_(cfg), s_(cfg.study), geo_(study_geometry(cfg)), opt_(opt),
-        session_(out, {opt.resume, opt.overwrite, opt.echo}, cfg.checks, cfg.checkpoint,
+        session_(out, {opt.resume, opt.overwrite, opt.echo, opt.domain}, cfg.checks, cfg.checkpoint,
                  {"config.resolved.toml", "packing.csv", "packing.json", "packing.h5", "forces.csv",
                   "summary.json", "stress_angular.csv", "fields.h5", "fields.xdmf", "series.csv",
                   "final_state.csv", "snapshots.xdmf"},
@@ -163,18 +165,20 @@ private:
   void open() {
     std::optional<Checkpoint> resumed;
     if (session_.resuming()) {
-      resumed.emplace(read_checkpoint(session_.checkpoint_file(), cfg_, geo_));
+      resumed.emplace(read_checkpoint(session_.checkpoint_file(), cfg_, geo_, opt_.domain));
       run_ = resumed->run;
       bed_ = std::move(resumed->bed);
       session_.health() = run_.health;
     }
     session_.open_log();
     if (resumed) {
-      log().print("resumed from {} at step {} ({} threads)", session_.checkpoint_file().string(),
-                  bed().sim.step_count(), omp_get_max_threads());
+      log().print("resumed from {} at step {} ({})", session_.checkpoint_file().string(),
+                  bed().sim.step_count(), layout_text(opt_.domain));
     } else {
-      write_file_atomic(session_.out() / "config.resolved.toml", to_toml(cfg_));
-      log_header(log(), cfg_, geo_);
+      lead_writes(opt_.domain, [&] {
+        write_file_atomic(session_.out() / "config.resolved.toml", to_toml(cfg_));
+      });
+      log_header(log(), cfg_, geo_, opt_.domain);
     }
     if (resumed && run_.phase >= RunPhase::drive) {
       make_accumulators();
@@ -216,7 +220,8 @@ private:
 
   // Steps 1-4, and the packing written.
   void prepare() {
-    prepare_bed(bed_, cfg_, geo_, log(), run_.prepare, [this](Bed &b) { attach(b); });
+    prepare_bed(bed_, cfg_, geo_, log(), run_.prepare, [this](Bed &b) { attach(b); },
+                opt_.domain);
     save_packing(session_.out() / "packing.csv", bed(), cfg_, geo_);
     log().print("packing written to {} (+ packing.json, packing.h5)",
                 (session_.out() / "packing.csv").string());
@@ -255,8 +260,12 @@ private:
         {k, t, s_.U0 * t / geo_.D, f[0], f[2], f[1], bed().sim.cylinder_contacts()});
   }
   void snapshot(std::int64_t k) {
-    if (cfg_.output.snapshot_every > 0 && k % cfg_.output.snapshot_every == 0)
-      write_particle_snapshot(session_.out(), bed().sim.particles(), k, double(k) * cfg_.time.dt);
+    if (cfg_.output.snapshot_every == 0 || k % cfg_.output.snapshot_every != 0)
+      return;
+    const Particles &all = bed().sim.all_particles();
+    lead_writes(opt_.domain, [&] {
+      write_particle_snapshot(session_.out(), all, k, double(k) * cfg_.time.dt);
+    });
   }
 
   // Step 5: the drive, sampling forces, and in the steady window the angular stress and the
@@ -338,10 +347,10 @@ void StudyRun::log_results(const nlohmann::json &j, const SteadyStats &st, doubl
               double(j["lift_over_buoyancy"]), double(j["lift_over_buoyancy_std"]),
               double(j["lift_over_buoyancy_sem"]), double(j["phi_bulk_after_drive"]));
   log().print("done: {} particles, {} steps ({} in the drive), {}, {:.3g} particle-steps/s "
-              "({:.3g} in the drive) on {} threads",
-              sim.particles().size(), sim.step_count(), sim.step_count() - run_.step0,
+              "({:.3g} in the drive) on {}",
+              sim.box_grain_count(), sim.step_count(), sim.step_count() - run_.step0,
               format_duration(wall), double(j["particle_steps_per_s"]), drive_pps,
-              omp_get_max_threads());
+              layout_text(opt_.domain));
 }
 
 // The output files and summary.json's content.
@@ -353,7 +362,7 @@ nlohmann::json StudyRun::results() {
   const BedMeasure after = measure_bed(bed(), cfg_, geo_);
   const double wall = run_.wall_before + seconds_since(t_start_);
   const Simulation &sim = bed().sim;
-  write_forces();
+  lead_writes(opt_.domain, [&] { write_forces(); });
   const std::optional<AngularSummary> angular = write_angular();
   const std::optional<std::int64_t> field_samples = write_fields();
   const nlohmann::json j = summary_json({.cfg = cfg_,
@@ -362,7 +371,7 @@ nlohmann::json StudyRun::results() {
                                          .after = after,
                                          .steady = st,
                                          .steady_end_D = run_.rows.back().displacement,
-                                         .particles = sim.particles().size(),
+                                         .particles = sim.box_grain_count(),
                                          .steps = sim.step_count(),
                                          .drive_steps = sim.step_count() - run_.step0,
                                          .wall = wall,
@@ -370,20 +379,25 @@ nlohmann::json StudyRun::results() {
                                          .particle_steps = double(bed().particle_steps),
                                          .drive_particle_steps_per_s = drive_pps,
                                          .threads = omp_get_max_threads(),
+                                         .ranks = opt_.domain ? opt_.domain->parts() : 1,
                                          .settled = run_.settled,
                                          .health = session_.health(),
                                          .angular = angular,
                                          .fields_samples = field_samples});
   log_results(j, st, wall, drive_pps);
   const fs::path &out = session_.out();
-  write_file_atomic(out / "summary.json", j.dump(2) + "\n");
-  write_particle_csv(out / "final_state.csv", sim.particles());
+  const Particles &final_state = sim.all_particles();
   if (sim.step_count() % cfg_.output.series_every != 0)
     bed().series += series_row(sim);
-  write_file_atomic(out / "series.csv", bed().series);
+  lead_writes(opt_.domain, [&] {
+    write_file_atomic(out / "summary.json", j.dump(2) + "\n");
+    write_particle_csv(out / "final_state.csv", final_state);
+    write_file_atomic(out / "series.csv", bed().series);
+  });
   session_.finish();
   log().print("wrote {}", out.string());
-  make_figures(log(), cfg_, out, opt_);
+  if (is_lead(opt_.domain))
+    make_figures(log(), cfg_, out, opt_);
   return j;
 }
 
@@ -392,7 +406,8 @@ std::optional<AngularSummary> StudyRun::write_angular() {
   const double P0 = run_.measure.P0;
   if (!angular_ || angular_->samples() == 0 || P0 <= 0)
     return std::nullopt;
-  angular_->write_csv(session_.out() / "stress_angular.csv", P0);
+  lead_writes(opt_.domain,
+              [&] { angular_->write_csv(session_.out() / "stress_angular.csv", P0); });
   const AngularStressResults a = angular_->results();
   std::vector<double> sn(a.sigma_n.size());
   for (std::size_t k = 0; k < sn.size(); ++k)
@@ -410,7 +425,7 @@ std::optional<AngularSummary> StudyRun::write_angular() {
 std::optional<std::int64_t> StudyRun::write_fields() {
   if (!fields_ || fields_->samples() == 0)
     return std::nullopt;
-  fields_->write(session_.out() / "fields.h5");
+  lead_writes(opt_.domain, [&] { fields_->write(session_.out() / "fields.h5"); });
   log().print("fields: {} samples on {} x {} x {} points (R = {:g} d) -> fields.h5, fields.xdmf",
               fields_->samples(), cfg_.fields.grid[0], cfg_.fields.grid[1], cfg_.fields.grid[2],
               cfg_.fields.window_d);

@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "granlift/domain.hpp"
 #include "granlift/io/study_config.hpp"
 #include "granlift/run_control.hpp"
 
@@ -31,6 +32,9 @@ struct StudyRunOptions {
   bool echo = true;       // print the log on stderr as well
   bool resume = false;    // continue from out_dir/checkpoint.h5 (the same config)
   bool overwrite = false; // replace a previous run's files in out_dir
+  // This process's part of a box cut over several processes (domain.hpp), or none: every part
+  // runs the same study, the lead part writes the files (on_parts.hpp).
+  Domain *domain = nullptr;
 };
 
 // Runs the study of `cfg` into `out_dir` (created if needed) and returns summary.json's

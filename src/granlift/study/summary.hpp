@@ -55,6 +55,7 @@ struct SummaryInputs {
   double wall, drive_wall, particle_steps;
   double drive_particle_steps_per_s;
   int threads;
+  int ranks;  // MPI ranks (1: one process)
   bool settled;
   const HealthRecord &health;
   std::optional<AngularSummary> angular;     // absent: no angular samples (no key written)
