@@ -257,6 +257,8 @@ void add_slurm_options(CLI::App *campaign, CampaignArgs &a) {
   campaign->add_option("--mem", slurm.mem, "with --emit slurm: memory per task (e.g. 4G)");
   campaign->add_option("--cpus-per-task", slurm.cpus_per_task,
                        "with --emit slurm: threads of each case (default 1)");
+  campaign->add_option("--ntasks", slurm.ntasks,
+                       "with --emit slurm: MPI ranks of each case (srun; default 1)");
   campaign->add_option("--throttle", slurm.throttle,
                        "with --emit slurm: array tasks at once (default: no limit)");
   campaign->add_option("--warn-seconds", slurm.warn_seconds,

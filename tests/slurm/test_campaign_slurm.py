@@ -48,7 +48,7 @@ def read(path, mode='r'):
 
 
 def without_timing(summary):
-    return {k: v for k, v in summary.items() if k not in TIMING and k != 'threads'}
+    return {k: v for k, v in summary.items() if k not in TIMING and k not in ('threads', 'ranks')}
 
 
 class CampaignOnSlurm(unittest.TestCase):
@@ -143,6 +143,51 @@ class CampaignOnSlurm(unittest.TestCase):
                     self.assertEqual(read(a, 'rb'), read(b, 'rb'), '%s/%s differs' % (name, out))
         if os.path.exists(os.path.join(REPO, 'analysis', 'report.py')):
             self.assertTrue(os.path.exists(os.path.join(cluster_dir, 'report', 'index.html')))
+
+    def test_a_case_on_two_ranks_gives_the_local_campaign(self):
+        # One case (--ntasks 2: srun starts its two ranks; PMIx, Debian's OpenMPI and SLURM)
+        # stopped by `scontrol requeue` and resumed, bitwise the one-process case.
+        with open(self.file, 'w') as f:
+            f.write(campaign_text().split('[[case]]\n')[0] + '[[case]]\n' +
+                    campaign_text().split('[[case]]\n')[1])
+        local = os.path.join(self.tmp, 'local')
+        r = self.granlift('campaign', self.file, '--out', local, '--jobs', '1', '--threads', '1')
+        self.assertEqual(r.returncode, 0, r.stderr)
+        cluster_dir = os.path.join(self.tmp, 'ranks')
+        r = self.granlift('campaign', self.file, '--out', cluster_dir, '--emit', 'slurm',
+                          '--ntasks', '2', '--time', '00:10:00')
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertIn('#SBATCH --ntasks=2', read(os.path.join(cluster_dir, 'slurm', 'array.sbatch')))
+        index = json.loads(read(os.path.join(cluster_dir, 'campaign.json')))
+        folder = os.path.join(cluster_dir, index['cases'][0]['folder'])
+        with SlurmCluster(self.tmp, cpus=4) as cluster:
+            env = dict(cluster.env, GRANLIFT=self.binary, SLURM_MPI_TYPE='pmix',
+                       OMP_WAIT_POLICY='passive',
+                       OMPI_MCA_btl_vader_single_copy_mechanism='none')
+            r = subprocess.run([os.path.join(cluster_dir, 'slurm', 'submit.sh')], cwd=self.tmp,
+                               env=env, capture_output=True, text=True, timeout=60)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            words = r.stdout.split()
+            array, collect = words[2].rstrip(','), words[5]
+            self.wait_for_checkpoint(folder)
+            cluster.scontrol(['requeue', '%s_0' % array])
+            try:
+                cluster.wait_for(collect, timeout=240)
+            except Exception:
+                print(cluster.logs())
+                raise
+        log = read(os.path.join(folder, 'log.txt'))
+        self.assertIn('2 ranks x 1 threads', log)
+        self.assertIn('resumed from', log)
+        self.assertEqual(json.loads(read(os.path.join(folder, 'summary.json')))['ranks'], 2)
+        for out in OUTPUTS:
+            a = os.path.join(local, 'cases', 'a', out)
+            b = os.path.join(folder, out)
+            if out == 'summary.json':
+                self.assertEqual(without_timing(json.loads(read(a))),
+                                 without_timing(json.loads(read(b))))
+            else:
+                self.assertEqual(read(a, 'rb'), read(b, 'rb'), '%s differs' % out)
 
 
 if __name__ == '__main__':

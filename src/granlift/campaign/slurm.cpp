@@ -29,6 +29,8 @@ void check_options(const SlurmOptions &opt) {
                                  opt.time));
   if (opt.cpus_per_task < 1 || opt.cpus_per_task > 1024)
     throw InputError(fmt::format("--cpus-per-task must lie in [1, 1024], got {}", opt.cpus_per_task));
+  if (opt.ntasks < 1 || opt.ntasks > 4096)
+    throw InputError(fmt::format("--ntasks must lie in [1, 4096], got {}", opt.ntasks));
   if (opt.throttle < 0)
     throw InputError(fmt::format("--throttle must be >= 0 (0: no limit), got {}", opt.throttle));
   if (opt.warn_seconds < 30 || opt.warn_seconds > 65535)
@@ -45,7 +47,8 @@ std::string array_script(const CampaignIndex &index, const SlurmOptions &opt) {
   s += fmt::format("#SBATCH --job-name=granlift-{}\n", index.name);
   s += fmt::format("#SBATCH --array=0-{}{}\n", index.cases.size() - 1,
                    opt.throttle > 0 ? fmt::format("%{}", opt.throttle) : "");
-  s += fmt::format("#SBATCH --cpus-per-task={}\n#SBATCH --ntasks=1\n", opt.cpus_per_task);
+  s += fmt::format("#SBATCH --cpus-per-task={}\n#SBATCH --ntasks={}\n", opt.cpus_per_task,
+                   opt.ntasks);
   s += fmt::format("#SBATCH --time={}\n", opt.time);
   if (!opt.partition.empty()) s += fmt::format("#SBATCH --partition={}\n", opt.partition);
   if (!opt.account.empty()) s += fmt::format("#SBATCH --account={}\n", opt.account);
@@ -56,7 +59,9 @@ std::string array_script(const CampaignIndex &index, const SlurmOptions &opt) {
 # Run from the campaign folder (slurm/submit.sh does). Each task runs its case with --resume
 # when the case has a checkpoint. USR1, the warning before the time limit, makes the case write
 # its checkpoint and stop, and the task requeue itself; SIGTERM (scancel, scontrol requeue)
-# reaches the case directly, which stops at a checkpoint too.
+# reaches the case directly, which stops at a checkpoint too. A case of several tasks runs its
+# ranks with srun (the cluster's MPI plugin: MpiDefault, or SLURM_MPI_TYPE=pmix), which passes
+# the signals on to every rank; the ranks stop together at one step.
 set -u
 cases=(
 )";
@@ -75,11 +80,15 @@ elif [ -f "$case_dir/config.resolved.toml" ]; then
   args+=(--overwrite)
 fi
 rm -f "$case_dir/exit_status"
+launch=()
+if [ "${SLURM_NTASKS:-1}" -gt 1 ]; then
+  launch=(srun --ntasks="$SLURM_NTASKS" --cpus-per-task="${SLURM_CPUS_PER_TASK:-1}" --kill-on-bad-exit=1)
+fi
 requeue=0
 trap 'requeue=1; kill -TERM "$pid" 2>/dev/null' USR1
 trap ':' TERM
-echo "granlift: task $SLURM_ARRAY_TASK_ID (job ${SLURM_ARRAY_JOB_ID}_$SLURM_ARRAY_TASK_ID, restart ${SLURM_RESTART_COUNT:-0}) runs $case_dir: ${args[*]}"
-"$granlift" "${args[@]}" >> "$case_dir/console.txt" 2>&1 &
+echo "granlift: task $SLURM_ARRAY_TASK_ID (job ${SLURM_ARRAY_JOB_ID}_$SLURM_ARRAY_TASK_ID, restart ${SLURM_RESTART_COUNT:-0}) runs $case_dir: ${launch[*]} ${args[*]}"
+"${launch[@]}" "$granlift" "${args[@]}" >> "$case_dir/console.txt" 2>&1 &
 pid=$!
 while kill -0 "$pid" 2>/dev/null; do wait "$pid"; done
 wait "$pid"

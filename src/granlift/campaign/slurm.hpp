@@ -24,6 +24,7 @@ namespace granlift::campaign {
 struct SlurmOptions {
   std::string partition, account, time = "24:00:00", mem;
   int cpus_per_task = 1;
+  int ntasks = 1;            // MPI ranks of each case (started with srun when more than one)
   int throttle = 0;          // at most this many array tasks at once (0: no limit)
   int warn_seconds = 300;    // the time-limit warning comes this long before the limit
   std::string binary = "granlift";

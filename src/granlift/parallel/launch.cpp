@@ -11,10 +11,15 @@
 namespace granlift::parallel {
 
 bool launched_on_ranks() {
+  const auto count = [](const char *name) {
+    const char *v = std::getenv(name);
+    return v ? std::atoi(v) : 0;
+  };
   for (const char *name : {"OMPI_COMM_WORLD_SIZE", "PMIX_SIZE", "PMI_SIZE"})
-    if (const char *v = std::getenv(name))
-      return std::atoi(v) > 1;
-  return false;
+    if (std::getenv(name))
+      return count(name) > 1;
+  // srun --mpi=pmix gives each task its PMIx rank, and the step's size only in SLURM's words.
+  return std::getenv("PMIX_RANK") && count("SLURM_STEP_NUM_TASKS") > 1;
 }
 
 MpiSession::MpiSession(int &argc, char **&argv) { MPI_Init(&argc, &argv); }

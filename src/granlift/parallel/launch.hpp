@@ -8,7 +8,8 @@
 namespace granlift::parallel {
 
 // Whether this process was started by an MPI launcher with more than one rank (OpenMPI's
-// OMPI_COMM_WORLD_SIZE, or PMI_SIZE / PMIX_SIZE under srun).
+// OMPI_COMM_WORLD_SIZE, PMI_SIZE / PMIX_SIZE, or srun --mpi=pmix's PMIX_RANK with
+// SLURM_STEP_NUM_TASKS).
 bool launched_on_ranks();
 
 // MPI_Init in the constructor, MPI_Finalize in the destructor.
