@@ -1,6 +1,7 @@
 """`mpirun -np N granlift run`: the study and the generic run on several ranks give the
 one-process run's files bit for bit, and a run stopped on N ranks resumes on M ranks or on one
-process to the same bits.
+process to the same bits: the study on 2 ranks x 1 thread and 3 x 2, stopped on 2 and resumed
+on 3 and on one process; the generic run on 2 x 1 and 4 x 2, stopped on 2 and resumed on 3.
 
 Needs a granlift built with MPI (GRANLIFT_BINARY) and mpirun (Debian's openmpi-bin); ranks are
 oversubscribed on a 2-core machine and root is allowed, as in CI. The tiny lid study (about 550
@@ -134,7 +135,7 @@ class RunsOnRanks(unittest.TestCase):
                                          "checkpoint.every=700", "--resume"])
             self.assert_same_study(folder)
 
-    def test_the_generic_run_on_ranks_is_the_one_process_run_and_resumes_on_another_count(self):
+    def test_the_generic_run_on_2_and_4_ranks_is_the_one_process_run_and_resumes_on_another_count(self):
         folder = os.path.join(self.tmp, "generic")
         os.makedirs(folder)
         with open(os.path.join(folder, "state.csv"), "w", encoding="utf-8") as fh:
@@ -155,9 +156,11 @@ class RunsOnRanks(unittest.TestCase):
                      "[cylinder]\ncenter = [0.018, 0.005]\ndiameter = 0.004\n"
                      "[output]\nseries_every = 100\n[checkpoint]\nevery = 5000\n"
                      % os.path.join(folder, "state.csv"))
-        one, two, broken = (os.path.join(folder, name) for name in ("one", "two", "broken"))
+        one, two, four, broken = (os.path.join(folder, name)
+                                  for name in ("one", "two", "four", "broken"))
         self.run_ok(0, 1, ["run", config, "--out", one])
         self.run_ok(2, 1, ["run", config, "--out", two])
+        self.run_ok(4, 2, ["run", config, "--out", four])
         # Stopped on 2 ranks after its first checkpoint, resumed on 3.
         self.interrupt(2, ["run", config, "--out", broken],
                        lambda: os.path.isfile(os.path.join(broken, "checkpoint.h5")),
@@ -165,8 +168,9 @@ class RunsOnRanks(unittest.TestCase):
         self.assertIn("stopped by SIGTERM", read(os.path.join(broken, "log.txt")).decode())
         self.run_ok(3, 1, ["run", config, "--out", broken, "--resume"])
         for name in ("final_state.csv", "series.csv"):
-            self.assertEqual(read(os.path.join(one, name)), read(os.path.join(two, name)), name)
-            self.assertEqual(read(os.path.join(one, name)), read(os.path.join(broken, name)), name)
+            for other in (two, four, broken):
+                self.assertEqual(read(os.path.join(one, name)), read(os.path.join(other, name)),
+                                 "%s of %s" % (name, other))
 
 if __name__ == "__main__":
     unittest.main()

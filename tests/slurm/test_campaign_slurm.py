@@ -7,7 +7,8 @@ it; it starts again and resumes its case from the checkpoint) and another gets t
 warning (`scancel --signal=USR1 --batch`: the case checkpoints, the task requeues itself and
 resumes). The dependent collect job rebuilds the index and draws the report. Checked: every case
 is done in the index, the two disturbed cases resumed, and every case's outputs are bitwise those
-of the local campaign.
+of the local campaign. A second test runs one case on 2 ranks (`--emit slurm --ntasks 2`: srun
+with PMIx), requeued and resumed: bitwise the local case run on one process.
 
 Needs root, slurm-wlm and munge (skipped otherwise, except under CI=true) and GRANLIFT_BINARY.
 Run: GRANLIFT_BINARY=build/granlift /usr/bin/python3 -m unittest discover -s tests/slurm
