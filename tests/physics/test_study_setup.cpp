@@ -158,6 +158,41 @@ TEST(StudySetupFreeSurface, NoLidAndTheDepthIsTheSurfaceHeight) {
     EXPECT_TRUE(g.gravity);
 }
 
+// The experiment's beads (530 +- 30 um: a normal of s = 0.0566 d cut at 2 s): the poured bulk
+// grains have the law's mean and spread (to 5 standard errors), and the bed the solid fraction
+// of a random packing of nearly equal spheres.
+TEST(StudySetupSizes, PouredBedOfTheExperimentsBeadsHasTheirSizesAndARandomPacking) {
+  StudyConfig cfg = parse_study_config(
+      kConfig, "/tmp",
+      {"study.mode=\"free_surface\"", "study.box_d=[12, 6, 24]", "study.depth_over_D=2",
+       "study.axis_height_over_D=1.5", "study.size_distribution=\"truncated_normal\"",
+       "study.size_std=0.0566"});
+  const StudyGeometry geo = study_geometry(cfg);
+  StudyLog log({}, false);
+  Bed bed = prepare_bed(cfg, geo, log);
+  const Particles &p = bed.sim.particles();
+  const SizeDistribution law = cfg.study.bulk_sizes();
+  double n = 0, sum = 0, sum2 = 0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.group[i] == kBulk) {
+      const double x = 2 * p.radius[i] / geo.d;
+      n += 1, sum += x, sum2 += x * x;
+      EXPECT_GE(x, law.smallest());
+      EXPECT_LE(x, law.largest());
+    }
+  const double mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  const double law_sd = std::sqrt(law.variance());
+  std::printf("[ measured ] %.0f bulk grains: d_i/d mean %.4f, std %.4f (law: 1, %.4f)\n", n,
+              mean, sd, law_sd);
+  EXPECT_GT(n, 500);
+  EXPECT_NEAR(mean, 1.0, 5 * law_sd / std::sqrt(n));
+  EXPECT_NEAR(sd, law_sd, 5 * law_sd / std::sqrt(2 * n));
+  const BedMeasure m = measure_bed(bed, cfg, geo);
+  std::printf("[ measured ] phi_bulk = %.4f\n", m.phi_bulk);
+  EXPECT_GT(m.phi_bulk, 0.57);
+  EXPECT_LT(m.phi_bulk, 0.63);
+}
+
 TEST_F(StudySetup, LidAndBottomKeepTheirImposedVelocity) {
   Bed bed = *bed_;
   const double U0 = cfg_->study.U0;

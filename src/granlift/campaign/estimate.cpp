@@ -18,7 +18,7 @@ CaseEstimate estimate_case(const StudyConfig &cfg) {
   const StudySection &s = cfg.study;
   const double d = geo.d, phi = 0.6;
   const double v_grain =
-      std::numbers::pi / 6.0 * d * d * d * (1.0 + s.polydispersity * s.polydispersity);
+      std::numbers::pi / 6.0 * d * d * d * s.bulk_sizes().mean_cube();
   const double lattice = std::floor(geo.Lx / d + 1e-9) * std::floor(geo.Ly / d + 1e-9);
   const double bed = geo.Lx * geo.Ly * (geo.target_surface - geo.floor) -
                      geo.Ly * study::disc_area_between(geo.R, geo.cz, geo.floor, geo.target_surface);

@@ -12,6 +12,12 @@
 #include "granlift/io/toml_util.hpp"
 
 namespace granlift::detail {
+template <> struct EnumNames<SizeLaw> {
+  static constexpr std::array<std::pair<SizeLaw, std::string_view>, 2> names{{
+      {SizeLaw::uniform, "uniform"},
+      {SizeLaw::truncated_normal, "truncated_normal"},
+  }};
+};
 template <> struct EnumNames<StudyMode> {
   static constexpr std::array<std::pair<StudyMode, std::string_view>, 3> names{{
       {StudyMode::free_surface, "free_surface"},
@@ -55,8 +61,18 @@ const std::vector<Field<StudySection>> &study_fields() {
       field(&S::steady_after_D, "steady_after_D",
             {.unit = "D", .doc = "start of the steady window (< displacement_D)"}),
       field(&S::seed, "seed", {.doc = "random seed (bottom jitter, pouring)"}),
+      field(&S::size_distribution, "size_distribution",
+            {.doc = "bulk diameters: \"uniform\" (polydispersity) or \"truncated_normal\" "
+                    "(size_std, size_cut)"}),
       field(&S::polydispersity, "polydispersity",
-            {.doc = "bulk diameters uniform in d [1 - p, 1 + p]", .bounds = in_range(0, 0.5, "[)")}),
+            {.doc = "uniform: bulk diameters in d [1 - p, 1 + p]", .bounds = in_range(0, 0.5, "[)")}),
+      field(&S::size_std, "size_std",
+            {.doc = "truncated_normal: standard deviation of d_i / d before the cut (the "
+                    "experiment's 530 +- 30 um beads: 0.0566)",
+             .bounds = in_range(0, 0.25, "[]")}),
+      field(&S::size_cut, "size_cut",
+            {.doc = "truncated_normal: diameters within d (1 +- size_cut size_std)",
+             .bounds = in_range(0.5, 5, "[]")}),
       field(&S::packing_file, "packing_file",
             {.doc = "reuse a saved packing.csv (with its packing.json) instead of pouring",
              .default_doc = "none"}),
@@ -180,7 +196,7 @@ void validate_box(StudyConfig &c) {
                       s.box_d[0], s.box_d[1], s.box_d[2], volume, kMaxBoxVolume_d3));
   // The cell list needs 3 cells of 2 r_max + skin across x and y.
   const double skin_d = (c.neighbor.skin > 0 ? c.neighbor.skin : 0.1 * d) / d;
-  const double min_width = 3.0 * ((1 + s.polydispersity) + skin_d) + 0.5;
+  const double min_width = 3.0 * (s.bulk_sizes().largest() + skin_d) + 0.5;
   for (const auto &[axis, name] : {std::pair{1, "Ly"}, std::pair{0, "Lx"}})
     require(s.box_d[axis] >= min_width,
             fmt::format("'study.box_d' {} = {} d is too narrow: at least {:.3g} d (three "
@@ -252,8 +268,31 @@ void validate_drive(StudyConfig &c) {
         s.displacement_D, s.displacement_D * D, Lx, Lx / D));
 }
 
+// The keys of the size law that is not chosen stay unset; the chosen one's spread leaves every
+// diameter positive.
+void validate_sizes(const StudyConfig &c) {
+  const StudySection &s = c.study;
+  if (s.size_distribution == SizeLaw::uniform) {
+    require(s.size_std == 0, fmt::format("'study.size_std' = {} applies to size_distribution = "
+                                         "\"truncated_normal\" only (uniform sizes: polydispersity)",
+                                         s.size_std));
+    return;
+  }
+  require(s.polydispersity == 0,
+          fmt::format("'study.polydispersity' = {} applies to size_distribution = \"uniform\" "
+                      "only (truncated_normal: size_std, size_cut)",
+                      s.polydispersity));
+  require(s.size_std > 0, "'study.size_std' must be > 0 with size_distribution = "
+                          "\"truncated_normal\"");
+  require(s.size_std * s.size_cut < 0.5,
+          fmt::format("'study.size_std' x 'study.size_cut' = {:.3g}: the smallest grains would be "
+                      "below d/2 (at most 0.5)",
+                      s.size_std * s.size_cut));
+}
+
 void validate(StudyConfig &c) {
   validate_dt(c.material, c.time.dt);
+  validate_sizes(c);
   validate_box(c);
   validate_lid(c);
   validate_drive(c);

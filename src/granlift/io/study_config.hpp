@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "granlift/core/material.hpp"
+#include "granlift/core/size_distribution.hpp"
 #include "granlift/io/config.hpp"
 
 namespace granlift {
@@ -36,7 +37,17 @@ struct StudySection {
   double displacement_D = 10;           // N_D: relative displacement of the drive, in D
   double steady_after_D = 2;            // start of the steady window, in D
   std::uint64_t seed = 1;               // std::mt19937_64 seed (bottom jitter, pouring)
-  double polydispersity = 0;            // d_i uniform in d [1 - p, 1 + p] (bulk grains)
+  // The bulk grains' diameters (core/size_distribution.hpp): uniform in d [1 - p, 1 + p] with
+  // p = polydispersity, or d (1 + s z) with z a standard normal truncated to |z| <= size_cut
+  // and s = size_std.
+  SizeLaw size_distribution = SizeLaw::uniform;
+  double polydispersity = 0;
+  double size_std = 0;
+  double size_cut = 2;
+  SizeDistribution bulk_sizes() const {
+    return {size_distribution,
+            size_distribution == SizeLaw::uniform ? polydispersity : size_std, size_cut};
+  }
   std::filesystem::path packing_file;   // reuse a saved packing (absolute; empty: build one)
   std::int64_t sample_every = 100;      // steps between rows of forces.csv
   // Settling (physics.md §3 step 6): kinetic energy per mobile grain, in units of m g d (m, d of a

@@ -52,6 +52,8 @@ void save_packing(const std::filesystem::path &csv, const Bed &bed, const StudyC
       {"grain_diameter_m", cfg.material.diameter},
       {"grain_density", cfg.material.density},
       {"polydispersity", cfg.study.polydispersity},
+      {"size_std", cfg.study.size_std},
+      {"size_cut", cfg.study.size_cut},
       {"seed", cfg.study.seed},
       {"bottom_ids", {bed.info.bottom_begin, bed.info.bottom_end}},
       {"lid_ids", {bed.info.lid_begin, bed.info.lid_end}},

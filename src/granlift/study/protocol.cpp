@@ -23,13 +23,12 @@ namespace fs = std::filesystem;
 double uniform01(std::mt19937_64 &rng) { return double(rng() >> 11) * 0x1.0p-53; }
 
 double grain_volume_mean(const StudyConfig &cfg) {
-  // d_i = d (1 + p u), u uniform in [-1, 1]: <(1 + p u)^3> = 1 + p^2.
-  const double d = cfg.material.diameter, p = cfg.study.polydispersity;
-  return std::numbers::pi / 6.0 * d * d * d * (1.0 + p * p);
+  const double d = cfg.material.diameter;
+  return std::numbers::pi / 6.0 * d * d * d * cfg.study.bulk_sizes().mean_cube();
 }
 
 double max_diameter(const StudyConfig &cfg) {
-  return cfg.material.diameter * (1.0 + cfg.study.polydispersity);
+  return cfg.material.diameter * cfg.study.bulk_sizes().largest();
 }
 
 std::size_t count_group(const Particles &p, std::uint8_t g) {
@@ -57,7 +56,8 @@ double highest_top(const Particles &p, double floor) {
 Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double z_lo,
                         double z_hi, std::size_t wanted) {
   const Particles &p = bed.sim.all_particles();
-  const double d = geo.d, dmax = max_diameter(cfg), poly = cfg.study.polydispersity;
+  const double d = geo.d, dmax = max_diameter(cfg);
+  const SizeDistribution sizes = cfg.study.bulk_sizes();
   const double gap = 1e-3 * d; // keep new grains strictly apart
   // The grid spans x, y and [zb, z_hi + dmax], zb = z_lo - dmax.
   const double zb = z_lo - dmax;
@@ -81,7 +81,7 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
   std::uint32_t around[27];
   const std::size_t max_attempts = 50 * wanted + 1000;
   for (std::size_t attempt = 0; attempt < max_attempts && out.size() < wanted; ++attempt) {
-    const double diam = d * (1.0 + poly * (2.0 * uniform01(bed.rng) - 1.0));
+    const double diam = d * sizes.draw([&] { return uniform01(bed.rng); });
     const double r = 0.5 * diam;
     const double x = geo.Lx * uniform01(bed.rng), y = geo.Ly * uniform01(bed.rng);
     const double z = z_lo + r + (z_hi - z_lo - 2 * r) * uniform01(bed.rng);

@@ -48,6 +48,14 @@ std::string quote_shell(const std::string &s) {
   return out + "'";
 }
 
+// "uniform, polydispersity 0.1" or "truncated normal, s = 0.0566 cut at 2 s (std 0.05 d)".
+std::string sizes_text(const StudySection &s) {
+  if (s.size_distribution == SizeLaw::uniform)
+    return fmt::format("uniform, polydispersity {:g}", s.polydispersity);
+  return fmt::format("truncated normal, s = {:g} cut at {:g} s (std {:.3g} d)", s.size_std,
+                     s.size_cut, std::sqrt(s.bulk_sizes().variance()));
+}
+
 void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
                 const Domain *domain) {
   const StudySection &s = cfg.study;
@@ -59,10 +67,10 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
             s.box_d[0], s.box_d[1], s.box_d[2], geo.Lx, geo.Ly, geo.Lz, s.box_d[0] / kPaperBox[0],
             s.box_d[1] / kPaperBox[1], s.box_d[2] / kPaperBox[2], geo.Lx / geo.D);
   log.print("drive: U0 = {:g} m/s for {:g} D ({:.4g} s, {} steps of {:g} s), steady after {:g} D; "
-            "seed {}, polydispersity {:g}, {}",
+            "seed {}, grain sizes {}, {}",
             s.U0, s.displacement_D, s.displacement_D * geo.D / s.U0,
             std::llround(s.displacement_D * geo.D / (s.U0 * cfg.time.dt)), cfg.time.dt, s.steady_after_D,
-            s.seed, s.polydispersity, layout_text(domain));
+            s.seed, sizes_text(s), layout_text(domain));
   if (has_lid(s.mode))
     log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
   for (const std::string &w : cfg.warnings)
