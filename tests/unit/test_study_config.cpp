@@ -261,6 +261,26 @@ TEST(StudyConfig, ACylinderGivenInMetresReadsBackToTheSameRun) {
   EXPECT_EQ(to_toml(back), to_toml(c));
 }
 
+// A stiffer material with dt following its Rayleigh time: E ten times the paper's 5 MPa
+// shortens T_R by sqrt(10); dt_over_rayleigh gives dt = f T_R, and the resolved config (dt, the
+// fraction as a comment) reads back to the same step.
+TEST(StudyConfig, TimeStepFollowsTheRayleighTimeOfAStifferMaterial) {
+  const StudyConfig soft = parse_study_config(minimal + "[time]\ndt_over_rayleigh = 0.1\n", "/b");
+  const StudyConfig stiff = parse_study_config(
+      minimal + "[material]\nyoung = 5e7\n[time]\ndt_over_rayleigh = 0.1\n", "/b");
+  EXPECT_DOUBLE_EQ(soft.time.dt, 0.1 * rayleigh_time(soft.material));
+  EXPECT_DOUBLE_EQ(stiff.time.dt, 0.1 * rayleigh_time(stiff.material));
+  EXPECT_NEAR(soft.time.dt / stiff.time.dt, std::sqrt(10.0), 1e-12);
+  const StudyConfig back = parse_study_config(to_toml(stiff), "/b");
+  EXPECT_EQ(back.time.dt, stiff.time.dt);
+  EXPECT_TRUE(contains(error_of(minimal + "[time]\ndt = 1e-6\ndt_over_rayleigh = 0.1\n"),
+                       "give one of 'time.dt' and 'time.dt_over_rayleigh', not both"));
+  EXPECT_TRUE(contains(error_of(minimal + "[time]\ndt_over_rayleigh = 0.25\n"),
+                       "'time.dt_over_rayleigh' must lie in (0, 0.2]"));
+  // The paper's dt = 1e-5 s is too long for E = 50 MPa (T_R / 5 = 9.0e-6 s): refused.
+  EXPECT_TRUE(contains(error_of(minimal + "[material]\nyoung = 5e7\n"), "'time.dt'"));
+}
+
 TEST(StudyConfig, DriveLongerThanTheBoxIsWarnedAbout) {
   const StudyConfig c = parse_study_config(minimal + "displacement_D = 40\n", "/base");
   ASSERT_EQ(c.warnings.size(), 1u);

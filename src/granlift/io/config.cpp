@@ -31,6 +31,7 @@ const std::vector<Field<DomainConfig>> &domain_fields() {
 const std::vector<Field<TimeConfig>> &time_fields() {
   static const std::vector<Field<TimeConfig>> f = {
       dt_field(),
+      dt_over_rayleigh_field(),
       field(&TimeConfig::steps, "steps",
             {.doc = "number of steps to run", .bounds = at_least(0), .need = Need::required}),
   };
@@ -154,6 +155,7 @@ RunConfig convert(const toml::table &root, const fs::path &base_dir) {
   check_known_keys(root, schema());
   RunConfig c;
   read_sections(root, base_dir, sections(), c);
+  resolve_dt(SectionReader(root, "time"), c.material, c.time);
   validate(c);
   if (c.neighbor.skin == 0)
     c.neighbor.skin = 0.1 * c.material.diameter;

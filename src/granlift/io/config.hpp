@@ -19,6 +19,7 @@ struct DomainConfig {
 
 struct TimeConfig {
   double dt = 1e-5;        // [s]
+  double dt_over_rayleigh = 0;  // when given, dt is this fraction of the Rayleigh time (0: not)
   std::int64_t steps = 0;  // number of steps to run
 };
 

@@ -49,7 +49,15 @@ const std::vector<Field<Material>> &material_fields() {
 
 Field<TimeConfig> dt_field() {
   return field(&TimeConfig::dt, "dt",
-               {.unit = "s", .doc = "time step (at most 0.2 of the Rayleigh time)", .bounds = positive()});
+               {.unit = "s", .doc = "time step (at most 0.2 of the Rayleigh time; or dt_over_rayleigh)",
+                .bounds = positive()});
+}
+
+Field<TimeConfig> dt_over_rayleigh_field() {
+  return field(&TimeConfig::dt_over_rayleigh, "dt_over_rayleigh",
+               {.doc = "the time step as this fraction of the Rayleigh time, which follows "
+                       "material.young, density, diameter and poisson (instead of dt)",
+                .bounds = in_range(0, 0.2, "(]"), .need = Need::derived, .default_doc = "none"});
 }
 
 const std::vector<Field<NeighborConfig>> &neighbor_fields() {

@@ -338,6 +338,8 @@ const std::vector<Field<CheckpointSection>> &checkpoint_fields();
 const std::vector<Field<ChecksSection>> &checks_fields();
 const std::vector<Field<NeighborConfig>> &neighbor_fields();
 Field<TimeConfig> dt_field();
+// time.dt_over_rayleigh: dt given as a fraction of the material's Rayleigh time (resolve_dt).
+Field<TimeConfig> dt_over_rayleigh_field();
 // [output] keys of both configs (their structs differ).
 template <class S> Field<S> series_every_field() {
   return field(&S::series_every, "series_every",

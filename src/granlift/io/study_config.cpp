@@ -107,7 +107,7 @@ const std::vector<Field<StudySection>> &study_fields() {
 }
 
 const std::vector<Field<TimeConfig>> &time_fields() {
-  static const std::vector<Field<TimeConfig>> f = {dt_field()};
+  static const std::vector<Field<TimeConfig>> f = {dt_field(), dt_over_rayleigh_field()};
   return f;
 }
 
@@ -329,6 +329,7 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   StudyConfig c;
   read_sections(root, base_dir, sections(), c);
   resolve_cylinder(SectionReader(root, "study"), c);
+  resolve_dt(SectionReader(root, "time"), c.material, c.time);
   validate(c);
   if (c.neighbor.skin == 0)
     c.neighbor.skin = 0.1 * c.material.diameter;

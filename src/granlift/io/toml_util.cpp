@@ -495,6 +495,13 @@ void require(bool ok, const std::string &message) {
     throw InputError(message);
 }
 
+void resolve_dt(const SectionReader &time, const Material &m, TimeConfig &t) {
+  if (!time.has("dt_over_rayleigh"))
+    return;
+  require(!time.has("dt"), "give one of 'time.dt' and 'time.dt_over_rayleigh', not both");
+  t.dt = t.dt_over_rayleigh * rayleigh_time(m);
+}
+
 void validate_dt(const Material &m, double dt) {
   // A stable explicit DEM step resolves the Rayleigh wave crossing a grain; 0.2 T_R is the
   // customary safe fraction (Li et al. 2005).

@@ -66,11 +66,12 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
             "the paper's 140 x 10 x 120 d; Lx = {:.3g} D",
             s.box_d[0], s.box_d[1], s.box_d[2], geo.Lx, geo.Ly, geo.Lz, s.box_d[0] / kPaperBox[0],
             s.box_d[1] / kPaperBox[1], s.box_d[2] / kPaperBox[2], geo.Lx / geo.D);
-  log.print("drive: U0 = {:g} m/s for {:g} D ({:.4g} s, {} steps of {:g} s), steady after {:g} D; "
-            "seed {}, grain sizes {}, {}",
+  log.print("drive: U0 = {:g} m/s for {:g} D ({:.4g} s, {} steps of {:g} s = {:.3g} of the "
+            "Rayleigh time), steady after {:g} D; seed {}, grain sizes {}, {}",
             s.U0, s.displacement_D, s.displacement_D * geo.D / s.U0,
-            std::llround(s.displacement_D * geo.D / (s.U0 * cfg.time.dt)), cfg.time.dt, s.steady_after_D,
-            s.seed, sizes_text(s), layout_text(domain));
+            std::llround(s.displacement_D * geo.D / (s.U0 * cfg.time.dt)), cfg.time.dt,
+            cfg.time.dt / rayleigh_time(cfg.material), s.steady_after_D, s.seed, sizes_text(s),
+            layout_text(domain));
   if (has_lid(s.mode))
     log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
   for (const std::string &w : cfg.warnings)
