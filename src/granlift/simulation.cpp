@@ -309,6 +309,13 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
   compute_forces(false);
 }
 
+void Simulation::set_friction(double mu) {
+  if (mu == setup_.material.friction) return;
+  before_change();
+  setup_.material.friction = mu;
+  species_ = assign_species(p_, setup_.material);
+}
+
 void Simulation::particles_changed() {
   before_change();
   if (!list_rows_are_grains())

@@ -134,6 +134,10 @@ public:
   }
   // Wall velocities may be changed between steps (start the drive).
   std::vector<PlaneWall> &walls() { return setup_.walls; }
+  // The grains' friction coefficient from the next step on (grain-grain and grain-body; a
+  // preparation may pour with another one and restore the material's). The springs keep their
+  // values; the next step's Coulomb limit applies the new coefficient to them.
+  void set_friction(double mu);
 
   std::int64_t step_count() const { return step_; }
   double time() const { return step_ * setup_.dt; }

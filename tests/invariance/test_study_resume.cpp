@@ -113,6 +113,25 @@ TEST_F(StudyResume, KilledAndResumedRunIsBitwiseTheUninterruptedRun) {
         << "temporary file left: " << e.path();
 }
 
+// Poured without friction (study.pour_friction = 0), stopped while pouring and resumed: the
+// resumed run pours on without friction and restores it where the uninterrupted run does.
+TEST_F(StudyResume, AFrictionlessPourStoppedAndResumedIsBitwiseTheUninterruptedRun) {
+  const std::vector<std::string> frictionless = {"--set", "study.pour_friction=0"};
+  const fs::path straight = dir / "straight", broken = dir / "broken", log = dir / "log";
+  ASSERT_EQ(run(args(straight, frictionless), log), 0) << read(log);
+  pid_t pid = spawn(args(broken, frictionless), log);
+  ASSERT_TRUE(wait_until(pid, [&] { return fs::exists(broken / "checkpoint.h5"); })) << read(log);
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 128 + SIGTERM) << read(log);
+  const std::string stopped = read(broken / "log.txt");
+  ASSERT_EQ(stopped.find("packing written"), std::string::npos) << "stopped before the packing";
+  std::vector<std::string> resume = frictionless;
+  resume.push_back("--resume");
+  ASSERT_EQ(run(args(broken, resume), log), 0) << read(log);
+  for (const char *name : {"packing.csv", "final_state.csv", "forces.csv", "series.csv"})
+    EXPECT_TRUE(read(straight / name) == read(broken / name)) << name << " differs";
+}
+
 TEST_F(StudyResume, PreviousRunsAreNeitherOverwrittenNorResumedByMistake) {
   const fs::path out = dir / "run";
   const fs::path log = dir / "log";

@@ -193,6 +193,32 @@ TEST(StudySetupSizes, PouredBedOfTheExperimentsBeadsHasTheirSizesAndARandomPacki
   EXPECT_LT(m.phi_bulk, 0.63);
 }
 
+// Packing control: poured without friction, then restored to the material's (before the
+// settling), the bed is denser than poured with it: near random close packing (0.64; a box
+// 6 d wide lets a frictionless pour order a little beyond it) against a loose random packing
+// (random loose packing of frictional spheres: 0.55).
+TEST(StudySetupPacking, PouringWithoutFrictionGivesADenserBed) {
+  const auto poured = [](const char *friction) {
+    std::vector<std::string> set = {"study.mode=\"free_surface\"", "study.box_d=[12, 6, 24]",
+                                    "study.depth_over_D=2", "study.axis_height_over_D=1.5"};
+    if (friction) set.push_back(std::string("study.pour_friction=") + friction);
+    const StudyConfig cfg = parse_study_config(kConfig, "/tmp", set);
+    const StudyGeometry geo = study_geometry(cfg);
+    StudyLog log({}, false);
+    Bed bed = prepare_bed(cfg, geo, log);
+    EXPECT_EQ(bed.sim.setup().material.friction, cfg.material.friction) << "restored";
+    return measure_bed(bed, cfg, geo).phi_bulk;
+  };
+  const double loose = poured(nullptr), dense = poured("0");
+  std::printf("[ measured ] phi_bulk poured with mu = 0.5: %.4f, with mu = 0: %.4f\n", loose,
+              dense);
+  EXPECT_GT(loose, 0.55);
+  EXPECT_LT(loose, 0.63);
+  EXPECT_GT(dense, 0.62);
+  EXPECT_LT(dense, 0.68);
+  EXPECT_GT(dense - loose, 0.02);
+}
+
 TEST_F(StudySetup, LidAndBottomKeepTheirImposedVelocity) {
   Bed bed = *bed_;
   const double U0 = cfg_->study.U0;

@@ -96,6 +96,10 @@ const std::vector<Field<StudySection>> &study_fields() {
       field(&S::pour_fill, "pour_fill",
             {.doc = "solid fraction of each pouring pass",
              .bounds = in_range(0, 0.35, "(]", "(random insertion jams near 0.38)")}),
+      field(&S::pour_friction, "pour_friction",
+            {.doc = "grain friction while pouring, restored before the lid and settling "
+                    "(lower: a denser bed)",
+             .bounds = at_least(0), .default_doc = "material.friction"}),
       field(&S::pour_energy, "pour_energy",
             {.unit = "m g d", .doc = "a pass has landed: kinetic energy per grain below this",
              .bounds = positive()}),
