@@ -61,6 +61,35 @@ TEST(CampaignConfig, TheProductAndTheCasesGiveEveryCaseOnceWithReadableNames) {
                                                                         "free_surface"}));
 }
 
+// Every campaign shipped in configs/campaigns expands into valid study configs; the gap
+// campaign's ingredients reach their cases.
+TEST(CampaignConfig, EveryShippedCampaignLoads) {
+  int campaigns = 0;
+  for (const auto &e : fs::directory_iterator(kDir)) {
+    const std::string name = e.path().filename().string();
+    if (e.path().extension() != ".toml" || name.find("_base") != std::string::npos)
+      continue;
+    ++campaigns;
+    try {
+      EXPECT_FALSE(load_campaign(e.path()).cases.empty()) << name;
+    } catch (const InputError &err) {
+      ADD_FAILURE() << name << ": " << err.what();
+    }
+  }
+  EXPECT_GE(campaigns, 4);
+  const CampaignConfig gap = load_campaign(kDir / "gap.toml");
+  ASSERT_EQ(gap.cases.size(), 20u);
+  int stiff = 0, sizes = 0, dense = 0;
+  for (const CampaignCase &c : gap.cases) {
+    stiff += c.config.material.young == 5e7 && c.config.time.dt < 3.2e-6;
+    sizes += c.config.study.size_distribution == SizeLaw::truncated_normal;
+    dense += c.config.study.pour_friction == 0.0;
+  }
+  EXPECT_EQ(stiff, 4);
+  EXPECT_EQ(sizes, 4);
+  EXPECT_EQ(dense, 4);
+}
+
 TEST(CampaignConfig, OneProductPerVaryTable) {
   const CampaignConfig cc =
       parse("seeds = [1, 2]\n[[vary]]\nstudy.mode = [\"free_surface\"]\n"
