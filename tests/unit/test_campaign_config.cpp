@@ -71,7 +71,16 @@ TEST(CampaignConfig, EveryShippedCampaignLoads) {
       continue;
     ++campaigns;
     try {
-      EXPECT_FALSE(load_campaign(e.path()).cases.empty()) << name;
+      const CampaignConfig cc = load_campaign(e.path());
+      EXPECT_FALSE(cc.cases.empty()) << name;
+      // Each case's config.toml, as the campaign writes it, reads back to the same config
+      // (but for the header line naming where it came from).
+      for (const CampaignCase &c : cc.cases) {
+        const std::string text = to_toml(c.config);
+        const std::string back = to_toml(parse_study_config(text, "/b"));
+        const auto body = [](const std::string &t) { return t.substr(t.find("\n\n[study]")); };
+        EXPECT_EQ(body(back), body(text)) << name << " " << c.name;
+      }
     } catch (const InputError &err) {
       ADD_FAILURE() << name << ": " << err.what();
     }

@@ -19,7 +19,8 @@ struct DomainConfig {
 
 struct TimeConfig {
   double dt = 1e-5;        // [s]
-  double dt_over_rayleigh = 0;  // when given, dt is this fraction of the Rayleigh time (0: not)
+  double dt_over_rayleigh = 0;  // when given, dt is this fraction of the Rayleigh time; once
+                                // read, dt / T_R
   std::int64_t steps = 0;  // number of steps to run
 };
 

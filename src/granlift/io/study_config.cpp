@@ -334,6 +334,8 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   read_sections(root, base_dir, sections(), c);
   resolve_cylinder(SectionReader(root, "study"), c);
   resolve_dt(SectionReader(root, "time"), c.material, c.time);
+  if (!SectionReader(root, "study").has("pour_friction"))  // the material's, written out so
+    c.study.pour_friction = c.material.friction;
   validate(c);
   if (c.neighbor.skin == 0)
     c.neighbor.skin = 0.1 * c.material.diameter;

@@ -67,10 +67,10 @@ struct StudySection {
   double pour_slab_d = 30;
   double pour_fill = 0.3;
   double pour_energy = 1e-3;
-  // Friction coefficient of the grains while they are poured (negative: material.friction);
-  // restored to material.friction before the lid and the settling. A lower one packs the bed
-  // denser (0: close to random close packing).
-  double pour_friction = -1;
+  // Friction coefficient of the grains while they are poured (not given: material.friction,
+  // filled in by the parser); restored to material.friction before the lid and the settling.
+  // A lower one packs the bed denser (0: close to random close packing).
+  double pour_friction = Material{}.friction;
   double bottom_jitter_d = 0.1; // bottom spheres' random z offsets, uniform in [0, j d]
 };
 

@@ -496,10 +496,11 @@ void require(bool ok, const std::string &message) {
 }
 
 void resolve_dt(const SectionReader &time, const Material &m, TimeConfig &t) {
-  if (!time.has("dt_over_rayleigh"))
-    return;
-  require(!time.has("dt"), "give one of 'time.dt' and 'time.dt_over_rayleigh', not both");
-  t.dt = t.dt_over_rayleigh * rayleigh_time(m);
+  if (time.has("dt_over_rayleigh")) {
+    require(!time.has("dt"), "give one of 'time.dt' and 'time.dt_over_rayleigh', not both");
+    t.dt = t.dt_over_rayleigh * rayleigh_time(m);
+  }
+  t.dt_over_rayleigh = t.dt / rayleigh_time(m);  // what the resolved config says beside dt
 }
 
 void validate_dt(const Material &m, double dt) {

@@ -127,7 +127,8 @@ template <std::size_t N> std::string format_array(const std::array<double, N> &a
 void require(bool ok, const std::string &message); // throws InputError(message) if !ok
 // dt at most 0.2 of the material's Rayleigh time (the per-key checks are in the tables).
 void validate_dt(const Material &m, double dt);
-// time.dt from time.dt_over_rayleigh when that is given (then time.dt must not be).
+// time.dt from time.dt_over_rayleigh when that is given (then time.dt must not be); then
+// dt_over_rayleigh = dt / T_R either way (the resolved config writes it as a comment).
 void resolve_dt(const SectionReader &time, const Material &m, TimeConfig &t);
 
 } // namespace granlift::detail

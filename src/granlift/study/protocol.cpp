@@ -531,12 +531,6 @@ void settle_bed(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stud
 
 } // namespace
 
-namespace {
-// The grains' friction while they are poured.
-double pour_friction(const StudyConfig &cfg) {
-  return cfg.study.pour_friction >= 0 ? cfg.study.pour_friction : cfg.material.friction;
-}
-} // namespace
 
 void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeometry &geo,
                  StudyLog &log, PrepareState &st, const std::function<void(Bed &)> &on_new_bed,
@@ -544,7 +538,7 @@ void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeo
   while (st.stage != PrepareStage::done) {
     PrepareStage next = PrepareStage::done;
     if (bed)  // the pouring's friction until the lid, the material's from then on
-      bed->sim.set_friction(st.stage < PrepareStage::lid ? pour_friction(cfg)
+      bed->sim.set_friction(st.stage < PrepareStage::lid ? cfg.study.pour_friction
                                                          : cfg.material.friction);
     switch (st.stage) {
     case PrepareStage::bottom:

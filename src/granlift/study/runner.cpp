@@ -74,7 +74,7 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
             layout_text(domain));
   if (has_lid(s.mode))
     log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
-  if (s.pour_friction >= 0)
+  if (s.pour_friction != cfg.material.friction)
     log.print("pouring with grain friction {:g}, restored to {:g} before the lid and the settling",
               s.pour_friction, cfg.material.friction);
   for (const std::string &w : cfg.warnings)
