@@ -46,7 +46,8 @@ if(TARGET granlift_parallel)
   add_test(NAME mpi_runs_on_ranks
            COMMAND /usr/bin/python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/mpi
                    -p "test_*.py")
-  set_tests_properties(mpi_runs_on_ranks PROPERTIES LABELS invariance TIMEOUT 600
+  # Alone: ranks that poll for messages slow to a crawl when another test shares the cores.
+  set_tests_properties(mpi_runs_on_ranks PROPERTIES LABELS invariance TIMEOUT 600 RUN_SERIAL TRUE
                        RESOURCE_LOCK mpirun ENVIRONMENT "GRANLIFT_BINARY=$<TARGET_FILE:granlift>")
 endif()
 

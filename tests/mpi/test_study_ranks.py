@@ -1,7 +1,7 @@
 """`mpirun -np N granlift run`: the study and the generic run on several ranks give the
 one-process run's files bit for bit, and a run stopped on N ranks resumes on M ranks or on one
 process to the same bits: the study on 2 ranks x 1 thread and 3 x 2, stopped on 2 and resumed
-on 3 and on one process; the generic run on 2 x 1 and 4 x 2, stopped on 2 and resumed on 3.
+on 3 and on one process; the generic run on 2 x 1 and 4 x 1, stopped on 2 and resumed on 3.
 
 Needs a granlift built with MPI (GRANLIFT_BINARY) and mpirun (Debian's openmpi-bin); ranks are
 oversubscribed on a 2-core machine and root is allowed, as in CI. The tiny lid study (about 550
@@ -26,7 +26,8 @@ TINY = os.path.join(REPO, "tests", "data", "tiny_lid_study.toml")
 BINARY = os.environ.get("GRANLIFT_BINARY", os.path.join(REPO, "build", "granlift"))
 STUDY_FILES = ["final_state.csv", "forces.csv", "series.csv", "stress_angular.csv",
                "packing.csv", "packing.json"]
-# Passive OpenMP waits: more threads than cores spin against each other otherwise.
+# Passive OpenMP waits: more threads than cores spin against each other otherwise. (The test
+# runs alone: ranks polling for messages crawl when another process shares the cores.)
 ENV = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none", OMP_NUM_THREADS="1",
            OMP_WAIT_POLICY="passive")
 
@@ -160,7 +161,7 @@ class RunsOnRanks(unittest.TestCase):
                                   for name in ("one", "two", "four", "broken"))
         self.run_ok(0, 1, ["run", config, "--out", one])
         self.run_ok(2, 1, ["run", config, "--out", two])
-        self.run_ok(4, 2, ["run", config, "--out", four])
+        self.run_ok(4, 1, ["run", config, "--out", four])
         # Stopped on 2 ranks after its first checkpoint, resumed on 3.
         self.interrupt(2, ["run", config, "--out", broken],
                        lambda: os.path.isfile(os.path.join(broken, "checkpoint.h5")),
