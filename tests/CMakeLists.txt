@@ -57,6 +57,12 @@ add_test(NAME analysis_plot_run
                  -p "test_*_run*.py")
 set_tests_properties(analysis_plot_run PROPERTIES LABELS unit TIMEOUT 300)
 
+# The gap study's table (analysis/gap_table.py) on a synthetic campaign index.
+add_test(NAME analysis_gap_table
+         COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis
+                 -p "test_gap_table.py")
+set_tests_properties(analysis_gap_table PROPERTIES LABELS unit TIMEOUT 60)
+
 # A campaign's report (analysis/report.py) on the smoke campaign, its page opened in headless
 # chromium.
 add_test(NAME analysis_campaign_report
