@@ -8,8 +8,10 @@ with standard errors (Cd and lift: the cases' own standard errors combined, sqrt
 the others: the spread over the seeds, s / sqrt(n), when there are two or more), and the lift
 relative to the baseline's in the same mode (its error propagated from both).
 
-    gap_table.py out/gap            # the table on stdout
-    gap_table.py out/gap --json     # the same numbers as JSON
+    gap_table.py out/gap                        # the table on stdout
+    gap_table.py out/gap --json                 # the same numbers as JSON
+    gap_table.py out/gap --figure gap_lift.png  # also the figure: each ingredient's lift and
+                                                # drag over the baseline's, per mode
 
 Exit status: 0, or 2 when the folder has no cases.csv or no done case.
 """
@@ -114,10 +116,45 @@ def markdown(rows):
     return "\n".join(lines) + "\n"
 
 
+def draw(rows, path):
+    """Bars of each ingredient's lift and Cd over the baseline's, one panel per mode (with the
+    errors of the ratios); the baseline's line at 1."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    modes = sorted({r["mode"] for r in rows})
+    fig, axes = plt.subplots(1, len(modes), figsize=(5.5 * len(modes), 4.2), squeeze=False)
+    for ax, mode in zip(axes[0], modes):
+        mine = [r for r in rows if r["mode"] == mode and r["ingredient"] != "baseline"]
+        base = next((r for r in rows if r["mode"] == mode and r["ingredient"] == "baseline"), None)
+        names = [r["ingredient"] for r in mine]
+        for k, (key, label, colour) in enumerate((("lift_over_buoyancy", "lift", "tab:blue"),
+                                                  ("Cd", "drag (Cd)", "tab:orange"))):
+            ratios = [relative(r[key], base[key]) if base else (None, None) for r in mine]
+            xs = [i + (k - 0.5) * 0.38 for i in range(len(mine))]
+            ax.bar(xs, [v if v is not None else 0.0 for v, _ in ratios], width=0.36,
+                   yerr=[e if e is not None else 0.0 for _, e in ratios], capsize=3,
+                   color=colour, label=label)
+        ax.axhline(1.0, color="black", linewidth=1)
+        ax.set_xticks(range(len(mine)))
+        ax.set_xticklabels(names)
+        ax.set_ylabel("over the baseline's")
+        ax.set_title("%s: each ingredient against the paper's model" % mode)
+        ax.legend(loc="best")
+        if not mine:
+            ax.text(0.5, 0.5, "no ingredient case done yet", ha="center", transform=ax.transAxes)
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("folder", help="the campaign folder (holds cases.csv)")
     parser.add_argument("--json", action="store_true", help="JSON instead of Markdown")
+    parser.add_argument("--figure", help="also draw the ratios to the baseline into this PNG")
     args = parser.parse_args()
     try:
         rows = rows_of(args.folder)
@@ -128,6 +165,8 @@ def main():
         print("gap_table: no done case in %s" % args.folder, file=sys.stderr)
         return 2
     sys.stdout.write(json.dumps(rows, indent=1) + "\n" if args.json else markdown(rows))
+    if args.figure:
+        draw(rows, args.figure)
     return 0
 
 

@@ -12,6 +12,8 @@ import subprocess
 import tempfile
 import unittest
 
+from png_util import png_size  # tests/analysis is on sys.path
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.normpath(os.path.join(HERE, "..", "..", "analysis", "gap_table.py"))
 COLUMNS = ["name", "status", "Cd", "Cd_sem", "lift_over_buoyancy", "lift_over_buoyancy_sem",
@@ -69,6 +71,14 @@ class GapTable(unittest.TestCase):
         self.assertEqual(len(lines), 2 + 3)
         self.assertTrue(lines[0].startswith("| ingredient | mode | seeds | Cd |"))
         self.assertIn("| sizes | lid | 1 | 8 ± 0.3 | 40 ± 5 |", lines[3])
+
+    def test_the_figure_is_a_png_of_readable_size(self):
+        figure = os.path.join(self.tmp, "gap.png")
+        done = self.run_script("--figure", figure)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        width, height = png_size(figure)
+        self.assertGreater(width, 1000)  # two panels (lid, lid_no_gravity)
+        self.assertGreater(height, 400)
 
     def test_a_folder_without_an_index_or_done_cases_is_refused(self):
         os.remove(os.path.join(self.tmp, "cases.csv"))
