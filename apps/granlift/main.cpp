@@ -97,8 +97,15 @@ int cmd_run(const std::string &config_path, const std::string &out_dir,
   return 0;
 }
 
-void print_coefficients(const char *name, const ContactCoefficients &c) {
+void print_coefficients(const char *name, const ContactCoefficients &c, bool linear) {
   fmt::print("  {}\n", name);
+  if (linear) {
+    fmt::print("    kn   = {:.6g} N m^-1\n", c.kn_star);
+    fmt::print("    kt   = {:.6g} N m^-1\n", c.kt_star);
+    fmt::print("    gn   = {:.6g} kg s^-1\n", c.gn_star);
+    fmt::print("    gt   = {:.6g} kg s^-1\n", c.gt_star);
+    return;
+  }
   fmt::print("    k*n  = {:.6g} N m^-3/2\n", c.kn_star);
   fmt::print("    k*t  = {:.6g} N m^-3/2\n", c.kt_star);
   fmt::print("    g*n  = {:.6g} kg s^-1 m^-1/4\n", c.gn_star);
@@ -121,9 +128,14 @@ int cmd_check(const std::string &config_path, const std::vector<std::string> &ov
   fmt::print("material: d = {:g} m, rho_g = {:g} kg/m^3, E = {:g} Pa, nu = {:g}, e = {:g}, "
              "mu_g = {:g}\n",
              mat.diameter, mat.density, mat.young, mat.poisson, mat.restitution, mat.friction);
-  fmt::print("Table I (paper Appendix A), derived:\n");
-  print_coefficients("grain-grain", t.grain_grain);
-  print_coefficients("grain-wall (sphere-plane, also the cylinder)", t.grain_wall);
+  const bool linear = mat.law == ContactLaw::linear;
+  if (linear)
+    fmt::print("linear spring-dashpot law, contact time t_c = {:g} s (dt / t_c = {:.4g}):\n",
+               mat.contact_time, dt / mat.contact_time);
+  else
+    fmt::print("Table I (paper Appendix A), derived:\n");
+  print_coefficients("grain-grain", t.grain_grain, linear);
+  print_coefficients("grain-wall (sphere-plane, also the cylinder)", t.grain_wall, linear);
   fmt::print("beta             = {:.6g}\n", t.beta);
   fmt::print("grain mass m     = {:.6g} kg\n", t.grain_mass);
   fmt::print("Rayleigh time    = {:.6g} s\n", t.rayleigh_time);

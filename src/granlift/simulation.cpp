@@ -335,13 +335,14 @@ void Simulation::particles_changed() {
 }
 
 template <class F> void Simulation::with_coefficients(F &&f) {
+  const bool linear = setup_.material.law == ContactLaw::linear;
   if (species_.count() == 1) {
-    f(UniformCoefficients{species_.grain[0], species_.wall[0]});
+    f(UniformCoefficients{species_.grain[0], species_.wall[0], linear});
   } else if (species_.count() > 1) {
     f(SpeciesCoefficients{species_.grain.data(), species_.wall.data(), p_.species.data(),
-                          species_.count()});
+                          species_.count(), linear});
   } else {
-    f(PairwiseCoefficients{setup_.material, p_.radius.data(), p_.inv_mass.data()});
+    f(PairwiseCoefficients{setup_.material, p_.radius.data(), p_.inv_mass.data(), linear});
   }
 }
 
@@ -798,7 +799,7 @@ StateReport Simulation::inspect(double max_overlap_fraction) const {
   const TableI coeff = table_one(setup_.material);
   const double d = setup_.material.diameter;
   r.speed_limit = impact_speed_for_overlap(coeff.grain_grain, 0.5 * coeff.grain_mass,
-                                           max_overlap_fraction * d);
+                                           max_overlap_fraction * d, setup_.material.law);
   if (r.max_speed > r.speed_limit) {
     r.failure =
         fmt::format("step {}: {} moves at {:.3g} m/s, faster than {:.3g} m/s, the impact "

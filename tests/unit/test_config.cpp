@@ -220,7 +220,24 @@ TEST(RunConfigErrors, UnknownSectionSuggestsTheNearestSection) {
             "unknown section [materail] (did you mean 'material'?)");
   EXPECT_EQ(error_of(minimal + "[material.extra]\nfoo = 1\n"),
             "unknown key 'material.extra' (valid keys in [material]: diameter, density, young, "
-            "poisson, restitution, friction)");
+            "poisson, restitution, friction, contact_law, contact_time)");
+}
+
+// The linear law's keys: a contact time it needs, that Hertz-Mindlin refuses, a step it bounds.
+TEST(RunConfigErrors, TheLinearLawsKeysAreCheckedByName) {
+  const std::string linear = "[material]\ncontact_law = \"linear\"\n";
+  EXPECT_EQ(error_of(minimal + linear),
+            "'material.contact_time' must be > 0 with material.contact_law = \"linear\" (the "
+            "duration of a normal impact, in s)");
+  EXPECT_EQ(error_of(minimal + linear + "contact_time = 1e-4\n"),
+            "'time.dt' = 1e-05 s is too long for 'material.contact_time' = 0.0001 s: at most "
+            "contact_time / 20 = 5e-06 s");
+  EXPECT_EQ(error_of(minimal + linear + "contact_time = 3e-4\n"), "");
+  EXPECT_EQ(error_of(minimal + "[material]\ncontact_time = 3e-4\n"),
+            "'material.contact_time' applies to material.contact_law = \"linear\" only");
+  EXPECT_NE(error_of(minimal + "[material]\ncontact_law = \"hooke\"\n")
+                .find("'material.contact_law' must be \"hertz_mindlin\" or \"linear\""),
+            std::string::npos);
 }
 
 TEST(RunConfigErrors, SectionThatIsNotATableIsRefused) {

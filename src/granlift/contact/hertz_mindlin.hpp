@@ -33,7 +33,10 @@ inline constexpr double kOverlapLimit = 0.5;
 // lowers the peak) reaches the overlap `delta`: 1/2 m* v^2 = 2/5 kn* delta^(5/2). A grain
 // faster than this for delta = kOverlapLimit d has gained energy that no contact can hold:
 // for the default grain 21 m/s, ten times the free fall through a paper-size box.
-inline double impact_speed_for_overlap(const ContactCoefficients &c, double m_eff, double delta) {
+// For the linear law (1/2 m* v^2 = 1/2 kn delta^2): v = delta sqrt(kn / m*).
+inline double impact_speed_for_overlap(const ContactCoefficients &c, double m_eff, double delta,
+                                       ContactLaw law = ContactLaw::hertz_mindlin) {
+  if (law == ContactLaw::linear) return delta * std::sqrt(c.kn_star / m_eff);
   return std::sqrt(0.8 * c.kn_star * delta * delta * std::sqrt(delta) / m_eff);
 }
 
@@ -42,10 +45,11 @@ template <class T> struct ContactForce {
   Lane3<T> ft; // tangential part of it [N] (torque on i is -r_i n x Ft)
 };
 
-// What the parts share: the overlap `delta` > 0 and its powers, the normal, and the relative
-// velocity split into vn = v.n and vt = v - vn n.
+// What the parts share: the overlap `delta` > 0 and the law's scales of the stiffness and the
+// damping (Hertz-Mindlin: delta^(1/2) and delta^(1/4); the linear law: 1 and 1), the normal,
+// and the relative velocity split into vn = v.n and vt = v - vn n.
 template <class T> struct ContactFrame {
-  T delta, sqrt_d, quart_d; // delta, delta^(1/2), delta^(1/4)
+  T delta, sqrt_d, quart_d; // delta, the stiffness scale, the damping scale
   Lane3<T> n;
   T vn;
   Lane3<T> vt;
@@ -53,10 +57,10 @@ template <class T> struct ContactFrame {
 
 template <class T>
 [[gnu::always_inline]] inline ContactFrame<T> contact_frame(const T &delta, const Lane3<T> &n,
-                                                            const Lane3<T> &v) {
-  const T sqrt_d = lanes::sqrt(delta);
+                                                            const Lane3<T> &v, bool linear) {
+  const T sqrt_d = linear ? T(1.0) : lanes::sqrt(delta);
   const T vn = dot(v, n);
-  return {delta, sqrt_d, lanes::sqrt(sqrt_d), n, vn,
+  return {delta, sqrt_d, linear ? T(1.0) : lanes::sqrt(sqrt_d), n, vn,
           {v.x - vn * n.x, v.y - vn * n.y, v.z - vn * n.z}};
 }
 
@@ -113,14 +117,17 @@ template <class T, class Coef>
   return ft;
 }
 
-// One contact of overlap `delta` > 0: the parts composed. A rolling resistance would be the
-// next part, after the tangential one: a torque from the relative rolling velocity with its own
-// history and cap, returned beside the force (the model has none: paper Eq. A1).
+// One contact of overlap `delta` > 0: the parts composed (`linear`: the linear spring-dashpot
+// law, whose coefficients c then hold kn, kt, gamma_n, gamma_t: core/material.hpp). A rolling
+// resistance would be the next part, after the tangential one: a torque from the relative
+// rolling velocity with its own history and cap, returned beside the force (the model has
+// none: paper Eq. A1).
 template <class T, class Coef>
 [[gnu::always_inline]] inline ContactForce<T> hertz_mindlin(const Coef &c, const T &delta,
                                                             const Lane3<T> &n, const Lane3<T> &v,
-                                                            Lane3<T> &s, const T &dt) {
-  const ContactFrame<T> k = contact_frame(delta, n, v);
+                                                            Lane3<T> &s, const T &dt,
+                                                            bool linear = false) {
+  const ContactFrame<T> k = contact_frame(delta, n, v, linear);
   const T fn = normal_force(c, k);
   const Lane3<T> ft = tangential_force(c, k, fn, s, dt);
   return {{fn * n.x + ft.x, fn * n.y + ft.y, fn * n.z + ft.z}, ft};

@@ -9,17 +9,24 @@ namespace granlift {
 // physics.md §1: standard gravity [m/s^2], the one value every default and the study use.
 inline constexpr double kGravity = 9.81;
 
+// The contact law (physics.md §2): Hertz-Mindlin (paper Eq. A1, the default) or the linear
+// spring-dashpot (LAMMPS hooke/history), both with tangential history and the Coulomb cap.
+enum class ContactLaw { hertz_mindlin, linear };
+
 struct Material {
   double diameter = 1.5e-3;  // d [m]
   double density = 2500.0;   // rho_g [kg/m^3]
-  double young = 5e6;        // E [Pa]
-  double poisson = 0.45;     // nu
+  double young = 5e6;        // E [Pa] (Hertz-Mindlin)
+  double poisson = 0.45;     // nu (Hertz-Mindlin)
   double restitution = 0.6;  // e
   double friction = 0.5;     // mu_g
+  ContactLaw law = ContactLaw::hertz_mindlin;
+  double contact_time = 0;   // t_c of a linear contact [s] (linear law)
 };
 
 // Coefficients of one contact type: kn = kn_star sqrt(dn), kt = kt_star sqrt(dn),
-// gamma_n = gn_star dn^(1/4), gamma_t = gt_star dn^(1/4) (Eq. A1, Table I).
+// gamma_n = gn_star dn^(1/4), gamma_t = gt_star dn^(1/4) (Eq. A1, Table I); for the linear law
+// the same names hold the constant kn, kt [N/m], gamma_n, gamma_t [kg/s].
 struct ContactCoefficients {
   double kn_star = 0;  // [N m^-3/2]
   double kt_star = 0;  // [N m^-3/2]
@@ -58,6 +65,35 @@ inline double sphere_mass(double diameter, double density) {
   return c;
 }
 
+// Linear spring-dashpot coefficients for effective mass m* from the contact time t_c and the
+// restitution e (LAMMPS hooke/history's usual choices): kn = m* (pi^2 + ln^2 e) / t_c^2,
+// gamma_n = -2 m* ln e / t_c, so that a normal impact lasts t_c and rebounds with e at every
+// speed; kt = 2/7 kn, gamma_t = gamma_n / 2.
+[[gnu::always_inline]] inline ContactCoefficients linear_coefficients(const Material &mat,
+                                                                      double m_eff) {
+  const double l = std::log(mat.restitution), tc = mat.contact_time;
+  ContactCoefficients c;
+  c.kn_star = m_eff * (std::numbers::pi * std::numbers::pi + l * l) / (tc * tc);
+  c.kt_star = 2.0 / 7.0 * c.kn_star;
+  c.gn_star = -2.0 * m_eff * l / tc;
+  c.gt_star = 0.5 * c.gn_star;
+  c.mu = mat.friction;
+  return c;
+}
+
+// The coefficients of the material's law for effective radius R* and mass m*.
+[[gnu::always_inline]] inline ContactCoefficients contact_coefficients(const Material &mat,
+                                                                       double r_eff, double m_eff) {
+  return mat.law == ContactLaw::linear ? linear_coefficients(mat, m_eff)
+                                       : hertz_mindlin_coefficients(mat, r_eff, m_eff);
+}
+
+// The overlap at which a contact of coefficients `c` holds the static force `f` (the elastic
+// part: Hertz (f / kn*)^(2/3), linear f / kn).
+inline double static_overlap(const Material &mat, const ContactCoefficients &c, double f) {
+  return mat.law == ContactLaw::linear ? f / c.kn_star : std::pow(f / c.kn_star, 2.0 / 3.0);
+}
+
 // Table I, both columns, with the quantities `granlift check` reports.
 struct TableI {
   ContactCoefficients grain_grain;
@@ -79,8 +115,8 @@ inline TableI table_one(const Material &mat) {
   TableI t;
   t.grain_mass = sphere_mass(mat.diameter, mat.density);
   t.beta = damping_beta(mat.restitution);
-  t.grain_grain = hertz_mindlin_coefficients(mat, mat.diameter / 4.0, t.grain_mass / 2.0);
-  t.grain_wall = hertz_mindlin_coefficients(mat, mat.diameter / 2.0, t.grain_mass);
+  t.grain_grain = contact_coefficients(mat, mat.diameter / 4.0, t.grain_mass / 2.0);
+  t.grain_wall = contact_coefficients(mat, mat.diameter / 2.0, t.grain_mass);
   t.rayleigh_time = rayleigh_time(mat);
   return t;
 }

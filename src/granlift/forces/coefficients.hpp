@@ -9,9 +9,13 @@
 
 namespace granlift {
 
+// Each policy carries the law of its coefficients (`linear`: the linear spring-dashpot law,
+// core/material.hpp), the same for every contact of a pass.
+
 // One grain kind (all diameters and densities equal): the two columns of Table I.
 struct UniformCoefficients {
   ContactCoefficients grain, wall;
+  bool linear = false;
   [[gnu::always_inline]] const ContactCoefficients &pair(std::uint32_t, std::uint32_t) const { return grain; }
   [[gnu::always_inline]] const ContactCoefficients &body(std::uint32_t) const { return wall; }
 };
@@ -22,6 +26,7 @@ struct SpeciesCoefficients {
   const ContactCoefficients *wall;   // ns
   const std::uint8_t *species;
   int ns;
+  bool linear = false;
   [[gnu::always_inline]] const ContactCoefficients &pair(std::uint32_t i, std::uint32_t j) const {
     return grain[species[i] * ns + species[j]];
   }
@@ -32,13 +37,14 @@ struct SpeciesCoefficients {
 struct PairwiseCoefficients {
   Material material;
   const double *radius, *inv_mass;
+  bool linear = false; // material.law == ContactLaw::linear
   [[gnu::always_inline]] ContactCoefficients pair(std::uint32_t i, std::uint32_t j) const {
     const double r_eff = radius[i] * radius[j] / (radius[i] + radius[j]);
     const double m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
-    return hertz_mindlin_coefficients(material, r_eff, m_eff);
+    return contact_coefficients(material, r_eff, m_eff);
   }
   [[gnu::always_inline]] ContactCoefficients body(std::uint32_t i) const {
-    return hertz_mindlin_coefficients(material, radius[i], 1.0 / inv_mass[i]);
+    return contact_coefficients(material, radius[i], 1.0 / inv_mass[i]);
   }
 };
 

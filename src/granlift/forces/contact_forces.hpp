@@ -142,12 +142,12 @@ template <class T> struct PairForce {
 
 // The pair law over lanes, as the baseline loop (compute_pair_forces) and the AVX-512 pass run
 // it: the contact frame of the pair, then hertz_mindlin for the overlap where `touch` (from
-// pair_touch) holds, 0 elsewhere. The new spring is left in `s`; spring and outputs are zero
-// where the pair does not touch.
+// pair_touch) holds, 0 elsewhere (`linear`: the linear law). The new spring is left in `s`;
+// spring and outputs are zero where the pair does not touch.
 template <class T, class M, class Coef>
 [[gnu::always_inline]] inline PairForce<T> grain_pair(const Coef &c, const M &touch,
                                                       const GrainPair<T> &g, Lane3<T> &s,
-                                                      const T &dt) {
+                                                      const T &dt, bool linear) {
   const T r = lanes::sqrt(dot(g.d, g.d)), inv_r = T(1.0) / r;
   const Lane3<T> n = {g.d.x * inv_r, g.d.y * inv_r, g.d.z * inv_r};
   // Relative velocity of i to j at the contact point: v_i - v_j - (r_i w_i + r_j w_j) x n.
@@ -156,7 +156,7 @@ template <class T, class M, class Coef>
   const Lane3<T> on = cross(o, n);
   const Lane3<T> v = {g.dv.x - on.x, g.dv.y - on.y, g.dv.z - on.z};
   const T delta = lanes::select(touch, (g.ri + g.rj) - r, T(0.0));
-  const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt);
+  const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt, linear);
   const Lane3<T> zero = {T(0.0), T(0.0), T(0.0)};
   s = select3(touch, s, zero);
   return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero)};
@@ -196,7 +196,7 @@ template <class Coef>
     const bool touch = pair_touch(g.d, g.ri, g.rj);
     contacts += touch ? 1 : 0;
     Lane3<double> s = {hx[q], hy[q], hz[q]};
-    const PairForce<double> f = grain_pair(coef.pair(i, j), touch, g, s, dt);
+    const PairForce<double> f = grain_pair(coef.pair(i, j), touch, g, s, dt, coef.linear);
     hx[q] = s.x;
     hy[q] = s.y;
     hz[q] = s.z;
@@ -267,7 +267,7 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
   const Lane3<double> wn = cross(Lane3<double>{w[0], w[1], w[2]}, n);
   const Lane3<double> vr = {v[0] - bvx - r * wn.x, v[1] - bvy - r * wn.y, v[2] - r * wn.z};
   Lane3<double> s = {h[0], h[1], h[2]};
-  const ContactForce<double> c = hertz_mindlin(coef.body(i), delta, n, vr, s, dt);
+  const ContactForce<double> c = hertz_mindlin(coef.body(i), delta, n, vr, s, dt, coef.linear);
   h[0] = s.x;
   h[1] = s.y;
   h[2] = s.z;

@@ -219,7 +219,7 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
     Lane3<B> s = {B::load_unaligned(c.hx.data() + q), B::load_unaligned(c.hy.data() + q),
                   B::load_unaligned(c.hz.data() + q)};
     const PairForce<B> f = grain_pair(law8(coef, q, list.topo.i.data(), list.topo.j.data()),
-                                      touch, at.pair(g, d, ri, rj), s, vdt);
+                                      touch, at.pair(g, d, ri, rj), s, vdt, coef.linear);
     store8(s, c.hx.data(), c.hy.data(), c.hz.data(), q);
     if (keep_forces) {
       store8(f.f, c.fx.data(), c.fy.data(), c.fz.data(), q);

@@ -43,6 +43,11 @@ const std::vector<Field<Material>> &material_fields() {
             {.doc = "normal restitution coefficient e", .bounds = in_range(0, 1, "(]")}),
       field(&Material::friction, "friction",
             {.doc = "grain friction coefficient mu_g", .bounds = at_least(0)}),
+      field(&Material::law, "contact_law",
+            {.doc = "\"hertz_mindlin\" (young, poisson) or \"linear\" (contact_time)"}),
+      field(&Material::contact_time, "contact_time",
+            {.unit = "s", .doc = "linear law: duration of a normal impact (any speed)",
+             .bounds = at_least(0), .default_doc = "none"}),
   };
   return f;
 }

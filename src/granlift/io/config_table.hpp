@@ -86,6 +86,12 @@ template <class S> struct Field {
 // ---- one value of each stored type: reading (with its checks) and its TOML text ----
 
 template <class E> struct EnumNames; // specialised per enum: static constexpr names{{value, "name"}...}
+template <> struct EnumNames<ContactLaw> {
+  static constexpr std::array<std::pair<ContactLaw, std::string_view>, 2> names{{
+      {ContactLaw::hertz_mindlin, "hertz_mindlin"},
+      {ContactLaw::linear, "linear"},
+  }};
+};
 
 void check_bounds(const SectionReader &r, std::string_view key, const Bounds &b, double v,
                   std::string_view element = {});

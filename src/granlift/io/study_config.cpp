@@ -241,10 +241,9 @@ void validate_lid(const StudyConfig &c) {
     return;
   const TableI t = table_one(c.material);
   const double weight = s.lid_density_ratio * t.grain_mass * kGravity;
-  const double overlap_d = std::pow(weight / t.grain_grain.kn_star, 2.0 / 3.0) / c.material.diameter;
-  const double max_ratio = t.grain_grain.kn_star *
-                           std::pow(kMaxLidOverlap * c.material.diameter, 1.5) /
-                           (t.grain_mass * kGravity);
+  const double overlap_d = static_overlap(c.material, t.grain_grain, weight) / c.material.diameter;
+  const double max_ratio = s.lid_density_ratio * kMaxLidOverlap / overlap_d *
+                           (c.material.law == ContactLaw::linear ? 1.0 : std::sqrt(kMaxLidOverlap / overlap_d));
   require(overlap_d <= kMaxLidOverlap,
           fmt::format("'study.lid_density_ratio' = {} is too heavy for this material: one lid "
                       "sphere's weight compresses a Hertz contact by {:.3g} d, at most {:g} d "

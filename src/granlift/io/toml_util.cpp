@@ -498,12 +498,27 @@ void require(bool ok, const std::string &message) {
 void resolve_dt(const SectionReader &time, const Material &m, TimeConfig &t) {
   if (time.has("dt_over_rayleigh")) {
     require(!time.has("dt"), "give one of 'time.dt' and 'time.dt_over_rayleigh', not both");
+    require(m.law == ContactLaw::hertz_mindlin,
+            "'time.dt_over_rayleigh' applies to material.contact_law = \"hertz_mindlin\" (the "
+            "linear law's step follows material.contact_time: give time.dt)");
     t.dt = t.dt_over_rayleigh * rayleigh_time(m);
   }
   t.dt_over_rayleigh = t.dt / rayleigh_time(m);  // what the resolved config says beside dt
 }
 
 void validate_dt(const Material &m, double dt) {
+  if (m.law == ContactLaw::linear) {
+    // A linear contact is a harmonic oscillator of period 2 t_c: 20 steps a contact at least.
+    require(m.contact_time > 0, "'material.contact_time' must be > 0 with material.contact_law "
+                                "= \"linear\" (the duration of a normal impact, in s)");
+    require(dt <= m.contact_time / 20,
+            fmt::format("'time.dt' = {} s is too long for 'material.contact_time' = {} s: at most "
+                        "contact_time / 20 = {:.4g} s",
+                        dt, m.contact_time, m.contact_time / 20));
+    return;
+  }
+  require(m.contact_time == 0, "'material.contact_time' applies to material.contact_law = "
+                               "\"linear\" only");
   // A stable explicit DEM step resolves the Rayleigh wave crossing a grain; 0.2 T_R is the
   // customary safe fraction (Li et al. 2005).
   const double t_rayleigh = rayleigh_time(m);
