@@ -100,6 +100,31 @@ TEST_F(CampaignResume, KilledOrStoppedAndResumedGivesTheUninterruptedCampaign) {
     EXPECT_NE(read(dir / "status.log").find(c.at("name").get<std::string>()), std::string::npos);
 }
 
+// A campaign folder written by an earlier granlift, whose case configs lack keys added since
+// (here the contact law's and the grain sizes'), resumes: those keys take their defaults. A
+// changed value is still refused.
+TEST_F(CampaignResume, AFolderOfAnEarlierVersionResumesAndAChangedValueIsRefused) {
+  const fs::path out = dir / "c", log = dir / "log";
+  const std::vector<std::string> emit = {"--emit", "slurm"};
+  ASSERT_EQ(run(args(kSmoke, out, emit), log), 0) << read(log);
+  const nlohmann::json index = nlohmann::json::parse(read(out / "campaign.json"));
+  const fs::path config = out / std::string(index.at("cases").at(0).at("folder")) / "config.toml";
+  std::string older, line;
+  std::istringstream lines(read(config));
+  while (std::getline(lines, line))
+    if (line.rfind("contact_", 0) != 0 && line.rfind("size_", 0) != 0) older += line + "\n";
+  ASSERT_NE(older, read(config));
+  std::ofstream(config, std::ios::trunc) << older;
+  std::vector<std::string> resume = emit;
+  resume.push_back("--resume");
+  EXPECT_EQ(run(args(kSmoke, out, resume), log), 0) << read(log);
+  std::string changed = older;
+  changed.replace(changed.find("seed = "), 8, "seed = 9");
+  std::ofstream(config, std::ios::trunc) << changed;
+  EXPECT_EQ(run(args(kSmoke, out, resume), log), 2);
+  EXPECT_NE(read(log).find("has another config"), std::string::npos) << read(log);
+}
+
 TEST_F(CampaignResume, AFailingCaseIsRecordedAndTheOthersRun) {
   const fs::path file = dir / "failing.toml";
   std::ofstream(file) << "[campaign]\nbase = \"" GRANLIFT_SOURCE_DIR

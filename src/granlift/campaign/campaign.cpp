@@ -175,6 +175,22 @@ Layout choose_layout(int cases, int cores, int jobs, int threads) {
   return {cases, std::max(1, cores / cases)};
 }
 
+namespace {
+// Whether a case folder's config.toml (written by this granlift or an earlier one) is `cfg`:
+// the same text, or the same config as this version reads it (keys added since take their
+// defaults; a file that no longer reads is not).
+bool reads_as(const std::string &stored, const StudyConfig &cfg) {
+  if (stored == to_toml(cfg)) return true;
+  try {
+    StudyConfig now = parse_study_config(stored, "/");
+    now.source = cfg.source;
+    return to_toml(now) == to_toml(cfg);
+  } catch (const InputError &) {
+    return false;
+  }
+}
+} // namespace
+
 CampaignIndex prepare_campaign_folder(const CampaignConfig &cc, const fs::path &dir, bool resume,
                                       bool overwrite) {
   if (resume && overwrite) throw InputError("--resume and --overwrite exclude each other");
@@ -215,7 +231,7 @@ CampaignIndex prepare_campaign_folder(const CampaignConfig &cc, const fs::path &
     const fs::path folder = dir / index.cases[k].folder();
     const std::string text = to_toml(cc.cases[k].config);
     if (resume && fs::exists(folder / "config.toml")) {
-      if (read_text(folder / "config.toml") != text)
+      if (!reads_as(read_text(folder / "config.toml"), cc.cases[k].config))
         throw InputError(fmt::format("--resume: case '{}' has another config in '{}' than the "
                                      "campaign gives it; resume with the campaign file of the run",
                                      index.cases[k].name, (folder / "config.toml").string()));

@@ -32,14 +32,27 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(BedMeasure, surface, phi_bulk, rho_bulk, h, l
 
 namespace {
 
-// The config as far as it decides the results: checkpoint and check intervals and plotting may
-// differ between the sessions of one run.
+// The config as far as it decides the results: checkpoint and check intervals, plotting and
+// where the config was read from may differ between the sessions of one run.
 std::string results_toml(const StudyConfig &cfg) {
   StudyConfig c = cfg;
   c.checkpoint = CheckpointSection{};
   c.checks = ChecksSection{};
   c.output.plots = true;
+  c.source.clear();
   return to_toml(c);
+}
+
+// Whether `stored` (results_toml of the run that wrote a checkpoint, by this granlift or an
+// earlier one) gives `now`: the same text, or the same config as this version reads it (keys
+// added since take their defaults).
+bool same_results_config(const std::string &stored, const std::string &now) {
+  if (stored == now) return true;
+  try {
+    return results_toml(parse_study_config(stored, "/")) == now;
+  } catch (const InputError &) {
+    return false;
+  }
 }
 
 // An enum stored as its integer, checked to lie in [0, last].
@@ -191,7 +204,7 @@ Checkpoint read_checkpoint(const std::filesystem::path &file, const StudyConfig 
     throw bad(e.what());
   }
   const std::string stored = a.text("config"), now = results_toml(cfg);
-  if (stored != now)
+  if (!same_results_config(stored, now))
     throw bad("it was written for another config (" + first_difference(stored, now) +
               "); resume with the config of the run, or start a new run in another folder");
   Checkpoint c;
