@@ -77,20 +77,13 @@ public:
   virtual int parts() const = 0;
 };
 
-// The bodies' totals of every part (forces and contact counts), summed in part order.
-inline void sum_over_parts(const Domain &d, BodyForces &f) {
-  double v[4 * kMaxBodies];
-  for (std::size_t k = 0; k < kMaxBodies; ++k) {
-    for (int a = 0; a < 3; ++a)
-      v[4 * k + a] = f.force[k][a];
-    v[4 * k + 3] = double(f.contacts[k]);
-  }
+// The bodies' contact counts of every part, summed (exact: integers). Their forces are summed
+// from the body histories when asked (Simulation::body_totals).
+inline void sum_contacts_over_parts(const Domain &d, BodyForces &f) {
+  double v[kMaxBodies];
+  for (std::size_t k = 0; k < kMaxBodies; ++k) v[k] = double(f.contacts[k]);
   d.sum_over_parts(v);
-  for (std::size_t k = 0; k < kMaxBodies; ++k) {
-    for (int a = 0; a < 3; ++a)
-      f.force[k][a] = v[4 * k + a];
-    f.contacts[k] = std::int64_t(v[4 * k + 3]);
-  }
+  for (std::size_t k = 0; k < kMaxBodies; ++k) f.contacts[k] = std::int64_t(v[k]);
 }
 
 } // namespace granlift

@@ -425,7 +425,7 @@ void Simulation::compute_forces(bool advance_history, bool drift, bool measure) 
     times_.pair_forces += omp_get_wtime() - t0 - spent[0] - spent[1];
   });
   body_forces_ = sum_body_counts(block_forces_);
-  if (domain_) sum_over_parts(*domain_, body_forces_);
+  if (domain_) sum_contacts_over_parts(*domain_, body_forces_);
   forces_summed_ = false;
   last_accel2_ = 0.0;
   for (double a2 : block_accel2_) last_accel2_ = std::max(last_accel2_, a2);

@@ -64,7 +64,7 @@ Impact head_on(bool on_wall, double v) {
 
 class LinearImpact : public ::testing::TestWithParam<std::tuple<bool, double>> {};
 
-// e and t_c at 0.01, 0.1 and 1 m/s: 0.5 % (e) and 1 % (t_c). The law itself has no speed in it;
+// e and t_c at 0.01, 0.1 and 1 m/s: 0.3 % (e) and 0.2 % (t_c). The law itself has no speed in it;
 // what remains is the step's first-order error: e within 0.6 % at dt = t_c / 100, 0.16 % at
 // t_c / 400 (measured), t_c within 0.06 %.
 TEST_P(LinearImpact, LastsTheContactTimeAndReboundsWithEAtEverySpeed) {
@@ -74,8 +74,8 @@ TEST_P(LinearImpact, LastsTheContactTimeAndReboundsWithEAtEverySpeed) {
   ASSERT_TRUE(imp.event.began && imp.event.ended);
   EXPECT_EQ(imp.event.disagreements, 0);
   const double e = imp.rebound / imp.approach;
-  EXPECT_NEAR(e, mat.restitution, 0.005 * mat.restitution) << (on_wall ? "wall" : "grain");
-  EXPECT_NEAR(imp.event.duration(), mat.contact_time, 0.01 * mat.contact_time);
+  EXPECT_NEAR(e, mat.restitution, 0.003 * mat.restitution) << (on_wall ? "wall" : "grain");
+  EXPECT_NEAR(imp.event.duration(), mat.contact_time, 0.002 * mat.contact_time);
   report(std::string("linear e ") + (on_wall ? "wall" : "grain"), v, e);
   report(std::string("linear t_c / set ") + (on_wall ? "wall" : "grain"), v,
          imp.event.duration() / mat.contact_time);

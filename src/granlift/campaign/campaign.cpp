@@ -181,13 +181,10 @@ namespace {
 // defaults; a file that no longer reads is not).
 bool reads_as(const std::string &stored, const StudyConfig &cfg) {
   if (stored == to_toml(cfg)) return true;
-  try {
-    StudyConfig now = parse_study_config(stored, "/");
-    now.source = cfg.source;
-    return to_toml(now) == to_toml(cfg);
-  } catch (const InputError &) {
-    return false;
-  }
+  std::optional<StudyConfig> read = reread_study_config(stored);
+  if (!read) return false;
+  read->source = cfg.source;
+  return to_toml(*read) == to_toml(cfg);
 }
 } // namespace
 

@@ -395,6 +395,14 @@ StudyShape read_study_shape(const std::string &toml_text, const std::vector<std:
   return shape;
 }
 
+std::optional<StudyConfig> reread_study_config(const std::string &resolved_toml) {
+  try {
+    return parse_study_config(resolved_toml, "/");
+  } catch (const InputError &) {
+    return std::nullopt;
+  }
+}
+
 std::string to_toml(const StudyConfig &c) {
   std::string s = "# Resolved study configuration: every key with the value in effect.\n";
   if (!c.source.empty())

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -114,6 +115,11 @@ bool is_study_config(const std::filesystem::path &file,
 StudyConfig load_study_config(const std::filesystem::path &file,
                               const std::vector<std::string> &overrides = {});
 // Same, from TOML text; relative paths resolve against `base_dir`.
+// A resolved config written by this granlift or an earlier one (a checkpoint's, a campaign
+// case's config.toml), as this version reads it: keys added since take their defaults; none if
+// it no longer reads.
+std::optional<StudyConfig> reread_study_config(const std::string &resolved_toml);
+
 StudyConfig parse_study_config(const std::string &toml_text, const std::filesystem::path &base_dir,
                                const std::vector<std::string> &overrides = {});
 

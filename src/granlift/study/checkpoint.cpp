@@ -48,11 +48,8 @@ std::string results_toml(const StudyConfig &cfg) {
 // added since take their defaults).
 bool same_results_config(const std::string &stored, const std::string &now) {
   if (stored == now) return true;
-  try {
-    return results_toml(parse_study_config(stored, "/")) == now;
-  } catch (const InputError &) {
-    return false;
-  }
+  const std::optional<StudyConfig> read = reread_study_config(stored);
+  return read && results_toml(*read) == now;
 }
 
 // An enum stored as its integer, checked to lie in [0, last].
