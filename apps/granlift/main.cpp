@@ -112,6 +112,16 @@ void print_coefficients(const char *name, const ContactCoefficients &c, bool lin
   fmt::print("    g*t  = {:.6g} kg s^-1 m^-1/4\n", c.gt_star);
 }
 
+// The rolling resistance's coefficients (none without material.rolling_friction).
+void print_rolling(const char *name, const ContactCoefficients &c, bool linear) {
+  if (linear)
+    fmt::print("  {}: kr = {:.6g} N m^-1, gr = {:.6g} kg s^-1, mu_r = {:g}\n", name, c.kr_star,
+               c.gr_star, c.mu_r);
+  else
+    fmt::print("  {}: k*r = {:.6g} N m^-3/2, g*r = {:.6g} kg s^-1 m^-1/4, mu_r = {:g}\n", name,
+               c.kr_star, c.gr_star, c.mu_r);
+}
+
 int cmd_check(const std::string &config_path, const std::vector<std::string> &overrides) {
   Material mat;
   double dt = 1e-5;
@@ -136,6 +146,12 @@ int cmd_check(const std::string &config_path, const std::vector<std::string> &ov
     fmt::print("Table I (paper Appendix A), derived:\n");
   print_coefficients("grain-grain", t.grain_grain, linear);
   print_coefficients("grain-wall (sphere-plane, also the cylinder)", t.grain_wall, linear);
+  if (mat.rolling_friction > 0) {
+    fmt::print("rolling resistance (kr = 2.25 mu_r^2 kn, dashpot {:g} of critical):\n",
+               mat.rolling_damping);
+    print_rolling("grain-grain", t.grain_grain, linear);
+    print_rolling("grain-wall", t.grain_wall, linear);
+  }
   fmt::print("beta             = {:.6g}\n", t.beta);
   fmt::print("grain mass m     = {:.6g} kg\n", t.grain_mass);
   fmt::print("Rayleigh time    = {:.6g} s\n", t.rayleigh_time);

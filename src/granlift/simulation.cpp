@@ -336,13 +336,15 @@ void Simulation::particles_changed() {
 
 template <class F> void Simulation::with_coefficients(F &&f) {
   const bool linear = setup_.material.law == ContactLaw::linear;
+  const bool rolling = setup_.material.rolling_friction > 0.0;
   if (species_.count() == 1) {
-    f(UniformCoefficients{species_.grain[0], species_.wall[0], linear});
+    f(UniformCoefficients{species_.grain[0], species_.wall[0], linear, rolling});
   } else if (species_.count() > 1) {
     f(SpeciesCoefficients{species_.grain.data(), species_.wall.data(), p_.species.data(),
-                          species_.count(), linear});
+                          species_.count(), linear, rolling});
   } else {
-    f(PairwiseCoefficients{setup_.material, p_.radius.data(), p_.inv_mass.data(), linear});
+    f(PairwiseCoefficients{setup_.material, p_.radius.data(), p_.inv_mass.data(), linear,
+                           rolling});
   }
 }
 
@@ -857,20 +859,38 @@ std::size_t Simulation::index_of(std::int64_t id) const {
   throw std::out_of_range("no particle with id " + std::to_string(id));
 }
 
+// The springs of pair (a, b) with a as i (`first`: which three of them, kSpringSign).
+std::optional<std::array<double, 3>> Simulation::pair_springs(std::int64_t a, std::int64_t b,
+                                                              int first) const {
+  const std::size_t ia = index_of(a), ib = index_of(b);
+  const auto arrays = spring_arrays(list_.contacts);
+  for (auto [row, other, swapped] : {std::tuple{ia, ib, false}, std::tuple{ib, ia, true}})
+    for (std::uint32_t q = list_.topo.offset[row]; q < list_.topo.offset[row + 1]; ++q)
+      if (list_.topo.j[q] == other) {
+        std::array<double, 3> s;
+        for (int v = 0; v < 3; ++v)
+          s[v] = (swapped ? kSpringSign[first + v] : 1.0) * arrays[first + v][q];
+        return s;
+      }
+  return std::nullopt;
+}
+
 std::optional<std::array<double, 3>> Simulation::pair_history(std::int64_t a,
                                                               std::int64_t b) const {
-  const std::size_t ia = index_of(a), ib = index_of(b);
-  for (auto [first, second, sign] : {std::tuple{ia, ib, 1.0}, std::tuple{ib, ia, -1.0}})
-    for (std::uint32_t q = list_.topo.offset[first]; q < list_.topo.offset[first + 1]; ++q)
-      if (list_.topo.j[q] == second)
-        return std::array<double, 3>{sign * list_.contacts.hx[q], sign * list_.contacts.hy[q],
-                                     sign * list_.contacts.hz[q]};
-  return std::nullopt;
+  return pair_springs(a, b, 0);
+}
+std::optional<std::array<double, 3>> Simulation::pair_rolling_history(std::int64_t a,
+                                                                      std::int64_t b) const {
+  return pair_springs(a, b, 3);
 }
 
 std::array<double, 3> Simulation::body_history(std::size_t k, std::int64_t a) const {
   const std::size_t i = index_of(a);
   return {body_hist_.at(k).sx[i], body_hist_.at(k).sy[i], body_hist_.at(k).sz[i]};
+}
+std::array<double, 3> Simulation::body_rolling_history(std::size_t k, std::int64_t a) const {
+  const std::size_t i = index_of(a);
+  return {body_hist_.at(k).ux[i], body_hist_.at(k).uy[i], body_hist_.at(k).uz[i]};
 }
 
 } // namespace granlift

@@ -178,6 +178,9 @@ public:
   std::optional<std::array<double, 3>> pair_history(std::int64_t a, std::int64_t b) const;
   // Tangential spring of grain a against body k (walls first, then the cylinder).
   std::array<double, 3> body_history(std::size_t k, std::int64_t a) const;
+  // The rolling springs (material.rolling_friction; the same seen from either grain).
+  std::optional<std::array<double, 3>> pair_rolling_history(std::int64_t a, std::int64_t b) const;
+  std::array<double, 3> body_rolling_history(std::size_t k, std::int64_t a) const;
 
   // Rebuild the pair list (and re-sort, if enabled) now, carrying the history over (for the
   // same grains in the same rows as the last build: after edits, particles_changed()).
@@ -258,6 +261,8 @@ public:
 private:
   // Rebuild the list after a change of the particle set, its springs found by id from `saved`.
   void rebuild_with(const std::vector<HistoryEntry> &saved);
+  std::optional<std::array<double, 3>> pair_springs(std::int64_t a, std::int64_t b,
+                                                    int first) const;
   // Rebuild the list for the same grains (the skin test, rebuild()), keeping their springs.
   void rebuild_same_grains();
   // Whether the pair list (if built) has a row for each grain: not so after an edit that

@@ -244,8 +244,10 @@ template <class Keep> Particles select(const Particles &p, Keep &&keep) {
 // x = 30 mm, z = 2.4 mm, radius 1.5 mm), without the grains that overlap the cylinder by more
 // than 10 um; the ones left overlapping less start in contact with it. The cut bed springs up
 // at first (its bottom was compressed by the overburden): many rebuilds and re-sorts.
-inline SimulationSetup dragged_slab_setup() {
+// `rolling_friction`: the material's mu_r (0: the paper's model).
+inline SimulationSetup dragged_slab_setup(double rolling_friction = 0.0) {
   SimulationSetup s;
+  s.material.rolling_friction = rolling_friction;
   s.box = bench_box();
   s.walls = {PlaneWall{0.0, true, 0.01, 0.0}};
   s.cylinder = Cylinder{0.03, 2.4e-3, 1.5e-3};

@@ -23,7 +23,9 @@ namespace {
 
 using test::bitwise_equal;
 
-SimulationSetup setup() { return test::dragged_slab_setup(); }
+SimulationSetup setup(double rolling_friction = 0.0) {
+  return test::dragged_slab_setup(rolling_friction);
+}
 Particles slab() { return test::dragged_slab(); }
 
 struct Trace {
@@ -42,16 +44,20 @@ std::filesystem::path temp_file(const char *name) {
 
 constexpr int kBefore = 120, kAfter = 180;
 
-TEST(Restart, ContinuedFromACheckpointIsBitwiseTheUninterruptedRun) {
+// The paper's model (0) and a rolling resistance of mu_r = 0.1 (its springs in the checkpoint).
+class RestartOfModel : public ::testing::TestWithParam<double> {};
+
+TEST_P(RestartOfModel, ContinuedFromACheckpointIsBitwiseTheUninterruptedRun) {
+  const double mu_r = GetParam();
   const Particles grains = slab();
   Trace straight, resumed;
-  Simulation ref(setup(), grains);
+  Simulation ref(setup(mu_r), grains);
   for (int s = 0; s < kBefore + kAfter; ++s) {
     ref.step();
     record(ref, straight);
   }
 
-  Simulation first(setup(), grains);
+  Simulation first(setup(mu_r), grains);
   for (int s = 0; s < kBefore; ++s) {
     first.step();
     record(first, resumed);
@@ -65,7 +71,7 @@ TEST(Restart, ContinuedFromACheckpointIsBitwiseTheUninterruptedRun) {
   }
   const Archive back = Archive::read(file, "granlift-test", 1);
   std::filesystem::remove(file);
-  Simulation second(setup(), get_state(back, "sim."));
+  Simulation second(setup(mu_r), get_state(back, "sim."));
   EXPECT_EQ(second.step_count(), kBefore);
   for (int s = 0; s < kAfter; ++s) {
     second.step();
@@ -82,8 +88,18 @@ TEST(Restart, ContinuedFromACheckpointIsBitwiseTheUninterruptedRun) {
   for (const std::int64_t id : ref.particles().id) {
     ASSERT_TRUE(bitwise_equal(second.body_history(0, id), ref.body_history(0, id))) << id;
     ASSERT_TRUE(bitwise_equal(second.body_history(1, id), ref.body_history(1, id))) << id;
+    ASSERT_TRUE(bitwise_equal(second.body_rolling_history(0, id), ref.body_rolling_history(0, id)))
+        << id;
+    ASSERT_TRUE(bitwise_equal(second.body_rolling_history(1, id), ref.body_rolling_history(1, id)))
+        << id;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Models, RestartOfModel, ::testing::Values(0.0, 0.1),
+                         [](const ::testing::TestParamInfo<double> &info) {
+                           return info.param == 0.0 ? std::string("PaperModel")
+                                                    : std::string("RollingResistance");
+                         });
 
 TEST(Restart, ADamagedOrForeignCheckpointIsRefused) {
   Simulation sim(setup(), slab());

@@ -215,11 +215,12 @@ TEST(Migration, TheSpringsOfALeavingGrainGoWithIt) {
   const Particles all = all_grains(200);
   Particles mine = dealt(comm, all);
   std::vector<std::uint64_t> keys = keys_of(mine, all);
-  // A spring between each pair of consecutive grains this rank holds, valued by its key.
+  // Springs (tangential and rolling) between each pair of consecutive grains this rank holds,
+  // valued by their key.
   std::vector<HistoryEntry> springs;
   for (std::size_t i = 0; i + 1 < mine.size(); ++i) {
     const std::uint64_t key = pair_key(mine.id[i], mine.id[i + 1]);
-    springs.push_back({key, double(key % 1000), -1.0, 1e-9});
+    springs.push_back({key, {double(key % 1000), -1.0, 1e-9, double(key % 7), 2.0, -3e-9}});
   }
   std::sort(springs.begin(), springs.end(),
             [](const HistoryEntry &a, const HistoryEntry &b) { return a.key < b.key; });
@@ -230,9 +231,12 @@ TEST(Migration, TheSpringsOfALeavingGrainGoWithIt) {
                              [](const HistoryEntry &a, const HistoryEntry &b) { return a.key < b.key; }));
   // Each grain here has every spring that named it anywhere before (each with its value).
   std::set<std::int64_t> here(mine.id.begin(), mine.id.end());
-  std::map<std::uint64_t, double> now;
+  const auto values = [](const HistoryEntry &e) {
+    return std::vector<double>(std::begin(e.s), std::end(e.s));
+  };
+  std::map<std::uint64_t, std::vector<double>> now;
   for (const HistoryEntry &e : springs)
-    now[e.key] = e.sx;
+    now[e.key] = values(e);
   Bytes b(before.size() * sizeof(HistoryEntry));
   if (!before.empty())
     std::memcpy(b.data(), before.data(), b.size());
@@ -243,7 +247,7 @@ TEST(Migration, TheSpringsOfALeavingGrainGoWithIt) {
       const auto [a, c] = ids_of_key(e.key);
       if (here.count(a) || here.count(c)) {
         ASSERT_TRUE(now.count(e.key)) << "spring " << a << "-" << c;
-        EXPECT_EQ(now[e.key], e.sx);
+        EXPECT_EQ(now[e.key], values(e));
       }
     }
 }

@@ -181,7 +181,7 @@ std::vector<HistoryEntry> springs_of(const SimulationState &s) {
 bool same_springs(const std::vector<HistoryEntry> &a, const std::vector<HistoryEntry> &b) {
   return a.size() == b.size() &&
          std::equal(a.begin(), a.end(), b.begin(), [](const HistoryEntry &x, const HistoryEntry &y) {
-           return x.key == y.key && x.sx == y.sx && x.sy == y.sy && x.sz == y.sz;
+           return x.key == y.key && std::equal(std::begin(x.s), std::end(x.s), std::begin(y.s));
          });
 }
 

@@ -43,6 +43,7 @@ CASES = {
     "tiny-lid": ["run", TINY, "--out", "{out}"],
     "tiny-lid_no_gravity": ["run", TINY, "--out", "{out}", "--set", "study.mode=lid_no_gravity"],
     "tiny-free_surface": ["run", TINY, "--out", "{out}", "--set", "study.mode=free_surface"],
+    "tiny-lid-rolling": ["run", TINY, "--out", "{out}", "--set", "material.rolling_friction=0.1"],
 }
 QUICK_CASES = {"quick": ["run", QUICK, "--out", "{out}", "--set", "output.plots=false"]}
 RANK_CASES = tuple(CASES)  # the cases that run on several ranks

@@ -220,7 +220,8 @@ TEST(RunConfigErrors, UnknownSectionSuggestsTheNearestSection) {
             "unknown section [materail] (did you mean 'material'?)");
   EXPECT_EQ(error_of(minimal + "[material.extra]\nfoo = 1\n"),
             "unknown key 'material.extra' (valid keys in [material]: diameter, density, young, "
-            "poisson, restitution, friction, contact_law, contact_time)");
+            "poisson, restitution, friction, contact_law, contact_time, rolling_friction, "
+            "rolling_damping)");
 }
 
 // The linear law's keys: a contact time it needs, that Hertz-Mindlin refuses, a step it bounds.
@@ -237,6 +238,23 @@ TEST(RunConfigErrors, TheLinearLawsKeysAreCheckedByName) {
             "'material.contact_time' applies to material.contact_law = \"linear\" only");
   EXPECT_NE(error_of(minimal + "[material]\ncontact_law = \"hooke\"\n")
                 .find("'material.contact_law' must be \"hertz_mindlin\" or \"linear\""),
+            std::string::npos);
+}
+
+// The rolling resistance's keys: mu_r and its damping ratio within [0, 1], by name.
+TEST(RunConfigErrors, TheRollingResistancesKeysAreCheckedByName) {
+  EXPECT_EQ(error_of(minimal + "[material]\nrolling_friction = 0.1\nrolling_damping = 0.5\n"), "");
+  EXPECT_NE(error_of(minimal + "[material]\nrolling_friction = -0.1\n")
+                .find("'material.rolling_friction' must lie in [0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error_of(minimal + "[material]\nrolling_friction = 1.5\n")
+                .find("'material.rolling_friction' must lie in [0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error_of(minimal + "[material]\nrolling_damping = 2\n")
+                .find("'material.rolling_damping' must lie in [0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error_of(minimal + "[material]\nrolling_friction = \"high\"\n")
+                .find("'material.rolling_friction'"),
             std::string::npos);
 }
 

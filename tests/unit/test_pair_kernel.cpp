@@ -33,7 +33,10 @@ struct Cloud {
 
   // `layered`: the second kind only in the top quarter of the box (as a lid), so that most
   // groups of eight pairs are of one species pair and some of two.
-  Cloud(bool two_kinds, bool sorted, bool long_x = false, bool layered = false) {
+  // `mu_r`: the material's rolling resistance (with random rolling springs).
+  double mu_r;
+  Cloud(bool two_kinds, bool sorted, bool long_x = false, bool layered = false, double mu_r_ = 0)
+      : mu_r(mu_r_) {
     for (int a = 0; a < 3; ++a)
       box.hi[a] = 0.012;
     if (long_x)
@@ -47,7 +50,9 @@ struct Cloud {
       const bool big = two_kinds && (layered ? x[2] > 0.009 : k % 3 == 0);
       p.push_back(k, x, v, w, big ? 1.8e-3 : 1.5e-3, big ? 4000 : 2500);
     }
-    table = assign_species(p, Material{});
+    Material mat;
+    mat.rolling_friction = mu_r;
+    table = assign_species(p, mat);
     const CellGrid grid = CellGrid::make(box, 2.1e-3);
     CellList cells;
     cells.build(grid, p.x.data(), p.y.data(), p.z.data(), p.size());
@@ -64,6 +69,25 @@ struct Cloud {
     for (std::size_t q = 0; q < list.size(); ++q)
       list.contacts.hx[q] = spring(rng), list.contacts.hy[q] = spring(rng),
       list.contacts.hz[q] = spring(rng);
+    if (mu_r > 0)
+      for (std::size_t q = 0; q < list.size(); ++q)
+        list.contacts.ux[q] = spring(rng), list.contacts.uy[q] = spring(rng),
+        list.contacts.uz[q] = spring(rng);
+  }
+  Material material() const {
+    Material m;
+    m.rolling_friction = mu_r;
+    return m;
+  }
+  UniformCoefficients uniform() const {
+    return {table.grain[0], table.wall[0], false, mu_r > 0};
+  }
+  SpeciesCoefficients species() const {
+    return {table.grain.data(), table.wall.data(), p.species.data(), table.count(), false,
+            mu_r > 0};
+  }
+  PairwiseCoefficients pairwise() const {
+    return {material(), p.radius.data(), p.inv_mass.data(), false, mu_r > 0};
   }
 };
 
@@ -94,6 +118,10 @@ template <class Coef> void expect_same_bits(const Cloud &cloud, const Coef &coef
     EXPECT_EQ(detail::pair_range_avx512(cloud.p, fast, coef, 1e-5, 0, fast.size()), touching);
   }
   ASSERT_GT(touching, 1000);
+  if (coef.rolling) // the rolling part is computed
+    ASSERT_GT(std::count_if(base.contacts.mr_x.begin(), base.contacts.mr_x.end(),
+                            [](double m) { return m != 0.0; }),
+              1000);
   std::size_t differ = 0;
   for (std::size_t q = 0; q < base.size(); ++q)
     for_each_field_pair(base.contacts, fast.contacts,
@@ -105,20 +133,22 @@ template <class Coef> void expect_same_bits(const Cloud &cloud, const Coef &coef
   EXPECT_EQ(differ, 0u);
 }
 
-TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
+// The paper's model, and with a rolling resistance (its springs and torques too).
+class PairKernel : public ::testing::TestWithParam<double> {};
+
+TEST_P(PairKernel, Avx512BuildMatchesBaselineBitwise) {
   if (!pair_forces_use_avx512())
     GTEST_SKIP() << "no AVX-512 on this machine: one build only";
-  const Cloud one(false, true);
-  expect_same_bits(one, UniformCoefficients{one.table.grain[0], one.table.wall[0]});
-  const Cloud two(true, true);
+  const double mu_r = GetParam();
+  const Cloud one(false, true, false, false, mu_r);
+  expect_same_bits(one, one.uniform());
+  const Cloud two(true, true, false, false, mu_r);
   ASSERT_EQ(two.table.count(), 2);
-  expect_same_bits(two, SpeciesCoefficients{two.table.grain.data(), two.table.wall.data(),
-                                            two.p.species.data(), two.table.count()});
-  expect_same_bits(two,
-                   PairwiseCoefficients{Material{}, two.p.radius.data(), two.p.inv_mass.data()});
+  expect_same_bits(two, two.species());
+  expect_same_bits(two, two.pairwise());
   // Groups of eight pairs of one species pair take the coefficients by broadcast, the others by
   // gathers: both kinds of group must be there.
-  const Cloud lid(true, true, false, true);
+  const Cloud lid(true, true, false, true, mu_r);
   ASSERT_EQ(lid.table.count(), 2);
   std::size_t one_kind = 0, mixed = 0;
   const auto kind = [&](std::size_t q) {
@@ -132,11 +162,10 @@ TEST(PairKernel, Avx512BuildMatchesBaselineBitwise) {
   }
   EXPECT_GT(one_kind, 100u);
   EXPECT_GT(mixed, 100u);
-  expect_same_bits(lid, SpeciesCoefficients{lid.table.grain.data(), lid.table.wall.data(),
-                                            lid.p.species.data(), lid.table.count()});
+  expect_same_bits(lid, lid.species());
 }
 
-TEST(PairKernel, Avx512BuildKeepsTheSignOfZero) {
+TEST(PairKernelZeros, Avx512BuildKeepsTheSignOfZero) {
   if (!pair_forces_use_avx512())
     GTEST_SKIP() << "no AVX-512 on this machine: one build only";
   Cloud c(false, true);
@@ -152,12 +181,11 @@ TEST(PairKernel, Avx512BuildKeepsTheSignOfZero) {
   expect_same_bits(c, coef);
 }
 
-TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
+TEST_P(PairKernel, Avx512PassMatchesBaselineBitwise) {
   if (!pair_forces_use_avx512())
     GTEST_SKIP() << "no AVX-512 on this machine: one build only";
-  const Cloud c(true, true, true);
-  const SpeciesCoefficients coef{c.table.grain.data(), c.table.wall.data(), c.p.species.data(),
-                                 c.table.count()};
+  const Cloud c(true, true, true, false, GetParam());
+  const SpeciesCoefficients coef = c.species();
   Particles pb = c.p, pf = c.p;
   PairList lb = c.list, lf = c.list;
   std::mt19937_64 rng(3);
@@ -189,6 +217,12 @@ TEST(PairKernel, Avx512PassMatchesBaselineBitwise) {
             << (pf.*member)[i];
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Models, PairKernel, ::testing::Values(0.0, 0.1),
+                         [](const ::testing::TestParamInfo<double> &info) {
+                           return info.param == 0.0 ? std::string("PaperModel")
+                                                    : std::string("RollingResistance");
+                         });
 
 // Blocks: the pairs of block k name only rows of blocks k and k+1 (or are deferred). Segments:
 // runs of at least two blocks, so that neither the segments' inner blocks (run in parallel) nor
@@ -322,7 +356,7 @@ TEST(PairList, ASpringKeyGivesBackItsTwoIds) {
 }
 
 TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
-  Cloud c(false, false);
+  Cloud c(false, false, false, false, 0.1); // tangential and rolling springs (a third rolling only)
   for (std::size_t q = 0; q < c.list.size(); q += 3)
     c.list.contacts.hx[q] = c.list.contacts.hy[q] = c.list.contacts.hz[q] = 0.0;
   const std::vector<HistoryEntry> by_id = save_history(c.list, c.p.id.data());
@@ -360,6 +394,8 @@ TEST(PairList, SpringsCarriedByRowsAreThoseCarriedByIds) {
     ASSERT_EQ(rows.contacts.hx[q], ids.contacts.hx[q]) << "pair " << q;
     ASSERT_EQ(rows.contacts.hy[q], ids.contacts.hy[q]) << "pair " << q;
     ASSERT_EQ(rows.contacts.hz[q], ids.contacts.hz[q]) << "pair " << q;
+    for (const auto u : {&ContactState::ux, &ContactState::uy, &ContactState::uz})
+      ASSERT_EQ((rows.contacts.*u)[q], (ids.contacts.*u)[q]) << "rolling, pair " << q;
     if (ids.contacts.hx[q] != 0.0) {
       ++carried;
       // Listed the other way round from before: the old row of j was the pair's row.

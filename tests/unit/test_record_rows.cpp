@@ -7,6 +7,8 @@
 
 #include "granlift/core/particles.hpp"
 #include "granlift/forces/contact_forces.hpp"
+#include "granlift/io/archive.hpp"
+#include "granlift/io/record_archive.hpp"
 
 namespace granlift {
 namespace {
@@ -48,9 +50,9 @@ TEST(RecordRows, PackedGrainsComeBackWithEveryFieldBitForBit) {
 }
 
 TEST(RecordRows, ADerivedArrayOutsideTheTableDoesNotTravel) {
-  // BodyHistory's six spring and force components go; known_zero (derived, emptied at every
-  // reorder) is not in its table and does not.
-  EXPECT_EQ(row_bytes<BodyHistory>(), 6 * sizeof(double));
+  // BodyHistory's nine components (tangential and rolling springs, force) go; known_zero
+  // (derived, emptied at every reorder) is not in its table and does not.
+  EXPECT_EQ(row_bytes<BodyHistory>(), 9 * sizeof(double));
 }
 
 TEST(RecordRows, BytesThatAreNotWholeRowsAreRefused) {
@@ -62,6 +64,32 @@ TEST(RecordRows, BytesThatAreNotWholeRowsAreRefused) {
   Particles q;
   EXPECT_THROW(unpack_rows(q, bytes), std::invalid_argument);
   EXPECT_EQ(q.size(), 0u);
+}
+
+// A checkpoint of an earlier version lacks the fields added since (the rolling springs): they
+// read as zeros of the record's length; a missing field of the first version is refused.
+TEST(RecordArchive, AFieldAddedLaterReadsAsZerosFromAnEarlierArchive) {
+  ContactState c;
+  c.reset(5);
+  c.hx[2] = 1.5, c.fz[4] = -2.0, c.ux[1] = 3.0;
+  Archive now, earlier;
+  put_fields(now, "p.", c);
+  for_each_field(c, [&](const FieldInfo &f, const std::vector<double> &v) {
+    if (!f.added_later) earlier.put(std::string("p.") + f.name, v);
+  });
+  ContactState back;
+  EXPECT_EQ(get_fields(now, "p.", back, "pair"), 5u);
+  EXPECT_EQ(back.ux[1], 3.0);
+  EXPECT_EQ(get_fields(earlier, "p.", back, "pair"), 5u);
+  EXPECT_EQ(back.hx[2], 1.5);
+  EXPECT_EQ(back.fz[4], -2.0);
+  EXPECT_EQ(back.ux, std::vector<double>(5, 0.0));
+  EXPECT_EQ(back.mr_z, std::vector<double>(5, 0.0));
+  Archive broken;
+  for_each_field(c, [&](const FieldInfo &f, const std::vector<double> &v) {
+    if (std::string(f.name) != "hy") broken.put(std::string("p.") + f.name, v);
+  });
+  EXPECT_THROW(get_fields(broken, "p.", back, "pair"), std::runtime_error);
 }
 
 } // namespace

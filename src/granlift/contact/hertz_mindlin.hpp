@@ -10,8 +10,8 @@
 // contact, an xsimd batch for eight contacts of the AVX-512 pair pass, which thus gives the
 // same bits. `Coef` holds kn_star, kt_star, gn_star, gt_star and mu as T or double: a
 // ContactCoefficients, or one value per lane. The parts, in the order hertz_mindlin composes
-// them: contact_frame (what they share), normal_force, tangential_force (rotate_spring,
-// coulomb_cap), and after them the place of a rolling resistance. A branch is a select over the
+// them: contact_frame (what they share), normal_force, tangential_force and, where asked,
+// rolling_resistance (both a capped_spring: rotate_spring, coulomb_cap). A branch is a select over the
 // lanes; each operation is one IEEE operation per lane, in the order written here.
 #include <cmath>
 
@@ -102,34 +102,67 @@ template <class T>
               s);
 }
 
-// Tangential part, Mindlin spring with history and dashpot: the history is rotated, advanced
-// by vt dt, Ft = -(kt* sqrt(d) s + gt* d^(1/4) vt), then capped. Returns Ft, leaves the new
-// history in `s`.
+// A spring with history and a dashpot, capped: the history `s` is rotated into the current
+// tangential plane, advanced by u dt, F = -(k* sqrt(d) s + g* d^(1/4) u), capped at mu |fn|.
+// Returns F, leaves the new history in `s`. The tangential part and the rolling part.
+template <class T, class K>
+[[gnu::always_inline]] inline Lane3<T> capped_spring(const K &k_star, const K &g_star, const K &mu,
+                                                     const ContactFrame<T> &k, const T &fn,
+                                                     const Lane3<T> &u, Lane3<T> &s, const T &dt) {
+  const T kt = k_star * k.sqrt_d, gt = g_star * k.quart_d;
+  const Lane3<T> r = rotate_spring(s, k.n);
+  s = {r.x + u.x * dt, r.y + u.y * dt, r.z + u.z * dt};
+  Lane3<T> f = {lanes::neg(kt * s.x + gt * u.x), lanes::neg(kt * s.y + gt * u.y),
+                lanes::neg(kt * s.z + gt * u.z)};
+  coulomb_cap(T(mu), fn, kt, f, s);
+  return f;
+}
+
+// Tangential part, Mindlin spring with history and dashpot: capped_spring on the sliding
+// velocity vt with kt*, gt*, mu. Returns Ft, leaves the new history in `s`.
 template <class T, class Coef>
 [[gnu::always_inline]] inline Lane3<T> tangential_force(const Coef &c, const ContactFrame<T> &k,
                                                         const T &fn, Lane3<T> &s, const T &dt) {
-  const T kt = c.kt_star * k.sqrt_d, gt = c.gt_star * k.quart_d;
-  const Lane3<T> r = rotate_spring(s, k.n);
-  s = {r.x + k.vt.x * dt, r.y + k.vt.y * dt, r.z + k.vt.z * dt};
-  Lane3<T> ft = {lanes::neg(kt * s.x + gt * k.vt.x), lanes::neg(kt * s.y + gt * k.vt.y),
-                 lanes::neg(kt * s.z + gt * k.vt.z)};
-  coulomb_cap(T(c.mu), fn, kt, ft, s);
-  return ft;
+  return capped_spring(c.kt_star, c.gt_star, c.mu, k, fn, k.vt, s, dt);
 }
 
-// One contact of overlap `delta` > 0: the parts composed (`linear`: the linear spring-dashpot
-// law, whose coefficients c then hold kn, kt, gamma_n, gamma_t: core/material.hpp). A rolling
-// resistance would be the next part, after the tangential one: a torque from the relative
-// rolling velocity with its own history and cap, returned beside the force (the model has
-// none: paper Eq. A1).
+// The rolling part (physics.md §2.11; the elastic-plastic spring-dashpot "EPSD" family, as
+// LAMMPS `rolling sds`): what the caller gives and what it gets back. `vr` is the rolling
+// velocity R* (w_i - w_j) x n (the same seen from j: both factors change sign), `u` its spring
+// (no sign change from j either), `fr` the resistance: the torque on i is R* n x Fr, on j its
+// opposite (a couple: no force).
+template <class T> struct Rolling {
+  Lane3<T> vr;
+  Lane3<T> u;
+  Lane3<T> fr;
+};
+
+// Rolling part: capped_spring on vr with kr*, gr*, mu_r: Fr = -(kr u + gr vr), |Fr| <= mu_r |Fn|,
+// so the torque is at most mu_r R* |Fn|.
 template <class T, class Coef>
-[[gnu::always_inline]] inline ContactForce<T> hertz_mindlin(const Coef &c, const T &delta,
-                                                            const Lane3<T> &n, const Lane3<T> &v,
-                                                            Lane3<T> &s, const T &dt,
-                                                            bool linear = false) {
+[[gnu::always_inline]] inline void rolling_resistance(const Coef &c, const ContactFrame<T> &k,
+                                                      const T &fn, Rolling<T> &roll, const T &dt) {
+  roll.fr = capped_spring(c.kr_star, c.gr_star, c.mu_r, k, fn, roll.vr, roll.u, dt);
+}
+
+// Coefficients with a rolling part (a ContactCoefficients, the AVX-512 pass's RollingLaw8; its
+// Law8, for the pass without rolling resistance, has none).
+template <class Coef>
+concept WithRolling = requires(const Coef &c) { c.mu_r; };
+
+// One contact of overlap `delta` > 0: the parts composed (`linear`: the linear spring-dashpot
+// law, whose coefficients c then hold kn, kt, gamma_n, gamma_t: core/material.hpp), and where
+// `roll` is given the rolling resistance (the paper's model has none: Eq. A1).
+template <class T, class Coef>
+[[gnu::always_inline]] inline ContactForce<T>
+hertz_mindlin(const Coef &c, const T &delta, const Lane3<T> &n, const Lane3<T> &v, Lane3<T> &s,
+              const T &dt, bool linear = false, Rolling<T> *roll = nullptr) {
   const ContactFrame<T> k = contact_frame(delta, n, v, linear);
   const T fn = normal_force(c, k);
   const Lane3<T> ft = tangential_force(c, k, fn, s, dt);
+  if constexpr (WithRolling<Coef>)
+    if (roll)
+      rolling_resistance(c, k, fn, *roll, dt);
   return {{fn * n.x + ft.x, fn * n.y + ft.y, fn * n.z + ft.z}, ft};
 }
 

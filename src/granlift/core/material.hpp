@@ -22,17 +22,24 @@ struct Material {
   double friction = 0.5;     // mu_g
   ContactLaw law = ContactLaw::hertz_mindlin;
   double contact_time = 0;   // t_c of a linear contact [s] (linear law)
+  double rolling_friction = 0; // mu_r: the rolling resistance's cap (0: none, paper Eq. A1)
+  double rolling_damping = 0.3; // zeta_r: its dashpot as a fraction of the rolling mode's critical
 };
 
 // Coefficients of one contact type: kn = kn_star sqrt(dn), kt = kt_star sqrt(dn),
 // gamma_n = gn_star dn^(1/4), gamma_t = gt_star dn^(1/4) (Eq. A1, Table I); for the linear law
-// the same names hold the constant kn, kt [N/m], gamma_n, gamma_t [kg/s].
+// the same names hold the constant kn, kt [N/m], gamma_n, gamma_t [kg/s]. The rolling
+// resistance's spring and dashpot scale alike: kr = kr_star sqrt(dn), gamma_r = gr_star dn^(1/4).
+// Eight doubles: one cache line, gathered whole by the AVX-512 pass.
 struct ContactCoefficients {
   double kn_star = 0;  // [N m^-3/2]
   double kt_star = 0;  // [N m^-3/2]
   double gn_star = 0;  // [kg s^-1 m^-1/4]
   double gt_star = 0;  // [kg s^-1 m^-1/4]
   double mu = 0;       // Coulomb friction coefficient
+  double kr_star = 0;  // rolling spring [N m^-3/2] (0 without rolling resistance)
+  double gr_star = 0;  // rolling dashpot [kg s^-1 m^-1/4]
+  double mu_r = 0;     // rolling friction coefficient: |Fr| <= mu_r |Fn|, torque R* |Fr|
 };
 
 // beta = ln e / sqrt(ln^2 e + pi^2) (Table I caption); 0 for e = 1.
@@ -43,6 +50,30 @@ struct ContactCoefficients {
 
 inline double sphere_mass(double diameter, double density) {
   return density * std::numbers::pi * diameter * diameter * diameter / 6.0;
+}
+
+// The rolling mode's mass of a pair (physics.md §2.11): I_r / R*^2, with I_r the pair's moment
+// of inertia about the contact, 1 / I_r = 1 / (I_i + m_i r_i^2) + 1 / (I_j + m_j r_j^2) for
+// spheres (I = 2/5 m r^2: each term 7/5 m r^2; Ai et al. 2011). On a body (fixed, R* = r): 7/5 m.
+inline double rolling_mass(double ri, double mi, double rj, double mj) {
+  const double r_eff = ri * rj / (ri + rj);
+  const double inertia = 1.0 / (1.0 / (1.4 * mi * ri * ri) + 1.0 / (1.4 * mj * rj * rj));
+  return inertia / (r_eff * r_eff);
+}
+inline double rolling_mass_on_body(double m) { return 1.4 * m; }
+
+// The rolling resistance's coefficients from the normal stiffness kn* (either law; EPSD2,
+// Wensrich & Katterfeld 2012, as LIGGGHTS and LAMMPS `rolling sds`): kr* = 2.25 mu_r^2 kn*
+// (the torque spring kr R*^2 reaching its cap mu_r R* Fn over a rolling angle of about
+// Fn / (2.25 mu_r kn R*)), and a dashpot zeta_r of the rolling mode's critical one,
+// gamma_r = 2 zeta_r sqrt(kr m_r) = 3 zeta_r mu_r sqrt(kn* m_r) d^(1/4) for Hertz.
+[[gnu::always_inline]] inline void add_rolling(const Material &mat, double m_roll,
+                                               ContactCoefficients &c) {
+  const double mr = mat.rolling_friction;
+  if (mr == 0.0) return; // none: the fields stay zero
+  c.mu_r = mr;
+  c.kr_star = 2.25 * mr * mr * c.kn_star;
+  c.gr_star = 3.0 * mat.rolling_damping * mr * std::sqrt(c.kn_star * m_roll);
 }
 
 // General Hertz-Mindlin coefficients for effective radius R*, effective mass m*, same material
@@ -81,11 +112,20 @@ inline double sphere_mass(double diameter, double density) {
   return c;
 }
 
-// The coefficients of the material's law for effective radius R* and mass m*.
-[[gnu::always_inline]] inline ContactCoefficients contact_coefficients(const Material &mat,
-                                                                       double r_eff, double m_eff) {
+// The coefficients of the material's law for effective radius R* and mass m*, without the
+// rolling part.
+[[gnu::always_inline]] inline ContactCoefficients law_coefficients(const Material &mat,
+                                                                   double r_eff, double m_eff) {
   return mat.law == ContactLaw::linear ? linear_coefficients(mat, m_eff)
                                        : hertz_mindlin_coefficients(mat, r_eff, m_eff);
+}
+
+// All the coefficients: the law's and the rolling part's for rolling mass m_r (rolling_mass).
+[[gnu::always_inline]] inline ContactCoefficients
+contact_coefficients(const Material &mat, double r_eff, double m_eff, double m_roll) {
+  ContactCoefficients c = law_coefficients(mat, r_eff, m_eff);
+  add_rolling(mat, m_roll, c);
+  return c;
 }
 
 // The overlap at which a contact of coefficients `c` holds the static force `f` (the elastic
@@ -115,8 +155,9 @@ inline TableI table_one(const Material &mat) {
   TableI t;
   t.grain_mass = sphere_mass(mat.diameter, mat.density);
   t.beta = damping_beta(mat.restitution);
-  t.grain_grain = contact_coefficients(mat, mat.diameter / 4.0, t.grain_mass / 2.0);
-  t.grain_wall = contact_coefficients(mat, mat.diameter / 2.0, t.grain_mass);
+  const double r = mat.diameter / 2.0, m = t.grain_mass;
+  t.grain_grain = contact_coefficients(mat, r / 2.0, m / 2.0, rolling_mass(r, m, r, m));
+  t.grain_wall = contact_coefficients(mat, r, m, rolling_mass_on_body(m));
   t.rayleigh_time = rayleigh_time(mat);
   return t;
 }

@@ -20,7 +20,11 @@ struct FieldInfo {
   const char *name; // entry name in checkpoints
   const char *unit; // SI unit, "" for a count, an index or an id
   const char *doc;
+  // A field added after checkpoints were first written: one without its entry reads it as
+  // zeros (what the field held before it existed).
+  bool added_later = false;
 };
+inline constexpr bool kAddedLater = true;
 
 // One array member of record R, with element type T.
 template <class R, class T> struct Field {

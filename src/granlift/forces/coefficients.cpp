@@ -23,11 +23,12 @@ SpeciesTable assign_species(Particles &p, const Material &mat, int max_species) 
   t.wall.resize(ns);
   for (int a = 0; a < ns; ++a) {
     const double ma = sphere_mass(2 * t.radius[a], t.density[a]);
-    t.wall[a] = contact_coefficients(mat, t.radius[a], ma);
+    t.wall[a] = contact_coefficients(mat, t.radius[a], ma, rolling_mass_on_body(ma));
     for (int b = 0; b < ns; ++b) {
       const double mb = sphere_mass(2 * t.radius[b], t.density[b]);
       const double r_eff = t.radius[a] * t.radius[b] / (t.radius[a] + t.radius[b]);
-      t.grain[a * ns + b] = contact_coefficients(mat, r_eff, ma * mb / (ma + mb));
+      t.grain[a * ns + b] = contact_coefficients(mat, r_eff, ma * mb / (ma + mb),
+                                                 rolling_mass(t.radius[a], ma, t.radius[b], mb));
     }
   }
   return t;

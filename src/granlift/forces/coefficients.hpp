@@ -10,12 +10,13 @@
 namespace granlift {
 
 // Each policy carries the law of its coefficients (`linear`: the linear spring-dashpot law,
-// core/material.hpp), the same for every contact of a pass.
+// core/material.hpp) and whether it has a rolling resistance (`rolling`: mu_r > 0), the same
+// for every contact of a pass.
 
 // One grain kind (all diameters and densities equal): the two columns of Table I.
 struct UniformCoefficients {
   ContactCoefficients grain, wall;
-  bool linear = false;
+  bool linear = false, rolling = false;
   [[gnu::always_inline]] const ContactCoefficients &pair(std::uint32_t, std::uint32_t) const { return grain; }
   [[gnu::always_inline]] const ContactCoefficients &body(std::uint32_t) const { return wall; }
 };
@@ -26,7 +27,7 @@ struct SpeciesCoefficients {
   const ContactCoefficients *wall;   // ns
   const std::uint8_t *species;
   int ns;
-  bool linear = false;
+  bool linear = false, rolling = false;
   [[gnu::always_inline]] const ContactCoefficients &pair(std::uint32_t i, std::uint32_t j) const {
     return grain[species[i] * ns + species[j]];
   }
@@ -37,14 +38,22 @@ struct SpeciesCoefficients {
 struct PairwiseCoefficients {
   Material material;
   const double *radius, *inv_mass;
-  bool linear = false; // material.law == ContactLaw::linear
+  bool linear = false, rolling = false; // material.law == ContactLaw::linear, mu_r > 0
   [[gnu::always_inline]] ContactCoefficients pair(std::uint32_t i, std::uint32_t j) const {
     const double r_eff = radius[i] * radius[j] / (radius[i] + radius[j]);
     const double m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
-    return contact_coefficients(material, r_eff, m_eff);
+    ContactCoefficients c = law_coefficients(material, r_eff, m_eff);
+    if (rolling)
+      add_rolling(material, rolling_mass(radius[i], 1.0 / inv_mass[i], radius[j], 1.0 / inv_mass[j]),
+                  c);
+    return c;
   }
   [[gnu::always_inline]] ContactCoefficients body(std::uint32_t i) const {
-    return contact_coefficients(material, radius[i], 1.0 / inv_mass[i]);
+    const double m = 1.0 / inv_mass[i];
+    ContactCoefficients c = law_coefficients(material, radius[i], m);
+    if (rolling)
+      add_rolling(material, rolling_mass_on_body(m), c);
+    return c;
   }
 };
 

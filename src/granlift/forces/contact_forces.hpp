@@ -21,12 +21,14 @@
 
 namespace granlift {
 
-// Per grain and rigid body: the tangential spring, and the force the body exerted on the grain
-// this step (zero out of contact, for the measurements). Permuted with the particles.
+// Per grain and rigid body: the tangential and rolling springs, and the force the body exerted
+// on the grain this step (zero out of contact, for the measurements). Permuted with the
+// particles.
 struct BodyHistory {
   std::vector<double> sx, sy, sz;
+  std::vector<double> ux, uy, uz;
   std::vector<double> fx, fy, fz;
-  // Derived, not state: per grain, 1 if its six entries are known to be zero (body_rows then
+  // Derived, not state: per grain, 1 if its entries are known to be zero (body_rows then
   // leaves them alone while the grain does not touch the body). Emptied whenever the grains
   // are reordered or the arrays replaced; 0 (unknown) for grains added since.
   std::vector<std::uint8_t> known_zero;
@@ -40,6 +42,9 @@ template <> struct Fields<BodyHistory> {
       Field<H, double>{&H::sx, {"sx", "m", "tangential spring of the grain on the body"}},
       Field<H, double>{&H::sy, {"sy", "m", "tangential spring of the grain on the body"}},
       Field<H, double>{&H::sz, {"sz", "m", "tangential spring of the grain on the body"}},
+      Field<H, double>{&H::ux, {"ux", "m", "rolling spring of the grain on the body", kAddedLater}},
+      Field<H, double>{&H::uy, {"uy", "m", "rolling spring of the grain on the body", kAddedLater}},
+      Field<H, double>{&H::uz, {"uz", "m", "rolling spring of the grain on the body", kAddedLater}},
       Field<H, double>{&H::fx, {"fx", "N", "force of the body on the grain, this step"}},
       Field<H, double>{&H::fy, {"fy", "N", "force of the body on the grain, this step"}},
       Field<H, double>{&H::fz, {"fz", "N", "force of the body on the grain, this step"}},
@@ -138,16 +143,19 @@ inline std::int64_t touching_pairs(const Particles &p, const PairTopology &topo,
 template <class T> struct PairForce {
   Lane3<T> f;   // force on i [N]
   Lane3<T> nft; // n x Ft [N]
+  Lane3<T> mr;  // rolling torque on i [N m] (with `rolling`; zero otherwise)
 };
 
 // The pair law over lanes, as the baseline loop (compute_pair_forces) and the AVX-512 pass run
 // it: the contact frame of the pair, then hertz_mindlin for the overlap where `touch` (from
-// pair_touch) holds, 0 elsewhere (`linear`: the linear law). The new spring is left in `s`;
-// spring and outputs are zero where the pair does not touch.
+// pair_touch) holds, 0 elsewhere (`linear`: the linear law; `u`, where given, the rolling
+// spring: with the rolling resistance). The new springs are left in `s` and `u`; springs and
+// outputs are zero where the pair does not touch.
 template <class T, class M, class Coef>
 [[gnu::always_inline]] inline PairForce<T> grain_pair(const Coef &c, const M &touch,
                                                       const GrainPair<T> &g, Lane3<T> &s,
-                                                      const T &dt, bool linear) {
+                                                      const T &dt, bool linear,
+                                                      Lane3<T> *u = nullptr) {
   const T r = lanes::sqrt(dot(g.d, g.d)), inv_r = T(1.0) / r;
   const Lane3<T> n = {g.d.x * inv_r, g.d.y * inv_r, g.d.z * inv_r};
   // Relative velocity of i to j at the contact point: v_i - v_j - (r_i w_i + r_j w_j) x n.
@@ -156,20 +164,32 @@ template <class T, class M, class Coef>
   const Lane3<T> on = cross(o, n);
   const Lane3<T> v = {g.dv.x - on.x, g.dv.y - on.y, g.dv.z - on.z};
   const T delta = lanes::select(touch, (g.ri + g.rj) - r, T(0.0));
-  const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt, linear);
   const Lane3<T> zero = {T(0.0), T(0.0), T(0.0)};
+  if (!u) {
+    const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt, linear);
+    s = select3(touch, s, zero);
+    return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero), zero};
+  }
+  // Rolling velocity R* (w_i - w_j) x n; the torque on i R* n x Fr.
+  const T r_eff = g.ri * g.rj / (g.ri + g.rj);
+  const Lane3<T> wn = cross(Lane3<T>{g.wi.x - g.wj.x, g.wi.y - g.wj.y, g.wi.z - g.wj.z}, n);
+  Rolling<T> roll = {{r_eff * wn.x, r_eff * wn.y, r_eff * wn.z}, *u, zero};
+  const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt, linear, &roll);
+  const Lane3<T> m = cross(n, roll.fr);
   s = select3(touch, s, zero);
-  return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero)};
+  *u = select3(touch, roll.u, zero);
+  return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero),
+          select3(touch, Lane3<T>{r_eff * m.x, r_eff * m.y, r_eff * m.z}, zero)};
 }
 
 // Force on i from pairs [q0, q1) of the list; returns the number of them in contact. One flat
 // loop over pairs (not nested over i) so that it vectorises: no branch, the non-touching pairs
 // are masked out by selects. The baseline pass runs it piece by piece (pair_forces_kernel.hpp);
 // the AVX-512 build runs the same grain_pair on eight pairs at a time, with the same bits.
-template <class Coef>
-[[gnu::always_inline]] inline std::int64_t compute_pair_forces(const Particles &p, PairList &list,
-                                                               const Coef &coef, double dt,
-                                                               std::size_t q0, std::size_t q1) {
+template <bool Rolling, class Coef>
+[[gnu::always_inline]] inline std::int64_t pair_forces_of(const Particles &p, PairList &list,
+                                                          const Coef &coef, double dt,
+                                                          std::size_t q0, std::size_t q1) {
   const double *x = p.x.data(), *y = p.y.data(), *z = p.z.data();
   const double *vx = p.vx.data(), *vy = p.vy.data(), *vz = p.vz.data();
   const double *wx = p.wx.data(), *wy = p.wy.data(), *wz = p.wz.data();
@@ -182,6 +202,10 @@ template <class Coef>
          *fz = list.contacts.fz.data();
   double *nftx = list.contacts.nft_x.data(), *nfty = list.contacts.nft_y.data(),
          *nftz = list.contacts.nft_z.data();
+  double *ux = list.contacts.ux.data(), *uy = list.contacts.uy.data(),
+         *uz = list.contacts.uz.data();
+  double *mrx = list.contacts.mr_x.data(), *mry = list.contacts.mr_y.data(),
+         *mrz = list.contacts.mr_z.data();
   const double *shx = list.topo.shift_x, *shy = list.topo.shift_y;
   std::int64_t contacts = 0;
 #pragma omp simd reduction(+ : contacts)
@@ -196,7 +220,15 @@ template <class Coef>
     const bool touch = pair_touch(g.d, g.ri, g.rj);
     contacts += touch ? 1 : 0;
     Lane3<double> s = {hx[q], hy[q], hz[q]};
-    const PairForce<double> f = grain_pair(coef.pair(i, j), touch, g, s, dt, coef.linear);
+    Lane3<double> u = {0.0, 0.0, 0.0};
+    if constexpr (Rolling)
+      u = {ux[q], uy[q], uz[q]};
+    const PairForce<double> f =
+        grain_pair(coef.pair(i, j), touch, g, s, dt, coef.linear, Rolling ? &u : nullptr);
+    if constexpr (Rolling) {
+      ux[q] = u.x, uy[q] = u.y, uz[q] = u.z;
+      mrx[q] = f.mr.x, mry[q] = f.mr.y, mrz[q] = f.mr.z;
+    }
     hx[q] = s.x;
     hy[q] = s.y;
     hz[q] = s.z;
@@ -208,6 +240,14 @@ template <class Coef>
     nftz[q] = f.nft.z;
   }
   return contacts;
+}
+
+template <class Coef>
+[[gnu::always_inline]] inline std::int64_t compute_pair_forces(const Particles &p, PairList &list,
+                                                               const Coef &coef, double dt,
+                                                               std::size_t q0, std::size_t q1) {
+  return coef.rolling ? pair_forces_of<true>(p, list, coef, dt, q0, q1)
+                      : pair_forces_of<false>(p, list, coef, dt, q0, q1);
 }
 
 // What the pair pass calls for the rows [i0, i1) of block `block` of the list: `start` before
@@ -251,14 +291,15 @@ bool pair_forces_use_avx512();
 
 // Contact of grain i with a body; adds to (f, t) and gives the body's force on the grain.
 // Returns true if in contact. n points from the body into the grain, the body moves at
-// (bvx, bvy, 0).
+// (bvx, bvy, 0) without turning. h: the tangential spring (h[0..2]) and the rolling one
+// (h[3..5], with coef.rolling; R* = r on a body).
 template <class Coef>
 [[gnu::always_inline]] inline bool
 body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double ny, double nz,
              double bvx, double bvy, const double *v, const double *w, double r, double *h,
              double dt, double *f, double *t, double *on_grain) {
   if (delta <= 0.0) {
-    h[0] = h[1] = h[2] = 0.0;
+    h[0] = h[1] = h[2] = h[3] = h[4] = h[5] = 0.0;
     on_grain[0] = on_grain[1] = on_grain[2] = 0.0;
     return false;
   }
@@ -267,10 +308,18 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
   const Lane3<double> wn = cross(Lane3<double>{w[0], w[1], w[2]}, n);
   const Lane3<double> vr = {v[0] - bvx - r * wn.x, v[1] - bvy - r * wn.y, v[2] - r * wn.z};
   Lane3<double> s = {h[0], h[1], h[2]};
-  const ContactForce<double> c = hertz_mindlin(coef.body(i), delta, n, vr, s, dt, coef.linear);
+  Rolling<double> roll = {{r * wn.x, r * wn.y, r * wn.z}, {h[3], h[4], h[5]}, {0.0, 0.0, 0.0}};
+  const ContactForce<double> c = hertz_mindlin(coef.body(i), delta, n, vr, s, dt, coef.linear,
+                                               coef.rolling ? &roll : nullptr);
   h[0] = s.x;
   h[1] = s.y;
   h[2] = s.z;
+  if (coef.rolling) {
+    // Torque on the grain: r n x Fr.
+    const Lane3<double> m = cross(n, roll.fr);
+    h[3] = roll.u.x, h[4] = roll.u.y, h[5] = roll.u.z;
+    t[0] += r * m.x, t[1] += r * m.y, t[2] += r * m.z;
+  }
   f[0] += c.f.x;
   f[1] += c.f.y;
   f[2] += c.f.z;
@@ -285,10 +334,13 @@ body_contact(const Coef &coef, std::uint32_t i, double delta, double nx, double 
   return true;
 }
 
-inline void store_body(BodyHistory &bh, std::size_t i, const double h[3], const double on[3]) {
+inline void store_body(BodyHistory &bh, std::size_t i, const double h[6], const double on[3]) {
   bh.sx[i] = h[0];
   bh.sy[i] = h[1];
   bh.sz[i] = h[2];
+  bh.ux[i] = h[3];
+  bh.uy[i] = h[4];
+  bh.uz[i] = h[5];
   bh.fx[i] = on[0];
   bh.fy[i] = on[1];
   bh.fz[i] = on[2];
@@ -366,13 +418,13 @@ void body_rows(const Particles &p, const Box &box, const Bodies &bodies,
     BodyHistory &bh = body_hist[k];
     if (delta <= 0.0) {
       if (!bh.known_zero[i]) {
-        bh.sx[i] = bh.sy[i] = bh.sz[i] = bh.fx[i] = bh.fy[i] = bh.fz[i] = 0.0;
+        for_each_field(bh, [i](const FieldInfo &, std::vector<double> &a) { a[i] = 0.0; });
         bh.known_zero[i] = 1;
       }
       return;
     }
     const double v[3] = {p.vx[i], p.vy[i], p.vz[i]}, w[3] = {p.wx[i], p.wy[i], p.wz[i]};
-    double h[3] = {bh.sx[i], bh.sy[i], bh.sz[i]}, on[3];
+    double h[6] = {bh.sx[i], bh.sy[i], bh.sz[i], bh.ux[i], bh.uy[i], bh.uz[i]}, on[3];
     if (body_contact(coef, std::uint32_t(i), delta, nx, 0.0, nz, bvx, bvy, v, w, rad[i], h, dt,
                      load[i].f, load[i].t, on))
       ++acc.contacts[k];

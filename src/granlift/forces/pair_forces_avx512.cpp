@@ -22,9 +22,12 @@ namespace {
 
 using B = lanes::Batch8;
 
-// The coefficients of eight pairs, as hertz_mindlin reads them.
+// The coefficients of eight pairs, as hertz_mindlin reads them; with the rolling part's too.
 struct Law8 {
   B kn_star, kt_star, gn_star, gt_star, mu;
+};
+struct RollingLaw8 : Law8 {
+  B kr_star, gr_star, mu_r;
 };
 
 [[gnu::always_inline]] inline Law8 law8(const UniformCoefficients &c, std::size_t,
@@ -34,24 +37,51 @@ struct Law8 {
           _mm512_set1_pd(c.grain.mu)};
 }
 
-[[gnu::always_inline]] inline Law8 law8(const SpeciesCoefficients &c, std::size_t q,
-                                        const std::uint32_t *il, const std::uint32_t *jl) {
-  static_assert(sizeof(ContactCoefficients) == 5 * sizeof(double));
+[[gnu::always_inline]] inline RollingLaw8 rolling_law8(const UniformCoefficients &c, std::size_t q,
+                                                       const std::uint32_t *il,
+                                                       const std::uint32_t *jl) {
+  return {law8(c, q, il, jl), _mm512_set1_pd(c.grain.kr_star), _mm512_set1_pd(c.grain.gr_star),
+          _mm512_set1_pd(c.grain.mu_r)};
+}
+
+// The coefficients of eight pairs from the species table: the first five fields of each
+// ContactCoefficients, and with `Rolling` the rolling three.
+template <bool Rolling>
+[[gnu::always_inline]] inline std::conditional_t<Rolling, RollingLaw8, Law8>
+species_law8(const SpeciesCoefficients &c, std::size_t q, const std::uint32_t *il,
+             const std::uint32_t *jl) {
+  constexpr int kStride = sizeof(ContactCoefficients) / sizeof(double);
+  static_assert(sizeof(ContactCoefficients) == kStride * sizeof(double));
+  static_assert(offsetof(ContactCoefficients, mu) == 4 * sizeof(double) &&
+                offsetof(ContactCoefficients, kr_star) == 5 * sizeof(double) &&
+                offsetof(ContactCoefficients, mu_r) == 7 * sizeof(double));
   alignas(32) std::int32_t k[8];
   for (int l = 0; l < 8; ++l)
-    k[l] = 5 * (int(c.species[il[q + l]]) * c.ns + int(c.species[jl[q + l]]));
+    k[l] = kStride * (int(c.species[il[q + l]]) * c.ns + int(c.species[jl[q + l]]));
   const __m256i idx = _mm256_load_si256(reinterpret_cast<const __m256i *>(k));
   const double *base = &c.grain[0].kn_star;
   // Most groups of eight pairs are of one species pair (a bed of one grain kind with a few
-  // others, such as a lid): then five broadcasts, not five gathers (the same values).
-  if (_mm256_movemask_epi8(_mm256_cmpeq_epi32(idx, _mm256_set1_epi32(k[0]))) == -1) {
-    const double *e = base + k[0];
-    return {_mm512_set1_pd(e[0]), _mm512_set1_pd(e[1]), _mm512_set1_pd(e[2]),
-            _mm512_set1_pd(e[3]), _mm512_set1_pd(e[4])};
-  }
-  return {_mm512_i32gather_pd(idx, base + 0, 8), _mm512_i32gather_pd(idx, base + 1, 8),
-          _mm512_i32gather_pd(idx, base + 2, 8), _mm512_i32gather_pd(idx, base + 3, 8),
-          _mm512_i32gather_pd(idx, base + 4, 8)};
+  // others, such as a lid): then broadcasts, not gathers (the same values).
+  const bool one = _mm256_movemask_epi8(_mm256_cmpeq_epi32(idx, _mm256_set1_epi32(k[0]))) == -1;
+  const auto field = [&](int f) {
+    return one ? B(_mm512_set1_pd(base[k[0] + f])) : B(_mm512_i32gather_pd(idx, base + f, 8));
+  };
+  const Law8 law = {field(0), field(1), field(2), field(3), field(4)};
+  if constexpr (Rolling)
+    return {law, field(5), field(6), field(7)};
+  else
+    return law;
+}
+
+[[gnu::always_inline]] inline Law8 law8(const SpeciesCoefficients &c, std::size_t q,
+                                        const std::uint32_t *il, const std::uint32_t *jl) {
+  return species_law8<false>(c, q, il, jl);
+}
+
+[[gnu::always_inline]] inline RollingLaw8 rolling_law8(const SpeciesCoefficients &c, std::size_t q,
+                                                       const std::uint32_t *il,
+                                                       const std::uint32_t *jl) {
+  return species_law8<true>(c, q, il, jl);
 }
 
 [[gnu::always_inline]] inline __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
@@ -181,10 +211,15 @@ template <class T>
 }
 
 // Eight pairs none of which touches: springs, outputs and records are zero.
+template <bool Rolling>
 [[gnu::always_inline]] inline void store_apart8(ContactState &c, std::size_t q, GrainLoad *rec,
                                                 bool keep_forces) {
   const Lane3<B> zero = {B(0.0), B(0.0), B(0.0)};
   store8(zero, c.hx.data(), c.hy.data(), c.hz.data(), q);
+  if constexpr (Rolling) {
+    store8(zero, c.ux.data(), c.uy.data(), c.uz.data(), q);
+    store8(zero, c.mr_x.data(), c.mr_y.data(), c.mr_z.data(), q);
+  }
   if (keep_forces) {
     store8(zero, c.fx.data(), c.fy.data(), c.fz.data(), q);
     store8(zero, c.nft_x.data(), c.nft_y.data(), c.nft_z.data(), q);
@@ -195,8 +230,9 @@ template <class T>
 
 // Pairs [q0, q1) with q1 - q0 a multiple of 8; returns how many touch. The force on i and
 // n x Ft of pair q go to rec[q - q0] as one record, and with `keep_forces` to the pair list as
-// well. The law itself is grain_pair (forces/contact_forces.hpp), on eight lanes.
-template <class Coef>
+// well; with `Rolling` the rolling springs and torques go to the list (add_pair_records reads
+// the torques there). The law itself is grain_pair (forces/contact_forces.hpp), on eight lanes.
+template <bool Rolling, class Coef>
 std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, double dt,
                           std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
   const GrainArrays g(p);
@@ -213,13 +249,23 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
     const lanes::Mask8 touch = pair_touch(d, ri, rj);
     contacts += __builtin_popcount(unsigned(__mmask8(touch)));
     if (!lanes::any(touch)) {
-      store_apart8(c, q, rec + (q - q0), keep_forces);
+      store_apart8<Rolling>(c, q, rec + (q - q0), keep_forces);
       continue;
     }
     Lane3<B> s = {B::load_unaligned(c.hx.data() + q), B::load_unaligned(c.hy.data() + q),
                   B::load_unaligned(c.hz.data() + q)};
-    const PairForce<B> f = grain_pair(law8(coef, q, list.topo.i.data(), list.topo.j.data()),
-                                      touch, at.pair(g, d, ri, rj), s, vdt, coef.linear);
+    PairForce<B> f;
+    if constexpr (Rolling) {
+      Lane3<B> u = {B::load_unaligned(c.ux.data() + q), B::load_unaligned(c.uy.data() + q),
+                    B::load_unaligned(c.uz.data() + q)};
+      f = grain_pair(rolling_law8(coef, q, list.topo.i.data(), list.topo.j.data()), touch,
+                     at.pair(g, d, ri, rj), s, vdt, coef.linear, &u);
+      store8(u, c.ux.data(), c.uy.data(), c.uz.data(), q);
+      store8(f.mr, c.mr_x.data(), c.mr_y.data(), c.mr_z.data(), q);
+    } else {
+      f = grain_pair(law8(coef, q, list.topo.i.data(), list.topo.j.data()), touch,
+                     at.pair(g, d, ri, rj), s, vdt, coef.linear);
+    }
     store8(s, c.hx.data(), c.hy.data(), c.hz.data(), q);
     if (keep_forces) {
       store8(f.f, c.fx.data(), c.fy.data(), c.fz.data(), q);
@@ -231,7 +277,9 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
 }
 
 // add_pair_forces (pair_forces_kernel.hpp) on whole records: the same operations in the same
-// order, six lanes at a time. rec[q - q0] holds pair q.
+// order, six lanes at a time. rec[q - q0] holds pair q; with `Rolling` the rolling torques
+// follow from the list, as add_pair_forces adds them.
+template <bool Rolling>
 [[gnu::always_inline]] inline void add_pair_records(GrainLoad *load, const double *rad,
                                                     PairList &list, std::size_t q0, std::size_t q1,
                                                     std::uint32_t lo, std::uint32_t hi, bool add_i,
@@ -245,10 +293,17 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
     const std::uint32_t i = list.topo.i[q];
     const std::size_t row_end = std::min<std::size_t>(q1, list.topo.offset[i + 1]);
     __m512d sum = _mm512_setzero_pd();
+    double m[3] = {0, 0, 0};
     for (; q < row_end; ++q) {
       const std::uint32_t j = jl[q];
       const __m512d r = _mm512_load_pd(rec[q - q0].f);
       sum = add(sum, r);
+      const double mr[3] = {Rolling ? list.contacts.mr_x[q] : 0.0,
+                            Rolling ? list.contacts.mr_y[q] : 0.0,
+                            Rolling ? list.contacts.mr_z[q] : 0.0};
+      if constexpr (Rolling)
+        for (int a = 0; a < 3; ++a)
+          m[a] += mr[a];
       if (__builtin_expect(j - dlo >= dhi - dlo, 0)) {
         // A deferred pair: the list keeps its force for add_deferred_pairs.
         const GrainLoad &g = rec[q - q0];
@@ -262,24 +317,31 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
       const __m512d scale = _mm512_mask_mov_pd(minus, kTorque, _mm512_set1_pd(-rad[j]));
       _mm512_mask_store_pd(load[j].f, in,
                            add(_mm512_maskz_load_pd(in, load[j].f), mul(r, scale)));
+      if constexpr (Rolling)
+        if (in)
+          for (int a = 0; a < 3; ++a)
+            load[j].t[a] -= mr[a];
     }
     if (!add_i)
       continue;
     const __m512d scale = _mm512_mask_mov_pd(_mm512_set1_pd(1.0), kTorque, _mm512_set1_pd(-rad[i]));
     _mm512_store_pd(load[i].f, add(_mm512_load_pd(load[i].f), mul(sum, scale)));
+    if constexpr (Rolling)
+      for (int a = 0; a < 3; ++a)
+        load[i].t[a] += m[a];
   }
 }
 
 // Pairs [q0, q1) into the list and rec[0 .. q1-q0): whole groups of eight by the intrinsics
-// (one or a few grain kinds), the rest by the generic loop.
-template <class Coef>
+// (one or a few grain kinds), the rest by the generic loop (`Rolling`: c.rolling).
+template <bool Rolling, class Coef>
 std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef &c, double dt,
                                  std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
   std::size_t q8 = q0;
   std::int64_t touching = 0;
   if constexpr (!std::is_same_v<Coef, PairwiseCoefficients>) {
     q8 = q0 + (q1 - q0) / 8 * 8;
-    touching = contact_law8(p, list, c, dt, q0, q8, rec, keep_forces);
+    touching = contact_law8<Rolling>(p, list, c, dt, q0, q8, rec, keep_forces);
   }
   touching += compute_pair_forces(p, list, c, dt, q8, q1);
   for (std::size_t q = q8; q < q1; ++q)
@@ -289,7 +351,7 @@ std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef 
   return touching;
 }
 
-template <class Coef>
+template <bool Rolling, class Coef>
 std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch,
                   const BlockHooks &hooks) {
   std::vector<GrainLoad> &load = scratch.load;
@@ -297,7 +359,7 @@ std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceS
   // running that block, read after it by the one running the block before).
   scratch.first_block_records.resize(kMaxSegments);
   return blocked_pair_pass(
-      p, list, load, hooks,
+      p, list, load, hooks, Rolling,
       [&](const PairPiece &pc) {
         alignas(64) GrainLoad piece_rec[kPairPiece];
         GrainLoad *rec = piece_rec;
@@ -307,17 +369,25 @@ std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceS
             resize_for_overwrite(kept, pc.block_q1 - pc.block_q0);
           rec = kept.data() + (pc.q0 - pc.block_q0);
         }
-        const std::int64_t touching =
-            pair_range_dispatch(p, list, c, dt, pc.q0, pc.q1, rec, scratch.keep_pair_forces);
-        add_pair_records(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, pc.add_i,
+        const std::int64_t touching = pair_range_dispatch<Rolling>(p, list, c, dt, pc.q0, pc.q1,
+                                                                   rec, scratch.keep_pair_forces);
+        add_pair_records<Rolling>(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, pc.add_i,
                          pc.dlo, pc.dhi, rec);
         return touching;
       },
       [&](const PairPiece &pc) {
         const GrainLoad *rec = scratch.first_block_records[pc.slot].data() + (pc.q0 - pc.block_q0);
-        add_pair_records(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, true, 0,
-                         std::uint32_t(-1), rec);
+        add_pair_records<Rolling>(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi,
+                                  true, 0, std::uint32_t(-1), rec);
       });
+}
+
+// The pass with or without the rolling resistance's lanes (the policy's flag, once per pass).
+template <class Coef>
+std::int64_t pass(Particles &p, PairList &list, const Coef &c, double dt, ForceScratch &scratch,
+                  const BlockHooks &hooks) {
+  return c.rolling ? pass<true>(p, list, c, dt, scratch, hooks)
+                   : pass<false>(p, list, c, dt, scratch, hooks);
 }
 
 } // namespace
@@ -327,7 +397,8 @@ template <class Coef>
 std::int64_t range_alone(const Particles &p, PairList &list, const Coef &c, double dt,
                          std::size_t q0, std::size_t q1) {
   std::vector<GrainLoad> rec(q1 - q0);
-  return pair_range_dispatch(p, list, c, dt, q0, q1, rec.data(), true);
+  return c.rolling ? pair_range_dispatch<true>(p, list, c, dt, q0, q1, rec.data(), true)
+                   : pair_range_dispatch<false>(p, list, c, dt, q0, q1, rec.data(), true);
 }
 
 std::int64_t pair_range_avx512(const Particles &p, PairList &list, const UniformCoefficients &c,

@@ -7,9 +7,10 @@
 
 namespace granlift::detail {
 
-// Pair q's force and torque on its grain j: f_j -= f, t_j += (-r_j) (n x Ft).
+// Pair q's force and torque on its grain j: f_j -= f, t_j += (-r_j) (n x Ft), and with
+// `rolling` t_j -= the rolling torque on i.
 [[gnu::always_inline]] inline void add_to_j(GrainLoad *load, const double *rad,
-                                            const PairList &list, std::size_t q) {
+                                            const PairList &list, std::size_t q, bool rolling) {
   GrainLoad &lj = load[list.topo.j[q]];
   const double mrj = -rad[list.topo.j[q]];
   lj.f[0] -= list.contacts.fx[q];
@@ -18,6 +19,11 @@ namespace granlift::detail {
   lj.t[0] += mrj * list.contacts.nft_x[q];
   lj.t[1] += mrj * list.contacts.nft_y[q];
   lj.t[2] += mrj * list.contacts.nft_z[q];
+  if (rolling) {
+    lj.t[0] -= list.contacts.mr_x[q];
+    lj.t[1] -= list.contacts.mr_y[q];
+    lj.t[2] -= list.contacts.mr_z[q];
+  }
 }
 
 // Add the per-pair forces of pairs [q0, q1) to both grains' loads: f_i += f, f_j -= f, and
@@ -26,11 +32,13 @@ namespace granlift::detail {
 // the same grain would serialise the loop). pair_forces_avx512.cpp does the same operations
 // in the same order on whole cache lines. Grain j is left out where it lies outside the
 // window [lo, hi) (a deferred pair: add_deferred_pairs adds it; or a pair to a segment's first
-// block, added later: BlockedPass), grain i without `add_i`.
+// block, added later: BlockedPass), grain i without `add_i`. With `rolling` each grain's
+// rolling torques follow (i: + the sum of its row's, after the rest; j: - each).
 [[gnu::always_inline]] inline void add_pair_forces(GrainLoad *load, const double *rad,
                                                    const PairList &list, std::size_t q0,
                                                    std::size_t q1, std::uint32_t lo,
-                                                   std::uint32_t hi, bool add_i = true) {
+                                                   std::uint32_t hi, bool rolling,
+                                                   bool add_i = true) {
   const double *pfx = list.contacts.fx.data(), *pfy = list.contacts.fy.data(),
                *pfz = list.contacts.fz.data();
   const double *pcx = list.contacts.nft_x.data(), *pcy = list.contacts.nft_y.data(),
@@ -40,7 +48,7 @@ namespace granlift::detail {
   while (q < q1) {
     const std::uint32_t i = list.topo.i[q];
     const std::size_t row_end = std::min<std::size_t>(q1, list.topo.offset[i + 1]);
-    double f[3] = {0, 0, 0}, c[3] = {0, 0, 0};
+    double f[3] = {0, 0, 0}, c[3] = {0, 0, 0}, m[3] = {0, 0, 0};
     for (; q < row_end; ++q) {
       f[0] += pfx[q];
       f[1] += pfy[q];
@@ -48,8 +56,13 @@ namespace granlift::detail {
       c[0] += pcx[q];
       c[1] += pcy[q];
       c[2] += pcz[q];
+      if (rolling) {
+        m[0] += list.contacts.mr_x[q];
+        m[1] += list.contacts.mr_y[q];
+        m[2] += list.contacts.mr_z[q];
+      }
       if (jl[q] - lo < hi - lo)
-        add_to_j(load, rad, list, q);
+        add_to_j(load, rad, list, q, rolling);
     }
     if (!add_i)
       continue;
@@ -59,13 +72,17 @@ namespace granlift::detail {
       li.f[a] += f[a];
       li.t[a] += mri * c[a];
     }
+    if (rolling)
+      for (int a = 0; a < 3; ++a)
+        li.t[a] += m[a];
   }
 }
 
 // The j side of the deferred pairs, in list order, from the forces the pass left in the list.
-inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairList &list) {
+inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairList &list,
+                               bool rolling) {
   for (const std::uint32_t q : list.schedule.deferred)
-    add_to_j(load, rad, list, q);
+    add_to_j(load, rad, list, q, rolling);
 }
 
 // The pass: the blocks of the list's schedule on the threads (BlockedPass, blocked_pass.hpp),
@@ -74,11 +91,11 @@ inline void add_deferred_pairs(GrainLoad *load, const double *rad, const PairLis
 template <class Piece, class OwnRows>
 [[gnu::always_inline]] inline std::int64_t
 blocked_pair_pass(Particles &p, const PairList &list, std::vector<GrainLoad> &load,
-                  const BlockHooks &hooks, Piece &&piece, OwnRows &&own_rows) {
+                  const BlockHooks &hooks, bool rolling, Piece &&piece, OwnRows &&own_rows) {
   load.resize(p.size());
   BlockedPass<Piece, OwnRows> pass(list, hooks, piece, own_rows);
   const std::int64_t contacts = pass.run();
-  add_deferred_pairs(load.data(), p.radius.data(), list);
+  add_deferred_pairs(load.data(), p.radius.data(), list, rolling);
   pass.finish_deferred_blocks();
   return contacts;
 }
@@ -89,15 +106,17 @@ template <class Coef>
 pair_forces_baseline(Particles &p, PairList &list, const Coef &c, double dt,
                      std::vector<GrainLoad> &load, const BlockHooks &hooks) {
   // compute_pair_forces leaves every force in the list: own_rows reads them there.
+  const bool rolling = c.rolling;
   return blocked_pair_pass(
-      p, list, load, hooks,
+      p, list, load, hooks, rolling,
       [&](const PairPiece &pc) {
         const std::int64_t touching = compute_pair_forces(p, list, c, dt, pc.q0, pc.q1);
-        add_pair_forces(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, pc.add_i);
+        add_pair_forces(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, rolling,
+                        pc.add_i);
         return touching;
       },
       [&](const PairPiece &pc) {
-        add_pair_forces(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi);
+        add_pair_forces(load.data(), p.radius.data(), list, pc.q0, pc.q1, pc.lo, pc.hi, rolling);
       });
 }
 

@@ -48,6 +48,13 @@ const std::vector<Field<Material>> &material_fields() {
       field(&Material::contact_time, "contact_time",
             {.unit = "s", .doc = "linear law: duration of a normal impact (any speed)",
              .bounds = at_least(0), .default_doc = "none"}),
+      field(&Material::rolling_friction, "rolling_friction",
+            {.doc = "rolling friction coefficient mu_r: a rolling torque up to mu_r R* |Fn| "
+                    "(0: none, the paper's model)",
+             .bounds = in_range(0, 1, "[]")}),
+      field(&Material::rolling_damping, "rolling_damping",
+            {.doc = "rolling dashpot as a fraction of the rolling mode's critical damping",
+             .bounds = in_range(0, 1, "[]")}),
   };
   return f;
 }

@@ -30,13 +30,19 @@ template <class R> void put_fields(Archive &a, const std::string &prefix, const 
   for_each_field(r, [&](const FieldInfo &f, const auto &v) { a.put(prefix + f.name, v); });
 }
 
-// Every field of a record from its entry; all must have one length, which is returned.
+// Every field of a record from its entry; all must have one length, which is returned. A field
+// added later (FieldInfo::added_later) without its entry, in an earlier version's archive, is
+// zeros.
 template <class R>
 std::size_t get_fields(const Archive &a, const std::string &prefix, R &r, const char *what) {
   std::size_t n = 0;
   bool first = true;
   for_each_field(r, [&](const FieldInfo &f, auto &v) {
     using T = typename std::decay_t<decltype(v)>::value_type;
+    if (f.added_later && !first && !a.has(prefix + f.name)) {
+      v.assign(n, T(0));
+      return;
+    }
     v = get_as<T>(a, prefix + f.name);
     if (first)
       n = v.size(), first = false;

@@ -21,14 +21,16 @@ std::vector<HistoryEntry> save_history(const PairList &list, const std::int64_t 
   for (std::size_t p = 0; p < list.size(); ++p)
     springs += list.contacts.has_spring(p) ? 1 : 0;
   out.reserve(springs);
+  const auto from = spring_arrays(list.contacts);
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t p = list.topo.offset[i]; p < list.topo.offset[i + 1]; ++p) {
       if (!list.contacts.has_spring(p))
         continue;
       const std::int64_t a = id[i], b = id[list.topo.j[p]];
-      const double sign = a < b ? 1.0 : -1.0;
-      out.push_back({pair_key(a, b), sign * list.contacts.hx[p], sign * list.contacts.hy[p],
-                     sign * list.contacts.hz[p]});
+      HistoryEntry e{pair_key(a, b), {}};
+      for (int v = 0; v < kSpringValues; ++v)
+        e.s[v] = (a < b ? 1.0 : kSpringSign[v]) * from[v][p];
+      out.push_back(e);
     }
   std::sort(out.begin(), out.end(),
             [](const HistoryEntry &l, const HistoryEntry &r) { return l.key < r.key; });
@@ -40,6 +42,7 @@ void restore_history(PairList &list, const std::int64_t *id,
   if (saved.empty())
     return;
   const std::size_t n = list.topo.rows();
+  const auto to = spring_arrays(list.contacts);
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t p = list.topo.offset[i]; p < list.topo.offset[i + 1]; ++p) {
@@ -49,10 +52,8 @@ void restore_history(PairList &list, const std::int64_t *id,
                                  [](const HistoryEntry &e, std::uint64_t k) { return e.key < k; });
       if (it == saved.end() || it->key != key)
         continue;
-      const double sign = a < b ? 1.0 : -1.0;
-      list.contacts.hx[p] = sign * it->sx;
-      list.contacts.hy[p] = sign * it->sy;
-      list.contacts.hz[p] = sign * it->sz;
+      for (int v = 0; v < kSpringValues; ++v)
+        to[v][p] = (a < b ? 1.0 : kSpringSign[v]) * it->s[v];
     }
 }
 
@@ -75,8 +76,8 @@ RowSprings save_row_springs(const PairList &list) {
     at[c + 1] += at[c];
   for (auto *a : {&out.row, &out.partner})
     a->resize(at[chunks]);
-  for (auto *a : {&out.sx, &out.sy, &out.sz})
-    a->resize(at[chunks]);
+  out.s.resize(at[chunks] * kSpringValues);
+  const auto from = spring_arrays(list.contacts);
 #pragma omp parallel for schedule(static)
   for (std::size_t c = 0; c < chunks; ++c) {
     const auto [r0, r1] = row_chunk(c, kChunkRows, n);
@@ -86,9 +87,8 @@ RowSprings save_row_springs(const PairList &list) {
         continue;
       out.row[k] = list.topo.i[p];
       out.partner[k] = list.topo.j[p];
-      out.sx[k] = list.contacts.hx[p];
-      out.sy[k] = list.contacts.hy[p];
-      out.sz[k] = list.contacts.hz[p];
+      for (int v = 0; v < kSpringValues; ++v)
+        out.s[k * kSpringValues + v] = from[v][p];
       ++k;
     }
   }
@@ -115,6 +115,7 @@ void restore_row_springs(PairList &list, const RowSprings &saved, const std::uin
       higher[k] = std::max(a, b);
     }
   }
+  const auto to = spring_arrays(list.contacts);
 #pragma omp parallel for schedule(dynamic, 256)
   for (std::size_t i = 0; i < n; ++i)
     for (std::uint32_t p = list.topo.offset[i]; p < list.topo.offset[i + 1]; ++p) {
@@ -122,13 +123,12 @@ void restore_row_springs(PairList &list, const RowSprings &saved, const std::uin
                           hi = std::max(std::uint32_t(i), j);
       for (std::uint32_t k = start[lo]; k < start[lo + 1]; ++k)
         if (higher[k] == hi) {
-          // The saved spring is its row's relative to its partner: the same for this pair if
-          // that row is now i, else reversed (a sign change, exact).
+          // The saved springs are its row's as i: the same for this pair if that row is now
+          // i, else seen from j (kSpringSign: a sign change, exact).
           const std::uint32_t e = entry[k];
-          const double sign = new_row[saved.row[e]] == i ? 1.0 : -1.0;
-          list.contacts.hx[p] = sign * saved.sx[e];
-          list.contacts.hy[p] = sign * saved.sy[e];
-          list.contacts.hz[p] = sign * saved.sz[e];
+          const bool same = new_row[saved.row[e]] == i;
+          for (int v = 0; v < kSpringValues; ++v)
+            to[v][p] = (same ? 1.0 : kSpringSign[v]) * saved.s[e * kSpringValues + v];
           break;
         }
     }

@@ -3,6 +3,7 @@
 // the same grains and only reorder them: RowSprings carries the springs by rows. A change of
 // the particle set (grains added, removed or edited) carries them by global ids: HistoryEntry.
 // A checkpoint stores the list itself.
+#include <array>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -11,11 +12,22 @@
 
 namespace granlift {
 
+// A pair's history, the springs of ContactState: the tangential one (i relative to j: its sign
+// changes with the grain taken as i) then the rolling one (the same from either grain).
+inline constexpr int kSpringValues = 6;
+inline constexpr double kSpringSign[kSpringValues] = {-1, -1, -1, 1, 1, 1}; // seen from j
+inline std::array<double *, kSpringValues> spring_arrays(ContactState &c) {
+  return {c.hx.data(), c.hy.data(), c.hz.data(), c.ux.data(), c.uy.data(), c.uz.data()};
+}
+inline std::array<const double *, kSpringValues> spring_arrays(const ContactState &c) {
+  return {c.hx.data(), c.hy.data(), c.hz.data(), c.ux.data(), c.uy.data(), c.uz.data()};
+}
+
 // Contact history keyed by global ids, independent of array order: (min id, max id) -> the
-// spring of the min-id grain relative to the max-id grain.
+// springs as the min-id grain sees them (that grain as i).
 struct HistoryEntry {
   std::uint64_t key;
-  double sx, sy, sz;
+  double s[kSpringValues];
 };
 
 std::uint64_t pair_key(std::int64_t a, std::int64_t b);
@@ -32,7 +44,7 @@ void restore_history(PairList &list, const std::int64_t *id,
 // springs, and gives the same springs as save/restore_history.
 struct RowSprings {
   std::vector<std::uint32_t> row, partner; // the pair's rows in the old order
-  std::vector<double> sx, sy, sz;          // spring of row relative to partner
+  std::vector<double> s;                   // kSpringValues a pair: row's springs (row as i)
 };
 RowSprings save_row_springs(const PairList &list);
 // Set each pair's spring from `saved`, whose old row r is now row new_row[r]; pairs not found
