@@ -79,11 +79,12 @@ def rows_of(folder):
     for r in rows:
         base = next((b for b in rows if b["mode"] == r["mode"] and b["ingredient"] == "baseline"),
                     None)
-        if r is base:  # exactly 1: the error of a ratio holds for independent quantities
-            r["lift_over_baseline"] = (1.0, None)
-            continue
-        r["lift_over_baseline"] = relative(r["lift_over_buoyancy"], base["lift_over_buoyancy"]
-                                           if base else (None, None))
+        for quantity, key in (("lift_over_buoyancy", "lift_over_baseline"),
+                              ("Cd", "Cd_over_baseline")):
+            if r is base:  # exactly 1: the error of a ratio holds for independent quantities
+                r[key] = (1.0, None)
+            else:
+                r[key] = relative(r[quantity], base[quantity] if base else (None, None))
     return rows
 
 
@@ -106,12 +107,13 @@ def text(pair, digits=3):
 
 
 def markdown(rows):
-    head = ["ingredient", "mode", "seeds"] + [h for _, _, h in QUANTITIES] + ["lift / baseline's"]
+    head = (["ingredient", "mode", "seeds"] + [h for _, _, h in QUANTITIES] +
+            ["lift / baseline's", "Cd / baseline's"])
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [r["ingredient"], r["mode"], str(r["seeds"])]
         cells += [text(r[c], 4 if c == "phi_bulk" else 3) for c, _, _ in QUANTITIES]
-        cells.append(text(r["lift_over_baseline"]))
+        cells += [text(r["lift_over_baseline"]), text(r["Cd_over_baseline"])]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -61,6 +61,10 @@ class GapTable(unittest.TestCase):
         self.assertAlmostEqual(ratio, 40.0 / 25.0)
         self.assertAlmostEqual(error, 1.6 * math.sqrt((5.0 / 40.0) ** 2 + (2.5 / 25.0) ** 2))
         self.assertAlmostEqual(base["lift_over_baseline"][0], 1.0)
+        cd_ratio, cd_error = sizes["Cd_over_baseline"]
+        self.assertAlmostEqual(cd_ratio, 8.0 / 6.5)
+        self.assertAlmostEqual(cd_error, cd_ratio * math.sqrt((0.3 / 8.0) ** 2 +
+                                                              (base["Cd"][1] / 6.5) ** 2))
         # Each mode against its own baseline.
         self.assertAlmostEqual(rows[("baseline", "lid_no_gravity")]["lift_over_baseline"][0], 1.0)
 

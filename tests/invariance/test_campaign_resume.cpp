@@ -125,6 +125,35 @@ TEST_F(CampaignResume, AFolderOfAnEarlierVersionResumesAndAChangedValueIsRefused
   EXPECT_NE(read(log).find("has another config"), std::string::npos) << read(log);
 }
 
+// A campaign grown by cases at its end resumes: the done case is kept as it was (not run
+// again), the new one runs. A case removed or renamed is refused by name.
+TEST_F(CampaignResume, CasesAddedAtTheEndRunAndTheOthersAreKept) {
+  const fs::path file = dir / "grown.toml", out = dir / "out", log = dir / "log";
+  const std::string base = "[campaign]\nbase = \"" GRANLIFT_SOURCE_DIR
+                           "/configs/campaigns/smoke_base.toml\"\n"
+                           "[[case]]\nname = \"first\"\nstudy.displacement_D = 0.2\n";
+  std::ofstream(file) << base;
+  ASSERT_EQ(run(args(file.string(), out), log), 0) << read(log);
+  const std::string forces = read(out / "cases" / "first" / "forces.csv");
+  const auto written = fs::last_write_time(out / "cases" / "first" / "summary.json");
+  std::ofstream(file, std::ios::trunc)
+      << base << "[[case]]\nname = \"second\"\nstudy.displacement_D = 0.2\nstudy.seed = 2\n";
+  ASSERT_EQ(run(args(file.string(), out, {"--resume"}), log), 0) << read(log);
+  const nlohmann::json j = nlohmann::json::parse(read(out / "campaign.json"));
+  ASSERT_EQ(j.at("cases").size(), 2u);
+  EXPECT_EQ(j.at("cases")[0].at("status"), "done");
+  EXPECT_EQ(j.at("cases")[1].at("status"), "done");
+  EXPECT_EQ(read(out / "cases" / "first" / "forces.csv"), forces);
+  EXPECT_EQ(fs::last_write_time(out / "cases" / "first" / "summary.json"), written)
+      << "the done case ran again";
+  std::ofstream(file, std::ios::trunc)
+      << "[campaign]\nbase = \"" GRANLIFT_SOURCE_DIR "/configs/campaigns/smoke_base.toml\"\n"
+      << "[[case]]\nname = \"second\"\nstudy.displacement_D = 0.2\nstudy.seed = 2\n";
+  EXPECT_EQ(run(args(file.string(), out, {"--resume"}), log), 2);
+  EXPECT_NE(read(log).find("the campaign's case 1 is 'second', the one in"), std::string::npos)
+      << read(log);
+}
+
 TEST_F(CampaignResume, AFailingCaseIsRecordedAndTheOthersRun) {
   const fs::path file = dir / "failing.toml";
   std::ofstream(file) << "[campaign]\nbase = \"" GRANLIFT_SOURCE_DIR

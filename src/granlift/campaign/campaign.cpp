@@ -204,9 +204,11 @@ CampaignIndex prepare_campaign_folder(const CampaignConfig &cc, const fs::path &
     throw InputError(fmt::format("cannot create '{}': {}", (dir / "cases").string(), ec.message()));
   CampaignIndex index = index_of(cc);
   if (resume) {
+    // The campaign's cases must begin with the folder's, in order; cases added at the end (more
+    // seeds, another ingredient) are new and run, the others resume.
     const CampaignIndex old = read_index(dir);
-    for (std::size_t k = 0; k < std::max(old.cases.size(), index.cases.size()); ++k) {
-      const std::string a = k < old.cases.size() ? old.cases[k].name : "(none)";
+    for (std::size_t k = 0; k < old.cases.size(); ++k) {
+      const std::string &a = old.cases[k].name;
       const std::string b = k < index.cases.size() ? index.cases[k].name : "(none)";
       if (a != b)
         throw InputError(fmt::format("--resume: the campaign's case {} is '{}', the one in '{}' "
