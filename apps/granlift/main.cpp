@@ -253,6 +253,9 @@ CLI::App *add_bench_command(CLI::App &app, BenchOptions &o, int &threads) {
   bench->add_option("--state", o.state, "state CSV (default: the bench bed, granlift bench-bed)");
   bench->add_flag("--record", o.record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", o.profile, "print the time spent in each stage");
+  bench->add_option("--rolling-friction", o.rolling_friction,
+                    "the grains' rolling resistance mu_r (what it costs; default 0: none)")
+      ->check(CLI::Range(0.0, 1.0));
   bench->add_option("--tiles-x", o.tiles_x, "copies of the bed along x (weak scaling)")
       ->check(CLI::Range(1, 256));
   bench->add_option(

@@ -309,11 +309,17 @@ void Simulation::set_cylinder(std::optional<Cylinder> cylinder) {
   compute_forces(false);
 }
 
-void Simulation::set_friction(double mu) {
-  if (mu == setup_.material.friction) return;
+void Simulation::set_material(const Material &m) {
+  if (m == setup_.material) return;
   before_change();
-  setup_.material.friction = mu;
+  setup_.material = m;
   species_ = assign_species(p_, setup_.material);
+}
+
+void Simulation::set_friction(double mu) {
+  Material m = setup_.material;
+  m.friction = mu;
+  set_material(m);
 }
 
 void Simulation::particles_changed() {

@@ -138,6 +138,9 @@ public:
   // preparation may pour with another one and restore the material's). The springs keep their
   // values; the next step's Coulomb limit applies the new coefficient to them.
   void set_friction(double mu);
+  // The grains' whole material from the next step on, as set_friction (the time step is the
+  // caller's to keep valid for it).
+  void set_material(const Material &m);
 
   std::int64_t step_count() const { return step_; }
   double time() const { return step_ * setup_.dt; }

@@ -211,6 +211,9 @@ TEST_F(CliTest, OutOfRangeOptionsAreNamedWithStatus2) {
         << r.output;
   }
   EXPECT_FALSE(std::filesystem::exists(dir / "o1"));
+  const Result rolling = run_granlift("bench --steps 10 --rolling-friction 2");
+  EXPECT_EQ(rolling.status, 2) << rolling.output;
+  EXPECT_NE(rolling.output.find("--rolling-friction"), std::string::npos) << rolling.output;
 }
 
 TEST_F(CliTest, UnusableOutputFolderIsStatus2NamingIt) {

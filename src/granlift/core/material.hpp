@@ -24,6 +24,7 @@ struct Material {
   double contact_time = 0;   // t_c of a linear contact [s] (linear law)
   double rolling_friction = 0; // mu_r: the rolling resistance's cap (0: none, paper Eq. A1)
   double rolling_damping = 0.3; // zeta_r: its dashpot as a fraction of the rolling mode's critical
+  bool operator==(const Material &) const = default;
 };
 
 // Coefficients of one contact type: kn = kn_star sqrt(dn), kt = kt_star sqrt(dn),

@@ -44,6 +44,7 @@ int run_bench(const BenchOptions &opt) {
                                           : read_particle_csv(opt.state);
   SlabDomain domain(comm);
   Simulation sim = make_bed_benchmark(bed, opt.tiles_x, 1, kBenchBoxZ, &domain);
+  set_rolling_friction(sim, opt.rolling_friction);
   const std::size_t particles = bed.size() * std::size_t(opt.tiles_x);
   const std::int64_t rebuilds0 = sim.rebuilds();
   comm.barrier();

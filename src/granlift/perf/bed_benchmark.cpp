@@ -32,6 +32,12 @@ Simulation make_bed_benchmark(const Particles &bed, int tiles_x, int tiles_y, do
   return sim;
 }
 
+void set_rolling_friction(Simulation &sim, double mu_r) {
+  Material m = sim.setup().material;
+  m.rolling_friction = mu_r;
+  sim.set_material(m);
+}
+
 BenchResult run_benchmark(Simulation &sim, std::int64_t steps) {
   BenchResult r;
   r.particles = sim.particles().size();

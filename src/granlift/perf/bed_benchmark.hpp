@@ -20,6 +20,10 @@ inline constexpr double kBenchBoxX = 0.06, kBenchBoxY = 0.015, kBenchBoxZ = 0.08
 Simulation make_bed_benchmark(const Particles &bed, int tiles_x = 1, int tiles_y = 1,
                               double z_cut = kBenchBoxZ, Domain *domain = nullptr);
 
+// The benchmark's grains with a rolling resistance mu_r (`granlift bench --rolling-friction`:
+// what it costs; 0 leaves the paper's model).
+void set_rolling_friction(Simulation &sim, double mu_r);
+
 struct BenchResult {
   std::size_t particles = 0;
   std::int64_t steps = 0, rebuilds = 0;

@@ -21,8 +21,9 @@ namespace granlift {
 
 namespace {
 
-nlohmann::json result_json(const BenchResult &r, std::int64_t steps) {
+nlohmann::json result_json(const BenchResult &r, std::int64_t steps, double rolling_friction) {
   return {{"benchmark", "bench-bed"},
+          {"rolling_friction", rolling_friction},
           {"particles", r.particles},
           {"steps", steps},
           {"threads", omp_get_max_threads()},
@@ -76,10 +77,11 @@ int bench_command(const BenchOptions &opt, const std::filesystem::path &results)
   if (opt.scale)
     return bench_scale(bed, opt.steps, opt.rounds, opt.profile);
   Simulation sim = make_bed_benchmark(bed, opt.tiles_x);
+  set_rolling_friction(sim, opt.rolling_friction);
   const BenchResult r = run_benchmark(sim, opt.steps);
   if (!opt.final_state.empty())
     write_particle_csv(opt.final_state, sim.particles());
-  nlohmann::json j = result_json(r, opt.steps);
+  nlohmann::json j = result_json(r, opt.steps, opt.rolling_friction);
   print_result(r, opt.steps);
   if (opt.profile)
     print_profile(sim.stage_times(), j);

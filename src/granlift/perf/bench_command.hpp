@@ -16,6 +16,7 @@ struct BenchOptions {
   int rounds = 1;             // with scale: runs of every size
   std::string final_state;    // where to write the state after the last step; empty: nowhere
   int tiles_x = 1;            // copies of the bed along x (perf/bed_benchmark.hpp)
+  double rolling_friction = 0; // mu_r of the grains (0: the paper's model)
 };
 
 // Runs the benchmark and prints its report on stdout; with `record`, appends the result as one
