@@ -4,6 +4,8 @@
 #include <numbers>
 #include <string>
 
+#include <map>
+
 #include <gtest/gtest.h>
 
 #include "granlift/io/campaign_config.hpp"
@@ -86,17 +88,29 @@ TEST(CampaignConfig, EveryShippedCampaignLoads) {
     }
   }
   EXPECT_GE(campaigns, 4);
+  // The gap study: every case on the geometry with 12 D of grains above the axis, each
+  // ingredient as the file says (docs/gap.md's table).
   const CampaignConfig gap = load_campaign(kDir / "gap.toml");
-  ASSERT_EQ(gap.cases.size(), 20u);
-  int stiff = 0, sizes = 0, dense = 0;
+  ASSERT_EQ(gap.cases.size(), 34u);
+  int stiff = 0, sizes = 0, dense = 0, linear = 0, baseline = 0;
+  std::map<double, int> rolling;
   for (const CampaignCase &c : gap.cases) {
+    EXPECT_EQ(c.config.study.depth_over_D, 12) << c.name;
     stiff += c.config.material.young == 5e7 && c.config.time.dt < 3.2e-6;
     sizes += c.config.study.size_distribution == SizeLaw::truncated_normal;
     dense += c.config.study.pour_friction == 0.0;
+    linear += c.config.material.law == ContactLaw::linear && c.config.material.contact_time == 3e-4;
+    rolling[c.config.material.rolling_friction] += 1;
+    baseline += c.name.rfind("baseline-", 0) == 0 && c.config.material == Material{};
   }
-  EXPECT_EQ(stiff, 4);
+  EXPECT_EQ(stiff, 2);
   EXPECT_EQ(sizes, 4);
-  EXPECT_EQ(dense, 4);
+  EXPECT_EQ(dense, 2);
+  EXPECT_EQ(linear, 4);
+  EXPECT_EQ(baseline, 6);
+  EXPECT_EQ(rolling[0.05], 2);
+  EXPECT_EQ(rolling[0.1], 4);
+  EXPECT_EQ(rolling[0.2], 2);
 }
 
 TEST(CampaignConfig, OneProductPerVaryTable) {
