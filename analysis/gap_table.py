@@ -5,13 +5,15 @@ Reads a campaign folder's cases.csv (granlift campaign configs/campaigns/gap.tom
 names are INGREDIENT-MODE-sSEED, and prints a Markdown table: per ingredient and mode the done
 cases' mean Cd, lift/buoyancy, sigma_n(0)/P0, Eq. (4) lift/buoyancy and phi_bulk over the seeds,
 with standard errors (Cd and lift: the cases' own standard errors combined, sqrt(sum s.e.^2) / n;
-the others: the spread over the seeds, s / sqrt(n), when there are two or more), and the lift
-relative to the baseline's in the same mode (its error propagated from both).
+the others: the spread over the seeds, s / sqrt(n), when there are two or more), and against the
+baseline's in the same mode: the lift's difference (in buoyancies) and its ratio, the drag's
+ratio (errors propagated from both). A lift ratio is given only where the baseline's lift is
+resolved (more than twice its error from zero: without bulk gravity it is about zero).
 
     gap_table.py out/gap                        # the table on stdout
     gap_table.py out/gap --json                 # the same numbers as JSON
     gap_table.py out/gap --figure gap_lift.png  # also the figure: each ingredient's lift and
-                                                # drag over the baseline's, per mode
+                                                # drag, the baseline's band, per mode
 
 Exit status: 0, or 2 when the folder has no cases.csv or no done case.
 """
@@ -85,7 +87,26 @@ def rows_of(folder):
                 r[key] = (1.0, None)
             else:
                 r[key] = relative(r[quantity], base[quantity] if base else (None, None))
+        lift_base = base["lift_over_buoyancy"] if base else (None, None)
+        if not resolved(lift_base):
+            r["lift_over_baseline"] = (None, None)
+        r["lift_minus_baseline"] = ((0.0, None) if r is base
+                                    else difference(r["lift_over_buoyancy"], lift_base))
     return rows
+
+
+def resolved(pair):
+    """Whether a mean is more than twice its error from zero (a mean without error is)."""
+    mean, error = pair
+    return mean is not None and (error is None or abs(mean) > 2.0 * error)
+
+
+def difference(value, base):
+    """value - base with the errors added in quadrature, (None, None) without a base."""
+    (v, ve), (b, be) = value, base
+    if v is None or b is None:
+        return None, None
+    return v - b, (math.hypot(ve, be) if ve is not None and be is not None else None)
 
 
 def relative(value, base):
@@ -108,43 +129,48 @@ def text(pair, digits=3):
 
 def markdown(rows):
     head = (["ingredient", "mode", "seeds"] + [h for _, _, h in QUANTITIES] +
-            ["lift / baseline's", "Cd / baseline's"])
+            ["lift − baseline's", "lift / baseline's", "Cd / baseline's"])
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [r["ingredient"], r["mode"], str(r["seeds"])]
         cells += [text(r[c], 4 if c == "phi_bulk" else 3) for c, _, _ in QUANTITIES]
-        cells += [text(r["lift_over_baseline"]), text(r["Cd_over_baseline"])]
+        cells += [text(r["lift_minus_baseline"]), text(r["lift_over_baseline"]),
+                  text(r["Cd_over_baseline"])]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def draw(rows, path):
-    """Bars of each ingredient's lift and Cd over the baseline's, one panel per mode (with the
-    errors of the ratios); the baseline's line at 1."""
+    """Per mode (a column), the lift/buoyancy (top) and Cd (bottom) of the baseline and each
+    ingredient with their errors, the baseline's value and error as a band across."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     modes = sorted({r["mode"] for r in rows})
-    fig, axes = plt.subplots(1, len(modes), figsize=(5.5 * len(modes), 4.2), squeeze=False)
-    for ax, mode in zip(axes[0], modes):
-        mine = [r for r in rows if r["mode"] == mode and r["ingredient"] != "baseline"]
-        base = next((r for r in rows if r["mode"] == mode and r["ingredient"] == "baseline"), None)
-        names = [r["ingredient"] for r in mine]
-        for k, (key, label, colour) in enumerate((("lift_over_buoyancy", "lift", "tab:blue"),
-                                                  ("Cd", "drag (Cd)", "tab:orange"))):
-            ratios = [relative(r[key], base[key]) if base else (None, None) for r in mine]
-            xs = [i + (k - 0.5) * 0.38 for i in range(len(mine))]
-            ax.bar(xs, [v if v is not None else 0.0 for v, _ in ratios], width=0.36,
-                   yerr=[e if e is not None else 0.0 for _, e in ratios], capsize=3,
-                   color=colour, label=label)
-        ax.axhline(1.0, color="black", linewidth=1)
-        ax.set_xticks(range(len(mine)))
-        ax.set_xticklabels(names)
-        ax.set_ylabel("over the baseline's")
-        ax.set_title("%s: each ingredient against the paper's model" % mode)
-        ax.legend(loc="best")
-        if not mine:
-            ax.text(0.5, 0.5, "no ingredient case done yet", ha="center", transform=ax.transAxes)
+    fig, axes = plt.subplots(2, len(modes), figsize=(6.0 * len(modes), 7.0), squeeze=False)
+    quantities = (("lift_over_buoyancy", "lift / buoyancy", "tab:blue"),
+                  ("Cd", "Cd", "tab:orange"))
+    for col, mode in enumerate(modes):
+        mine = [r for r in rows if r["mode"] == mode]
+        base = next((r for r in mine if r["ingredient"] == "baseline"), None)
+        names = ["%s (%d)" % (r["ingredient"], r["seeds"]) for r in mine]
+        for row, (key, label, colour) in enumerate(quantities):
+            ax = axes[row][col]
+            values = [r[key] for r in mine]
+            ax.bar(range(len(mine)), [v if v is not None else 0.0 for v, _ in values],
+                   yerr=[e if e is not None else 0.0 for _, e in values], capsize=3,
+                   color=[("0.6" if r is base else colour) for r in mine])
+            if base and base[key][0] is not None:
+                mean, error = base[key]
+                ax.axhline(mean, color="black", linewidth=1)
+                if error:
+                    ax.axhspan(mean - error, mean + error, color="0.85", zorder=0)
+            ax.axhline(0.0, color="0.3", linewidth=0.6)
+            ax.set_xticks(range(len(mine)))
+            ax.set_xticklabels(names, rotation=30, ha="right")
+            ax.set_ylabel(label)
+            if row == 0:
+                ax.set_title("%s: each ingredient against the paper's model (grey)" % mode)
     fig.tight_layout()
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=120)
@@ -156,7 +182,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("folder", help="the campaign folder (holds cases.csv)")
     parser.add_argument("--json", action="store_true", help="JSON instead of Markdown")
-    parser.add_argument("--figure", help="also draw the ratios to the baseline into this PNG")
+    parser.add_argument("--figure", help="also draw the lift and drag per ingredient into this PNG")
     args = parser.parse_args()
     try:
         rows = rows_of(args.folder)

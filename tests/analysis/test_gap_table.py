@@ -65,8 +65,13 @@ class GapTable(unittest.TestCase):
         self.assertAlmostEqual(cd_ratio, 8.0 / 6.5)
         self.assertAlmostEqual(cd_error, cd_ratio * math.sqrt((0.3 / 8.0) ** 2 +
                                                               (base["Cd"][1] / 6.5) ** 2))
-        # Each mode against its own baseline.
-        self.assertAlmostEqual(rows[("baseline", "lid_no_gravity")]["lift_over_baseline"][0], 1.0)
+        delta, delta_error = sizes["lift_minus_baseline"]
+        self.assertAlmostEqual(delta, 40.0 - 25.0)
+        self.assertAlmostEqual(delta_error, math.hypot(5.0, 2.5))
+        # Each mode against its own baseline; without gravity the baseline's lift (2 +- 1) is not
+        # resolved (within twice its error of zero): no ratio there, the difference only.
+        self.assertEqual(rows[("baseline", "lid_no_gravity")]["lift_over_baseline"], [None, None])
+        self.assertEqual(rows[("baseline", "lid_no_gravity")]["lift_minus_baseline"][0], 0.0)
 
     def test_markdown_has_a_row_per_ingredient_and_mode(self):
         done = self.run_script()
