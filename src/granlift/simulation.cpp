@@ -316,12 +316,6 @@ void Simulation::set_material(const Material &m) {
   species_ = assign_species(p_, setup_.material);
 }
 
-void Simulation::set_friction(double mu) {
-  Material m = setup_.material;
-  m.friction = mu;
-  set_material(m);
-}
-
 void Simulation::particles_changed() {
   before_change();
   if (!list_rows_are_grains())

@@ -134,12 +134,10 @@ public:
   }
   // Wall velocities may be changed between steps (start the drive).
   std::vector<PlaneWall> &walls() { return setup_.walls; }
-  // The grains' friction coefficient from the next step on (grain-grain and grain-body; a
-  // preparation may pour with another one and restore the material's). The springs keep their
-  // values; the next step's Coulomb limit applies the new coefficient to them.
-  void set_friction(double mu);
-  // The grains' whole material from the next step on, as set_friction (the time step is the
-  // caller's to keep valid for it).
+  // The grains' material from the next step on (grain-grain and grain-body; a preparation may
+  // pour with another friction and rolling friction and restore the material's). The springs
+  // keep their values; the next step's caps apply the new coefficients to them. The time step
+  // is the caller's to keep valid for it.
   void set_material(const Material &m);
 
   std::int64_t step_count() const { return step_; }

@@ -193,23 +193,35 @@ TEST(StudySetupSizes, PouredBedOfTheExperimentsBeadsHasTheirSizesAndARandomPacki
   EXPECT_LT(m.phi_bulk, 0.63);
 }
 
+// A small free-surface bed poured with the study's `--set` overrides `extra`: its phi_bulk and
+// grain count; the material is checked restored (friction and rolling friction) after the pour.
+struct Poured {
+  double phi;
+  std::size_t grains;
+};
+Poured pour_small_bed(const std::vector<std::string> &extra) {
+  std::vector<std::string> set = {"study.mode=\"free_surface\"", "study.box_d=[12, 6, 24]",
+                                  "study.depth_over_D=2", "study.axis_height_over_D=1.5"};
+  set.insert(set.end(), extra.begin(), extra.end());
+  const StudyConfig cfg = parse_study_config(kConfig, "/tmp", set);
+  const StudyGeometry geo = study_geometry(cfg);
+  StudyLog log({}, false);
+  Bed bed = prepare_bed(cfg, geo, log);
+  EXPECT_EQ(bed.sim.setup().material, cfg.material) << "restored after the pour";
+  return {measure_bed(bed, cfg, geo).phi_bulk, bed.sim.particles().size()};
+}
+// The paper's model's, poured once for the tests below.
+const Poured &paper_pour() {
+  static const Poured p = pour_small_bed({});
+  return p;
+}
+
 // Packing control: poured without friction, then restored to the material's (before the
 // settling), the bed is denser than poured with it: near random close packing (0.64; a box
 // 6 d wide lets a frictionless pour order a little beyond it) against a loose random packing
 // (random loose packing of frictional spheres: 0.55).
 TEST(StudySetupPacking, PouringWithoutFrictionGivesADenserBed) {
-  const auto poured = [](const char *friction) {
-    std::vector<std::string> set = {"study.mode=\"free_surface\"", "study.box_d=[12, 6, 24]",
-                                    "study.depth_over_D=2", "study.axis_height_over_D=1.5"};
-    if (friction) set.push_back(std::string("study.pour_friction=") + friction);
-    const StudyConfig cfg = parse_study_config(kConfig, "/tmp", set);
-    const StudyGeometry geo = study_geometry(cfg);
-    StudyLog log({}, false);
-    Bed bed = prepare_bed(cfg, geo, log);
-    EXPECT_EQ(bed.sim.setup().material.friction, cfg.material.friction) << "restored";
-    return measure_bed(bed, cfg, geo).phi_bulk;
-  };
-  const double loose = poured(nullptr), dense = poured("0");
+  const double loose = paper_pour().phi, dense = pour_small_bed({"study.pour_friction=0"}).phi;
   std::printf("[ measured ] phi_bulk poured with mu = 0.5: %.4f, with mu = 0: %.4f\n", loose,
               dense);
   EXPECT_GT(loose, 0.55);
@@ -217,6 +229,21 @@ TEST(StudySetupPacking, PouringWithoutFrictionGivesADenserBed) {
   EXPECT_GT(dense, 0.62);
   EXPECT_LT(dense, 0.68);
   EXPECT_GT(dense - loose, 0.02);
+}
+
+// A rolling resistance in the pour (mu_r = 0.2) leaves the bed looser than the paper's model
+// (the grains stop rolling into the gaps beneath them); study.pour_rolling_friction = 0 pours
+// it as the paper's model does (the same grains) and the material's mu_r is restored for the
+// rest.
+TEST(StudySetupPacking, RollingResistanceInThePourGivesALooserBedUnlessPouredWithout) {
+  const Poured rolling = pour_small_bed({"material.rolling_friction=0.2"});
+  const Poured without =
+      pour_small_bed({"material.rolling_friction=0.2", "study.pour_rolling_friction=0"});
+  std::printf("[ measured ] phi_bulk poured: paper's model %.4f, mu_r = 0.2 %.4f, mu_r = 0.2 "
+              "poured without it %.4f\n",
+              paper_pour().phi, rolling.phi, without.phi);
+  EXPECT_LT(rolling.phi, paper_pour().phi - 0.01);
+  EXPECT_EQ(without.grains, paper_pour().grains) << "the same pour: the same grains";
 }
 
 TEST_F(StudySetup, LidAndBottomKeepTheirImposedVelocity) {

@@ -91,7 +91,7 @@ TEST(CampaignConfig, EveryShippedCampaignLoads) {
   // The gap study: every case on the geometry with 12 D of grains above the axis, each
   // ingredient as the file says (docs/gap.md's table).
   const CampaignConfig gap = load_campaign(kDir / "gap.toml");
-  ASSERT_EQ(gap.cases.size(), 34u);
+  ASSERT_EQ(gap.cases.size(), 36u);
   int stiff = 0, sizes = 0, dense = 0, linear = 0, baseline = 0;
   std::map<double, int> rolling;
   for (const CampaignCase &c : gap.cases) {
@@ -109,7 +109,7 @@ TEST(CampaignConfig, EveryShippedCampaignLoads) {
   EXPECT_EQ(linear, 4);
   EXPECT_EQ(baseline, 6);
   EXPECT_EQ(rolling[0.05], 2);
-  EXPECT_EQ(rolling[0.1], 4);
+  EXPECT_EQ(rolling[0.1], 6);
   EXPECT_EQ(rolling[0.2], 2);
 }
 

@@ -100,6 +100,10 @@ const std::vector<Field<StudySection>> &study_fields() {
             {.doc = "grain friction while pouring, restored before the lid and settling "
                     "(lower: a denser bed)",
              .bounds = at_least(0), .default_doc = "material.friction"}),
+      field(&S::pour_rolling_friction, "pour_rolling_friction",
+            {.doc = "grain rolling friction mu_r while pouring, restored with the friction "
+                    "(0: a bed poured as without rolling resistance)",
+             .bounds = in_range(0, 1, "[]"), .default_doc = "material.rolling_friction"}),
       field(&S::pour_energy, "pour_energy",
             {.unit = "m g d", .doc = "a pass has landed: kinetic energy per grain below this",
              .bounds = positive()}),
@@ -335,6 +339,8 @@ StudyConfig convert(const toml::table &root, const fs::path &base_dir) {
   resolve_dt(SectionReader(root, "time"), c.material, c.time);
   if (!SectionReader(root, "study").has("pour_friction"))  // the material's, written out so
     c.study.pour_friction = c.material.friction;
+  if (!SectionReader(root, "study").has("pour_rolling_friction"))
+    c.study.pour_rolling_friction = c.material.rolling_friction;
   validate(c);
   if (c.neighbor.skin == 0)
     c.neighbor.skin = 0.1 * c.material.diameter;

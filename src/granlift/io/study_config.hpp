@@ -72,6 +72,10 @@ struct StudySection {
   // filled in by the parser); restored to material.friction before the lid and the settling.
   // A lower one packs the bed denser (0: close to random close packing).
   double pour_friction = Material{}.friction;
+  // The grains' rolling resistance while they are poured (not given: material.rolling_friction,
+  // filled in by the parser), restored with the friction: 0 pours the bed of a rolling-resistant
+  // material as the paper's model would, so that only the flow feels it.
+  double pour_rolling_friction = Material{}.rolling_friction;
   double bottom_jitter_d = 0.1; // bottom spheres' random z offsets, uniform in [0, j d]
 };
 

@@ -529,6 +529,14 @@ void settle_bed(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, Stud
   }
 }
 
+// The material while the grains are poured: the pouring's friction and rolling friction.
+Material pouring_material(const StudyConfig &cfg) {
+  Material m = cfg.material;
+  m.friction = cfg.study.pour_friction;
+  m.rolling_friction = cfg.study.pour_rolling_friction;
+  return m;
+}
+
 } // namespace
 
 
@@ -538,8 +546,7 @@ void prepare_bed(std::optional<Bed> &bed, const StudyConfig &cfg, const StudyGeo
   while (st.stage != PrepareStage::done) {
     PrepareStage next = PrepareStage::done;
     if (bed)  // the pouring's friction until the lid, the material's from then on
-      bed->sim.set_friction(st.stage < PrepareStage::lid ? cfg.study.pour_friction
-                                                         : cfg.material.friction);
+      bed->sim.set_material(st.stage < PrepareStage::lid ? pouring_material(cfg) : cfg.material);
     switch (st.stage) {
     case PrepareStage::bottom:
       next = first_grains(bed, cfg, geo, log, on_new_bed, domain);

@@ -77,6 +77,10 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
   if (s.pour_friction != cfg.material.friction)
     log.print("pouring with grain friction {:g}, restored to {:g} before the lid and the settling",
               s.pour_friction, cfg.material.friction);
+  if (s.pour_rolling_friction != cfg.material.rolling_friction)
+    log.print("pouring with rolling friction {:g}, restored to {:g} before the lid and the "
+              "settling",
+              s.pour_rolling_friction, cfg.material.rolling_friction);
   for (const std::string &w : cfg.warnings)
     log.warn(w);
 }
