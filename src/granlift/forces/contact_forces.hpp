@@ -165,21 +165,23 @@ template <class T, class M, class Coef>
   const Lane3<T> v = {g.dv.x - on.x, g.dv.y - on.y, g.dv.z - on.z};
   const T delta = lanes::select(touch, (g.ri + g.rj) - r, T(0.0));
   const Lane3<T> zero = {T(0.0), T(0.0), T(0.0)};
-  if (!u) {
-    const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt, linear);
-    s = select3(touch, s, zero);
-    return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero), zero};
+  // With the rolling part: the rolling velocity R* (w_i - w_j) x n, the torque on i R* n x Fr.
+  Rolling<T> roll = {zero, zero, zero};
+  T r_eff = T(0.0);
+  if (u) {
+    r_eff = g.ri * g.rj / (g.ri + g.rj);
+    const Lane3<T> wn = cross(Lane3<T>{g.wi.x - g.wj.x, g.wi.y - g.wj.y, g.wi.z - g.wj.z}, n);
+    roll = {{r_eff * wn.x, r_eff * wn.y, r_eff * wn.z}, *u, zero};
   }
-  // Rolling velocity R* (w_i - w_j) x n; the torque on i R* n x Fr.
-  const T r_eff = g.ri * g.rj / (g.ri + g.rj);
-  const Lane3<T> wn = cross(Lane3<T>{g.wi.x - g.wj.x, g.wi.y - g.wj.y, g.wi.z - g.wj.z}, n);
-  Rolling<T> roll = {{r_eff * wn.x, r_eff * wn.y, r_eff * wn.z}, *u, zero};
-  const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt, linear, &roll);
-  const Lane3<T> m = cross(n, roll.fr);
+  const ContactForce<T> f = hertz_mindlin(c, delta, n, v, s, dt, linear, u ? &roll : nullptr);
   s = select3(touch, s, zero);
-  *u = select3(touch, roll.u, zero);
-  return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero),
-          select3(touch, Lane3<T>{r_eff * m.x, r_eff * m.y, r_eff * m.z}, zero)};
+  Lane3<T> mr = zero;
+  if (u) {
+    const Lane3<T> m = cross(n, roll.fr);
+    *u = select3(touch, roll.u, zero);
+    mr = select3(touch, Lane3<T>{r_eff * m.x, r_eff * m.y, r_eff * m.z}, zero);
+  }
+  return {select3(touch, f.f, zero), select3(touch, cross(n, f.ft), zero), mr};
 }
 
 // Force on i from pairs [q0, q1) of the list; returns the number of them in contact. One flat
