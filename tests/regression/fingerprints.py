@@ -44,6 +44,8 @@ CASES = {
     "tiny-lid_no_gravity": ["run", TINY, "--out", "{out}", "--set", "study.mode=lid_no_gravity"],
     "tiny-free_surface": ["run", TINY, "--out", "{out}", "--set", "study.mode=free_surface"],
     "tiny-lid-rolling": ["run", TINY, "--out", "{out}", "--set", "material.rolling_friction=0.1"],
+    "tiny-lid-linear": ["run", TINY, "--out", "{out}", "--set", "material.contact_law=\"linear\"",
+                        "--set", "material.contact_time=3e-4"],
 }
 QUICK_CASES = {"quick": ["run", QUICK, "--out", "{out}", "--set", "output.plots=false"]}
 RANK_CASES = tuple(CASES)  # the cases that run on several ranks
