@@ -859,7 +859,7 @@ std::size_t Simulation::index_of(std::int64_t id) const {
   throw std::out_of_range("no particle with id " + std::to_string(id));
 }
 
-// The springs of pair (a, b) with a as i (`first`: which three of them, kSpringSign).
+// Three springs of pair (a, b) with a as i, from `first` (kTangentialSpring or kRollingSpring).
 std::optional<std::array<double, 3>> Simulation::pair_springs(std::int64_t a, std::int64_t b,
                                                               int first) const {
   const std::size_t ia = index_of(a), ib = index_of(b);
@@ -877,11 +877,11 @@ std::optional<std::array<double, 3>> Simulation::pair_springs(std::int64_t a, st
 
 std::optional<std::array<double, 3>> Simulation::pair_history(std::int64_t a,
                                                               std::int64_t b) const {
-  return pair_springs(a, b, 0);
+  return pair_springs(a, b, kTangentialSpring);
 }
 std::optional<std::array<double, 3>> Simulation::pair_rolling_history(std::int64_t a,
                                                                       std::int64_t b) const {
-  return pair_springs(a, b, 3);
+  return pair_springs(a, b, kRollingSpring);
 }
 
 std::array<double, 3> Simulation::body_history(std::size_t k, std::int64_t a) const {

@@ -40,9 +40,12 @@ Simulation grain_on_plane(const Material &mat, double theta, double v0) {
 
 class RollingOnAPlane : public ::testing::TestWithParam<double> {};
 
-// mu_r = 0.1, launched rolling at v0: at a quarter, half and 0.9 of t_stop = 7 v0 / (5 mu_r g),
-// v = v0 - (5/7) mu_r g t within 1 % of v0, still rolling (w r = v within 1 % of v0); after
-// t_stop it lies still (|v| below 1e-3 v0, stays on the plane).
+// mu_r = 0.1, launched rolling at v0: the dashpot alone puts the torque at its cap from the
+// first step, so the force and the torque are constant and the step integrates them exactly: at
+// a quarter, half and 0.9 of t_stop = 7 v0 / (5 mu_r g), v = v0 - (5/7) mu_r g t and w r = v
+// within 1e-6 v0 (measured: 1e-9). After t_stop it lies still (|v| below 1e-3 v0) where the
+// rolling spring, at its cap u_c = mu_r Fn / kr = delta / (2.25 mu_r) when the grain stops,
+// lets it back: x = v0^2 / (2 a) - u_c, within 0.1 u_c (0.013 % of the distance at 0.05 m/s).
 TEST_P(RollingOnAPlane, DeceleratesAtFiveSeventhsOfMuRTimesGAndStops) {
   const double v0 = GetParam(), mu_r = 0.1;
   const Material mat = rolling_material(mu_r);
@@ -54,8 +57,8 @@ TEST_P(RollingOnAPlane, DeceleratesAtFiveSeventhsOfMuRTimesGAndStops) {
     const GrainState s = grain(sim, 1);
     const double v_ref = v0 - decel * sim.time();
     EXPECT_EQ(sim.wall_contacts(0), 1);
-    EXPECT_NEAR(s.v.x, v_ref, 0.01 * v0) << "t / t_stop = " << at;
-    EXPECT_NEAR(s.w.y * r, s.v.x, 0.01 * v0) << "rolling, not sliding, at t / t_stop = " << at;
+    EXPECT_NEAR(s.v.x, v_ref, 1e-6 * v0) << "t / t_stop = " << at;
+    EXPECT_NEAR(s.w.y * r, s.v.x, 1e-6 * v0) << "rolling, not sliding, at t / t_stop = " << at;
     report("rolling v / (v0 - 5/7 mu_r g t)", at, s.v.x / v_ref);
   }
   sim.run(std::llround(1.5 * t_stop / kDt) - sim.step_count());
@@ -63,8 +66,10 @@ TEST_P(RollingOnAPlane, DeceleratesAtFiveSeventhsOfMuRTimesGAndStops) {
   EXPECT_EQ(sim.wall_contacts(0), 1);
   EXPECT_LT(std::abs(s.v.x), 1e-3 * v0) << "still moving after t_stop";
   EXPECT_LT(std::abs(s.w.y * r), 1e-3 * v0);
-  report("x travelled / (v0^2 / (2 a))", v0, (s.x.x - 3e-3) / (v0 * v0 / (2.0 * decel)));
-  EXPECT_NEAR(s.x.x - 3e-3, v0 * v0 / (2.0 * decel), 0.01 * v0 * v0 / (2.0 * decel));
+  const double delta = std::pow(grain_mass(mat) * kG / ref_kn_star(mat, grain_wall(mat)), 2.0 / 3.0);
+  const double u_cap = delta / (2.25 * mu_r), x_ref = v0 * v0 / (2.0 * decel) - u_cap;
+  report("x travelled / (v0^2 / (2 a) - u_c)", v0, (s.x.x - 3e-3) / x_ref);
+  EXPECT_NEAR(s.x.x - 3e-3, x_ref, 0.1 * u_cap);
 }
 
 INSTANTIATE_TEST_SUITE_P(LaunchSpeeds, RollingOnAPlane, ::testing::Values(0.05, 0.2),
@@ -79,7 +84,8 @@ INSTANTIATE_TEST_SUITE_P(LaunchSpeeds, RollingOnAPlane, ::testing::Values(0.05, 
 // mode) the grain is still (|v|, |w r| < 1e-9 m/s) where its springs
 // hold it: the rolling spring carries Fr = m g sin(theta) (the torque balancing the friction's),
 // the tangential one Ft = m g sin(theta), so the centre has moved x = m g sin(theta) (1 / kr +
-// 1 / kt), kr = 2.25 mu_r^2 kn* sqrt(delta), kt = kt* sqrt(delta) (within 1 %).
+// 1 / kt), kr = 2.25 mu_r^2 kn* sqrt(delta), kt = kt* sqrt(delta) (within 1e-6: a static
+// equilibrium, its oscillation damped by e^-33; measured 1e-9).
 TEST(RollingOnASlope, BelowTheAngleMuRHoldsTheGrainOnItsSprings) {
   const double mu_r = 0.1, theta = std::atan(0.5 * mu_r);
   const Material mat = rolling_material(mu_r);
@@ -95,19 +101,25 @@ TEST(RollingOnASlope, BelowTheAngleMuRHoldsTheGrainOnItsSprings) {
   const double kr = 2.25 * mu_r * mu_r * kn_star * sqrt_delta;
   const double kt = ref_kt_star(mat, grain_wall(mat)) * sqrt_delta;
   const double x_ref = f * (1.0 / kr + 1.0 / kt);
-  EXPECT_NEAR(s.x.x - 3e-3, x_ref, 0.01 * x_ref);
+  EXPECT_NEAR(s.x.x - 3e-3, x_ref, 1e-6 * x_ref);
   report("held on tan(theta) = 0.5 mu_r: x moved / (m g sin (1/kr + 1/kt))", theta,
          (s.x.x - 3e-3) / x_ref);
-  // Nearer the angle (0.8 mu_r) it is held too, after rolling a little at the cap.
+  // Nearer the angle (0.8 mu_r) it is held too, but beyond its springs' static displacement
+  // (1.6 times this one's): the first overshoot reached the cap and it rolled a little
+  // (measured 1.4 times the static value).
   Simulation near = grain_on_plane(mat, std::atan(0.8 * mu_r), 0.0);
   near.run(std::llround(0.2 / kDt));
+  const double x_near = grain(near, 1).x.x - 3e-3, static_near = 1.6 * x_ref;
   EXPECT_LT(std::abs(grain(near, 1).v.x), 1e-9);
-  EXPECT_LT(std::abs(grain(near, 1).x.x - 3e-3), 0.01 * r);
+  EXPECT_GT(x_near, 1.1 * static_near) << "rolled at the cap before it held";
+  EXPECT_LT(x_near, 2.0 * static_near);
+  report("held on tan(theta) = 0.8 mu_r: x moved / its static value", 0.8, x_near / static_near);
 }
 
 // Above the angle (tan(theta) = 1.25 mu_r), and with no rolling resistance: released at rest,
 // the grain rolls down (w r = v) at a = (5/7) g (sin(theta) - mu_r cos(theta)), measured between
-// 0.05 and 0.1 s (after the rolling spring's elastic start, about 2 ms), within 1 %.
+// 0.05 and 0.1 s (after the rolling spring's elastic start, about 2 ms), within 1e-6 (constant
+// force and torque from then on; measured 1e-9).
 TEST(RollingOnASlope, AboveTheAngleItRollsDownAtTheReducedAcceleration) {
   const double theta = std::atan(0.125);
   for (const double mu_r : {0.1, 0.0}) {
@@ -121,8 +133,8 @@ TEST(RollingOnASlope, AboveTheAngleItRollsDownAtTheReducedAcceleration) {
     const double a = 5.0 / 7.0 * kG * (std::sin(theta) - mu_r * std::cos(theta));
     const double a_run = (s.v.x - v1) / (sim.time() - t1);
     EXPECT_EQ(sim.wall_contacts(0), 1);
-    EXPECT_NEAR(a_run, a, 0.01 * a) << "mu_r = " << mu_r;
-    EXPECT_NEAR(s.w.y * r, s.v.x, 0.01 * s.v.x) << "mu_r = " << mu_r;
+    EXPECT_NEAR(a_run, a, 1e-6 * a) << "mu_r = " << mu_r;
+    EXPECT_NEAR(s.w.y * r, s.v.x, 1e-6 * s.v.x) << "mu_r = " << mu_r;
     report("down the slope a / (5/7 g (sin - mu_r cos))", mu_r, a_run / a);
   }
 }

@@ -244,18 +244,13 @@ TEST(RunConfigErrors, TheLinearLawsKeysAreCheckedByName) {
 // The rolling resistance's keys: mu_r and its damping ratio within [0, 1], by name.
 TEST(RunConfigErrors, TheRollingResistancesKeysAreCheckedByName) {
   EXPECT_EQ(error_of(minimal + "[material]\nrolling_friction = 0.1\nrolling_damping = 0.5\n"), "");
-  EXPECT_NE(error_of(minimal + "[material]\nrolling_friction = -0.1\n")
-                .find("'material.rolling_friction' must lie in [0, 1]"),
-            std::string::npos);
-  EXPECT_NE(error_of(minimal + "[material]\nrolling_friction = 1.5\n")
-                .find("'material.rolling_friction' must lie in [0, 1]"),
-            std::string::npos);
-  EXPECT_NE(error_of(minimal + "[material]\nrolling_damping = 2\n")
-                .find("'material.rolling_damping' must lie in [0, 1]"),
-            std::string::npos);
-  EXPECT_NE(error_of(minimal + "[material]\nrolling_friction = \"high\"\n")
-                .find("'material.rolling_friction'"),
-            std::string::npos);
+  for (const auto &[line, named] :
+       {std::pair{"rolling_friction = -0.1", "'material.rolling_friction' must lie in [0, 1]"},
+        {"rolling_friction = 1.5", "'material.rolling_friction' must lie in [0, 1]"},
+        {"rolling_damping = 2", "'material.rolling_damping' must lie in [0, 1]"},
+        {"rolling_friction = \"high\"", "'material.rolling_friction'"}})
+    EXPECT_NE(error_of(minimal + "[material]\n" + line + "\n").find(named), std::string::npos)
+        << line;
 }
 
 TEST(RunConfigErrors, SectionThatIsNotATableIsRefused) {

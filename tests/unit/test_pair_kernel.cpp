@@ -50,9 +50,7 @@ struct Cloud {
       const bool big = two_kinds && (layered ? x[2] > 0.009 : k % 3 == 0);
       p.push_back(k, x, v, w, big ? 1.8e-3 : 1.5e-3, big ? 4000 : 2500);
     }
-    Material mat;
-    mat.rolling_friction = mu_r;
-    table = assign_species(p, mat);
+    table = assign_species(p, material());
     const CellGrid grid = CellGrid::make(box, 2.1e-3);
     CellList cells;
     cells.build(grid, p.x.data(), p.y.data(), p.z.data(), p.size());

@@ -113,18 +113,13 @@ inline double rolling_mass_on_body(double m) { return 1.4 * m; }
   return c;
 }
 
-// The coefficients of the material's law for effective radius R* and mass m*, without the
-// rolling part.
-[[gnu::always_inline]] inline ContactCoefficients law_coefficients(const Material &mat,
-                                                                   double r_eff, double m_eff) {
-  return mat.law == ContactLaw::linear ? linear_coefficients(mat, m_eff)
-                                       : hertz_mindlin_coefficients(mat, r_eff, m_eff);
-}
-
-// All the coefficients: the law's and the rolling part's for rolling mass m_r (rolling_mass).
+// The coefficients of the material's law for effective radius R* and mass m*, and its rolling
+// part for rolling mass m_r (rolling_mass; none without mu_r).
 [[gnu::always_inline]] inline ContactCoefficients
 contact_coefficients(const Material &mat, double r_eff, double m_eff, double m_roll) {
-  ContactCoefficients c = law_coefficients(mat, r_eff, m_eff);
+  ContactCoefficients c = mat.law == ContactLaw::linear
+                              ? linear_coefficients(mat, m_eff)
+                              : hertz_mindlin_coefficients(mat, r_eff, m_eff);
   add_rolling(mat, m_roll, c);
   return c;
 }

@@ -42,18 +42,15 @@ struct PairwiseCoefficients {
   [[gnu::always_inline]] ContactCoefficients pair(std::uint32_t i, std::uint32_t j) const {
     const double r_eff = radius[i] * radius[j] / (radius[i] + radius[j]);
     const double m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
-    ContactCoefficients c = law_coefficients(material, r_eff, m_eff);
-    if (rolling)
-      add_rolling(material, rolling_mass(radius[i], 1.0 / inv_mass[i], radius[j], 1.0 / inv_mass[j]),
-                  c);
-    return c;
+    // The rolling mass only where it is used (contact_coefficients adds no rolling part
+    // without mu_r).
+    const double m_roll =
+        rolling ? rolling_mass(radius[i], 1.0 / inv_mass[i], radius[j], 1.0 / inv_mass[j]) : 0.0;
+    return contact_coefficients(material, r_eff, m_eff, m_roll);
   }
   [[gnu::always_inline]] ContactCoefficients body(std::uint32_t i) const {
     const double m = 1.0 / inv_mass[i];
-    ContactCoefficients c = law_coefficients(material, radius[i], m);
-    if (rolling)
-      add_rolling(material, rolling_mass_on_body(m), c);
-    return c;
+    return contact_coefficients(material, radius[i], m, rolling ? rolling_mass_on_body(m) : 0.0);
   }
 };
 

@@ -298,12 +298,12 @@ template <bool Rolling>
       const std::uint32_t j = jl[q];
       const __m512d r = _mm512_load_pd(rec[q - q0].f);
       sum = add(sum, r);
-      const double mr[3] = {Rolling ? list.contacts.mr_x[q] : 0.0,
-                            Rolling ? list.contacts.mr_y[q] : 0.0,
-                            Rolling ? list.contacts.mr_z[q] : 0.0};
-      if constexpr (Rolling)
+      double mr[3] = {0.0, 0.0, 0.0};
+      if constexpr (Rolling) {
+        mr[0] = list.contacts.mr_x[q], mr[1] = list.contacts.mr_y[q], mr[2] = list.contacts.mr_z[q];
         for (int a = 0; a < 3; ++a)
           m[a] += mr[a];
+      }
       if (__builtin_expect(j - dlo >= dhi - dlo, 0)) {
         // A deferred pair: the list keeps its force for add_deferred_pairs.
         const GrainLoad &g = rec[q - q0];

@@ -15,12 +15,11 @@ namespace granlift {
 // A pair's history, the springs of ContactState: the tangential one (i relative to j: its sign
 // changes with the grain taken as i) then the rolling one (the same from either grain).
 inline constexpr int kSpringValues = 6;
+inline constexpr int kTangentialSpring = 0, kRollingSpring = 3; // where each begins
 inline constexpr double kSpringSign[kSpringValues] = {-1, -1, -1, 1, 1, 1}; // seen from j
-inline std::array<double *, kSpringValues> spring_arrays(ContactState &c) {
-  return {c.hx.data(), c.hy.data(), c.hz.data(), c.ux.data(), c.uy.data(), c.uz.data()};
-}
-inline std::array<const double *, kSpringValues> spring_arrays(const ContactState &c) {
-  return {c.hx.data(), c.hy.data(), c.hz.data(), c.ux.data(), c.uy.data(), c.uz.data()};
+// The springs' arrays of a ContactState (const or not), in that order.
+template <class C> auto spring_arrays(C &c) {
+  return std::array{c.hx.data(), c.hy.data(), c.hz.data(), c.ux.data(), c.uy.data(), c.uz.data()};
 }
 
 // Contact history keyed by global ids, independent of array order: (min id, max id) -> the

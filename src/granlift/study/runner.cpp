@@ -74,13 +74,12 @@ void log_header(StudyLog &log, const StudyConfig &cfg, const StudyGeometry &geo,
             layout_text(domain));
   if (has_lid(s.mode))
     log.print("lid: density ratio rho*_g / rho_g = {:g}", s.lid_density_ratio);
-  if (s.pour_friction != cfg.material.friction)
-    log.print("pouring with grain friction {:g}, restored to {:g} before the lid and the settling",
-              s.pour_friction, cfg.material.friction);
-  if (s.pour_rolling_friction != cfg.material.rolling_friction)
-    log.print("pouring with rolling friction {:g}, restored to {:g} before the lid and the "
-              "settling",
-              s.pour_rolling_friction, cfg.material.rolling_friction);
+  if (s.pour_friction != cfg.material.friction ||
+      s.pour_rolling_friction != cfg.material.rolling_friction)
+    log.print("pouring with grain friction {:g} and rolling friction {:g}, restored to {:g} and "
+              "{:g} before the lid and the settling",
+              s.pour_friction, s.pour_rolling_friction, cfg.material.friction,
+              cfg.material.rolling_friction);
   for (const std::string &w : cfg.warnings)
     log.warn(w);
 }
