@@ -3,7 +3,8 @@
 
 Reads a campaign folder's cases.csv (granlift campaign configs/campaigns/gap.toml), whose case
 names are INGREDIENT-MODE-sSEED, and prints a Markdown table: per ingredient and mode the done
-cases' mean Cd, lift/buoyancy, sigma_n(0)/P0, Eq. (4) lift/buoyancy and phi_bulk over the seeds,
+cases' mean Cd, lift/buoyancy, sigma_n(0)/P0, Eq. (4) lift/buoyancy, phi_bulk and the friction
+the flow mobilises (mu flow: flow_friction.py, from each case's fields.h5) over the seeds,
 with standard errors (Cd and lift: the cases' own standard errors combined, sqrt(sum s.e.^2) / n;
 the others: the spread over the seeds, s / sqrt(n), when there are two or more), and against the
 baseline's in the same mode: the lift's difference (in buoyancies) and its ratio, the drag's
@@ -12,8 +13,8 @@ resolved (more than twice its error from zero: without bulk gravity it is about 
 
     gap_table.py out/gap                        # the table on stdout
     gap_table.py out/gap --json                 # the same numbers as JSON
-    gap_table.py out/gap --figure gap_lift.png  # also the figure: each ingredient's lift and
-                                                # drag, the baseline's band, per mode
+    gap_table.py out/gap --figure gap_lift.png  # also the figure: each ingredient's lift,
+                                                # drag and mu flow, the baseline's band, per mode
 
 Exit status: 0, or 2 when the folder has no cases.csv or no done case.
 """
@@ -33,6 +34,7 @@ QUANTITIES = [  # (cases.csv column, its s.e. column or None, table heading)
     ("sigma_n_front_over_P0", None, "σn(0)/P0"),
     ("eq4_lift_over_buoyancy", None, "Eq. (4)"),
     ("phi_bulk", None, "φ"),
+    ("mu_flow", None, "μ flow"),   # from the case's fields (flow_friction.py), not cases.csv
 ]
 
 
@@ -55,11 +57,25 @@ def mean_and_error(values, errors):
     return mean, spread / math.sqrt(n)
 
 
+def with_flow_friction(case, folder):
+    """The case's row with mu_flow, the stress ratio where its grains shear (flow_friction.py),
+    from its folder's fields; without them (or numpy and h5py) the row is left without it."""
+    try:
+        import flow_friction
+        case["mu_flow"] = flow_friction.flow_friction(os.path.join(folder, "cases", case["name"]))
+    except (ImportError, SystemExit) as exc:
+        print("gap_table: no μ flow (%s)" % exc, file=sys.stderr)
+    except flow_friction.NoFlowFriction as exc:
+        print("gap_table: %s: no μ flow (%s)" % (case["name"], exc), file=sys.stderr)
+    return case
+
+
 def rows_of(folder):
     """[{ingredient, mode, seeds, quantity: (mean, error), ...}] of the done cases."""
     path = os.path.join(folder, "cases.csv")
     with open(path, encoding="utf-8", newline="") as fh:
-        cases = [c for c in csv.DictReader(fh) if c.get("status") == "done"]
+        cases = [with_flow_friction(c, folder) for c in csv.DictReader(fh)
+                 if c.get("status") == "done"]
     groups = {}
     for c in cases:
         m = NAME.match(c["name"])
@@ -141,26 +157,28 @@ def markdown(rows):
 
 
 def draw(rows, path):
-    """Per mode (a column), the lift/buoyancy (top) and Cd (bottom) of the baseline and each
+    """Per mode (a column), the lift/buoyancy, Cd and mu flow (rows) of the baseline and each
     ingredient with their errors, the baseline's value and error as a band across."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     modes = sorted({r["mode"] for r in rows})
-    fig, axes = plt.subplots(2, len(modes), figsize=(6.0 * len(modes), 7.0), squeeze=False)
     quantities = (("lift_over_buoyancy", "lift / buoyancy", "tab:blue"),
-                  ("Cd", "Cd", "tab:orange"))
+                  ("Cd", "Cd", "tab:orange"),
+                  ("mu_flow", "μ flow (|τ|/P where it shears)", "tab:green"))
+    fig, axes = plt.subplots(len(quantities), len(modes), figsize=(6.0 * len(modes), 10.0),
+                             squeeze=False)
     for col, mode in enumerate(modes):
         mine = [r for r in rows if r["mode"] == mode]
         base = next((r for r in mine if r["ingredient"] == "baseline"), None)
         names = ["%s (%d)" % (r["ingredient"], r["seeds"]) for r in mine]
         for row, (key, label, colour) in enumerate(quantities):
             ax = axes[row][col]
-            values = [r[key] for r in mine]
+            values = [r.get(key, (None, None)) for r in mine]
             ax.bar(range(len(mine)), [v if v is not None else 0.0 for v, _ in values],
                    yerr=[e if e is not None else 0.0 for _, e in values], capsize=3,
                    color=[("0.6" if r is base else colour) for r in mine])
-            if base and base[key][0] is not None:
+            if base and base.get(key, (None, None))[0] is not None:
                 mean, error = base[key]
                 ax.axhline(mean, color="black", linewidth=1)
                 if error:

@@ -231,6 +231,9 @@ def read_fields(path):
             "pressure": load("pressure", None),
             "velocity_grain_frame": load("velocity_grain_frame", 3),
             "solid_fraction": load("solid_fraction", None, required=False),
+            "velocity": load("velocity", 3, required=False),   # the cylinder's frame
+            "stress": load("stress", 6, required=False),       # xx, yy, zz, xy, xz, yz
+            "far_field_vx": fh.attrs.get("far_field_vx"),      # U0: grain frame = v - U0 x
         }
     return fields
 

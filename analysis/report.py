@@ -465,33 +465,13 @@ def paper_theta(theta, *curves):
     return out
 
 
-def _extra_dataset(fh, name, ncomp, nx, ny, nz):
-    if name not in fh:
-        return None
-    ds = fh[name]
-    layout = ds.attrs.get("layout", fh.attrs.get("layout"))
-    if isinstance(layout, bytes):
-        layout = layout.decode()
-    layout = str(layout).strip().lower() if layout is not None else None
-    arr = plot_run._orient(name, np.asarray(ds[()], dtype=float), nx, ny, nz, ncomp, layout)
-    import warnings
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        return np.nanmean(arr, axis=1)
-
-
 def read_case_fields(case):
     """y-averaged maps [iz, ix] of a case: phi, P, v (cylinder frame), stress; coordinates."""
     path = case.file("fields.h5")
     if path is None:
         raise plot_run.InputError("no fields.h5")
     base = plot_run.read_fields(path)   # checks coordinates, shapes and layout
-    import h5py
-    with h5py.File(path, "r") as fh:
-        nx, ny, nz = fh["x"].shape[0], fh["y"].shape[0], fh["z"].shape[0]
-        vel = _extra_dataset(fh, "velocity", 3, nx, ny, nz)
-        stress = _extra_dataset(fh, "stress", 6, nx, ny, nz)
-        far = fh.attrs.get("far_field_vx")
+    vel, stress, far = base["velocity"], base["stress"], base["far_field_vx"]
     if vel is None:   # the cylinder frame from the grain frame: v = v_grain + (U0, 0, 0)
         u0 = float(np.ravel(far)[0]) if far is not None else (case.num("U0") or 0.0)
         vel = base["velocity_grain_frame"].copy()

@@ -343,8 +343,7 @@ template <class F> void Simulation::with_coefficients(F &&f) {
     f(SpeciesCoefficients{species_.grain.data(), species_.wall.data(), p_.species.data(),
                           species_.count(), linear, rolling});
   } else {
-    f(PairwiseCoefficients{setup_.material, p_.radius.data(), p_.inv_mass.data(), linear,
-                           rolling});
+    f(PairwiseCoefficients(setup_.material, p_.radius.data(), p_.inv_mass.data()));
   }
 }
 

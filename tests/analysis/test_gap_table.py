@@ -73,6 +73,20 @@ class GapTable(unittest.TestCase):
         self.assertEqual(rows[("baseline", "lid_no_gravity")]["lift_over_baseline"], [None, None])
         self.assertEqual(rows[("baseline", "lid_no_gravity")]["lift_minus_baseline"][0], 0.0)
 
+    def test_mu_flow_comes_from_each_cases_fields(self):
+        from test_flow_friction import simple_shear, write_case  # tests/analysis is on sys.path
+        for seed, mu in ((1, 0.4), (2, 0.5)):
+            write_case(os.path.join(self.tmp, "cases", "baseline-lid-s%d" % seed),
+                       lambda X, Z, mu=mu: mu, simple_shear)
+        done = self.run_script("--json")
+        self.assertEqual(done.returncode, 0, done.stderr)
+        rows = {(r["ingredient"], r["mode"]): r for r in json.loads(done.stdout)}
+        mean, error = rows[("baseline", "lid")]["mu_flow"]
+        self.assertAlmostEqual(mean, 0.45)
+        self.assertAlmostEqual(error, 0.05)   # the spread over the seeds, s / sqrt(2)
+        self.assertEqual(rows[("sizes", "lid")]["mu_flow"], [None, None])
+        self.assertIn("sizes-lid-s1: no μ flow", done.stderr)   # its folder has no fields
+
     def test_markdown_has_a_row_per_ingredient_and_mode(self):
         done = self.run_script()
         self.assertEqual(done.returncode, 0, done.stderr)
@@ -80,6 +94,7 @@ class GapTable(unittest.TestCase):
         self.assertEqual(len(lines), 2 + 3)
         self.assertTrue(lines[0].startswith("| ingredient | mode | seeds | Cd |"))
         self.assertIn("| sizes | lid | 1 | 8 ± 0.3 | 40 ± 5 |", lines[3])
+        self.assertIn("| μ flow |", lines[0])
 
     def test_the_figure_is_a_png_of_readable_size(self):
         figure = os.path.join(self.tmp, "gap.png")

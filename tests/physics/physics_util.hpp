@@ -39,7 +39,7 @@ inline Effective grain_grain(const Material &mat) {
 inline Effective grain_wall(const Material &mat) { return {grain_mass(mat), mat.diameter / 2.0}; }
 
 // Coefficients of Eq. (A1) written out from physics.md §6 / physics.md §2 for one contact type,
-// independently of the engine's hertz_mindlin_coefficients(): kn* = (4/3) E* sqrt(R*) and
+// independently of the engine's law_coefficients(): kn* = (4/3) E* sqrt(R*) and
 // gn* = -sqrt(5) beta sqrt(m* kn*) (which is physics.md's -sqrt(5/2) beta sqrt(m kn*) for
 // m* = m/2 and -sqrt(5) beta sqrt(m kn*) for m* = m).
 inline double ref_kn_star(const Material &mat, Effective e) {

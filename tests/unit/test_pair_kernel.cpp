@@ -85,7 +85,7 @@ struct Cloud {
             mu_r > 0};
   }
   PairwiseCoefficients pairwise() const {
-    return {material(), p.radius.data(), p.inv_mass.data(), false, mu_r > 0};
+    return {material(), p.radius.data(), p.inv_mass.data()};
   }
 };
 

@@ -34,23 +34,21 @@ struct SpeciesCoefficients {
   [[gnu::always_inline]] const ContactCoefficients &body(std::uint32_t i) const { return wall[species[i]]; }
 };
 
-// Continuous polydispersity: effective radius and mass per pair.
+// Continuous polydispersity: effective radius and mass per pair, from the law's material part
+// computed once.
 struct PairwiseCoefficients {
-  Material material;
+  LawConstants law;
   const double *radius, *inv_mass;
-  bool linear = false, rolling = false; // material.law == ContactLaw::linear, mu_r > 0
+  bool linear, rolling; // material.law == ContactLaw::linear, mu_r > 0
+  PairwiseCoefficients(const Material &material, const double *radius_, const double *inv_mass_)
+      : law(law_constants(material)), radius(radius_), inv_mass(inv_mass_), linear(law.linear),
+        rolling(law.mu_r > 0.0) {}
   [[gnu::always_inline]] ContactCoefficients pair(std::uint32_t i, std::uint32_t j) const {
-    const double r_eff = radius[i] * radius[j] / (radius[i] + radius[j]);
-    const double m_eff = 1.0 / (inv_mass[i] + inv_mass[j]);
-    // The rolling mass only where it is used (contact_coefficients adds no rolling part
-    // without mu_r).
-    const double m_roll =
-        rolling ? rolling_mass(radius[i], 1.0 / inv_mass[i], radius[j], 1.0 / inv_mass[j]) : 0.0;
-    return contact_coefficients(material, r_eff, m_eff, m_roll);
+    return grain_pair_coefficients(law, radius[i], radius[j], inv_mass[i], inv_mass[j]);
   }
   [[gnu::always_inline]] ContactCoefficients body(std::uint32_t i) const {
     const double m = 1.0 / inv_mass[i];
-    return contact_coefficients(material, radius[i], m, rolling ? rolling_mass_on_body(m) : 0.0);
+    return law_coefficients(law, radius[i], m, rolling ? rolling_mass_on_body(m) : 0.0);
   }
 };
 

@@ -84,6 +84,36 @@ species_law8(const SpeciesCoefficients &c, std::size_t q, const std::uint32_t *i
   return species_law8<true>(c, q, il, jl);
 }
 
+// The coefficients of eight pairs of a polydisperse bed, from their grains' radii and masses:
+// grain_pair_coefficients on lanes, the bits of PairwiseCoefficients::pair in each.
+template <bool Rolling>
+[[gnu::always_inline]] inline std::conditional_t<Rolling, RollingLaw8, Law8>
+pairwise_law8(const PairwiseCoefficients &c, std::size_t q, const std::uint32_t *il,
+              const std::uint32_t *jl) {
+  const __m256i vi = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(il + q));
+  const __m256i vj = _mm256_loadu_si256(reinterpret_cast<const __m256i *>(jl + q));
+  const auto gather = [](__m256i idx, const double *a) { return B(_mm512_i32gather_pd(idx, a, 8)); };
+  const CoefficientsOf<B> k =
+      grain_pair_coefficients(c.law, gather(vi, c.radius), gather(vj, c.radius),
+                              gather(vi, c.inv_mass), gather(vj, c.inv_mass));
+  const Law8 law = {k.kn_star, k.kt_star, k.gn_star, k.gt_star, k.mu};
+  if constexpr (Rolling)
+    return {law, k.kr_star, k.gr_star, k.mu_r};
+  else
+    return law;
+}
+
+[[gnu::always_inline]] inline Law8 law8(const PairwiseCoefficients &c, std::size_t q,
+                                        const std::uint32_t *il, const std::uint32_t *jl) {
+  return pairwise_law8<false>(c, q, il, jl);
+}
+
+[[gnu::always_inline]] inline RollingLaw8 rolling_law8(const PairwiseCoefficients &c,
+                                                       std::size_t q, const std::uint32_t *il,
+                                                       const std::uint32_t *jl) {
+  return pairwise_law8<true>(c, q, il, jl);
+}
+
 [[gnu::always_inline]] inline __m512d add(__m512d a, __m512d b) { return _mm512_add_pd(a, b); }
 [[gnu::always_inline]] inline __m512d mul(__m512d a, __m512d b) { return _mm512_mul_pd(a, b); }
 
@@ -332,17 +362,13 @@ template <bool Rolling>
   }
 }
 
-// Pairs [q0, q1) into the list and rec[0 .. q1-q0): whole groups of eight by the intrinsics
-// (one or a few grain kinds), the rest by the generic loop (`Rolling`: c.rolling).
+// Pairs [q0, q1) into the list and rec[0 .. q1-q0): whole groups of eight by the intrinsics,
+// the rest by the generic loop (`Rolling`: c.rolling).
 template <bool Rolling, class Coef>
 std::int64_t pair_range_dispatch(const Particles &p, PairList &list, const Coef &c, double dt,
                                  std::size_t q0, std::size_t q1, GrainLoad *rec, bool keep_forces) {
-  std::size_t q8 = q0;
-  std::int64_t touching = 0;
-  if constexpr (!std::is_same_v<Coef, PairwiseCoefficients>) {
-    q8 = q0 + (q1 - q0) / 8 * 8;
-    touching = contact_law8<Rolling>(p, list, c, dt, q0, q8, rec, keep_forces);
-  }
+  const std::size_t q8 = q0 + (q1 - q0) / 8 * 8;
+  std::int64_t touching = contact_law8<Rolling>(p, list, c, dt, q0, q8, rec, keep_forces);
   touching += compute_pair_forces(p, list, c, dt, q8, q1);
   for (std::size_t q = q8; q < q1; ++q)
     rec[q - q0] = {{list.contacts.fx[q], list.contacts.fy[q], list.contacts.fz[q]},
