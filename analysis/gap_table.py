@@ -15,6 +15,7 @@ resolved (more than twice its error from zero: without bulk gravity it is about 
     gap_table.py out/gap --json                 # the same numbers as JSON
     gap_table.py out/gap --figure gap_lift.png  # also the figure: each ingredient's lift,
                                                 # drag and mu flow, the baseline's band, per mode
+    gap_table.py out/gap --friction-figure f.png  # also Cd and the lift against mu flow
 
 Exit status: 0, or 2 when the folder has no cases.csv or no done case.
 """
@@ -196,11 +197,45 @@ def draw(rows, path):
     os.replace(tmp, path)
 
 
+def draw_against_friction(rows, path):
+    """Cd and lift/buoyancy (two panels) against mu flow, a point per ingredient and mode that
+    has all three: whether the ingredients move the forces through the friction they give
+    the flow."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.8), squeeze=False)
+    marker = {"lid": "o", "lid_no_gravity": "s", "free_surface": "^"}
+    quantities = (("Cd", "Cd"), ("lift_over_buoyancy", "lift / buoyancy"))
+    for ax, (key, label) in zip(axes[0], quantities):
+        for r in rows:
+            (x, xe), (y, ye) = r.get("mu_flow", (None, None)), r.get(key, (None, None))
+            if x is None or y is None:
+                continue
+            colour = "0.4" if r["ingredient"] == "baseline" else "tab:blue"
+            ax.errorbar([x], [y], xerr=[xe or 0.0], yerr=[ye or 0.0], fmt=marker[r["mode"]],
+                        color=colour, capsize=3)
+            ax.annotate("%s (%s)" % (r["ingredient"], r["mode"]), (x, y), fontsize=7,
+                        xytext=(4, 3), textcoords="offset points")
+        ax.set_xlabel("μ flow: |τ|/P where the grains shear about the cylinder")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_title("drag against the flow's friction")
+    axes[0][1].set_title("lift against the flow's friction")
+    fig.tight_layout()
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=120)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("folder", help="the campaign folder (holds cases.csv)")
     parser.add_argument("--json", action="store_true", help="JSON instead of Markdown")
     parser.add_argument("--figure", help="also draw the lift and drag per ingredient into this PNG")
+    parser.add_argument("--friction-figure",
+                        help="also draw Cd and the lift against mu flow into this PNG")
     args = parser.parse_args()
     try:
         rows = rows_of(args.folder)
@@ -213,6 +248,8 @@ def main():
     sys.stdout.write(json.dumps(rows, indent=1) + "\n" if args.json else markdown(rows))
     if args.figure:
         draw(rows, args.figure)
+    if args.friction_figure:
+        draw_against_friction(rows, args.friction_figure)
     return 0
 
 

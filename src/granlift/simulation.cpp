@@ -229,7 +229,7 @@ void Simulation::refresh_particle_kinds() {
 }
 
 void Simulation::size_grid(double largest_radius) {
-  max_radius_ = std::max(0.5 * setup_.material.diameter, largest_radius);
+  max_radius_ = std::max({0.5 * setup_.material.diameter, setup_.largest_radius, largest_radius});
   if (domain_) domain_->max_over_parts(std::span(&max_radius_, 1));  // one grid for every part
   grid_ = CellGrid::make(setup_.box, 2 * max_radius_ + setup_.skin);
 }

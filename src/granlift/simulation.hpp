@@ -34,6 +34,10 @@ struct SimulationSetup {
   std::vector<PlaneWall> walls;
   std::optional<Cylinder> cylinder;
   bool spatial_sort = true;  // reorder particles by cell at every rebuild
+  // The largest grain radius the run will hold [m] (0: the largest present at each change):
+  // the cell grid is sized for it from the start. A run on ranks must keep one grid, and a
+  // polydisperse pour adds larger grains as it goes.
+  double largest_radius = 0;
 };
 
 // Everything a bitwise restart needs. What the stages derive (cell grid, species table, id

@@ -104,6 +104,18 @@ class GapTable(unittest.TestCase):
         self.assertGreater(width, 1000)  # two panels (lid, lid_no_gravity)
         self.assertGreater(height, 400)
 
+    def test_the_friction_figure_is_a_png_of_readable_size(self):
+        from test_flow_friction import simple_shear, write_case
+        for name, mu in (("baseline-lid-s1", 0.4), ("sizes-lid-s1", 0.45)):
+            write_case(os.path.join(self.tmp, "cases", name), lambda X, Z, mu=mu: mu,
+                       simple_shear)
+        figure = os.path.join(self.tmp, "friction.png")
+        done = self.run_script("--friction-figure", figure)
+        self.assertEqual(done.returncode, 0, done.stderr)
+        width, height = png_size(figure)
+        self.assertGreater(width, 1000)  # two panels: Cd and the lift
+        self.assertGreater(height, 400)
+
     def test_a_folder_without_an_index_or_done_cases_is_refused(self):
         os.remove(os.path.join(self.tmp, "cases.csv"))
         self.assertEqual(self.run_script().returncode, 2)

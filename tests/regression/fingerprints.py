@@ -46,6 +46,13 @@ CASES = {
     "tiny-lid-rolling": ["run", TINY, "--out", "{out}", "--set", "material.rolling_friction=0.1"],
     "tiny-lid-linear": ["run", TINY, "--out", "{out}", "--set", "material.contact_law=\"linear\"",
                         "--set", "material.contact_time=3e-4"],
+    # The experiment's size distribution (narrower, to fit the tiny box's 4 d): per-pair
+    # coefficients, with a rolling resistance; 11 d long, so that its larger cells still give
+    # the nine columns three ranks need.
+    "tiny-lid-sizes-rolling": ["run", TINY, "--out", "{out}",
+                               "--set", "study.size_distribution=\"truncated_normal\"",
+                               "--set", "study.size_std=0.02", "--set",
+                               "material.rolling_friction=0.1", "--set", "study.box_d=[11,4,20]"],
 }
 QUICK_CASES = {"quick": ["run", QUICK, "--out", "{out}", "--set", "output.plots=false"]}
 RANK_CASES = tuple(CASES)  # the cases that run on several ranks

@@ -163,6 +163,25 @@ TEST_P(PairKernel, Avx512BuildMatchesBaselineBitwise) {
   expect_same_bits(lid, lid.species());
 }
 
+// The linear law's coefficients on lanes: from the species table, and per pair from the
+// grains' radii and masses (a polydisperse bed's), with and without a rolling resistance.
+TEST(PairKernelLaws, LinearLawOnLanesMatchesBaselineBitwise) {
+  if (!pair_forces_use_avx512())
+    GTEST_SKIP() << "no AVX-512 on this machine: one build only";
+  for (const double mu_r : {0.0, 0.1}) {
+    Cloud c(true, true, false, false, mu_r);
+    Material m = c.material();
+    m.law = ContactLaw::linear;
+    m.contact_time = 3e-4;
+    c.table = assign_species(c.p, m);
+    expect_same_bits(c, SpeciesCoefficients{c.table.grain.data(), c.table.wall.data(),
+                                            c.p.species.data(), c.table.count(), true, mu_r > 0});
+    const PairwiseCoefficients pairwise(m, c.p.radius.data(), c.p.inv_mass.data());
+    ASSERT_TRUE(pairwise.linear);
+    expect_same_bits(c, pairwise);
+  }
+}
+
 TEST(PairKernelZeros, Avx512BuildKeepsTheSignOfZero) {
   if (!pair_forces_use_avx512())
     GTEST_SKIP() << "no AVX-512 on this machine: one build only";

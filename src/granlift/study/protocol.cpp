@@ -175,6 +175,7 @@ SimulationSetup study_setup(const StudyConfig &cfg, const StudyGeometry &geo) {
   s.dt = cfg.time.dt;
   s.gravity = {0.0, 0.0, -kGravity};
   s.skin = cfg.neighbor.skin;
+  s.largest_radius = 0.5 * max_diameter(cfg);  // the pour's grains to come: one cell grid
   s.groups.assign(3, Group{});
   s.groups[kBulk] = Group{Motion::free, {0, 0, 0}, true};
   s.groups[kBottom] = Group{Motion::prescribed, {0, 0, 0}, true};
