@@ -3,8 +3,9 @@
 
 Reads a campaign folder's cases.csv (granlift campaign configs/campaigns/gap.toml), whose case
 names are INGREDIENT-MODE-sSEED, and prints a Markdown table: per ingredient and mode the done
-cases' mean Cd, lift/buoyancy, sigma_n(0)/P0, Eq. (4) lift/buoyancy, phi_bulk and the friction
-the flow mobilises (mu flow: flow_friction.py, from each case's fields.h5) over the seeds,
+cases' mean Cd, lift/buoyancy, sigma_n(0)/P0, Eq. (4) lift/buoyancy, phi_bulk, the friction
+the flow mobilises and the bed's lateral stress coefficient (mu flow, K far: bed_stress.py,
+from each case's fields.h5) over the seeds,
 with standard errors (Cd and lift: the cases' own standard errors combined, sqrt(sum s.e.^2) / n;
 the others: the spread over the seeds, s / sqrt(n), when there are two or more), and against the
 baseline's in the same mode: the lift's difference (in buoyancies) and its ratio, the drag's
@@ -15,7 +16,7 @@ resolved (more than twice its error from zero: without bulk gravity it is about 
     gap_table.py out/gap --json                 # the same numbers as JSON
     gap_table.py out/gap --figure gap_lift.png  # also the figure: each ingredient's lift,
                                                 # drag and mu flow, the baseline's band, per mode
-    gap_table.py out/gap --friction-figure f.png  # also Cd and the lift against mu flow
+    gap_table.py out/gap --stress-figure s.png    # also Cd and the lift against mu flow, K far
 
 Exit status: 0, or 2 when the folder has no cases.csv or no done case.
 """
@@ -35,7 +36,8 @@ QUANTITIES = [  # (cases.csv column, its s.e. column or None, table heading)
     ("sigma_n_front_over_P0", None, "σn(0)/P0"),
     ("eq4_lift_over_buoyancy", None, "Eq. (4)"),
     ("phi_bulk", None, "φ"),
-    ("mu_flow", None, "μ flow"),   # from the case's fields (flow_friction.py), not cases.csv
+    ("mu_flow", None, "μ flow"),   # from the case's fields (bed_stress.py), not cases.csv
+    ("K_far", None, "K far"),      # likewise
 ]
 
 
@@ -58,16 +60,19 @@ def mean_and_error(values, errors):
     return mean, spread / math.sqrt(n)
 
 
-def with_flow_friction(case, folder):
-    """The case's row with mu_flow, the stress ratio where its grains shear (flow_friction.py),
-    from its folder's fields; without them (or numpy and h5py) the row is left without it."""
+def with_bed_stress(case, folder):
+    """The case's row with mu_flow and K_far, the friction its flow mobilises and its bed's
+    lateral stress coefficient (bed_stress.py), from its folder's fields; without them (or
+    numpy and h5py) the row is left without them."""
     try:
-        import flow_friction
-        case["mu_flow"] = flow_friction.flow_friction(os.path.join(folder, "cases", case["name"]))
+        import bed_stress
+        case_dir = os.path.join(folder, "cases", case["name"])
+        case["mu_flow"] = bed_stress.flow_friction(case_dir)
+        case["K_far"] = bed_stress.lateral_stress_ratio(case_dir)
     except (ImportError, SystemExit) as exc:
-        print("gap_table: no μ flow (%s)" % exc, file=sys.stderr)
-    except flow_friction.NoFlowFriction as exc:
-        print("gap_table: %s: no μ flow (%s)" % (case["name"], exc), file=sys.stderr)
+        print("gap_table: no μ flow or K far (%s)" % exc, file=sys.stderr)
+    except bed_stress.NoBedStress as exc:
+        print("gap_table: %s: no μ flow or K far (%s)" % (case["name"], exc), file=sys.stderr)
     return case
 
 
@@ -75,7 +80,7 @@ def rows_of(folder):
     """[{ingredient, mode, seeds, quantity: (mean, error), ...}] of the done cases."""
     path = os.path.join(folder, "cases.csv")
     with open(path, encoding="utf-8", newline="") as fh:
-        cases = [with_flow_friction(c, folder) for c in csv.DictReader(fh)
+        cases = [with_bed_stress(c, folder) for c in csv.DictReader(fh)
                  if c.get("status") == "done"]
     groups = {}
     for c in cases:
@@ -197,31 +202,35 @@ def draw(rows, path):
     os.replace(tmp, path)
 
 
-def draw_against_friction(rows, path):
-    """Cd and lift/buoyancy (two panels) against mu flow, a point per ingredient and mode that
-    has all three: whether the ingredients move the forces through the friction they give
-    the flow."""
+def draw_against_bed_stress(rows, path):
+    """Cd and lift/buoyancy (rows) against mu flow and K far (columns), a point per ingredient
+    and mode that has them: whether the ingredients move the forces through the friction they
+    give the flow or through the stress the bed carries."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(11.0, 4.8), squeeze=False)
+    fig, axes = plt.subplots(2, 2, figsize=(11.0, 8.5), squeeze=False)
     marker = {"lid": "o", "lid_no_gravity": "s", "free_surface": "^"}
-    quantities = (("Cd", "Cd"), ("lift_over_buoyancy", "lift / buoyancy"))
-    for ax, (key, label) in zip(axes[0], quantities):
-        for r in rows:
-            (x, xe), (y, ye) = r.get("mu_flow", (None, None)), r.get(key, (None, None))
-            if x is None or y is None:
-                continue
-            colour = "0.4" if r["ingredient"] == "baseline" else "tab:blue"
-            ax.errorbar([x], [y], xerr=[xe or 0.0], yerr=[ye or 0.0], fmt=marker[r["mode"]],
-                        color=colour, capsize=3)
-            ax.annotate("%s (%s)" % (r["ingredient"], r["mode"]), (x, y), fontsize=7,
-                        xytext=(4, 3), textcoords="offset points")
-        ax.set_xlabel("μ flow: |τ|/P where the grains shear about the cylinder")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-    axes[0][0].set_title("drag against the flow's friction")
-    axes[0][1].set_title("lift against the flow's friction")
+    causes = (("mu_flow", "μ flow: |τ|/P where the grains shear about the cylinder"),
+              ("K_far", "K far: σxx/σzz of the bed away from the cylinder"))
+    forces = (("Cd", "Cd"), ("lift_over_buoyancy", "lift / buoyancy"))
+    for row, (key, label) in enumerate(forces):
+        for col, (cause, cause_label) in enumerate(causes):
+            ax = axes[row][col]
+            for r in rows:
+                (x, xe), (y, ye) = r.get(cause, (None, None)), r.get(key, (None, None))
+                if x is None or y is None:
+                    continue
+                colour = "0.4" if r["ingredient"] == "baseline" else "tab:blue"
+                ax.errorbar([x], [y], xerr=[xe or 0.0], yerr=[ye or 0.0],
+                            fmt=marker[r["mode"]], color=colour, capsize=3)
+                ax.annotate("%s (%s)" % (r["ingredient"], r["mode"]), (x, y), fontsize=7,
+                            xytext=(4, 3), textcoords="offset points")
+            ax.set_xlabel(cause_label)
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+    axes[0][0].set_title("each ingredient's forces against the flow's friction")
+    axes[0][1].set_title("against the bed's lateral stress")
     fig.tight_layout()
     tmp = path + ".tmp.png"
     fig.savefig(tmp, dpi=120)
@@ -234,8 +243,8 @@ def main():
     parser.add_argument("folder", help="the campaign folder (holds cases.csv)")
     parser.add_argument("--json", action="store_true", help="JSON instead of Markdown")
     parser.add_argument("--figure", help="also draw the lift and drag per ingredient into this PNG")
-    parser.add_argument("--friction-figure",
-                        help="also draw Cd and the lift against mu flow into this PNG")
+    parser.add_argument("--stress-figure",
+                        help="also draw Cd and the lift against mu flow and K far into this PNG")
     args = parser.parse_args()
     try:
         rows = rows_of(args.folder)
@@ -248,8 +257,8 @@ def main():
     sys.stdout.write(json.dumps(rows, indent=1) + "\n" if args.json else markdown(rows))
     if args.figure:
         draw(rows, args.figure)
-    if args.friction_figure:
-        draw_against_friction(rows, args.friction_figure)
+    if args.stress_figure:
+        draw_against_bed_stress(rows, args.stress_figure)
     return 0
 
 

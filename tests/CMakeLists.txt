@@ -57,11 +57,11 @@ add_test(NAME analysis_plot_run
                  -p "test_*_run*.py")
 set_tests_properties(analysis_plot_run PROPERTIES LABELS unit TIMEOUT 300)
 
-# The flow's friction about the cylinder (analysis/flow_friction.py) on synthetic fields.
-add_test(NAME analysis_flow_friction
+# The stress state about the cylinder (analysis/bed_stress.py) on synthetic fields.
+add_test(NAME analysis_bed_stress
          COMMAND /usr/bin/python3 -m unittest discover -s ${PROJECT_SOURCE_DIR}/tests/analysis
-                 -p "test_flow_friction.py")
-set_tests_properties(analysis_flow_friction PROPERTIES LABELS unit TIMEOUT 60)
+                 -p "test_bed_stress.py")
+set_tests_properties(analysis_bed_stress PROPERTIES LABELS unit TIMEOUT 60)
 
 # The gap study's table (analysis/gap_table.py) on a synthetic campaign index.
 add_test(NAME analysis_gap_table

@@ -74,7 +74,7 @@ class GapTable(unittest.TestCase):
         self.assertEqual(rows[("baseline", "lid_no_gravity")]["lift_minus_baseline"][0], 0.0)
 
     def test_mu_flow_comes_from_each_cases_fields(self):
-        from test_flow_friction import simple_shear, write_case  # tests/analysis is on sys.path
+        from test_bed_stress import simple_shear, write_case  # tests/analysis is on sys.path
         for seed, mu in ((1, 0.4), (2, 0.5)):
             write_case(os.path.join(self.tmp, "cases", "baseline-lid-s%d" % seed),
                        lambda X, Z, mu=mu: mu, simple_shear)
@@ -85,7 +85,8 @@ class GapTable(unittest.TestCase):
         self.assertAlmostEqual(mean, 0.45)
         self.assertAlmostEqual(error, 0.05)   # the spread over the seeds, s / sqrt(2)
         self.assertEqual(rows[("sizes", "lid")]["mu_flow"], [None, None])
-        self.assertIn("sizes-lid-s1: no μ flow", done.stderr)   # its folder has no fields
+        self.assertIsNotNone(rows[("baseline", "lid")]["K_far"][0])
+        self.assertIn("sizes-lid-s1: no μ flow or K far", done.stderr)   # its folder has no fields
 
     def test_markdown_has_a_row_per_ingredient_and_mode(self):
         done = self.run_script()
@@ -94,7 +95,7 @@ class GapTable(unittest.TestCase):
         self.assertEqual(len(lines), 2 + 3)
         self.assertTrue(lines[0].startswith("| ingredient | mode | seeds | Cd |"))
         self.assertIn("| sizes | lid | 1 | 8 ± 0.3 | 40 ± 5 |", lines[3])
-        self.assertIn("| μ flow |", lines[0])
+        self.assertIn("| μ flow | K far |", lines[0])
 
     def test_the_figure_is_a_png_of_readable_size(self):
         figure = os.path.join(self.tmp, "gap.png")
@@ -104,16 +105,17 @@ class GapTable(unittest.TestCase):
         self.assertGreater(width, 1000)  # two panels (lid, lid_no_gravity)
         self.assertGreater(height, 400)
 
-    def test_the_friction_figure_is_a_png_of_readable_size(self):
-        from test_flow_friction import simple_shear, write_case
+    def test_the_stress_figure_is_a_png_of_readable_size(self):
+        from test_bed_stress import simple_shear, write_case
         for name, mu in (("baseline-lid-s1", 0.4), ("sizes-lid-s1", 0.45)):
             write_case(os.path.join(self.tmp, "cases", name), lambda X, Z, mu=mu: mu,
                        simple_shear)
-        figure = os.path.join(self.tmp, "friction.png")
-        done = self.run_script("--friction-figure", figure)
+        figure = os.path.join(self.tmp, "stress.png")
+        done = self.run_script("--stress-figure", figure)
         self.assertEqual(done.returncode, 0, done.stderr)
         width, height = png_size(figure)
-        self.assertGreater(width, 1000)  # two panels: Cd and the lift
+        self.assertGreater(width, 1000)  # 2 x 2 panels: Cd and the lift, mu flow and K far
+        self.assertGreater(height, 800)
         self.assertGreater(height, 400)
 
     def test_a_folder_without_an_index_or_done_cases_is_refused(self):

@@ -91,14 +91,15 @@ TEST(CampaignConfig, EveryShippedCampaignLoads) {
   // The gap study: every case on the geometry with 12 D of grains above the axis, each
   // ingredient as the file says (docs/gap.md's table).
   const CampaignConfig gap = load_campaign(kDir / "gap.toml");
-  ASSERT_EQ(gap.cases.size(), 36u);
-  int stiff = 0, sizes = 0, dense = 0, linear = 0, baseline = 0;
+  ASSERT_EQ(gap.cases.size(), 38u);
+  int stiff = 0, sizes = 0, dense = 0, dense_mid = 0, linear = 0, baseline = 0;
   std::map<double, int> rolling;
   for (const CampaignCase &c : gap.cases) {
     EXPECT_EQ(c.config.study.depth_over_D, 12) << c.name;
     stiff += c.config.material.young == 5e7 && c.config.time.dt < 3.2e-6;
     sizes += c.config.study.size_distribution == SizeLaw::truncated_normal;
     dense += c.config.study.pour_friction == 0.0;
+    dense_mid += c.config.study.pour_friction == 0.2;
     linear += c.config.material.law == ContactLaw::linear && c.config.material.contact_time == 3e-4;
     rolling[c.config.material.rolling_friction] += 1;
     baseline += c.name.rfind("baseline-", 0) == 0 && c.config.material == Material{};
@@ -106,6 +107,7 @@ TEST(CampaignConfig, EveryShippedCampaignLoads) {
   EXPECT_EQ(stiff, 2);
   EXPECT_EQ(sizes, 4);
   EXPECT_EQ(dense, 2);
+  EXPECT_EQ(dense_mid, 2);
   EXPECT_EQ(linear, 4);
   EXPECT_EQ(baseline, 6);
   EXPECT_EQ(rolling[0.05], 2);

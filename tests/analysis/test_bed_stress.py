@@ -1,6 +1,6 @@
-"""Tests of analysis/flow_friction.py on synthetic fields with a known stress ratio.
+"""Tests of analysis/bed_stress.py on synthetic fields with known stress ratios.
 
-Run with:  /usr/bin/python3 -m unittest discover -s tests/analysis -p test_flow_friction.py
+Run with:  /usr/bin/python3 -m unittest discover -s tests/analysis -p test_bed_stress.py
 """
 
 import json
@@ -17,7 +17,7 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 ANALYSIS = os.path.normpath(os.path.join(HERE, "..", "..", "analysis"))
 sys.path.insert(0, ANALYSIS)
-import flow_friction  # noqa: E402
+import bed_stress  # noqa: E402
 
 D, CX, CZ = 0.005, 0.05, 0.03
 
@@ -70,9 +70,9 @@ def simple_shear(X, Z):
     return 2.0 * Z, 0.0 * X
 
 
-class FlowFriction(unittest.TestCase):
+class BedStress(unittest.TestCase):
     def setUp(self):
-        self.tmp = tempfile.mkdtemp(prefix="flow_friction_")
+        self.tmp = tempfile.mkdtemp(prefix="bed_stress_")
         self.case = os.path.join(self.tmp, "case")
 
     def tearDown(self):
@@ -80,20 +80,20 @@ class FlowFriction(unittest.TestCase):
 
     def test_a_uniform_stress_ratio_is_found_whatever_the_principal_axes(self):
         write_case(self.case, lambda X, Z: 0.42, simple_shear)
-        self.assertAlmostEqual(flow_friction.flow_friction(self.case), 0.42, places=12)
+        self.assertAlmostEqual(bed_stress.flow_friction(self.case), 0.42, places=12)
 
     def test_only_the_annulus_about_the_axis_counts(self):
         # 0.4 within 0.6-3 D of the axis; 0.9 inside 0.6 D (the cylinder's cells) and beyond 3 D
         def mu(X, Z):
             r = radius(X, Z)
-            return np.where((r > flow_friction.INNER) & (r < flow_friction.OUTER), 0.4, 0.9)
+            return np.where((r > bed_stress.INNER) & (r < bed_stress.OUTER), 0.4, 0.9)
         write_case(self.case, mu, simple_shear)
-        self.assertAlmostEqual(flow_friction.flow_friction(self.case), 0.4, places=12)
+        self.assertAlmostEqual(bed_stress.flow_friction(self.case), 0.4, places=12)
 
     def test_cells_with_few_grains_are_left_out(self):
         write_case(self.case, lambda X, Z: np.where(X < CX, 0.3, 0.8), simple_shear,
                    phi=lambda X, Z: np.where(X < CX, 0.6, 0.1))
-        self.assertAlmostEqual(flow_friction.flow_friction(self.case), 0.3, places=12)
+        self.assertAlmostEqual(bed_stress.flow_friction(self.case), 0.3, places=12)
 
     def test_the_cells_weigh_as_they_shear(self):
         # u = (z - cz)^2 / L shears at 2 |z - cz| / L (central differences of a parabola are
@@ -106,24 +106,42 @@ class FlowFriction(unittest.TestCase):
         write_case(self.case, mu, lambda X, Z: ((Z - CZ) ** 2 / L, 0.0 * X))
         X, Z = np.meshgrid(np.linspace(0.0, 0.1, 61), np.linspace(0.0, 0.06, 37))
         r = radius(X, Z)
-        cells = (r > flow_friction.INNER) & (r < flow_friction.OUTER)
+        cells = (r > bed_stress.INNER) & (r < bed_stress.OUTER)
         gamma = 2.0 * np.abs(Z - CZ)[cells] / L
         expected = (gamma * mu(X, Z)[cells]).sum() / gamma.sum()
-        self.assertAlmostEqual(flow_friction.flow_friction(self.case), expected, places=10)
+        self.assertAlmostEqual(bed_stress.flow_friction(self.case), expected, places=10)
         self.assertGreater(expected - mu(X, Z)[cells].mean(), 0.1)   # the weights matter
 
     def test_a_bed_carried_rigidly_has_no_flow_friction(self):
         write_case(self.case, lambda X, Z: 0.4, lambda X, Z: (0.02 + 0.0 * X, 0.0 * X))
-        with self.assertRaisesRegex(flow_friction.NoFlowFriction, "shears"):
-            flow_friction.flow_friction(self.case)
+        with self.assertRaisesRegex(bed_stress.NoBedStress, "shears"):
+            bed_stress.flow_friction(self.case)
+
+    def test_k_far_is_the_lateral_stress_ratio_beyond_six_diameters_along_x(self):
+        # sigma_xx / sigma_zz = (1 + mu (c^2 - t^2)) / (1 - mu (c^2 - t^2)) where the stress of
+        # ratio mu holds, exactly as a ratio of sums; near the axis (|x - cx| < 6 D) another
+        # ratio, which must not count
+        c2 = np.cos(0.3) ** 2 - np.sin(0.3) ** 2
+        far = lambda X, Z: np.abs(X - CX) / D > bed_stress.FAR_X
+        write_case(self.case, lambda X, Z: np.where(far(X, Z), 0.3, 0.6), simple_shear)
+        expected = (1 + 0.3 * c2) / (1 - 0.3 * c2)
+        self.assertAlmostEqual(bed_stress.lateral_stress_ratio(self.case), expected, places=12)
+        self.assertGreater(expected, 1.5)
+
+    def test_a_box_too_short_for_the_far_bed_has_no_k_far(self):
+        write_case(self.case, lambda X, Z: 0.3, simple_shear,
+                   phi=lambda X, Z: np.where(np.abs(X - CX) / D > bed_stress.FAR_X, 0.0, 0.6))
+        with self.assertRaisesRegex(bed_stress.NoBedStress, "from the axis along x"):
+            bed_stress.lateral_stress_ratio(self.case)
 
     def test_the_command_names_a_folder_it_cannot_read(self):
         write_case(self.case, lambda X, Z: 0.35, simple_shear)
         missing = os.path.join(self.tmp, "missing")
-        done = subprocess.run(["/usr/bin/python3", os.path.join(ANALYSIS, "flow_friction.py"),
+        done = subprocess.run(["/usr/bin/python3", os.path.join(ANALYSIS, "bed_stress.py"),
                                self.case, missing], capture_output=True, text=True)
         self.assertEqual(done.returncode, 2)
-        self.assertIn("0.3500", done.stdout)
+        self.assertIn("mu_flow 0.3500", done.stdout)
+        self.assertIn("K_far", done.stdout)
         self.assertIn("missing", done.stderr)
 
 

@@ -1,10 +1,12 @@
 #!/usr/bin/python3
-"""The friction the flow around the cylinder mobilises: the stress ratio where the grains shear.
+"""The stress state the cylinder meets: the friction its flow mobilises, the far bed's K.
 
-Where a granular material yields, its stress ratio mu = |tau| / P is its friction (mu(I) in the
-quasi-static limit): the quantity that sets a body's drag and lift in a frictional medium. This
-reads a case's coarse-grained fields (fields.h5: the steady window's stress and velocity,
-averaged over y) and its summary.json (the cylinder's axis and D), and gives
+Reads a case's coarse-grained fields (fields.h5: the steady window's stress and velocity,
+averaged over y) and its summary.json (the cylinder's axis and D), and gives two numbers.
+
+mu flow: where a granular material yields, its stress ratio mu = |tau| / P is its friction
+(mu(I) in the quasi-static limit), the quantity that sets a body's drag and lift in a
+frictional medium:
 
     mu_flow = sum(gamma * mu) / sum(gamma)   over the cells with 0.6 D < r < 3 D and phi > 0.3
 
@@ -15,9 +17,17 @@ counts the cells that flow and not those carried past rigidly; r > 0.6 D and phi
 out the cells the cylinder's surface cuts, r < 3 D the far bed, where the bed barely shears.
 Measured on the gap study's 12 D lid cases it changes by under 0.01 between 2 D and 4 D.
 
-    flow_friction.py CASE_DIR...    # mu_flow per case folder (holds fields.h5, summary.json)
+K far: the bed's lateral stress coefficient away from the cylinder at its depth,
 
-Exit status: 0, or 2 when a folder's fields cannot give it (named on stderr).
+    K_far = sum(sigma_xx) / sum(sigma_zz)   over the cells with |x - cx| > 6 D, |z - cz| < 2 D
+                                            and phi > 0.3
+
+the horizontal stress the bed carries against the vertical one that P0 measures (a bed at rest
+after pouring holds K of about 1 - sin(phi); one pushed horizontally up to its passive value).
+
+    bed_stress.py CASE_DIR...    # mu flow and K far per case folder (fields.h5, summary.json)
+
+Exit status: 0, or 2 when a folder's fields cannot give them (named on stderr).
 """
 
 import json
@@ -28,12 +38,13 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import plot_run  # noqa: E402  (the fields reader: layout, shape and coordinate checks)
 
-INNER, OUTER = 0.6, 3.0   # the annulus about the axis, in D
+INNER, OUTER = 0.6, 3.0   # mu flow: the annulus about the axis, in D
+FAR_X, FAR_Z = 6.0, 2.0   # K far: beyond FAR_X D of the axis along x, within FAR_Z D of its height
 MIN_PHI = 0.3             # cells at least this full of grains
 
 
-class NoFlowFriction(Exception):
-    """A case whose fields cannot give mu_flow (says why)."""
+class NoBedStress(Exception):
+    """A case whose fields cannot give mu flow or K far (says why)."""
 
 
 def stress_ratio(stress):
@@ -55,23 +66,30 @@ def shear_rate(x, z, u, w):
     return np.hypot(du_dx - dw_dz, du_dz + dw_dx)
 
 
-def flow_friction(case_dir):
-    """mu_flow of a case folder; raises NoFlowFriction saying why it cannot."""
+def read_case(case_dir):
+    """The case's y-averaged fields and its grid's X, Z about the axis in units of D."""
     np = plot_run.np
     try:
         with open(os.path.join(case_dir, "summary.json"), encoding="utf-8") as fh:
             summary = json.load(fh)
         f = plot_run.read_fields(os.path.join(case_dir, "fields.h5"))
     except (OSError, ValueError, plot_run.InputError) as exc:
-        raise NoFlowFriction(str(exc))
+        raise NoBedStress(str(exc))
     try:
         D = float(summary["cylinder_diameter_m"])
         cx, cz = float(summary["cylinder_center_x_m"]), float(summary["cylinder_center_z_m"])
     except (KeyError, TypeError, ValueError):
-        raise NoFlowFriction("summary.json lacks the cylinder's position or diameter")
+        raise NoBedStress("summary.json lacks the cylinder's position or diameter")
     if f["stress"] is None or f["velocity"] is None or f["solid_fraction"] is None:
-        raise NoFlowFriction("fields.h5 lacks stress, velocity or solid_fraction")
+        raise NoBedStress("fields.h5 lacks stress, velocity or solid_fraction")
     X, Z = np.meshgrid((f["x"] - cx) / D, (f["z"] - cz) / D)
+    return f, D, X, Z
+
+
+def flow_friction(case_dir):
+    """mu flow of a case folder; raises NoBedStress saying why it cannot."""
+    np = plot_run.np
+    f, D, X, Z = read_case(case_dir)
     r = np.hypot(X, Z)
     mu = stress_ratio(f["stress"])
     gamma = shear_rate(f["x"], f["z"], f["velocity"][..., 0], f["velocity"][..., 2])
@@ -80,8 +98,21 @@ def flow_friction(case_dir):
     weight = gamma[cells].sum()
     speed = np.nanmax(np.abs(f["velocity"]))   # a rigid motion's differences are round-off
     if not weight > 1e-9 * speed / D * max(cells.sum(), 1):
-        raise NoFlowFriction("no cell within %g-%g D of the axis shears" % (INNER, OUTER))
+        raise NoBedStress("no cell within %g-%g D of the axis shears" % (INNER, OUTER))
     return float((gamma[cells] * mu[cells]).sum() / weight)
+
+
+def lateral_stress_ratio(case_dir):
+    """K far of a case folder; raises NoBedStress saying why it cannot."""
+    np = plot_run.np
+    f, _, X, Z = read_case(case_dir)
+    sxx, szz = f["stress"][..., 0], f["stress"][..., 2]
+    cells = ((np.abs(X) > FAR_X) & (np.abs(Z) < FAR_Z) & (f["solid_fraction"] > MIN_PHI)
+             & np.isfinite(sxx) & np.isfinite(szz))
+    vertical = szz[cells].sum()
+    if not vertical > 0:
+        raise NoBedStress("no loaded cell %g D or more from the axis along x" % FAR_X)
+    return float(sxx[cells].sum() / vertical)
 
 
 def main(argv):
@@ -91,9 +122,10 @@ def main(argv):
     status = 0
     for case_dir in argv:
         try:
-            print("%s\t%.4f" % (case_dir, flow_friction(case_dir)))
-        except NoFlowFriction as exc:
-            print("flow_friction: %s: %s" % (case_dir, exc), file=sys.stderr)
+            print("%s\tmu_flow %.4f\tK_far %.4f" % (case_dir, flow_friction(case_dir),
+                                                   lateral_stress_ratio(case_dir)))
+        except NoBedStress as exc:
+            print("bed_stress: %s: %s" % (case_dir, exc), file=sys.stderr)
             status = 2
     return status
 
