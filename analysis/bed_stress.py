@@ -86,10 +86,10 @@ def read_case(case_dir):
     return f, D, X, Z
 
 
-def flow_friction(case_dir):
-    """mu flow of a case folder; raises NoBedStress saying why it cannot."""
+def flow_friction(case):
+    """mu flow of a case read by read_case; raises NoBedStress saying why it cannot."""
     np = plot_run.np
-    f, D, X, Z = read_case(case_dir)
+    f, D, X, Z = case
     r = np.hypot(X, Z)
     mu = stress_ratio(f["stress"])
     gamma = shear_rate(f["x"], f["z"], f["velocity"][..., 0], f["velocity"][..., 2])
@@ -102,10 +102,10 @@ def flow_friction(case_dir):
     return float((gamma[cells] * mu[cells]).sum() / weight)
 
 
-def lateral_stress_ratio(case_dir):
-    """K far of a case folder; raises NoBedStress saying why it cannot."""
+def lateral_stress_ratio(case):
+    """K far of a case read by read_case; raises NoBedStress saying why it cannot."""
     np = plot_run.np
-    f, _, X, Z = read_case(case_dir)
+    f, _, X, Z = case
     sxx, szz = f["stress"][..., 0], f["stress"][..., 2]
     cells = ((np.abs(X) > FAR_X) & (np.abs(Z) < FAR_Z) & (f["solid_fraction"] > MIN_PHI)
              & np.isfinite(sxx) & np.isfinite(szz))
@@ -115,6 +115,12 @@ def lateral_stress_ratio(case_dir):
     return float(sxx[cells].sum() / vertical)
 
 
+def bed_stress(case_dir):
+    """(mu flow, K far) of a case folder, its fields read once; raises NoBedStress."""
+    case = read_case(case_dir)
+    return flow_friction(case), lateral_stress_ratio(case)
+
+
 def main(argv):
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__)
@@ -122,8 +128,7 @@ def main(argv):
     status = 0
     for case_dir in argv:
         try:
-            print("%s\tmu_flow %.4f\tK_far %.4f" % (case_dir, flow_friction(case_dir),
-                                                   lateral_stress_ratio(case_dir)))
+            print("%s\tmu_flow %.4f\tK_far %.4f" % ((case_dir,) + bed_stress(case_dir)))
         except NoBedStress as exc:
             print("bed_stress: %s: %s" % (case_dir, exc), file=sys.stderr)
             status = 2

@@ -66,9 +66,8 @@ def with_bed_stress(case, folder):
     numpy and h5py) the row is left without them."""
     try:
         import bed_stress
-        case_dir = os.path.join(folder, "cases", case["name"])
-        case["mu_flow"] = bed_stress.flow_friction(case_dir)
-        case["K_far"] = bed_stress.lateral_stress_ratio(case_dir)
+        case["mu_flow"], case["K_far"] = bed_stress.bed_stress(
+            os.path.join(folder, "cases", case["name"]))
     except (ImportError, SystemExit) as exc:
         print("gap_table: no μ flow or K far (%s)" % exc, file=sys.stderr)
     except bed_stress.NoBedStress as exc:
@@ -162,12 +161,22 @@ def markdown(rows):
     return "\n".join(lines) + "\n"
 
 
+def plot_run():
+    """analysis/plot_run.py: matplotlib (Agg) and its atomic figure writer, imported for the
+    figures only (the table needs the standard library alone)."""
+    import plot_run as module
+    return module
+
+
+def save(fig, path):
+    """The figure into `path`, atomically, then closed."""
+    plot_run().save_atomic(fig, path, 120)
+
+
 def draw(rows, path):
     """Per mode (a column), the lift/buoyancy, Cd and mu flow (rows) of the baseline and each
     ingredient with their errors, the baseline's value and error as a band across."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plot_run().plt
     modes = sorted({r["mode"] for r in rows})
     quantities = (("lift_over_buoyancy", "lift / buoyancy", "tab:blue"),
                   ("Cd", "Cd", "tab:orange"),
@@ -196,19 +205,14 @@ def draw(rows, path):
             if row == 0:
                 ax.set_title("%s: each ingredient against the paper's model (grey)" % mode)
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save(fig, path)
 
 
 def draw_against_bed_stress(rows, path):
     """Cd and lift/buoyancy (rows) against mu flow and K far (columns), a point per ingredient
     and mode that has them: whether the ingredients move the forces through the friction they
     give the flow or through the stress the bed carries."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plot_run().plt
     fig, axes = plt.subplots(2, 2, figsize=(11.0, 8.5), squeeze=False)
     marker = {"lid": "o", "lid_no_gravity": "s", "free_surface": "^"}
     causes = (("mu_flow", "μ flow: |τ|/P where the grains shear about the cylinder"),
@@ -232,10 +236,7 @@ def draw_against_bed_stress(rows, path):
     axes[0][0].set_title("each ingredient's forces against the flow's friction")
     axes[0][1].set_title("against the bed's lateral stress")
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save(fig, path)
 
 
 def main():

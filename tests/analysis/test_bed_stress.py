@@ -80,7 +80,7 @@ class BedStress(unittest.TestCase):
 
     def test_a_uniform_stress_ratio_is_found_whatever_the_principal_axes(self):
         write_case(self.case, lambda X, Z: 0.42, simple_shear)
-        self.assertAlmostEqual(bed_stress.flow_friction(self.case), 0.42, places=12)
+        self.assertAlmostEqual(bed_stress.flow_friction(bed_stress.read_case(self.case)), 0.42, places=12)
 
     def test_only_the_annulus_about_the_axis_counts(self):
         # 0.4 within 0.6-3 D of the axis; 0.9 inside 0.6 D (the cylinder's cells) and beyond 3 D
@@ -88,12 +88,12 @@ class BedStress(unittest.TestCase):
             r = radius(X, Z)
             return np.where((r > bed_stress.INNER) & (r < bed_stress.OUTER), 0.4, 0.9)
         write_case(self.case, mu, simple_shear)
-        self.assertAlmostEqual(bed_stress.flow_friction(self.case), 0.4, places=12)
+        self.assertAlmostEqual(bed_stress.flow_friction(bed_stress.read_case(self.case)), 0.4, places=12)
 
     def test_cells_with_few_grains_are_left_out(self):
         write_case(self.case, lambda X, Z: np.where(X < CX, 0.3, 0.8), simple_shear,
                    phi=lambda X, Z: np.where(X < CX, 0.6, 0.1))
-        self.assertAlmostEqual(bed_stress.flow_friction(self.case), 0.3, places=12)
+        self.assertAlmostEqual(bed_stress.flow_friction(bed_stress.read_case(self.case)), 0.3, places=12)
 
     def test_the_cells_weigh_as_they_shear(self):
         # u = (z - cz)^2 / L shears at 2 |z - cz| / L (central differences of a parabola are
@@ -109,13 +109,13 @@ class BedStress(unittest.TestCase):
         cells = (r > bed_stress.INNER) & (r < bed_stress.OUTER)
         gamma = 2.0 * np.abs(Z - CZ)[cells] / L
         expected = (gamma * mu(X, Z)[cells]).sum() / gamma.sum()
-        self.assertAlmostEqual(bed_stress.flow_friction(self.case), expected, places=10)
+        self.assertAlmostEqual(bed_stress.flow_friction(bed_stress.read_case(self.case)), expected, places=10)
         self.assertGreater(expected - mu(X, Z)[cells].mean(), 0.1)   # the weights matter
 
     def test_a_bed_carried_rigidly_has_no_flow_friction(self):
         write_case(self.case, lambda X, Z: 0.4, lambda X, Z: (0.02 + 0.0 * X, 0.0 * X))
         with self.assertRaisesRegex(bed_stress.NoBedStress, "shears"):
-            bed_stress.flow_friction(self.case)
+            bed_stress.flow_friction(bed_stress.read_case(self.case))
 
     def test_k_far_is_the_lateral_stress_ratio_beyond_six_diameters_along_x(self):
         # sigma_xx / sigma_zz = (1 + mu (c^2 - t^2)) / (1 - mu (c^2 - t^2)) where the stress of
@@ -125,14 +125,14 @@ class BedStress(unittest.TestCase):
         far = lambda X, Z: np.abs(X - CX) / D > bed_stress.FAR_X
         write_case(self.case, lambda X, Z: np.where(far(X, Z), 0.3, 0.6), simple_shear)
         expected = (1 + 0.3 * c2) / (1 - 0.3 * c2)
-        self.assertAlmostEqual(bed_stress.lateral_stress_ratio(self.case), expected, places=12)
+        self.assertAlmostEqual(bed_stress.lateral_stress_ratio(bed_stress.read_case(self.case)), expected, places=12)
         self.assertGreater(expected, 1.5)
 
     def test_a_box_too_short_for_the_far_bed_has_no_k_far(self):
         write_case(self.case, lambda X, Z: 0.3, simple_shear,
                    phi=lambda X, Z: np.where(np.abs(X - CX) / D > bed_stress.FAR_X, 0.0, 0.6))
         with self.assertRaisesRegex(bed_stress.NoBedStress, "from the axis along x"):
-            bed_stress.lateral_stress_ratio(self.case)
+            bed_stress.lateral_stress_ratio(bed_stress.read_case(self.case))
 
     def test_the_command_names_a_folder_it_cannot_read(self):
         write_case(self.case, lambda X, Z: 0.35, simple_shear)

@@ -96,20 +96,25 @@ TEST(RollingOnASlope, BelowTheAngleMuRHoldsTheGrainOnItsSprings) {
   EXPECT_EQ(sim.wall_contacts(0), 1);
   EXPECT_LT(std::abs(s.v.x), 1e-9);
   EXPECT_LT(std::abs(s.w.y * r), 1e-9);
-  const double f = m * kG * std::sin(theta), kn_star = ref_kn_star(mat, grain_wall(mat));
-  const double sqrt_delta = std::pow(m * kG * std::cos(theta) / kn_star, 1.0 / 3.0);
-  const double kr = 2.25 * mu_r * mu_r * kn_star * sqrt_delta;
-  const double kt = ref_kt_star(mat, grain_wall(mat)) * sqrt_delta;
-  const double x_ref = f * (1.0 / kr + 1.0 / kt);
+  // The springs' static displacement on a slope of angle t.
+  const auto static_displacement = [&](double t) {
+    const double kn_star = ref_kn_star(mat, grain_wall(mat));
+    const double sqrt_delta = std::pow(m * kG * std::cos(t) / kn_star, 1.0 / 3.0);
+    const double kr = 2.25 * mu_r * mu_r * kn_star * sqrt_delta;
+    const double kt = ref_kt_star(mat, grain_wall(mat)) * sqrt_delta;
+    return m * kG * std::sin(t) * (1.0 / kr + 1.0 / kt);
+  };
+  const double x_ref = static_displacement(theta);
   EXPECT_NEAR(s.x.x - 3e-3, x_ref, 1e-6 * x_ref);
   report("held on tan(theta) = 0.5 mu_r: x moved / (m g sin (1/kr + 1/kt))", theta,
          (s.x.x - 3e-3) / x_ref);
   // Nearer the angle (0.8 mu_r) it is held too, but beyond its springs' static displacement
-  // (1.6 times this one's): the first overshoot reached the cap and it rolled a little
-  // (measured 1.4 times the static value).
-  Simulation near = grain_on_plane(mat, std::atan(0.8 * mu_r), 0.0);
+  // there: the first overshoot reached the cap and it rolled a little (measured 1.4 times the
+  // static value).
+  const double theta_near = std::atan(0.8 * mu_r);
+  Simulation near = grain_on_plane(mat, theta_near, 0.0);
   near.run(std::llround(0.2 / kDt));
-  const double x_near = grain(near, 1).x.x - 3e-3, static_near = 1.6 * x_ref;
+  const double x_near = grain(near, 1).x.x - 3e-3, static_near = static_displacement(theta_near);
   EXPECT_LT(std::abs(grain(near, 1).v.x), 1e-9);
   EXPECT_GT(x_near, 1.1 * static_near) << "rolled at the cap before it held";
   EXPECT_LT(x_near, 2.0 * static_near);

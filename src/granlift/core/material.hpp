@@ -152,7 +152,7 @@ grain_pair_coefficients(const LawConstants &k, const T &ri, const T &rj, const T
                         const T &inv_mj) {
   const T r_eff = ri * rj / (ri + rj);
   const T m_eff = 1.0 / (inv_mi + inv_mj);
-  const T m_roll = k.mu_r != 0.0 ? rolling_mass(ri, T(1.0 / inv_mi), rj, T(1.0 / inv_mj)) : T(0.0);
+  const T m_roll = k.mu_r != 0.0 ? rolling_mass<T>(ri, 1.0 / inv_mi, rj, 1.0 / inv_mj) : T(0.0);
   return law_coefficients(k, r_eff, m_eff, m_roll);
 }
 

@@ -35,7 +35,9 @@ const Slabs &SlabDomain::slabs_of(const CellGrid &grid) {
   if (!slabs_)
     slabs_ = Slabs::make(grid, comm_.size());
   else if (slabs_->columns() != grid.n[0])
-    throw std::logic_error("the cell grid's columns changed under a decomposed run");
+    throw std::logic_error(
+        "the cell grid's columns changed under a decomposed run: a grain larger than the run "
+        "was set up for arrived (SimulationSetup::largest_radius sizes the grid from the start)");
   return *slabs_;
 }
 
