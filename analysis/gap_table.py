@@ -175,7 +175,8 @@ def save(fig, path):
 
 def draw(rows, path):
     """Per mode (a column), the lift/buoyancy, Cd and mu flow (rows) of the baseline and each
-    ingredient with their errors, the baseline's value and error as a band across."""
+    ingredient with their errors, the baseline's value and error as a band across; the lift
+    also read against the baseline's (the right axis) where the baseline's is resolved."""
     plt = plot_run().plt
     modes = sorted({r["mode"] for r in rows})
     quantities = (("lift_over_buoyancy", "lift / buoyancy", "tab:blue"),
@@ -204,17 +205,33 @@ def draw(rows, path):
             ax.set_ylabel(label)
             if row == 0:
                 ax.set_title("%s: each ingredient against the paper's model (grey)" % mode)
+                if base and resolved(base[key]):
+                    scale = base[key][0]
+                    right = ax.secondary_yaxis("right", functions=(lambda v: v / scale,
+                                                                   lambda v: v * scale))
+                    right.set_ylabel("lift / baseline's")
     fig.tight_layout()
     save(fig, path)
+
+
+def ingredient_colours(names, palette):
+    """{ingredient: colour}: the baseline grey, the others (sorted) the 20-colour palette's dark
+    shades first, then its light ones; distinct for up to 20 ingredients, then repeating."""
+    others = sorted(set(names) - {"baseline"})
+    colour = {name: palette[(2 * k + (k // 10) % 2) % 20] for k, name in enumerate(others)}
+    colour["baseline"] = "0.35"
+    return colour
 
 
 def draw_against_bed_stress(rows, path):
     """Cd and lift/buoyancy (rows) against mu flow and K far (columns), a point per ingredient
     and mode that has them: whether the ingredients move the forces through the friction they
-    give the flow or through the stress the bed carries."""
+    give the flow or through the stress the bed carries. Each ingredient has its colour (the
+    baseline grey), each mode its marker, named once in a legend beside the panels."""
     plt = plot_run().plt
-    fig, axes = plt.subplots(2, 2, figsize=(11.0, 8.5), squeeze=False)
+    fig, axes = plt.subplots(2, 2, figsize=(12.5, 8.5), squeeze=False)
     marker = {"lid": "o", "lid_no_gravity": "s", "free_surface": "^"}
+    colour = ingredient_colours({r["ingredient"] for r in rows}, plt.get_cmap("tab20").colors)
     causes = (("mu_flow", "μ flow: |τ|/P where the grains shear about the cylinder"),
               ("K_far", "K far: σxx/σzz of the bed away from the cylinder"))
     forces = (("Cd", "Cd"), ("lift_over_buoyancy", "lift / buoyancy"))
@@ -225,17 +242,19 @@ def draw_against_bed_stress(rows, path):
                 (x, xe), (y, ye) = r.get(cause, (None, None)), r.get(key, (None, None))
                 if x is None or y is None:
                     continue
-                colour = "0.4" if r["ingredient"] == "baseline" else "tab:blue"
-                ax.errorbar([x], [y], xerr=[xe or 0.0], yerr=[ye or 0.0],
-                            fmt=marker[r["mode"]], color=colour, capsize=3)
-                ax.annotate("%s (%s)" % (r["ingredient"], r["mode"]), (x, y), fontsize=7,
-                            xytext=(4, 3), textcoords="offset points")
+                ax.errorbar([x], [y], xerr=[xe or 0.0], yerr=[ye or 0.0], capsize=3,
+                            fmt=marker[r["mode"]], color=colour[r["ingredient"]],
+                            label="%s (%s)" % (r["ingredient"], r["mode"]))
             ax.set_xlabel(cause_label)
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
     axes[0][0].set_title("each ingredient's forces against the flow's friction")
     axes[0][1].set_title("against the bed's lateral stress")
-    fig.tight_layout()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.tight_layout(rect=(0.0, 0.0, 0.8, 1.0))
+    if handles:
+        fig.legend(handles, labels, loc="center left", bbox_to_anchor=(0.8, 0.5), fontsize=8,
+                   frameon=False)
     save(fig, path)
 
 

@@ -116,7 +116,20 @@ class GapTable(unittest.TestCase):
         width, height = png_size(figure)
         self.assertGreater(width, 1000)  # 2 x 2 panels: Cd and the lift, mu flow and K far
         self.assertGreater(height, 800)
-        self.assertGreater(height, 400)
+
+    def test_each_ingredient_has_its_own_colour_and_the_baseline_grey(self):
+        import importlib.util
+        spec = importlib.util.spec_from_file_location("gap_table", SCRIPT)
+        gap_table = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(gap_table)
+        palette = [(k / 20.0, 0.0, 0.0) for k in range(20)]  # 20 distinct colours
+        names = ["baseline"] + ["ingredient%02d" % k for k in range(20)]
+        colour = gap_table.ingredient_colours(names, palette)
+        self.assertEqual(colour["baseline"], "0.35")
+        others = [colour[n] for n in names[1:]]
+        self.assertEqual(len(set(others)), 20, "20 ingredients, 20 colours")
+        self.assertEqual(others[:3], [palette[0], palette[2], palette[4]], "dark shades first")
+        self.assertEqual(others[10], palette[1], "then the light ones")
 
     def test_a_folder_without_an_index_or_done_cases_is_refused(self):
         os.remove(os.path.join(self.tmp, "cases.csv"))
