@@ -1,5 +1,5 @@
 // A run's progress file (study/progress_file.hpp) and what a campaign reads from it
-// (campaign/estimate.hpp: a running case's particle-steps done).
+// (campaign/estimate.hpp: a running case's particle-steps done, the rate of late).
 #include <filesystem>
 #include <fstream>
 
@@ -67,6 +67,36 @@ TEST(CaseProgress, BeforeTheDriveItIsTheTimeModelAtMostThePreparation) {
   EXPECT_DOUBLE_EQ(campaign::progress_particle_steps(kCase, pouring, 5e6), 5e6);
   EXPECT_DOUBLE_EQ(campaign::progress_particle_steps(kCase, pouring, 1e12), 1000 * 20000.0);
   EXPECT_DOUBLE_EQ(campaign::progress_particle_steps(kCase, std::nullopt, 5e6), 5e6);
+}
+
+// Cases at 2e6 particle-steps/s, then stopped for ten minutes (SIGSTOP: no samples), then on
+// at the same rate: the campaign's rate is the pause's average while the pause is within the
+// window, and 2e6 again once it is older than the window.
+TEST(RecentRate, APauseLeavesTheRateOnceOlderThanTheWindow) {
+  campaign::RecentRate rate(1200);
+  EXPECT_FALSE(rate.rate().has_value()) << "no samples";
+  rate.add(10, 0);
+  EXPECT_FALSE(rate.rate().has_value()) << "one sample";
+  double ps = 0;
+  for (double t = 20; t <= 1800; t += 10)
+    rate.add(t, ps += 2e7);
+  EXPECT_DOUBLE_EQ(*rate.rate(), 2e6);
+  const double resumed = 1800 + 600;
+  rate.add(resumed, ps);  // nothing done while stopped
+  EXPECT_LT(*rate.rate(), 2e6 * 1200.0 / 1800.0 + 1.0) << "the pause within the window";
+  for (double t = resumed + 10; t <= resumed + 1210; t += 10)
+    rate.add(t, ps += 2e7);
+  EXPECT_DOUBLE_EQ(*rate.rate(), 2e6) << "the pause is past the window";
+}
+
+TEST(RecentRate, NoWorkOrNoTimeIsNoRate) {
+  campaign::RecentRate rate(1200);
+  rate.add(10, 5e6);
+  rate.add(10, 6e6);
+  EXPECT_FALSE(rate.rate().has_value()) << "no time between the samples";
+  rate.add(20, 5e6);
+  rate.add(30, 5e6);
+  EXPECT_FALSE(rate.rate().has_value()) << "no work since the oldest sample";
 }
 
 } // namespace

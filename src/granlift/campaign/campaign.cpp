@@ -334,8 +334,8 @@ private:
   }
 
   // "campaign: D done, R running, L left; P particle-steps done, elapsed E, about T left", the
-  // time left from the particle-steps left at this session's measured rate (the engine's bench
-  // rate until there is one).
+  // time left from the particle-steps left at the rate of the last kRateWindowS (the engine's
+  // bench rate until there is one).
   void progress(bool force) {
     if (!opt_.echo || (!force && seconds_since(last_print_) < opt_.progress_every_s))
       return;
@@ -355,8 +355,8 @@ private:
     }
     const double left = std::max(0.0, open_ps - running_ps);
     const double elapsed = seconds_since(t0_);
-    const double aggregate =
-        session_ps > 0 && elapsed > 0 ? session_ps / elapsed : rate_ * double(layout_.jobs);
+    recent_.add(elapsed, session_ps);
+    const double aggregate = recent_.rate().value_or(rate_ * double(layout_.jobs));
     fmt::print(stderr,
                "campaign: {} done, {} running, {} left{}; {:.3g} particle-steps done, "
                "elapsed {}, about {} left\n",
@@ -372,7 +372,9 @@ private:
   const CampaignOptions &opt_;
   const Layout layout_;
   const double rate_;
+  static constexpr double kRateWindowS = 1200;  // a few progress files' updates of each case
   double ps_this_session_ = 0;  // of the cases done in this session, counted from their start
+  RecentRate recent_{kRateWindowS};
   std::vector<Running> running_;
   const clock_type::time_point t0_ = clock_type::now();
   clock_type::time_point last_print_ = t0_;

@@ -35,6 +35,22 @@ CaseEstimate estimate_case(const StudyConfig &cfg) {
   return e;
 }
 
+void RecentRate::add(double t_s, double particle_steps) {
+  samples_.emplace_back(t_s, particle_steps);
+  while (samples_.size() > 2 && t_s - samples_[1].first >= window_s_)
+    samples_.pop_front();
+}
+
+std::optional<double> RecentRate::rate() const {
+  if (samples_.size() < 2)
+    return std::nullopt;
+  const double dt = samples_.back().first - samples_.front().first;
+  const double work = samples_.back().second - samples_.front().second;
+  if (dt <= 0 || work <= 0)
+    return std::nullopt;
+  return work / dt;
+}
+
 double measured_rate(int threads) {
   const int before = omp_get_max_threads();
   omp_set_num_threads(std::max(1, threads));

@@ -3,7 +3,9 @@
 // progress line): its grains and particle-steps from the config, and the engine's rate here
 // measured on the bench bed.
 #include <cstdint>
+#include <deque>
 #include <optional>
+#include <utility>
 
 #include "granlift/io/study_config.hpp"
 #include "granlift/study/progress_file.hpp"
@@ -28,6 +30,21 @@ CaseEstimate estimate_case(const StudyConfig &cfg);
 double progress_particle_steps(const CaseEstimate &e,
                                const std::optional<study::ProgressRecord> &progress,
                                double modeled);
+
+// The campaign's rate of late: particle-steps per second between the oldest progress sample
+// at least `window_s` old (or the first) and the newest. A pause (a stopped process, a machine
+// busy with other work) thus leaves the time left once it is `window_s` past, instead of
+// slowing the estimate for the rest of the session.
+class RecentRate {
+public:
+  explicit RecentRate(double window_s) : window_s_(window_s) {}
+  void add(double t_s, double particle_steps);  // t_s nondecreasing
+  std::optional<double> rate() const;           // none before the samples span time and work
+
+private:
+  double window_s_;
+  std::deque<std::pair<double, double>> samples_;  // (t_s, particle_steps)
+};
 
 // Particle-steps per second of the engine on `threads` threads here: a few hundred steps of
 // the bench bed (made first, once, if the build folder has none).
