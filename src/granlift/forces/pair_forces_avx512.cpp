@@ -308,7 +308,9 @@ std::int64_t contact_law8(const Particles &p, PairList &list, const Coef &coef, 
 
 // add_pair_forces (pair_forces_kernel.hpp) on whole records: the same operations in the same
 // order, six lanes at a time. rec[q - q0] holds pair q; with `Rolling` the rolling torques
-// follow from the list, as add_pair_forces adds them.
+// follow from the list, as add_pair_forces adds them, in the torque's lanes of the same
+// register (masked: the other lanes keep their bits; a scalar update of a grain just stored
+// as a vector would wait for the store).
 template <bool Rolling>
 [[gnu::always_inline]] inline void add_pair_records(GrainLoad *load, const double *rad,
                                                     PairList &list, std::size_t q0, std::size_t q1,
@@ -322,17 +324,16 @@ template <bool Rolling>
   while (q < q1) {
     const std::uint32_t i = list.topo.i[q];
     const std::size_t row_end = std::min<std::size_t>(q1, list.topo.offset[i + 1]);
-    __m512d sum = _mm512_setzero_pd();
-    double m[3] = {0, 0, 0};
+    __m512d sum = _mm512_setzero_pd(), m = _mm512_setzero_pd();
     for (; q < row_end; ++q) {
       const std::uint32_t j = jl[q];
       const __m512d r = _mm512_load_pd(rec[q - q0].f);
       sum = add(sum, r);
-      double mr[3] = {0.0, 0.0, 0.0};
+      __m512d mr = _mm512_setzero_pd(); // the rolling torque on i in lanes 3..5
       if constexpr (Rolling) {
-        mr[0] = list.contacts.mr_x[q], mr[1] = list.contacts.mr_y[q], mr[2] = list.contacts.mr_z[q];
-        for (int a = 0; a < 3; ++a)
-          m[a] += mr[a];
+        mr = _mm512_set_pd(0.0, 0.0, list.contacts.mr_z[q], list.contacts.mr_y[q],
+                           list.contacts.mr_x[q], 0.0, 0.0, 0.0);
+        m = add(m, mr);
       }
       if (__builtin_expect(j - dlo >= dhi - dlo, 0)) {
         // A deferred pair: the list keeps its force for add_deferred_pairs.
@@ -345,20 +346,18 @@ template <bool Rolling>
       // Masked, not branched: the window splits a segment's first block unpredictably.
       const __mmask8 in = j - lo < hi - lo ? __mmask8(0xff) : __mmask8(0);
       const __m512d scale = _mm512_mask_mov_pd(minus, kTorque, _mm512_set1_pd(-rad[j]));
-      _mm512_mask_store_pd(load[j].f, in,
-                           add(_mm512_maskz_load_pd(in, load[j].f), mul(r, scale)));
+      __m512d lj = add(_mm512_maskz_load_pd(in, load[j].f), mul(r, scale));
       if constexpr (Rolling)
-        if (in)
-          for (int a = 0; a < 3; ++a)
-            load[j].t[a] -= mr[a];
+        lj = _mm512_mask_sub_pd(lj, kTorque, lj, mr);
+      _mm512_mask_store_pd(load[j].f, in, lj);
     }
     if (!add_i)
       continue;
     const __m512d scale = _mm512_mask_mov_pd(_mm512_set1_pd(1.0), kTorque, _mm512_set1_pd(-rad[i]));
-    _mm512_store_pd(load[i].f, add(_mm512_load_pd(load[i].f), mul(sum, scale)));
+    __m512d li = add(_mm512_load_pd(load[i].f), mul(sum, scale));
     if constexpr (Rolling)
-      for (int a = 0; a < 3; ++a)
-        load[i].t[a] += m[a];
+      li = _mm512_mask_add_pd(li, kTorque, li, m);
+    _mm512_store_pd(load[i].f, li);
   }
 }
 
