@@ -217,6 +217,7 @@ struct BenchBedArgs {
   std::uint64_t seed = kBenchBedSeed;
   std::string out;
   bool remake = false;
+  double size_std = 0;
 };
 
 // `--threads` on `on`: 0 (or none given): OMP_NUM_THREADS, else all cores.
@@ -250,12 +251,18 @@ CLI::App *add_bench_command(CLI::App &app, BenchOptions &o, int &threads) {
   bench->add_option("--steps", o.steps, "steps to run")
       ->check(CLI::Range(std::int64_t(1), std::int64_t(1) << 50));
   add_threads_option(bench, threads);
-  bench->add_option("--state", o.state, "state CSV (default: the bench bed, granlift bench-bed)");
+  auto *state = bench->add_option("--state", o.state,
+                                  "state CSV (default: the bench bed, granlift bench-bed)");
   bench->add_flag("--record", o.record, "append the result as JSON to bench/results.jsonl");
   bench->add_flag("--profile", o.profile, "print the time spent in each stage");
   bench->add_option("--rolling-friction", o.rolling_friction,
                     "the grains' rolling resistance mu_r (what it costs; default 0: none)")
       ->check(CLI::Range(0.0, 1.0));
+  bench->add_option("--size-std", o.size_std,
+                    "the bench bed of several sizes: a normal of this relative spread cut at 2 s "
+                    "(the experiment's beads: 0.0566), made by granlift bench-bed --size-std")
+      ->check(CLI::Range(0.0, 0.2))
+      ->excludes(state);
   bench->add_option("--tiles-x", o.tiles_x, "copies of the bed along x (weak scaling)")
       ->check(CLI::Range(1, 256));
   bench->add_option(
@@ -342,6 +349,10 @@ CLI::App *add_bench_bed_command(CLI::App &app, BenchBedArgs &a, int &threads) {
       "bench-bed", "make (once, then cached in the build folder) the benchmark's settled bed");
   bench_bed->add_option("--seed", a.seed, "pouring seed (the benchmark's: 1)");
   bench_bed->add_option("--out", a.out, "also write the bed to this CSV file");
+  bench_bed->add_option("--size-std", a.size_std,
+                        "grains of several sizes: a normal of this relative spread cut at 2 s "
+                        "(the experiment's beads: 0.0566; default 0: one size)")
+      ->check(CLI::Range(0.0, 0.2));
   bench_bed->add_flag("--remake", a.remake,
                       "make the bed anew and replace the cached one (the test suite does)");
   add_threads_option(bench_bed, threads);
@@ -485,7 +496,7 @@ int main(int argc, char **argv) {
     if (*bench)
       return bench_command(bench_opt, fs::path(GRANLIFT_SOURCE_DIR) / "bench" / "results.jsonl");
     if (*bench_bed)
-      return bench_bed_command(bed_args.seed, bed_args.out, bed_args.remake);
+      return bench_bed_command(bed_args.seed, bed_args.out, bed_args.remake, bed_args.size_std);
     if (*campaign)
       return campaign_command(campaign_args, threads);
     if (*report)

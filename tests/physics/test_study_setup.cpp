@@ -193,6 +193,37 @@ TEST(StudySetupSizes, PouredBedOfTheExperimentsBeadsHasTheirSizesAndARandomPacki
   EXPECT_LT(m.phi_bulk, 0.63);
 }
 
+// A pouring pass's random insertion at the pour's fill (0.3, near where random sequential
+// insertion jams, so that most tries are rejected, the large grains' more often) gives grains of
+// the law's sizes: the mean and spread of 3,400 grains within 4 standard errors of the law's.
+// Drawn anew for every try, the sizes had a mean of 0.989 d (13 standard errors low).
+TEST(StudySetupSizes, InsertionAtThePoursFillKeepsTheLawsSizes) {
+  const StudyConfig cfg = parse_study_config(
+      kConfig, "/tmp",
+      {"study.mode=\"free_surface\"", "study.box_d=[20, 10, 40]", "study.depth_over_D=2",
+       "study.axis_height_over_D=1.5", "study.size_distribution=\"truncated_normal\"",
+       "study.size_std=0.0566"});
+  const StudyGeometry geo = study_geometry(cfg);
+  Bed bed = make_bottom(cfg, geo);
+  const double d = geo.d, z_lo = geo.floor + 2 * d, z_hi = z_lo + 30 * d;
+  const SizeDistribution law = cfg.study.bulk_sizes();
+  const double grain = std::numbers::pi / 6 * d * d * d * law.mean_cube();
+  const auto wanted = std::size_t(cfg.study.pour_fill * geo.Lx * geo.Ly * (z_hi - z_lo) / grain);
+  const Particles p = random_grains(bed, cfg, geo, z_lo, z_hi, wanted);
+  ASSERT_EQ(p.size(), wanted) << "the slab takes all of them at this fill";
+  double sum = 0, sum2 = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double x = 2 * p.radius[i] / d;
+    sum += x, sum2 += x * x;
+  }
+  const double n = double(p.size()), mean = sum / n, sd = std::sqrt(sum2 / n - mean * mean);
+  const double law_sd = std::sqrt(law.variance());
+  std::printf("[ measured ] %.0f grains inserted: d_i/d mean %.4f, std %.4f (law: 1, %.4f)\n", n,
+              mean, sd, law_sd);
+  EXPECT_NEAR(mean, 1.0, 4 * law_sd / std::sqrt(n));
+  EXPECT_NEAR(sd, law_sd, 4 * law_sd / std::sqrt(2 * n));
+}
+
 // A small free-surface bed poured with the study's `--set` overrides `extra`: its phi_bulk and
 // grain count; the material is checked restored (friction and rolling friction) after the pour.
 struct Poured {

@@ -214,6 +214,14 @@ TEST_F(CliTest, OutOfRangeOptionsAreNamedWithStatus2) {
   const Result rolling = run_granlift("bench --steps 10 --rolling-friction 2");
   EXPECT_EQ(rolling.status, 2) << rolling.output;
   EXPECT_NE(rolling.output.find("--rolling-friction"), std::string::npos) << rolling.output;
+  for (const std::string &args :
+       {std::string("bench --steps 10 --size-std 0.3"), std::string("bench-bed --size-std -0.1"),
+        "bench --steps 10 --size-std 0.05 --state " + (dir / "state.csv").string()}) {
+    SCOPED_TRACE(args);
+    const Result sizes = run_granlift(args);
+    EXPECT_EQ(sizes.status, 2) << sizes.output;
+    EXPECT_NE(sizes.output.find("--size-std"), std::string::npos) << sizes.output;
+  }
 }
 
 TEST_F(CliTest, UnusableOutputFolderIsStatus2NamingIt) {

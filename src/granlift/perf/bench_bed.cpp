@@ -17,10 +17,14 @@ namespace fs = std::filesystem;
 namespace {
 
 // The study's defaults (material, dt, pouring and settling) in the benchmark box.
-StudyConfig bench_bed_config(std::uint64_t seed) {
+StudyConfig bench_bed_config(std::uint64_t seed, double size_std) {
   StudyConfig cfg;
   cfg.study.mode = StudyMode::free_surface;
   cfg.study.seed = seed;
+  if (size_std > 0) {
+    cfg.study.size_distribution = SizeLaw::truncated_normal;
+    cfg.study.size_std = size_std;
+  }
   const double d = cfg.material.diameter;
   cfg.study.box_d = {kBenchBoxX / d, kBenchBoxY / d, kBenchBoxZ / d};
   cfg.neighbor.skin = 0.1 * d;
@@ -41,8 +45,8 @@ study::StudyGeometry bench_bed_geometry(const StudyConfig &cfg) {
 
 } // namespace
 
-Particles make_bench_bed(std::uint64_t seed, bool verbose) {
-  const StudyConfig cfg = bench_bed_config(seed);
+Particles make_bench_bed(std::uint64_t seed, bool verbose, double size_std) {
+  const StudyConfig cfg = bench_bed_config(seed, size_std);
   const study::StudyGeometry geo = bench_bed_geometry(cfg);
   study::StudyLog log({}, verbose);
   study::PackingInfo info;
@@ -55,19 +59,21 @@ Particles make_bench_bed(std::uint64_t seed, bool verbose) {
   return parse_particle_csv(particle_csv_text(bed.sim.particles()), "bench bed");
 }
 
-fs::path bench_bed_file(const fs::path &dir, std::uint64_t seed) {
-  return dir / fmt::format("bed-seed{}-r{}.csv", seed, kBenchBedRecipe);
+fs::path bench_bed_file(const fs::path &dir, std::uint64_t seed, double size_std) {
+  const std::string sizes = size_std > 0 ? fmt::format("-sizes{}", size_std) : "";
+  return dir / fmt::format("bed-seed{}{}-r{}.csv", seed, sizes, kBenchBedRecipe);
 }
 
 fs::path default_bench_bed_dir() { return fs::path(GRANLIFT_BINARY_DIR) / "bench-bed"; }
 
-Particles bench_bed(const fs::path &dir, std::uint64_t seed, bool verbose, bool remake) {
-  const fs::path file = bench_bed_file(dir, seed);
+Particles bench_bed(const fs::path &dir, std::uint64_t seed, bool verbose, bool remake,
+                    double size_std) {
+  const fs::path file = bench_bed_file(dir, seed, size_std);
   if (!remake && fs::exists(file)) return read_particle_csv(file);
   if (verbose)
     fmt::print(stderr, "bench bed: {} {}; making it (seed {})\n", file.string(),
                remake ? "to be made anew" : "not there yet", seed);
-  const Particles bed = make_bench_bed(seed, verbose);
+  const Particles bed = make_bench_bed(seed, verbose, size_std);
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec)

@@ -20,12 +20,16 @@ inline constexpr double kBenchBedSurfaceD = 35.0;
 inline constexpr int kBenchBedRecipe = 3;
 
 // Pours and settles the bed (a minute or two on one core), with progress lines on stderr when
-// `verbose`. Group 0, ids from 1, velocities and spins as settled.
-Particles make_bench_bed(std::uint64_t seed = kBenchBedSeed, bool verbose = true);
+// `verbose`. Group 0, ids from 1, velocities and spins as settled. `size_std` > 0: a bed of
+// several sizes, the study's truncated normal (study.size_std, cut at the default 2 s; the
+// experiment's beads: 0.0566), its contact coefficients per pair as in a study.
+Particles make_bench_bed(std::uint64_t seed = kBenchBedSeed, bool verbose = true,
+                         double size_std = 0.0);
 
-// Where the bed of `seed` is cached in `dir`: bed-seed<S>-r<recipe>.csv.
+// Where the bed of `seed` is cached in `dir`: bed-seed<S>-r<recipe>.csv, with sizes
+// bed-seed<S>-sizes<s>-r<recipe>.csv.
 std::filesystem::path bench_bed_file(const std::filesystem::path &dir,
-                                     std::uint64_t seed = kBenchBedSeed);
+                                     std::uint64_t seed = kBenchBedSeed, double size_std = 0.0);
 
 // The cache folder compiled in: `bench-bed/` in the build folder.
 std::filesystem::path default_bench_bed_dir();
@@ -37,6 +41,6 @@ std::filesystem::path default_bench_bed_dir();
 // the bed's bits (kBenchBedRecipe not raised) would otherwise stand in for this engine's bed.
 Particles bench_bed(const std::filesystem::path &dir = default_bench_bed_dir(),
                     std::uint64_t seed = kBenchBedSeed, bool verbose = true,
-                    bool remake = false);
+                    bool remake = false, double size_std = 0.0);
 
 } // namespace granlift

@@ -21,11 +21,12 @@ namespace granlift {
 
 namespace {
 
-nlohmann::json result_json(const BenchResult &r, std::int64_t steps, double rolling_friction) {
+nlohmann::json result_json(const BenchResult &r, const BenchOptions &opt) {
   return {{"benchmark", "bench-bed"},
-          {"rolling_friction", rolling_friction},
+          {"rolling_friction", opt.rolling_friction},
+          {"size_std", opt.size_std},
           {"particles", r.particles},
-          {"steps", steps},
+          {"steps", opt.steps},
           {"threads", omp_get_max_threads()},
           {"wall_s", r.wall_s},
           {"particle_steps_per_s", r.particle_steps_per_s},
@@ -73,7 +74,10 @@ void append_record(const nlohmann::json &j, const std::filesystem::path &results
 } // namespace
 
 int bench_command(const BenchOptions &opt, const std::filesystem::path &results) {
-  const Particles bed = opt.state.empty() ? bench_bed() : read_particle_csv(opt.state);
+  const Particles bed =
+      opt.state.empty()
+          ? bench_bed(default_bench_bed_dir(), kBenchBedSeed, true, false, opt.size_std)
+          : read_particle_csv(opt.state);
   if (opt.scale)
     return bench_scale(bed, opt.steps, opt.rounds, opt.profile);
   Simulation sim = make_bed_benchmark(bed, opt.tiles_x);
@@ -81,7 +85,7 @@ int bench_command(const BenchOptions &opt, const std::filesystem::path &results)
   const BenchResult r = run_benchmark(sim, opt.steps);
   if (!opt.final_state.empty())
     write_particle_csv(opt.final_state, sim.particles());
-  nlohmann::json j = result_json(r, opt.steps, opt.rolling_friction);
+  nlohmann::json j = result_json(r, opt);
   print_result(r, opt.steps);
   if (opt.profile)
     print_profile(sim.stage_times(), j);
@@ -90,13 +94,15 @@ int bench_command(const BenchOptions &opt, const std::filesystem::path &results)
   return 0;
 }
 
-int bench_bed_command(std::uint64_t seed, const std::string &out, bool remake) {
-  const Particles bed = bench_bed(default_bench_bed_dir(), seed, true, remake);
+int bench_bed_command(std::uint64_t seed, const std::string &out, bool remake,
+                      double size_std) {
+  const Particles bed = bench_bed(default_bench_bed_dir(), seed, true, remake, size_std);
   const BenchResult r = [&] {
     Simulation sim = make_bed_benchmark(bed);
     return run_benchmark(sim, 1);
   }();
-  fmt::print("bench bed              {}\n", bench_bed_file(default_bench_bed_dir(), seed).string());
+  fmt::print("bench bed              {}\n",
+             bench_bed_file(default_bench_bed_dir(), seed, size_std).string());
   fmt::print("particles              {}\n", bed.size());
   fmt::print("contacts per particle  {:.3f}\n", r.contacts_per_particle);
   if (!out.empty()) {

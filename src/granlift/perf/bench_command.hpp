@@ -17,14 +17,17 @@ struct BenchOptions {
   std::string final_state;    // where to write the state after the last step; empty: nowhere
   int tiles_x = 1;            // copies of the bed along x (perf/bed_benchmark.hpp)
   double rolling_friction = 0; // mu_r of the grains (0: the paper's model)
+  double size_std = 0;         // > 0: the bench bed of these sizes (perf/bench_bed.hpp)
 };
 
 // Runs the benchmark and prints its report on stdout; with `record`, appends the result as one
 // JSON line to `results` (throws std::runtime_error if it cannot). Returns the exit status.
 int bench_command(const BenchOptions &opt, const std::filesystem::path &results);
 
-// The cached bed of `seed` (made first if need be): its path, grains and contacts per grain on
-// stdout; with `out`, a copy written there (atomically). Returns the exit status.
-int bench_bed_command(std::uint64_t seed, const std::string &out, bool remake);
+// The cached bed of `seed` and `size_std` (made first if need be): its path, grains and
+// contacts per grain on stdout; with `out`, a copy written there (atomically). Returns the
+// exit status.
+int bench_bed_command(std::uint64_t seed, const std::string &out, bool remake,
+                      double size_std = 0.0);
 
 } // namespace granlift

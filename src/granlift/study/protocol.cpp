@@ -50,9 +50,10 @@ double highest_top(const Particles &p, double floor) {
   return top;
 }
 
-// Random sequential insertion of up to `wanted` grains in the slab [z_lo, z_hi], avoiding each
-// other, the grains already there and the cylinder. A grid of cells at least one largest
-// diameter wide (neighbor/cell_list.hpp) finds the neighbours.
+} // namespace
+
+// A grid of cells at least one largest diameter wide (neighbor/cell_list.hpp) finds the
+// neighbours.
 Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double z_lo,
                         double z_hi, std::size_t wanted) {
   const Particles &p = bed.sim.all_particles();
@@ -80,8 +81,16 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
   Particles out;
   std::uint32_t around[27];
   const std::size_t max_attempts = 50 * wanted + 1000;
+  // A grain's size is drawn once and kept until a place is found for it: drawn anew after each
+  // rejected place, the small sizes would win (a large grain is rejected more often) and the
+  // bed's sizes would not be the law's (study beds of the experiment's beads so poured had a
+  // mean of 0.992 d, the bench bed's 16,000 of them 22 standard errors below 1). Every attempt still draws a size, so
+  // that a bed of one size keeps its random stream, and its bits, from before.
+  double diam = 0.0; // the grain being placed; 0: none yet
   for (std::size_t attempt = 0; attempt < max_attempts && out.size() < wanted; ++attempt) {
-    const double diam = d * sizes.draw([&] { return uniform01(bed.rng); });
+    const double drawn = d * sizes.draw([&] { return uniform01(bed.rng); });
+    if (diam == 0.0)
+      diam = drawn;
     const double r = 0.5 * diam;
     const double x = geo.Lx * uniform01(bed.rng), y = geo.Ly * uniform01(bed.rng);
     const double z = z_lo + r + (z_hi - z_lo - 2 * r) * uniform01(bed.rng);
@@ -108,9 +117,12 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
     add(x, y, z, r);
     const double pos[3] = {x, y, z}, zero[3] = {0, 0, 0};
     out.push_back(bed.info.next_id++, pos, zero, zero, diam, cfg.material.density, kBulk);
+    diam = 0.0;
   }
   return out;
 }
+
+namespace {
 
 // Remove the fraction c of every mobile grain's velocity and spin: a preparation aid that
 // drains the weakly damped vertical mode of the bed (and of a heavy lid on it) in a few of its

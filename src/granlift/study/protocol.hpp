@@ -104,6 +104,13 @@ struct PourState {
   double z_lo = 0, z_hi = 0, surface_before = 0;
 };
 
+// Random sequential insertion, a pouring pass's grains: up to `wanted` grains of the study's
+// sizes in the slab [z_lo, z_hi], apart from each other, from the grains already there and from
+// the cylinder, placed by bed.rng. Each grain's size is drawn once and kept until a place is
+// found for it, so that the inserted sizes are the law's. Returns them (not yet in the bed).
+Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &geo, double z_lo,
+                        double z_hi, std::size_t wanted);
+
 // Pouring (steps 1-2): passes of random insertion into a slab above the bed (non-overlapping
 // positions, std::mt19937_64 seeded with study.seed), each sized for the grains still missing
 // and run until the grains have landed (energy per grain below pour_energy after at least the
