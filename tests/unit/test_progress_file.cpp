@@ -83,7 +83,7 @@ TEST(RecentRate, APauseLeavesTheRateOnceOlderThanTheWindow) {
   EXPECT_DOUBLE_EQ(*rate.rate(), 2e6);
   const double resumed = 1800 + 600;
   rate.add(resumed, ps);  // nothing done while stopped
-  EXPECT_LT(*rate.rate(), 2e6 * 1200.0 / 1800.0 + 1.0) << "the pause within the window";
+  EXPECT_DOUBLE_EQ(*rate.rate(), 1e6) << "the window's 1200 s: 600 s of work at 2e6, the pause";
   for (double t = resumed + 10; t <= resumed + 1210; t += 10)
     rate.add(t, ps += 2e7);
   EXPECT_DOUBLE_EQ(*rate.rate(), 2e6) << "the pause is past the window";

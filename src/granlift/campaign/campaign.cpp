@@ -372,7 +372,7 @@ private:
   const CampaignOptions &opt_;
   const Layout layout_;
   const double rate_;
-  static constexpr double kRateWindowS = 1200;  // a few progress files' updates of each case
+  static constexpr double kRateWindowS = 1200;  // long against the progress lines, short against a campaign
   double ps_this_session_ = 0;  // of the cases done in this session, counted from their start
   RecentRate recent_{kRateWindowS};
   std::vector<Running> running_;

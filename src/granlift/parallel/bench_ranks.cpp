@@ -39,9 +39,7 @@ Spread spread(const Comm &comm, double v) {
 
 int run_bench(const BenchOptions &opt) {
   const Comm comm;
-  const Particles bed = opt.state.empty() ? bench_bed(default_bench_bed_dir(), kBenchBedSeed,
-                                                      comm.rank() == 0)
-                                          : read_particle_csv(opt.state);
+  const Particles bed = bench_bed_of(opt, comm.rank() == 0);
   SlabDomain domain(comm);
   Simulation sim = make_bed_benchmark(bed, opt.tiles_x, 1, kBenchBoxZ, &domain);
   set_rolling_friction(sim, opt.rolling_friction);

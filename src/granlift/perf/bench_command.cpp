@@ -73,11 +73,14 @@ void append_record(const nlohmann::json &j, const std::filesystem::path &results
 
 } // namespace
 
+Particles bench_bed_of(const BenchOptions &opt, bool verbose) {
+  return opt.state.empty()
+             ? bench_bed(default_bench_bed_dir(), kBenchBedSeed, verbose, false, opt.size_std)
+             : read_particle_csv(opt.state);
+}
+
 int bench_command(const BenchOptions &opt, const std::filesystem::path &results) {
-  const Particles bed =
-      opt.state.empty()
-          ? bench_bed(default_bench_bed_dir(), kBenchBedSeed, true, false, opt.size_std)
-          : read_particle_csv(opt.state);
+  const Particles bed = bench_bed_of(opt, true);
   if (opt.scale)
     return bench_scale(bed, opt.steps, opt.rounds, opt.profile);
   Simulation sim = make_bed_benchmark(bed, opt.tiles_x);

@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <string>
 
+#include "granlift/core/particles.hpp"
+
 namespace granlift {
 
 struct BenchOptions {
@@ -23,6 +25,10 @@ struct BenchOptions {
 // Runs the benchmark and prints its report on stdout; with `record`, appends the result as one
 // JSON line to `results` (throws std::runtime_error if it cannot). Returns the exit status.
 int bench_command(const BenchOptions &opt, const std::filesystem::path &results);
+
+// The bed a benchmark runs: the state CSV `opt.state`, or the bench bed of `opt.size_std`
+// (perf/bench_bed.hpp; made first if need be, with progress lines when `verbose`).
+Particles bench_bed_of(const BenchOptions &opt, bool verbose);
 
 // The cached bed of `seed` and `size_std` (made first if need be): its path, grains and
 // contacts per grain on stdout; with `out`, a copy written there (atomically). Returns the

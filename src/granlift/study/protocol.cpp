@@ -81,11 +81,10 @@ Particles random_grains(Bed &bed, const StudyConfig &cfg, const StudyGeometry &g
   Particles out;
   std::uint32_t around[27];
   const std::size_t max_attempts = 50 * wanted + 1000;
-  // A grain's size is drawn once and kept until a place is found for it: drawn anew after each
-  // rejected place, the small sizes would win (a large grain is rejected more often) and the
-  // bed's sizes would not be the law's (study beds of the experiment's beads so poured had a
-  // mean of 0.992 d, the bench bed's 16,000 of them 22 standard errors below 1). Every attempt still draws a size, so
-  // that a bed of one size keeps its random stream, and its bits, from before.
+  // Drawn anew after each rejected place, the sizes would favour the small grains (a large one
+  // is rejected more often: study beds of the experiment's beads so poured had a mean of
+  // 0.992 d). Every attempt still draws a size, so that a bed of one size keeps its random
+  // stream, and its bits, from before.
   double diam = 0.0; // the grain being placed; 0: none yet
   for (std::size_t attempt = 0; attempt < max_attempts && out.size() < wanted; ++attempt) {
     const double drawn = d * sizes.draw([&] { return uniform01(bed.rng); });
